@@ -1,0 +1,101 @@
+//! Atomic file writes: the one helper every writer in Tipiano goes through.
+//!
+//! A file is written to a temporary file in the same folder, flushed and fsynced, then renamed
+//! over its destination, and the folder is fsynced so the rename itself survives a power cut.
+//! Whoever kills the process at any instant finds either the old file or the new one, never a
+//! half-written one; a failed write leaves no temporary file behind.
+
+use crate::DataError;
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::Path;
+
+/// Writes `path` atomically with whatever `fill` writes into the buffered writer it is given.
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut BufWriter<&mut File>) -> io::Result<()>,
+) -> Result<(), DataError> {
+    let io_error = |e: io::Error| DataError::file(path, e);
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    fs::create_dir_all(dir).map_err(io_error)?;
+    let prefix = format!(
+        ".{}.",
+        path.file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default()
+    );
+    let mut temp = tempfile::Builder::new()
+        .prefix(&prefix)
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(io_error)?;
+    {
+        let mut writer = BufWriter::new(temp.as_file_mut());
+        fill(&mut writer).map_err(io_error)?;
+        writer.flush().map_err(io_error)?;
+    }
+    temp.as_file().sync_all().map_err(io_error)?;
+    temp.persist(path).map_err(|e| io_error(e.error))?;
+    sync_dir(dir).map_err(io_error)
+}
+
+/// Writes `bytes` to `path` atomically.
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), DataError> {
+    write_atomic(path, |w| w.write_all(bytes))
+}
+
+/// Makes a rename inside `dir` durable. Directories cannot be opened for fsync on every
+/// platform; where they cannot, the rename is as durable as the platform allows.
+fn sync_dir(dir: &Path) -> io::Result<()> {
+    match File::open(dir) {
+        Ok(handle) => match handle.sync_all() {
+            Ok(()) => Ok(()),
+            // Some file systems refuse fsync on a directory handle; the data is already synced.
+            Err(e)
+                if e.kind() == io::ErrorKind::InvalidInput
+                    || e.kind() == io::ErrorKind::PermissionDenied =>
+            {
+                Ok(())
+            }
+            Err(e) => Err(e),
+        },
+        Err(_) => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn replaces_the_old_content_and_leaves_no_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sub/table.csv");
+        write_bytes_atomic(&path, b"old").unwrap();
+        write_bytes_atomic(&path, b"new").unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"new");
+        let names: Vec<_> = fs::read_dir(path.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["table.csv"]);
+    }
+
+    #[test]
+    fn a_failing_writer_keeps_the_old_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("table.csv");
+        write_bytes_atomic(&path, b"reviewed work").unwrap();
+        let err = write_atomic(&path, |w| {
+            w.write_all(b"half")?;
+            Err(io::Error::other("disk full"))
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("disk full"), "{err}");
+        assert_eq!(fs::read(&path).unwrap(), b"reviewed work");
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+}

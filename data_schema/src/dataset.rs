@@ -1,0 +1,283 @@
+//! The dataset directory: where each table lives, `dataset.json`, and piece identifiers.
+//!
+//! ```text
+//! DIR/dataset.json            name, schema_version, fps, source, provenance
+//! DIR/metadata.csv            one row per piece
+//! DIR/splits.csv              piece_id, split (written by `tipiano split`)
+//! DIR/piano/0.obj … 87.obj    one mesh per key, FürElise numbering, Y-up
+//! DIR/notes.parquet           every note of every piece
+//! DIR/fingering.parquet       the finger of every note, with its source and review state
+//! DIR/motion/<piece>.parquet  captured joints
+//! DIR/truth/<piece>.parquet   ground-truth joints (simulated corpora only)
+//! DIR/midi/<piece>.mid        the performance as MIDI
+//! ```
+
+use crate::atomic::write_bytes_atomic;
+use crate::units::FrameRate;
+use crate::{DataError, ErrorKind, Location, SCHEMA_VERSION};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A piece's identifier: 1–64 characters of `A-Z a-z 0-9 _ - .`, not starting with a dot, so
+/// that it can name the piece's files (`motion/<piece>.parquet`) on every platform.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+pub struct PieceId(String);
+
+impl PieceId {
+    /// A checked identifier.
+    pub fn new(id: &str) -> Result<PieceId, String> {
+        let ok_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
+        if id.is_empty() || id.len() > 64 || id.starts_with('.') || !id.chars().all(ok_char) {
+            Err(format!(
+                "`{id}` is not a piece id (1–64 of A-Z a-z 0-9 _ - ., not starting with a dot)"
+            ))
+        } else {
+            Ok(PieceId(id.to_string()))
+        }
+    }
+
+    /// The identifier.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl fmt::Display for PieceId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Where a dataset's data came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DataSource {
+    /// Tipiano's simulated corpus (has ground truth).
+    Simulated,
+    /// Imported from the FürElise release.
+    Furelise,
+    /// Imported from PIG fingering files (notes and fingering, no motion).
+    Pig,
+    /// Imported from MIDI files (notes only).
+    Midi,
+}
+
+/// The contents of `dataset.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DatasetInfo {
+    /// A human-readable name.
+    pub name: String,
+    /// The [`SCHEMA_VERSION`] the dataset was written with.
+    pub schema_version: u32,
+    /// Motion sample rate, exact.
+    pub fps: FrameRate,
+    /// Where the data came from.
+    pub source: DataSource,
+    /// How the dataset was made: tool, version, command, seed, original files. Free-form, but
+    /// never a wall-clock time, so that the same inputs give the same bytes.
+    #[serde(default)]
+    pub provenance: BTreeMap<String, serde_json::Value>,
+}
+
+impl DatasetInfo {
+    /// A description for a new dataset at the current schema version.
+    pub fn new(name: &str, fps: FrameRate, source: DataSource) -> DatasetInfo {
+        DatasetInfo {
+            name: name.to_string(),
+            schema_version: SCHEMA_VERSION,
+            fps,
+            source,
+            provenance: BTreeMap::new(),
+        }
+    }
+}
+
+/// File and folder names inside a dataset directory.
+pub mod files {
+    /// Dataset description.
+    pub const DATASET_JSON: &str = "dataset.json";
+    /// Per-piece metadata.
+    pub const METADATA_CSV: &str = "metadata.csv";
+    /// Train / val / test assignment.
+    pub const SPLITS_CSV: &str = "splits.csv";
+    /// Key meshes.
+    pub const PIANO_DIR: &str = "piano";
+    /// Notes of all pieces.
+    pub const NOTES: &str = "notes.parquet";
+    /// Fingering of all notes.
+    pub const FINGERING: &str = "fingering.parquet";
+    /// Captured motion, one file per piece.
+    pub const MOTION_DIR: &str = "motion";
+    /// Ground-truth motion, one file per piece.
+    pub const TRUTH_DIR: &str = "truth";
+    /// MIDI, one file per piece.
+    pub const MIDI_DIR: &str = "midi";
+}
+
+/// An open dataset directory.
+#[derive(Clone, Debug)]
+pub struct Dataset {
+    root: PathBuf,
+    info: DatasetInfo,
+}
+
+impl Dataset {
+    /// Starts a new dataset in `root` by writing its `dataset.json`. Refuses a folder that
+    /// already holds a dataset: machine output must never replace a dataset (and the reviewed
+    /// work in it) by accident.
+    pub fn create(root: &Path, info: DatasetInfo) -> Result<Dataset, DataError> {
+        let json = root.join(files::DATASET_JSON);
+        if json.exists() {
+            return Err(DataError::invalid(
+                &json,
+                "a dataset already exists here; choose another folder",
+            ));
+        }
+        let dataset = Dataset {
+            root: root.to_path_buf(),
+            info,
+        };
+        dataset.write_info()?;
+        Ok(dataset)
+    }
+
+    /// Opens the dataset in `root`, reading and checking its `dataset.json`.
+    pub fn open(root: &Path) -> Result<Dataset, DataError> {
+        let json = root.join(files::DATASET_JSON);
+        let text = std::fs::read_to_string(&json).map_err(|e| {
+            let kind = if e.kind() == std::io::ErrorKind::NotFound {
+                ErrorKind::Invalid("no dataset here (dataset.json is missing)".into())
+            } else {
+                ErrorKind::Io(e)
+            };
+            DataError::file(&json, kind)
+        })?;
+        let info: DatasetInfo = serde_json::from_str(&text).map_err(|e| {
+            DataError::file(&json, ErrorKind::Format(e.to_string())).at(Location::Line(e.line()))
+        })?;
+        if info.schema_version != SCHEMA_VERSION {
+            return Err(DataError::invalid(
+                &json,
+                format!(
+                    "schema version {} is not the {SCHEMA_VERSION} this Tipiano reads",
+                    info.schema_version
+                ),
+            )
+            .in_field("schema_version"));
+        }
+        if info.fps.num == 0 || info.fps.den == 0 {
+            return Err(DataError::invalid(&json, "frame rate must be positive").in_field("fps"));
+        }
+        Ok(Dataset {
+            root: root.to_path_buf(),
+            info,
+        })
+    }
+
+    /// Rewrites `dataset.json` atomically.
+    pub fn write_info(&self) -> Result<(), DataError> {
+        let mut text = serde_json::to_string_pretty(&self.info).expect("dataset info serialises");
+        text.push('\n');
+        write_bytes_atomic(&self.root.join(files::DATASET_JSON), text.as_bytes())
+    }
+
+    /// The dataset's description.
+    pub fn info(&self) -> &DatasetInfo {
+        &self.info
+    }
+
+    /// The dataset's folder.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// `metadata.csv`.
+    pub fn metadata_path(&self) -> PathBuf {
+        self.root.join(files::METADATA_CSV)
+    }
+
+    /// `splits.csv`.
+    pub fn splits_path(&self) -> PathBuf {
+        self.root.join(files::SPLITS_CSV)
+    }
+
+    /// The `piano/` mesh folder.
+    pub fn piano_dir(&self) -> PathBuf {
+        self.root.join(files::PIANO_DIR)
+    }
+
+    /// `notes.parquet`.
+    pub fn notes_path(&self) -> PathBuf {
+        self.root.join(files::NOTES)
+    }
+
+    /// `fingering.parquet`.
+    pub fn fingering_path(&self) -> PathBuf {
+        self.root.join(files::FINGERING)
+    }
+
+    /// `motion/<piece>.parquet`.
+    pub fn motion_path(&self, piece: &PieceId) -> PathBuf {
+        self.root
+            .join(files::MOTION_DIR)
+            .join(format!("{piece}.parquet"))
+    }
+
+    /// `truth/<piece>.parquet`.
+    pub fn truth_path(&self, piece: &PieceId) -> PathBuf {
+        self.root
+            .join(files::TRUTH_DIR)
+            .join(format!("{piece}.parquet"))
+    }
+
+    /// `midi/<piece>.mid`.
+    pub fn midi_path(&self, piece: &PieceId) -> PathBuf {
+        self.root.join(files::MIDI_DIR).join(format!("{piece}.mid"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn piece_ids_must_be_safe_file_names() {
+        assert!(PieceId::new("001").is_ok());
+        assert!(PieceId::new("sim-042_v2.1").is_ok());
+        for bad in ["", "../etc", "a/b", ".hidden", "a b", "é"] {
+            assert!(PieceId::new(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn dataset_json_round_trips_and_is_never_overwritten() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut info = DatasetInfo::new("tiny", FrameRate::FURELISE, DataSource::Simulated);
+        info.provenance.insert("seed".into(), 7.into());
+        Dataset::create(dir.path(), info.clone()).unwrap();
+        let text = std::fs::read_to_string(dir.path().join("dataset.json")).unwrap();
+        assert!(text.contains("\"source\": \"simulated\""), "{text}");
+        assert!(text.contains("\"num\": 60000"), "{text}");
+        assert_eq!(Dataset::open(dir.path()).unwrap().info(), &info);
+        let err = Dataset::create(dir.path(), info).unwrap_err();
+        assert!(err.to_string().contains("already exists"), "{err}");
+    }
+
+    #[test]
+    fn bad_dataset_json_names_the_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("dataset.json");
+        std::fs::write(
+            &path,
+            "{\n  \"name\": \"x\",\n  \"schema_version\": 1,\n  \"fps\": 59.94\n}",
+        )
+        .unwrap();
+        let err = Dataset::open(dir.path()).unwrap_err();
+        assert_eq!(err.location, Some(Location::Line(4)), "{err}");
+        let err = Dataset::open(&dir.path().join("nowhere")).unwrap_err();
+        assert!(err.to_string().contains("dataset.json is missing"), "{err}");
+    }
+}

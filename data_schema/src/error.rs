@@ -1,0 +1,147 @@
+//! The one error type of every reader and writer: it names the file, the place in it and the
+//! field, so that a user can open the file and fix it.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Where in a file a problem is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Location {
+    /// A data row of a Parquet table, counted from 0 as polars and pandas number them.
+    Row(usize),
+    /// A line of a text file (CSV, OBJ, PIG, JSON), counted from 1 as editors number them.
+    Line(usize),
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::Row(row) => write!(f, "row {row} (0-based)"),
+            Location::Line(line) => write!(f, "line {line}"),
+        }
+    }
+}
+
+/// What went wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum ErrorKind {
+    /// The file could not be read or written.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// The file is not a readable Parquet / CSV / JSON / OBJ file at all.
+    #[error("unreadable: {0}")]
+    Format(String),
+    /// A required column is missing.
+    #[error("missing column")]
+    MissingColumn,
+    /// A column has the wrong type.
+    #[error("expected {expected}, found {found}")]
+    WrongType {
+        /// The type the contract asks for.
+        expected: String,
+        /// The type in the file.
+        found: String,
+    },
+    /// A value breaks the contract (out of range, duplicate, inconsistent with another table).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// A problem with one file of a dataset, with enough context to find and fix it.
+#[derive(Debug)]
+pub struct DataError {
+    /// The file.
+    pub path: PathBuf,
+    /// The row or line, when the problem is in one.
+    pub location: Option<Location>,
+    /// The column or field, when the problem is in one.
+    pub field: Option<String>,
+    /// What went wrong.
+    pub kind: ErrorKind,
+}
+
+impl DataError {
+    /// A problem with the file as a whole.
+    pub fn file(path: impl AsRef<Path>, kind: impl Into<ErrorKind>) -> DataError {
+        DataError {
+            path: path.as_ref().to_path_buf(),
+            location: None,
+            field: None,
+            kind: kind.into(),
+        }
+    }
+
+    /// An invalid value in a file, with a free-text explanation.
+    pub fn invalid(path: impl AsRef<Path>, message: impl Into<String>) -> DataError {
+        DataError::file(path, ErrorKind::Invalid(message.into()))
+    }
+
+    /// The same error, placed at a row or line.
+    pub fn at(mut self, location: Location) -> DataError {
+        self.location = Some(location);
+        self
+    }
+
+    /// The same error, placed in a column or field.
+    pub fn in_field(mut self, field: impl Into<String>) -> DataError {
+        self.field = Some(field.into());
+        self
+    }
+}
+
+impl fmt::Display for DataError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path.display())?;
+        if let Some(location) = self.location {
+            write!(f, ", {location}")?;
+        }
+        if let Some(field) = &self.field {
+            write!(f, ", field `{field}`")?;
+        }
+        write!(f, ": {}", self.kind)
+    }
+}
+
+impl std::error::Error for DataError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match &self.kind {
+            ErrorKind::Io(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<String> for ErrorKind {
+    fn from(message: String) -> ErrorKind {
+        ErrorKind::Invalid(message)
+    }
+}
+
+impl From<&str> for ErrorKind {
+    fn from(message: &str) -> ErrorKind {
+        ErrorKind::Invalid(message.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn message_names_file_place_and_field() {
+        let e = DataError::invalid("d/notes.parquet", "pitch 120 is outside 21..=108")
+            .at(Location::Row(11))
+            .in_field("pitch");
+        assert_eq!(
+            e.to_string(),
+            "d/notes.parquet, row 11 (0-based), field `pitch`: pitch 120 is outside 21..=108"
+        );
+        let e = DataError::file("r.csv", ErrorKind::MissingColumn)
+            .in_field("finger")
+            .at(Location::Line(1));
+        assert_eq!(
+            e.to_string(),
+            "r.csv, line 1, field `finger`: missing column"
+        );
+    }
+}

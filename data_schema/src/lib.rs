@@ -1,0 +1,47 @@
+//! Tipiano's shared vocabulary: the conventions every other crate builds on, decided once.
+//!
+//! # Coordinate frame and units
+//! Every position is a [`glam::Vec3`] in **metres** in the *piano frame*:
+//! - **X** runs front–back, positive towards the pianist. `x = 0` is the back end of the keys
+//!   (where the black keys start); the white keys' front edge is at `x = 0.150`.
+//! - **Y** runs along the keyboard from low to high. `y = 0` is the low edge of the A0 key slot,
+//!   so the 52 white keys cover `0 ≤ y ≤ 1.222`.
+//! - **Z** points up, with `z = 0` at the top surface of the white keys at rest.
+//!
+//! The frame is right-handed (X × Y = Z). Millimetres appear only at the edges — thresholds a
+//! user types, figures we print — and are converted in [`units`]. Time is in seconds; motion is
+//! sampled at [`units::FrameRate::FURELISE`] (60000/1001 fps) unless a dataset says otherwise.
+//!
+//! # What is here, and what is not
+//! Value types that cannot hold an invalid value ([`Key`], [`Hand`], [`Finger`],
+//! [`FingeringCode`], [`Joint`]), the standard keyboard and its meshes ([`keyboard`], [`mesh`]),
+//! the on-disk dataset contract ([`dataset`], [`tables`]) with validating readers and atomic
+//! writers ([`atomic`]). Nothing here decides *behaviour* (how to annotate, score or
+//! synthesise): that lives in the crates above, which depend on this one and never the reverse.
+//!
+//! The one design decision worth knowing: readers validate everything they load and fail with a
+//! [`DataError`] naming the file, the row or line and the field, so that every later crate may
+//! trust the values it is handed.
+#![deny(missing_docs)]
+
+pub mod atomic;
+pub mod dataset;
+mod error;
+pub mod hand;
+pub mod joint;
+pub mod key;
+pub mod keyboard;
+pub mod mesh;
+mod parquet_io;
+pub mod tables;
+pub mod units;
+
+pub use error::{DataError, ErrorKind, Location};
+pub use hand::{Finger, FingeringCode, Hand};
+pub use joint::{Joint, Segment};
+pub use key::Key;
+
+/// Version of the on-disk contract described in `data_schema/README.md`. Stored in
+/// `dataset.json` and in every Parquet file's key-value metadata; bumped whenever a table
+/// gains, loses or changes a column.
+pub const SCHEMA_VERSION: u32 = 1;

@@ -1,0 +1,179 @@
+//! Parquet reading and writing for the tables: schema metadata, atomic writes, and typed column
+//! access that turns every surprise into a [`DataError`] naming file, row and column.
+
+use crate::atomic::write_atomic;
+use crate::{DataError, ErrorKind, Location, SCHEMA_VERSION};
+use polars::prelude::*;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+/// Key-value metadata key naming the table a file holds (`notes`, `fingering`, `motion`, …).
+pub(crate) const TABLE_KEY: &str = "tipiano.table";
+/// Key-value metadata key holding [`SCHEMA_VERSION`].
+pub(crate) const VERSION_KEY: &str = "tipiano.schema_version";
+
+/// Writes `df` to `path` atomically, tagged with the table name and schema version.
+pub(crate) fn write_table(path: &Path, table: &str, mut df: DataFrame) -> Result<(), DataError> {
+    let metadata = KeyValueMetadata::from_static(vec![
+        (TABLE_KEY.to_string(), table.to_string()),
+        (VERSION_KEY.to_string(), SCHEMA_VERSION.to_string()),
+    ]);
+    write_atomic(path, |w| {
+        ParquetWriter::new(w)
+            .with_key_value_metadata(Some(metadata))
+            .finish(&mut df)
+            .map(|_| ())
+            .map_err(std::io::Error::other)
+    })
+}
+
+/// Builds a frame from columns of equal length; only our own writers call it.
+pub(crate) fn frame(height: usize, columns: Vec<Column>) -> DataFrame {
+    DataFrame::new(height, columns).expect("writer columns have equal lengths and distinct names")
+}
+
+/// A table read from a Parquet file, with typed, checked access to its columns.
+pub(crate) struct Table {
+    pub path: PathBuf,
+    pub df: DataFrame,
+}
+
+/// Reads the Parquet file at `path`, which must hold `table`. A file without Tipiano metadata
+/// (rewritten by pandas, say) is accepted and checked column by column; one that says it is a
+/// different table or schema version is refused.
+pub(crate) fn read_table(path: &Path, table: &str) -> Result<Table, DataError> {
+    let file = File::open(path).map_err(|e| DataError::file(path, e))?;
+    let unreadable = |e: PolarsError| DataError::file(path, ErrorKind::Format(e.to_string()));
+    let mut reader = ParquetReader::new(file);
+    let metadata = reader.get_metadata().map_err(unreadable)?;
+    let value = |key: &str| {
+        metadata
+            .key_value_metadata()
+            .as_ref()
+            .and_then(|kv| kv.iter().find(|e| e.key == key))
+            .and_then(|e| e.value.clone())
+    };
+    if let Some(found) = value(TABLE_KEY)
+        && found != table
+    {
+        return Err(DataError::invalid(
+            path,
+            format!("holds the `{found}` table, expected `{table}`"),
+        ));
+    }
+    if let Some(found) = value(VERSION_KEY)
+        && found != SCHEMA_VERSION.to_string()
+    {
+        return Err(DataError::invalid(
+            path,
+            format!(
+                "written with schema version {found}; this Tipiano reads version {SCHEMA_VERSION}"
+            ),
+        ));
+    }
+    let df = reader.finish().map_err(unreadable)?;
+    Ok(Table {
+        path: path.to_path_buf(),
+        df,
+    })
+}
+
+impl Table {
+    pub fn height(&self) -> usize {
+        self.df.height()
+    }
+
+    pub fn has(&self, name: &str) -> bool {
+        self.df.column(name).is_ok()
+    }
+
+    fn column(&self, name: &str) -> Result<&Column, DataError> {
+        self.df
+            .column(name)
+            .map_err(|_| DataError::file(&self.path, ErrorKind::MissingColumn).in_field(name))
+    }
+
+    fn wrong_type(&self, name: &str, expected: &str, found: &DataType) -> DataError {
+        DataError::file(
+            &self.path,
+            ErrorKind::WrongType {
+                expected: expected.into(),
+                found: found.to_string(),
+            },
+        )
+        .in_field(name)
+    }
+
+    /// An error at `row` of column `name`.
+    pub fn error(&self, row: usize, name: &str, message: impl Into<String>) -> DataError {
+        DataError::invalid(&self.path, message)
+            .at(Location::Row(row))
+            .in_field(name)
+    }
+
+    fn cast(
+        &self,
+        name: &str,
+        to: &DataType,
+        expected: &str,
+        accept: fn(&DataType) -> bool,
+    ) -> Result<Series, DataError> {
+        let column = self.column(name)?;
+        if !accept(column.dtype()) {
+            return Err(self.wrong_type(name, expected, column.dtype()));
+        }
+        column
+            .as_materialized_series()
+            .cast(to)
+            .map_err(|e| self.error(0, name, e.to_string()))
+    }
+
+    /// Any integer column, widened to i64.
+    pub fn ints(&self, name: &str) -> Result<Vec<Option<i64>>, DataError> {
+        let series = self.cast(name, &DataType::Int64, "an integer column", |t| {
+            t.is_integer()
+        })?;
+        Ok(series.i64().expect("cast to i64").iter().collect())
+    }
+
+    /// Any float column, widened to f64.
+    pub fn floats(&self, name: &str) -> Result<Vec<Option<f64>>, DataError> {
+        let series = self.cast(name, &DataType::Float64, "a float column", |t| t.is_float())?;
+        Ok(series.f64().expect("cast to f64").iter().collect())
+    }
+
+    /// A float column with no nulls and only finite values, as f32.
+    pub fn finite_f32s(&self, name: &str) -> Result<Vec<f32>, DataError> {
+        let series = self.cast(name, &DataType::Float32, "a float column", |t| t.is_float())?;
+        series
+            .f32()
+            .expect("cast to f32")
+            .iter()
+            .enumerate()
+            .map(|(row, v)| match v {
+                Some(v) if v.is_finite() => Ok(v),
+                Some(v) => Err(self.error(row, name, format!("{v} is not a finite number"))),
+                None => Err(self.error(row, name, "missing value")),
+            })
+            .collect()
+    }
+
+    /// A string column.
+    pub fn strings(&self, name: &str) -> Result<Vec<Option<String>>, DataError> {
+        let column = self.column(name)?;
+        let strings = column
+            .as_materialized_series()
+            .str()
+            .map_err(|_| self.wrong_type(name, "a string column", column.dtype()))?;
+        Ok(strings.iter().map(|s| s.map(str::to_string)).collect())
+    }
+
+    /// `values` with nulls refused.
+    pub fn required<T>(&self, name: &str, values: Vec<Option<T>>) -> Result<Vec<T>, DataError> {
+        values
+            .into_iter()
+            .enumerate()
+            .map(|(row, v)| v.ok_or_else(|| self.error(row, name, "missing value")))
+            .collect()
+    }
+}

@@ -1,0 +1,289 @@
+//! `fingering.parquet`: which finger played each note, who said so, and its review state.
+
+use super::{ColumnSpec, check_unique_notes, col};
+use crate::dataset::PieceId;
+use crate::parquet_io::{frame, read_table, write_table};
+use crate::{DataError, FingeringCode};
+use polars::prelude::*;
+use std::path::Path;
+
+/// Table name stored in the file's metadata.
+pub const TABLE: &str = "fingering";
+
+/// The columns of `fingering.parquet`.
+pub const COLUMNS: [ColumnSpec; 11] = [
+    col("piece_id", "utf8", false, "piece"),
+    col("note_id", "uint32", false, "note (see notes.parquet)"),
+    col(
+        "code",
+        "uint8",
+        false,
+        "fingering code: 0 none, 1-5 left thumb..pinky, 6-10 right thumb..pinky",
+    ),
+    col(
+        "confidence",
+        "float32",
+        false,
+        "how sure the source is, 0..=1 (1 for truth and human)",
+    ),
+    col("source", "utf8", false, "truth | rule | model | human"),
+    col(
+        "review",
+        "utf8",
+        false,
+        "unreviewed | queued | reviewed | conflict",
+    ),
+    col(
+        "runner_up",
+        "uint8",
+        true,
+        "second-best code of an automatic source",
+    ),
+    col(
+        "reason",
+        "utf8",
+        true,
+        "why an automatic source was unsure, e.g. two-tips-close",
+    ),
+    col(
+        "reviewer",
+        "utf8",
+        true,
+        "who reviewed the note (source = human)",
+    ),
+    col(
+        "pass",
+        "utf8",
+        true,
+        "review pass r1 | r2 | r3 (source = human)",
+    ),
+    col(
+        "reviewed_at",
+        "utf8",
+        true,
+        "when, ISO 8601 UTC, e.g. 2026-12-12T09:30:00Z (source = human)",
+    ),
+];
+
+macro_rules! text_enum {
+    ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum $name { $($(#[$vdoc])* $variant),+ }
+
+        impl $name {
+            /// Every value.
+            pub const ALL: &'static [$name] = &[$($name::$variant),+];
+
+            /// The text stored in the table.
+            pub fn as_str(self) -> &'static str {
+                match self { $($name::$variant => $text),+ }
+            }
+
+            /// Parses the stored text.
+            pub fn parse(text: &str) -> Option<$name> {
+                match text { $($text => Some($name::$variant),)+ _ => None }
+            }
+        }
+    };
+}
+
+text_enum! {
+    /// Who decided a note's finger.
+    Source { /// Known by construction (simulated corpora, expert PIG files).
+        Truth = "truth", /// The rule-based extractor.
+        Rule = "rule", /// A learned model.
+        Model = "model", /// A pianist, through a review file.
+        Human = "human" }
+}
+
+text_enum! {
+    /// Where a note stands in review.
+    ReviewState { /// Not sent to review.
+        Unreviewed = "unreviewed", /// In a review queue, waiting for a pianist.
+        Queued = "queued", /// Decided by a pianist.
+        Reviewed = "reviewed", /// Reviewers disagree in a pass.
+        Conflict = "conflict" }
+}
+
+text_enum! {
+    /// The review passes of the paper's annotation tool.
+    ReviewPass { /// First pass.
+        R1 = "r1", /// Second pass.
+        R2 = "r2", /// Third pass.
+        R3 = "r3" }
+}
+
+/// The fingering of one note.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NoteFingering {
+    /// The piece.
+    pub piece_id: PieceId,
+    /// The note.
+    pub note_id: u32,
+    /// The chosen finger.
+    pub code: FingeringCode,
+    /// 0..=1.
+    pub confidence: f32,
+    /// Who chose it.
+    pub source: Source,
+    /// Review state.
+    pub review: ReviewState,
+    /// Second choice of an automatic source.
+    pub runner_up: Option<FingeringCode>,
+    /// Why an automatic source was unsure.
+    pub reason: Option<String>,
+    /// The reviewer, for `source = human`.
+    pub reviewer: Option<String>,
+    /// The pass, for `source = human`.
+    pub pass: Option<ReviewPass>,
+    /// When, for `source = human`.
+    pub reviewed_at: Option<String>,
+}
+
+/// Writes `rows` to `path` atomically.
+pub fn write(path: &Path, rows: &[NoteFingering]) -> Result<(), DataError> {
+    let c = |i: usize| COLUMNS[i].name.into();
+    let df = frame(
+        rows.len(),
+        vec![
+            Column::new(
+                c(0),
+                rows.iter().map(|r| r.piece_id.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(c(1), rows.iter().map(|r| r.note_id).collect::<Vec<_>>()),
+            Column::new(c(2), rows.iter().map(|r| r.code.get()).collect::<Vec<_>>()),
+            Column::new(c(3), rows.iter().map(|r| r.confidence).collect::<Vec<_>>()),
+            Column::new(
+                c(4),
+                rows.iter().map(|r| r.source.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                c(5),
+                rows.iter().map(|r| r.review.as_str()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                c(6),
+                rows.iter()
+                    .map(|r| r.runner_up.map(FingeringCode::get))
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                c(7),
+                rows.iter().map(|r| r.reason.as_deref()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                c(8),
+                rows.iter()
+                    .map(|r| r.reviewer.as_deref())
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                c(9),
+                rows.iter()
+                    .map(|r| r.pass.map(ReviewPass::as_str))
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                c(10),
+                rows.iter()
+                    .map(|r| r.reviewed_at.as_deref())
+                    .collect::<Vec<_>>(),
+            ),
+        ],
+    );
+    write_table(path, TABLE, df)
+}
+
+/// Reads and validates `path`: codes 0..=10, confidence in 0..=1, known sources, states and
+/// passes, human rows carrying reviewer, pass and time, unique `(piece_id, note_id)`.
+pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
+    let t = read_table(path, TABLE)?;
+    let pieces = t.required("piece_id", t.strings("piece_id")?)?;
+    let ids = t.required("note_id", t.ints("note_id")?)?;
+    let codes = t.required("code", t.ints("code")?)?;
+    let confidences = t.required("confidence", t.floats("confidence")?)?;
+    let sources = t.required("source", t.strings("source")?)?;
+    let reviews = t.required("review", t.strings("review")?)?;
+    let runner_ups = t.ints("runner_up")?;
+    let reasons = t.strings("reason")?;
+    let reviewers = t.strings("reviewer")?;
+    let passes = t.strings("pass")?;
+    let times = t.strings("reviewed_at")?;
+    let code_at = |row: usize, field: &str, v: i64| {
+        FingeringCode::new(v)
+            .ok_or_else(|| t.error(row, field, format!("{v} is not a fingering code 0..=10")))
+    };
+    let mut rows = Vec::with_capacity(t.height());
+    for row in 0..t.height() {
+        let piece_id = PieceId::new(&pieces[row]).map_err(|m| t.error(row, "piece_id", m))?;
+        let note_id = u32::try_from(ids[row])
+            .map_err(|_| t.error(row, "note_id", format!("{} is not a note id", ids[row])))?;
+        let code = code_at(row, "code", codes[row])?;
+        let confidence = confidences[row];
+        if !(0.0..=1.0).contains(&confidence) {
+            return Err(t.error(row, "confidence", format!("{confidence} is outside 0..=1")));
+        }
+        let source = Source::parse(&sources[row]).ok_or_else(|| {
+            t.error(
+                row,
+                "source",
+                format!("`{}` is not truth, rule, model or human", sources[row]),
+            )
+        })?;
+        let review = ReviewState::parse(&reviews[row]).ok_or_else(|| {
+            t.error(
+                row,
+                "review",
+                format!(
+                    "`{}` is not unreviewed, queued, reviewed or conflict",
+                    reviews[row]
+                ),
+            )
+        })?;
+        let runner_up = runner_ups[row]
+            .map(|v| code_at(row, "runner_up", v))
+            .transpose()?;
+        let pass = match &passes[row] {
+            None => None,
+            Some(p) => Some(
+                ReviewPass::parse(p)
+                    .ok_or_else(|| t.error(row, "pass", format!("`{p}` is not r1, r2 or r3")))?,
+            ),
+        };
+        let (reviewer, reviewed_at) = (reviewers[row].clone(), times[row].clone());
+        if source == Source::Human {
+            for (field, missing) in [
+                ("reviewer", reviewer.is_none()),
+                ("pass", pass.is_none()),
+                ("reviewed_at", reviewed_at.is_none()),
+            ] {
+                if missing {
+                    return Err(t.error(
+                        row,
+                        field,
+                        "a human fingering must say who reviewed it, in which pass and when",
+                    ));
+                }
+            }
+        }
+        rows.push(NoteFingering {
+            piece_id,
+            note_id,
+            code,
+            confidence: confidence as f32,
+            source,
+            review,
+            runner_up,
+            reason: reasons[row].clone(),
+            reviewer,
+            pass,
+            reviewed_at,
+        });
+    }
+    check_unique_notes(
+        rows.iter().map(|r| (r.piece_id.to_string(), r.note_id)),
+        |row, m| t.error(row, "note_id", m),
+    )?;
+    Ok(rows)
+}
