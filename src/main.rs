@@ -1,1 +1,53 @@
-fn main() {}
+//! `tipiano`: the command-line program. It parses arguments, calls one library function per
+//! command and prints the result; everything reusable lives in the library crates.
+//!
+//! Exit codes: 0 success, 1 an error (bad input, a file that cannot be read or written),
+//! 2 a usage error (clap's own).
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Piano hand-motion data: fingering-annotated motion-capture datasets and hand-motion
+/// synthesis from MIDI.
+#[derive(Parser)]
+#[command(
+    name = "tipiano",
+    version,
+    after_help = "Examples:\n  tipiano piano mesh --out piano/        write the 88 standard key meshes\n  tipiano piano info --mesh piano_meshes/ key geometry of a real piano's meshes\n  tipiano dataset check data/furelise     validate every table of a dataset\n  tipiano dataset schema                  the columns of every table"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The piano keyboard: key meshes and key geometry.
+    #[command(subcommand)]
+    Piano(commands::piano::PianoCommand),
+    /// Datasets: validate one, or show the on-disk contract.
+    #[command(subcommand)]
+    Dataset(commands::dataset::DatasetCommand),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Piano(command) => commands::piano::run(command),
+        Command::Dataset(command) => commands::dataset::run(command),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error}");
+            let mut source = error.source();
+            while let Some(cause) = source {
+                eprintln!("  caused by: {cause}");
+                source = cause.source();
+            }
+            ExitCode::from(1)
+        }
+    }
+}

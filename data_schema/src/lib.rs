@@ -35,6 +35,7 @@ pub mod mesh;
 mod parquet_io;
 pub mod tables;
 pub mod units;
+pub mod validate;
 
 pub use error::{DataError, ErrorKind, Location};
 pub use hand::{Finger, FingeringCode, Hand};

@@ -1,0 +1,242 @@
+//! Whole-dataset validation: every table read and checked, then checked against each other.
+
+use crate::dataset::{Dataset, PieceId, files};
+use crate::mesh::PianoMesh;
+use crate::tables::splits::Split;
+use crate::tables::{fingering, metadata, motion, notes, splits};
+use crate::{DataError, Key, Location};
+use std::collections::{HashMap, HashSet};
+use std::path::Path;
+
+/// What a valid dataset holds.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct DatasetReport {
+    /// `dataset.json` name.
+    pub name: String,
+    /// `dataset.json` source.
+    pub source: crate::dataset::DataSource,
+    /// Pieces in `metadata.csv`.
+    pub pieces: usize,
+    /// Total duration of the pieces, hours.
+    pub hours: f64,
+    /// Notes in `notes.parquet`.
+    pub notes: usize,
+    /// Notes with a row in `fingering.parquet` (absent when the file is).
+    pub fingered_notes: Option<usize>,
+    /// Pieces per split, train / val / test (absent without `splits.csv`).
+    pub splits: Option<[usize; 3]>,
+    /// Pieces with captured motion, and their frames per hand.
+    pub motion_pieces: usize,
+    /// Frames per hand over all captured motion.
+    pub motion_frames: usize,
+    /// Pieces with ground-truth motion.
+    pub truth_pieces: usize,
+    /// Pieces with a MIDI file.
+    pub midi_pieces: usize,
+    /// The key meshes, when the dataset has them.
+    pub piano: Option<MeshReport>,
+}
+
+/// What a folder of key meshes holds.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MeshReport {
+    /// Meshes read (always 88 for a readable folder).
+    pub keys: usize,
+    /// Triangles over all keys.
+    pub triangles: usize,
+    /// Keys whose mesh is not closed.
+    pub open_keys: Vec<String>,
+    /// Width from the low edge of A0 to the high edge of C8, metres.
+    pub width_m: f32,
+    /// Vertical shift applied to put the white tops at z = 0, metres.
+    pub z_shift_m: f32,
+}
+
+impl MeshReport {
+    /// Summarises `piano`, checking every mesh for closedness and reading its key shapes.
+    pub fn of(piano: &PianoMesh, dir: &Path) -> Result<MeshReport, DataError> {
+        let keyboard = piano.keyboard().map_err(|e| DataError {
+            path: dir.join(&e.path),
+            ..e
+        })?;
+        let low = keyboard.key(Key::A0).outline.bounds().0.y;
+        let high = keyboard.key(Key::C8).outline.bounds().1.y;
+        Ok(MeshReport {
+            keys: piano.keys().len(),
+            triangles: piano.keys().iter().map(|m| m.triangles.len()).sum(),
+            open_keys: piano
+                .keys()
+                .iter()
+                .filter(|m| !m.unmatched_edges().is_empty())
+                .map(|m| m.key.name())
+                .collect(),
+            width_m: high - low,
+            z_shift_m: piano.z_shift,
+        })
+    }
+}
+
+/// Reads every table of `dataset`, validates each, and checks them against each other: notes
+/// and fingering of known pieces, fingering of known notes, splits covering every piece once,
+/// one motion file per piece with the frame count `metadata.csv` gives, closed key meshes.
+pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
+    let info = dataset.info();
+    let meta_path = dataset.metadata_path();
+    let pieces = metadata::read(&meta_path, info.fps)?;
+    let frames_of: HashMap<&PieceId, u32> =
+        pieces.iter().map(|p| (&p.piece_id, p.n_frames)).collect();
+
+    let notes_path = dataset.notes_path();
+    let notes = notes::read(&notes_path)?;
+    for (row, note) in notes.iter().enumerate() {
+        if !frames_of.contains_key(&note.piece_id) {
+            return Err(unknown_piece(&notes_path, row, &note.piece_id));
+        }
+    }
+
+    let fingering_path = dataset.fingering_path();
+    let fingered_notes = if fingering_path.exists() {
+        let known: HashSet<(&PieceId, u32)> =
+            notes.iter().map(|n| (&n.piece_id, n.note_id)).collect();
+        let rows = fingering::read(&fingering_path)?;
+        for (row, f) in rows.iter().enumerate() {
+            if !known.contains(&(&f.piece_id, f.note_id)) {
+                return Err(DataError::invalid(
+                    &fingering_path,
+                    format!(
+                        "note {} of piece {} is not in notes.parquet",
+                        f.note_id, f.piece_id
+                    ),
+                )
+                .at(Location::Row(row))
+                .in_field("note_id"));
+            }
+        }
+        Some(rows.len())
+    } else {
+        None
+    };
+
+    let splits_path = dataset.splits_path();
+    let splits = if splits_path.exists() {
+        let assignment = splits::read(&splits_path)?;
+        for (i, (piece, _)) in assignment.iter().enumerate() {
+            if !frames_of.contains_key(piece) {
+                return Err(DataError::invalid(
+                    &splits_path,
+                    format!("piece {piece} is not in metadata.csv"),
+                )
+                .at(Location::Line(i + 2))
+                .in_field("piece_id"));
+            }
+        }
+        let assigned: HashSet<&PieceId> = assignment.iter().map(|(p, _)| p).collect();
+        if let Some(missing) = pieces.iter().find(|p| !assigned.contains(&p.piece_id)) {
+            return Err(DataError::invalid(
+                &splits_path,
+                format!("piece {} has no split", missing.piece_id),
+            ));
+        }
+        Some(Split::ALL.map(|s| assignment.iter().filter(|(_, x)| *x == s).count()))
+    } else {
+        None
+    };
+
+    let (motion_pieces, motion_frames) = check_motion_dir(dataset, files::MOTION_DIR, &frames_of)?;
+    let (truth_pieces, _) = check_motion_dir(dataset, files::TRUTH_DIR, &frames_of)?;
+    let midi_pieces = pieces
+        .iter()
+        .filter(|p| dataset.midi_path(&p.piece_id).is_file())
+        .count();
+    let piano_dir = dataset.piano_dir();
+    let piano = if piano_dir.exists() {
+        Some(MeshReport::of(
+            &PianoMesh::read_dir(&piano_dir)?,
+            &piano_dir,
+        )?)
+    } else {
+        None
+    };
+    if let Some(report) = &piano
+        && let Some(key) = report.open_keys.first()
+    {
+        return Err(DataError::invalid(
+            &piano_dir,
+            format!("the mesh of {key} is not closed"),
+        ));
+    }
+
+    Ok(DatasetReport {
+        name: info.name.clone(),
+        source: info.source,
+        pieces: pieces.len(),
+        hours: pieces.iter().map(|p| p.duration_s).sum::<f64>() / 3600.0,
+        notes: notes.len(),
+        fingered_notes,
+        splits,
+        motion_pieces,
+        motion_frames,
+        truth_pieces,
+        midi_pieces,
+        piano,
+    })
+}
+
+fn unknown_piece(path: &Path, row: usize, piece: &PieceId) -> DataError {
+    DataError::invalid(path, format!("piece {piece} is not in metadata.csv"))
+        .at(Location::Row(row))
+        .in_field("piece_id")
+}
+
+/// Checks a `motion/` or `truth/` folder, if present: one readable file per piece of
+/// `metadata.csv`, none for unknown pieces, frame counts as `metadata.csv` says.
+fn check_motion_dir(
+    dataset: &Dataset,
+    dir_name: &str,
+    frames_of: &HashMap<&PieceId, u32>,
+) -> Result<(usize, usize), DataError> {
+    let dir = dataset.root().join(dir_name);
+    if !dir.exists() {
+        return Ok((0, 0));
+    }
+    let entries = std::fs::read_dir(&dir).map_err(|e| DataError::file(&dir, e))?;
+    for entry in entries {
+        let path = entry.map_err(|e| DataError::file(&dir, e))?.path();
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default();
+        let is_parquet = path.extension().is_some_and(|e| e == "parquet");
+        if is_parquet && !PieceId::new(stem).is_ok_and(|p| frames_of.contains_key(&p)) {
+            return Err(DataError::invalid(
+                &path,
+                "motion of a piece that is not in metadata.csv",
+            ));
+        }
+    }
+    let mut pieces: Vec<(&&PieceId, &u32)> = frames_of.iter().collect();
+    pieces.sort();
+    let mut frames = 0;
+    for (piece, &n_frames) in pieces {
+        let path = dir.join(format!("{piece}.parquet"));
+        if !path.exists() {
+            return Err(DataError::invalid(
+                &path,
+                format!("missing: every piece needs its {dir_name} file"),
+            ));
+        }
+        let motion = motion::read(&path)?;
+        if motion.n_frames() != n_frames as usize {
+            return Err(DataError::invalid(
+                &path,
+                format!(
+                    "{} frames, but metadata.csv says {n_frames}",
+                    motion.n_frames()
+                ),
+            )
+            .in_field("frame"));
+        }
+        frames += motion.n_frames();
+    }
+    Ok((frames_of.len(), frames))
+}

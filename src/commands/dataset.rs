@@ -1,0 +1,114 @@
+//! `tipiano dataset …`: validate a dataset; print the on-disk contract.
+
+use super::{CommandResult, print_json};
+use clap::Subcommand;
+use data_schema::dataset::Dataset;
+use data_schema::tables::{ColumnSpec, fingering, metadata, motion, notes, splits};
+use data_schema::units::m_to_mm;
+use data_schema::validate;
+use std::path::PathBuf;
+
+#[derive(Subcommand)]
+pub enum DatasetCommand {
+    /// Read and validate every table of a dataset, and check them against each other.
+    /// Exits 1 with the file, row or line and field of the first problem.
+    Check {
+        /// The dataset folder (holding dataset.json).
+        dir: PathBuf,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the columns of every table (see data_schema/README.md for the whole contract).
+    Schema {
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run(command: DatasetCommand) -> CommandResult {
+    match command {
+        DatasetCommand::Check { dir, json } => check(dir, json),
+        DatasetCommand::Schema { json } => schema(json),
+    }
+}
+
+fn check(dir: PathBuf, json: bool) -> CommandResult {
+    let dataset = Dataset::open(&dir)?;
+    let report = validate::check(&dataset)?;
+    if json {
+        return print_json(&report);
+    }
+    let count = |n: Option<usize>| n.map_or("–".to_string(), |n| n.to_string());
+    println!(
+        "dataset {} ({:?}, {}): valid",
+        report.name,
+        report.source,
+        dataset.info().fps
+    );
+    println!(
+        "  pieces          {} ({:.2} h)",
+        report.pieces, report.hours
+    );
+    println!("  notes           {}", report.notes);
+    println!("  fingered notes  {}", count(report.fingered_notes));
+    match report.splits {
+        Some([train, val, test]) => {
+            println!("  splits          {train} train / {val} val / {test} test")
+        }
+        None => println!("  splits          – (run `tipiano split`)"),
+    }
+    println!(
+        "  motion          {} pieces, {} frames per hand",
+        report.motion_pieces, report.motion_frames
+    );
+    println!("  truth           {} pieces", report.truth_pieces);
+    println!("  midi            {} pieces", report.midi_pieces);
+    match &report.piano {
+        Some(p) => println!(
+            "  piano           {} closed key meshes, {:.1} mm wide",
+            p.keys,
+            m_to_mm(p.width_m)
+        ),
+        None => println!("  piano           – (no piano/ folder: the standard keyboard applies)"),
+    }
+    Ok(())
+}
+
+fn schema(json: bool) -> CommandResult {
+    let tables: [(&str, &[ColumnSpec]); 5] = [
+        ("metadata.csv", &metadata::COLUMNS),
+        ("splits.csv", &splits::COLUMNS),
+        ("notes.parquet", &notes::COLUMNS),
+        ("fingering.parquet", &fingering::COLUMNS),
+        (
+            "motion/<piece>.parquet, truth/<piece>.parquet",
+            &motion::COLUMNS,
+        ),
+    ];
+    if json {
+        let map: serde_json::Map<String, serde_json::Value> = tables
+            .iter()
+            .map(|(name, c)| {
+                (
+                    name.to_string(),
+                    serde_json::to_value(c).expect("specs serialise"),
+                )
+            })
+            .collect();
+        return print_json(&map);
+    }
+    println!("schema version {}", data_schema::SCHEMA_VERSION);
+    for (name, columns) in tables {
+        println!("\n{name}");
+        for c in columns {
+            let null = if c.nullable { "nullable" } else { "" };
+            println!(
+                "  {:<20} {:<8} {:<8} {}",
+                c.name, c.data_type, null, c.meaning
+            );
+        }
+    }
+    Ok(())
+}
