@@ -61,7 +61,7 @@ impl Motion {
         if joints.is_empty()
             || !ascending
             || left.len() != right.len()
-            || left.len() % joints.len() != 0
+            || !left.len().is_multiple_of(joints.len())
         {
             return None;
         }
@@ -217,11 +217,10 @@ pub fn read(path: &Path) -> Result<Motion, DataError> {
     let mut positions = vec![Vec3::ZERO; 2 * n * joints.len()];
     let stride = joints.len();
     for (slot, &joint) in joints.iter().enumerate() {
-        for axis in 0..3 {
-            let values = t.finite_f32s(&column_name(joint, axis))?;
-            for (row, v) in values.into_iter().enumerate() {
-                positions[target[row] * stride + slot][axis] = v;
-            }
+        let [x, y, z] = [0, 1, 2].map(|axis| t.finite_f32s(&column_name(joint, axis)));
+        let (x, y, z) = (x?, y?, z?);
+        for (row, &to) in target.iter().enumerate() {
+            positions[to * stride + slot] = Vec3::new(x[row], y[row], z[row]);
         }
     }
     let right = positions.split_off(n * stride);

@@ -1,0 +1,95 @@
+//! A small but complete dataset, built through the library the way importers will build one,
+//! and a runner for the `tipiano` binary.
+
+#![allow(dead_code)] // each test file uses its own part of this module
+
+use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
+use data_schema::mesh::PianoMesh;
+use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
+use data_schema::tables::motion::{self, Motion};
+use data_schema::tables::notes::{self, Note};
+use data_schema::tables::splits::{self, Split};
+use data_schema::units::FrameRate;
+use data_schema::{Finger, FingeringCode, Hand, Joint, Key};
+use glam::Vec3;
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs the binary with `args`.
+pub fn tipiano(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tipiano")).args(args).output().expect("the tipiano binary runs")
+}
+
+/// Standard output of a run, as text.
+pub fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// Standard error of a run, as text.
+pub fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// Two pieces of two seconds, a C-major run in the right hand over a held low C in the left,
+/// with motion, truth, fingering, splits and the standard piano: every table of the layout.
+pub fn write_tiny_dataset(dir: &Path) -> Dataset {
+    let fps = FrameRate::FURELISE;
+    let mut info = DatasetInfo::new("tiny", fps, DataSource::Simulated);
+    info.provenance.insert("made_by".into(), "tests/common.rs".into());
+    let dataset = Dataset::create(dir, info).unwrap();
+    let duration = 2.0;
+    let n_frames = fps.frames_in(duration);
+    let ids = ["p1", "p2"].map(|p| PieceId::new(p).unwrap());
+    let pieces: Vec<PieceMeta> = ids
+        .iter()
+        .map(|id| PieceMeta {
+            piece_id: id.clone(),
+            title: format!("Study {id}"),
+            composer: "Czerny".into(),
+            period: Period::Romantic,
+            difficulty: Difficulty::new(4).unwrap(),
+            pianist_id: "pianist-01".into(),
+            duration_s: duration,
+            n_frames,
+        })
+        .collect();
+    metadata::write(&dataset.metadata_path(), &pieces).unwrap();
+    let mut all_notes = Vec::new();
+    let mut all_fingering = Vec::new();
+    for id in &ids {
+        let mut push = |key: &str, onset: f64, offset: f64, hand: Hand, finger: Finger| {
+            let note_id = all_notes.iter().filter(|n: &&Note| n.piece_id == *id).count() as u32;
+            all_notes.push(Note { piece_id: id.clone(), note_id, onset_s: onset, offset_s: offset, key: key.parse::<Key>().unwrap(), velocity: 70, hand: Some(hand) });
+            all_fingering.push(NoteFingering {
+                piece_id: id.clone(),
+                note_id,
+                code: FingeringCode::of(hand, finger),
+                confidence: 1.0,
+                source: Source::Truth,
+                review: ReviewState::Unreviewed,
+                runner_up: None,
+                reason: None,
+                reviewer: None,
+                pass: None,
+                reviewed_at: None,
+            });
+        };
+        push("C3", 0.0, 1.9, Hand::Left, Finger::Pinky);
+        for (i, (key, finger)) in [("C4", Finger::Thumb), ("D4", Finger::Index), ("E4", Finger::Middle)].into_iter().enumerate() {
+            push(key, 0.5 * i as f64, 0.5 * i as f64 + 0.45, Hand::Right, finger);
+        }
+    }
+    notes::write(&dataset.notes_path(), &all_notes).unwrap();
+    fingering::write(&dataset.fingering_path(), &all_fingering).unwrap();
+    splits::write(&dataset.splits_path(), &[(ids[0].clone(), Split::Train), (ids[1].clone(), Split::Test)]).unwrap();
+    for id in &ids {
+        let joints: Vec<Joint> = Joint::all().collect();
+        let hand_at = |y: f32| (0..n_frames as usize).flat_map(|f| joints.iter().map(move |j| Vec3::new(0.1, y + j.index() as f32 * 0.002, 0.02 + f as f32 * 1e-5))).collect::<Vec<_>>();
+        let m = Motion::new(joints.clone(), hand_at(0.3), hand_at(0.55)).unwrap();
+        motion::write(&dataset.motion_path(id), &m).unwrap();
+        motion::write(&dataset.truth_path(id), &m).unwrap();
+    }
+    PianoMesh::standard().write_dir(&dataset.piano_dir()).unwrap();
+    dataset
+}
