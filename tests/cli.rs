@@ -20,19 +20,32 @@ fn help_lists_the_working_subcommands_with_examples() {
 #[test]
 fn usage_errors_exit_with_2() {
     assert_eq!(tipiano(&["piano", "frobnicate"]).status.code(), Some(2));
-    assert_eq!(tipiano(&["piano", "mesh"]).status.code(), Some(2), "--out is required");
+    assert_eq!(
+        tipiano(&["piano", "mesh"]).status.code(),
+        Some(2),
+        "--out is required"
+    );
 }
 
 #[test]
 fn piano_mesh_writes_88_closed_meshes_that_read_back_as_the_standard_keyboard() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("piano");
-    let out = tipiano(&["piano", "mesh", "--out", out_dir.to_str().unwrap(), "--json"]);
+    let out = tipiano(&[
+        "piano",
+        "mesh",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let report: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
     assert_eq!(report["keys"], 88);
     assert_eq!(report["open_keys"], serde_json::json!([]));
-    assert!((report["width_m"].as_f64().unwrap() - 1.221).abs() < 1e-5, "{report}");
+    assert!(
+        (report["width_m"].as_f64().unwrap() - 1.221).abs() < 1e-5,
+        "{report}"
+    );
     for key in Key::all() {
         assert!(out_dir.join(format!("{}.obj", key.index())).is_file());
     }
@@ -40,9 +53,18 @@ fn piano_mesh_writes_88_closed_meshes_that_read_back_as_the_standard_keyboard() 
     let keyboard = PianoMesh::read_dir(&out_dir).unwrap().keyboard().unwrap();
     for (read, standard) in keyboard.keys().iter().zip(Keyboard::standard().keys()) {
         let (a, b) = (read.outline.bounds(), standard.outline.bounds());
-        assert!(a.0.distance(b.0) < 1e-6 && a.1.distance(b.1) < 1e-6, "{}", read.key);
+        assert!(
+            a.0.distance(b.0) < 1e-6 && a.1.distance(b.1) < 1e-6,
+            "{}",
+            read.key
+        );
         assert!((read.top_z - standard.top_z).abs() < 1e-6, "{}", read.key);
-        assert_eq!(read.outline.points().len(), standard.outline.points().len(), "{}", read.key);
+        assert_eq!(
+            read.outline.points().len(),
+            standard.outline.points().len(),
+            "{}",
+            read.key
+        );
     }
 }
 
@@ -50,7 +72,13 @@ fn piano_mesh_writes_88_closed_meshes_that_read_back_as_the_standard_keyboard() 
 fn piano_info_reports_a_mesh_folder_and_names_a_missing_file() {
     let dir = tempfile::tempdir().unwrap();
     PianoMesh::standard().write_dir(dir.path()).unwrap();
-    let out = tipiano(&["piano", "info", "--mesh", dir.path().to_str().unwrap(), "--json"]);
+    let out = tipiano(&[
+        "piano",
+        "info",
+        "--mesh",
+        dir.path().to_str().unwrap(),
+        "--json",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let rows: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
     assert_eq!(rows[39]["name"], "C4");
@@ -75,10 +103,21 @@ fn dataset_check_summarises_a_valid_dataset() {
     assert_eq!(report["notes"], 8);
     assert_eq!(report["fingered_notes"], 8);
     assert_eq!(report["splits"], serde_json::json!([1, 0, 1]));
-    assert_eq!(report["motion_frames"], 2 * 120, "2 s at 59.94 fps is 120 frames, per piece");
+    assert_eq!(
+        report["motion_frames"],
+        2 * 120,
+        "2 s at 59.94 fps is 120 frames, per piece"
+    );
     assert_eq!(report["piano"]["keys"], 88);
-    let text = stdout(&tipiano(&["dataset", "check", dir.path().to_str().unwrap()]));
-    assert!(text.contains("valid") && text.contains("1 train / 0 val / 1 test"), "{text}");
+    let text = stdout(&tipiano(&[
+        "dataset",
+        "check",
+        dir.path().to_str().unwrap(),
+    ]));
+    assert!(
+        text.contains("valid") && text.contains("1 train / 0 val / 1 test"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -110,7 +149,11 @@ fn dataset_check_refuses_motion_of_the_wrong_length() {
     data_schema::tables::motion::write(&dataset.motion_path(&p1), &short).unwrap();
     let out = tipiano(&["dataset", "check", dir.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("p1.parquet, field `frame`: 100 frames, but metadata.csv says 120"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("p1.parquet, field `frame`: 100 frames, but metadata.csv says 120"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]

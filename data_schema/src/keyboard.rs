@@ -401,6 +401,42 @@ mod tests {
         assert!(in_key > in_gap, "{in_key} in keys, {in_gap} in gaps");
     }
 
+    /// Whether segments `a0–a1` and `b0–b1` share any point (touching counts).
+    fn segments_meet(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> bool {
+        let side = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp_dot(r - p);
+        let (d1, d2) = (side(b0, b1, a0), side(b0, b1, a1));
+        let (d3, d4) = (side(a0, a1, b0), side(a0, a1, b1));
+        if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+            return true;
+        }
+        let on = |p: Vec2, q: Vec2, r: Vec2| distance_to_segment(r, p, q) <= ON_EDGE;
+        on(b0, b1, a0) || on(b0, b1, a1) || on(a0, a1, b0) || on(a0, a1, b1)
+    }
+
+    #[test]
+    fn no_two_key_tops_overlap_or_touch() {
+        let kb = Keyboard::standard();
+        for (i, a) in kb.keys().iter().enumerate() {
+            for b in &kb.keys()[i + 1..] {
+                for (a0, a1) in a.outline.edges() {
+                    for (b0, b1) in b.outline.edges() {
+                        assert!(
+                            !segments_meet(a0, a1, b0, b1),
+                            "{} and {} touch",
+                            a.key,
+                            b.key
+                        );
+                    }
+                }
+                // No edge crossings, so overlap would mean one outline inside the other.
+                assert!(
+                    !a.outline.contains(b.outline.points()[0])
+                        && !b.outline.contains(a.outline.points()[0])
+                );
+            }
+        }
+    }
+
     #[test]
     fn outlines_are_counter_clockwise_and_reject_degenerate_input() {
         let square = vec![

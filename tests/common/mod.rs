@@ -18,7 +18,10 @@ use std::process::{Command, Output};
 
 /// Runs the binary with `args`.
 pub fn tipiano(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tipiano")).args(args).output().expect("the tipiano binary runs")
+    Command::new(env!("CARGO_BIN_EXE_tipiano"))
+        .args(args)
+        .output()
+        .expect("the tipiano binary runs")
 }
 
 /// Standard output of a run, as text.
@@ -36,7 +39,8 @@ pub fn stderr(output: &Output) -> String {
 pub fn write_tiny_dataset(dir: &Path) -> Dataset {
     let fps = FrameRate::FURELISE;
     let mut info = DatasetInfo::new("tiny", fps, DataSource::Simulated);
-    info.provenance.insert("made_by".into(), "tests/common.rs".into());
+    info.provenance
+        .insert("made_by".into(), "tests/common.rs".into());
     let dataset = Dataset::create(dir, info).unwrap();
     let duration = 2.0;
     let n_frames = fps.frames_in(duration);
@@ -59,8 +63,19 @@ pub fn write_tiny_dataset(dir: &Path) -> Dataset {
     let mut all_fingering = Vec::new();
     for id in &ids {
         let mut push = |key: &str, onset: f64, offset: f64, hand: Hand, finger: Finger| {
-            let note_id = all_notes.iter().filter(|n: &&Note| n.piece_id == *id).count() as u32;
-            all_notes.push(Note { piece_id: id.clone(), note_id, onset_s: onset, offset_s: offset, key: key.parse::<Key>().unwrap(), velocity: 70, hand: Some(hand) });
+            let note_id = all_notes
+                .iter()
+                .filter(|n: &&Note| n.piece_id == *id)
+                .count() as u32;
+            all_notes.push(Note {
+                piece_id: id.clone(),
+                note_id,
+                onset_s: onset,
+                offset_s: offset,
+                key: key.parse::<Key>().unwrap(),
+                velocity: 70,
+                hand: Some(hand),
+            });
             all_fingering.push(NoteFingering {
                 piece_id: id.clone(),
                 note_id,
@@ -76,20 +91,50 @@ pub fn write_tiny_dataset(dir: &Path) -> Dataset {
             });
         };
         push("C3", 0.0, 1.9, Hand::Left, Finger::Pinky);
-        for (i, (key, finger)) in [("C4", Finger::Thumb), ("D4", Finger::Index), ("E4", Finger::Middle)].into_iter().enumerate() {
-            push(key, 0.5 * i as f64, 0.5 * i as f64 + 0.45, Hand::Right, finger);
+        for (i, (key, finger)) in [
+            ("C4", Finger::Thumb),
+            ("D4", Finger::Index),
+            ("E4", Finger::Middle),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            push(
+                key,
+                0.5 * i as f64,
+                0.5 * i as f64 + 0.45,
+                Hand::Right,
+                finger,
+            );
         }
     }
     notes::write(&dataset.notes_path(), &all_notes).unwrap();
     fingering::write(&dataset.fingering_path(), &all_fingering).unwrap();
-    splits::write(&dataset.splits_path(), &[(ids[0].clone(), Split::Train), (ids[1].clone(), Split::Test)]).unwrap();
+    splits::write(
+        &dataset.splits_path(),
+        &[
+            (ids[0].clone(), Split::Train),
+            (ids[1].clone(), Split::Test),
+        ],
+    )
+    .unwrap();
     for id in &ids {
         let joints: Vec<Joint> = Joint::all().collect();
-        let hand_at = |y: f32| (0..n_frames as usize).flat_map(|f| joints.iter().map(move |j| Vec3::new(0.1, y + j.index() as f32 * 0.002, 0.02 + f as f32 * 1e-5))).collect::<Vec<_>>();
+        let hand_at = |y: f32| {
+            (0..n_frames as usize)
+                .flat_map(|f| {
+                    joints.iter().map(move |j| {
+                        Vec3::new(0.1, y + j.index() as f32 * 0.002, 0.02 + f as f32 * 1e-5)
+                    })
+                })
+                .collect::<Vec<_>>()
+        };
         let m = Motion::new(joints.clone(), hand_at(0.3), hand_at(0.55)).unwrap();
         motion::write(&dataset.motion_path(id), &m).unwrap();
         motion::write(&dataset.truth_path(id), &m).unwrap();
     }
-    PianoMesh::standard().write_dir(&dataset.piano_dir()).unwrap();
+    PianoMesh::standard()
+        .write_dir(&dataset.piano_dir())
+        .unwrap();
     dataset
 }
