@@ -15,7 +15,7 @@ use std::process::ExitCode;
 #[command(
     name = "tipiano",
     version,
-    after_help = "Examples:\n  tipiano piano mesh --out piano/        write the 88 standard key meshes\n  tipiano piano info --mesh piano_meshes/ key geometry of a real piano's meshes\n  tipiano dataset check data/furelise     validate every table of a dataset\n  tipiano dataset schema                  the columns of every table"
+    after_help = "Examples:\n  tipiano piano mesh --out piano/        write the 88 standard key meshes\n  tipiano piano info --mesh piano_meshes/ key geometry of a real piano's meshes\n  tipiano dataset check data/furelise     validate every table of a dataset\n  tipiano dataset schema                  the columns of every table\n  tipiano metrics f1 --dataset D --split test --thresholds disklavier\n                                          key-contact precision / recall / F1"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -30,6 +30,9 @@ enum Command {
     /// Datasets: validate one, or show the on-disk contract.
     #[command(subcommand)]
     Dataset(commands::dataset::DatasetCommand),
+    /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
+    #[command(subcommand)]
+    Metrics(commands::metrics::MetricsCommand),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Piano(command) => commands::piano::run(command),
         Command::Dataset(command) => commands::dataset::run(command),
+        Command::Metrics(command) => commands::metrics::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,9 +1,8 @@
 //! The tables must be readable by pyarrow (and so pandas and polars) unchanged. This runs
 //! `read_with_pyarrow.py` on a dataset written by the library.
 //!
-//! The interpreter is `$TIPIANO_PYTHON` (CI points it at a virtualenv with pyarrow), else
-//! `python3`. Without pyarrow the test says so and passes, unless `TIPIANO_REQUIRE_PYARROW=1`,
-//! which `.ci/run` sets so that CI can never skip it.
+//! The interpreter is found by [`common::python_with`]: without pyarrow the test says so and
+//! passes, except in CI, which requires it.
 
 mod common;
 

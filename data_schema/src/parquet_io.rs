@@ -42,6 +42,16 @@ pub(crate) struct Table {
 /// (rewritten by pandas, say) is accepted and checked column by column; one that says it is a
 /// different table or schema version is refused.
 pub(crate) fn read_table(path: &Path, table: &str) -> Result<Table, DataError> {
+    read_table_columns(path, table, &|_| true)
+}
+
+/// [`read_table`], decoding only the columns whose names `keep` accepts: a reader that
+/// needs 15 of 65 columns should not pay for decompressing the other 50.
+pub(crate) fn read_table_columns(
+    path: &Path,
+    table: &str,
+    keep: &dyn Fn(&str) -> bool,
+) -> Result<Table, DataError> {
     let file = File::open(path).map_err(|e| DataError::file(path, e))?;
     let unreadable = |e: PolarsError| DataError::file(path, ErrorKind::Format(e.to_string()));
     let mut reader = ParquetReader::new(file);
@@ -70,6 +80,12 @@ pub(crate) fn read_table(path: &Path, table: &str) -> Result<Table, DataError> {
                 "written with schema version {found}; this Tipiano reads version {SCHEMA_VERSION}"
             ),
         ));
+    }
+    let schema = reader.schema().map_err(unreadable)?;
+    let names: Vec<String> = schema.iter_names().map(|n| n.to_string()).collect();
+    let kept: Vec<String> = names.iter().filter(|n| keep(n)).cloned().collect();
+    if kept.len() < names.len() {
+        reader = reader.with_columns(Some(kept));
     }
     let df = reader.finish().map_err(unreadable)?;
     Ok(Table {

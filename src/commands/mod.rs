@@ -1,6 +1,7 @@
 //! One module per subcommand group.
 
 pub mod dataset;
+pub mod metrics;
 pub mod piano;
 
 /// What a command returns: any error is printed and turns into exit code 1.

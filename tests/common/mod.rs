@@ -16,6 +16,31 @@ use glam::Vec3;
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// A Python interpreter that can import every module of `modules`: `$TIPIANO_PYTHON`, else
+/// `python3`. `None` (the caller skips, saying so) when it cannot — unless
+/// `TIPIANO_REQUIRE_PYTHON=1`, which `.ci/run` sets so that CI can never skip these tests.
+pub fn python_with(modules: &[&str]) -> Option<String> {
+    let python = std::env::var("TIPIANO_PYTHON").unwrap_or_else(|_| "python3".into());
+    let imports = format!("import {}", modules.join(", "));
+    let ok = Command::new(&python)
+        .args(["-c", &imports])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ok {
+        return Some(python);
+    }
+    let required = std::env::var("TIPIANO_REQUIRE_PYTHON").is_ok_and(|v| v == "1");
+    assert!(
+        !required,
+        "TIPIANO_REQUIRE_PYTHON=1 but `{python}` cannot `{imports}`"
+    );
+    eprintln!(
+        "skipped: `{python}` cannot `{imports}` (pip install {}, or set TIPIANO_PYTHON)",
+        modules.join(" ")
+    );
+    None
+}
+
 /// Runs the binary with `args`.
 pub fn tipiano(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tipiano"))

@@ -11,7 +11,7 @@
 //! its three columns are left out. Present joints are finite in every row.
 
 use super::{ColumnSpec, col};
-use crate::parquet_io::{frame, read_table, write_table};
+use crate::parquet_io::{Table, frame, read_table, read_table_columns, write_table};
 use crate::{DataError, Hand, Joint};
 use glam::Vec3;
 use polars::prelude::*;
@@ -133,7 +133,23 @@ pub fn write(path: &Path, motion: &Motion) -> Result<(), DataError> {
 /// for both hands. Rows may come in any order; columns pandas adds (`__index_level_0__`) are
 /// ignored, any other unknown column is refused.
 pub fn read(path: &Path) -> Result<Motion, DataError> {
-    let t = read_table(path, TABLE)?;
+    read_checked(read_table(path, TABLE)?)
+}
+
+/// Reads only the `wanted` joints of `path` (those of them the file has), with the same checks
+/// as [`read`] on what it reads. Scoring fingertips reads 15 of 65 joint columns.
+pub fn read_joints(path: &Path, wanted: &[Joint]) -> Result<Motion, DataError> {
+    let names: Vec<String> = wanted
+        .iter()
+        .flat_map(|&j| (0..3).map(move |a| column_name(j, a)))
+        .collect();
+    let keep = |name: &str| name == "frame" || name == "hand" || names.iter().any(|n| n == name);
+    read_checked(read_table_columns(path, TABLE, &keep)?)
+}
+
+fn read_checked(t: Table) -> Result<Motion, DataError> {
+    let path = t.path.clone();
+    let path = path.as_path();
     let frames = t.required("frame", t.ints("frame")?)?;
     let hands = t.required("hand", t.strings("hand")?)?;
     let mut known = vec!["frame".to_string(), "hand".to_string()];

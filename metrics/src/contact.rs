@@ -1,0 +1,310 @@
+//! Contact geometry: the key under a fingertip, from the key meshes, and the press rule.
+
+use data_schema::Key;
+use data_schema::mesh::PianoMesh;
+use data_schema::units::mm_to_m;
+use glam::{Vec2, Vec3, Vec3A};
+use obvhs::BvhBuildParams;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use std::time::Duration;
+
+/// Press thresholds: a fingertip over key `k` presses it when its height `z` is below the
+/// threshold of `k`'s colour. Both are heights in the piano frame (from the white-key top plane
+/// `z = 0`), in metres.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Thresholds {
+    /// For white keys.
+    pub white: f32,
+    /// For black keys.
+    pub black: f32,
+}
+
+impl Thresholds {
+    /// The paper's thresholds, calibrated against the Yamaha Disklavier DS7X ENPRO's 8 mm trigger
+    /// depth: −1.19 mm for white keys, +10.38 mm for black keys (2.12 mm below the black top).
+    pub const DISKLAVIER: Thresholds = Thresholds {
+        white: -0.00119,
+        black: 0.01038,
+    };
+
+    /// Parses `disklavier` or `white=-1.19,black=10.38` (millimetres, either order).
+    pub fn parse(text: &str) -> Result<Thresholds, String> {
+        if text.trim() == "disklavier" {
+            return Ok(Thresholds::DISKLAVIER);
+        }
+        let (mut white, mut black) = (None, None);
+        for part in text.split(',') {
+            let (name, value) = part
+                .split_once('=')
+                .ok_or_else(|| format!("`{part}`: expected white=MM or black=MM"))?;
+            let mm: f32 = value
+                .trim()
+                .parse()
+                .map_err(|_| format!("`{value}` is not a number of millimetres"))?;
+            if !mm.is_finite() {
+                return Err(format!("`{value}` is not a finite number of millimetres"));
+            }
+            match name.trim() {
+                "white" => white = Some(mm_to_m(mm)),
+                "black" => black = Some(mm_to_m(mm)),
+                other => return Err(format!("`{other}`: expected white or black")),
+            }
+        }
+        match (white, black) {
+            (Some(white), Some(black)) => Ok(Thresholds { white, black }),
+            _ => Err("give both thresholds: white=MM,black=MM, or `disklavier`".into()),
+        }
+    }
+
+    /// The threshold for `key`'s colour.
+    pub fn for_key(&self, key: Key) -> f32 {
+        if key.is_black() {
+            self.black
+        } else {
+            self.white
+        }
+    }
+
+    /// The higher of the two: a fingertip above it presses nothing.
+    pub fn highest(&self) -> f32 {
+        self.white.max(self.black)
+    }
+}
+
+/// What lies under a point of the keyboard.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeyHit {
+    /// The key whose top surface a ray straight down meets first.
+    pub key: Key,
+    /// Height of that surface at the point, at rest.
+    pub surface_z: f32,
+}
+
+/// A BVH over the upward-facing triangles of the 88 key meshes (generated or a real piano's).
+/// Walls and bottoms are left out: a ray straight down can only ever meet a top first.
+pub struct ContactGeometry {
+    bvh: Bvh2,
+    /// Triangles in BVH primitive order, with their key.
+    triangles: Vec<([Vec3; 3], Key)>,
+    ray_origin_z: f32,
+}
+
+/// Slack for points exactly on a triangle edge (square metres of the edge function: nanometres
+/// at key scale). Both triangles sharing a diagonal then claim the point, which is harmless
+/// (same key); Möller–Trumbore's non-watertight edges would let it fall through.
+const EDGE_SLACK: f32 = 1e-9;
+
+impl ContactGeometry {
+    /// Builds the BVH for `piano`.
+    pub fn new(piano: &PianoMesh) -> ContactGeometry {
+        let mut tops = Vec::new();
+        for mesh in piano.keys() {
+            for t in &mesh.triangles {
+                let v = t.map(|i| mesh.vertices[i as usize]);
+                if (v[1] - v[0]).cross(v[2] - v[0]).z > 0.0 {
+                    tops.push((v, mesh.key));
+                }
+            }
+        }
+        let obvhs_tris: Vec<Triangle> = tops
+            .iter()
+            .map(|(v, _)| Triangle {
+                v0: v[0].into(),
+                v1: v[1].into(),
+                v2: v[2].into(),
+            })
+            .collect();
+        let bvh = build_bvh2_from_tris(
+            &obvhs_tris,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let triangles = bvh
+            .primitive_indices
+            .iter()
+            .map(|&i| tops[i as usize])
+            .collect();
+        let ray_origin_z = tops
+            .iter()
+            .flat_map(|(v, _)| v.map(|p| p.z))
+            .fold(0.0f32, f32::max)
+            + 1.0;
+        ContactGeometry {
+            bvh,
+            triangles,
+            ray_origin_z,
+        }
+    }
+
+    /// The key under `p` (an XY point) and its surface height, found by casting a ray straight
+    /// down from above the keyboard; `None` over a gap, a white key's notch, or off the keys.
+    pub fn key_below(&self, p: Vec2) -> Option<KeyHit> {
+        let ray = Ray::new_inf(Vec3A::new(p.x, p.y, self.ray_origin_z), Vec3A::NEG_Z);
+        let mut hit = RayHit::none();
+        let found = self.bvh.ray_traverse(ray, &mut hit, |_, id| {
+            match surface_z(&self.triangles[id].0, p) {
+                Some(z) => self.ray_origin_z - z,
+                None => f32::INFINITY,
+            }
+        });
+        if !found {
+            return None;
+        }
+        // Recompute the height from the triangle: `origin − t` would lose bits to the subtraction.
+        let (triangle, key) = &self.triangles[hit.primitive_id as usize];
+        let surface_z = surface_z(triangle, p).unwrap_or(self.ray_origin_z - hit.t);
+        Some(KeyHit {
+            key: *key,
+            surface_z,
+        })
+    }
+
+    /// The key a fingertip at `tip` presses under `thresholds`, if any.
+    pub fn pressed_key(&self, tip: Vec3, thresholds: &Thresholds) -> Option<Key> {
+        // Most fingertips hover: skip the ray for any that could press no key at all.
+        if tip.z >= thresholds.highest() {
+            return None;
+        }
+        let hit = self.key_below(tip.truncate())?;
+        (tip.z < thresholds.for_key(hit.key)).then_some(hit.key)
+    }
+}
+
+/// Height of the triangle `v` above `p`, if `p` lies inside it (edges included) seen from above.
+fn surface_z(v: &[Vec3; 3], p: Vec2) -> Option<f32> {
+    let [a, b, c] = v.map(Vec3::truncate);
+    let edge = |from: Vec2, to: Vec2| (to - from).perp_dot(p - from);
+    let (wa, wb, wc) = (edge(b, c), edge(c, a), edge(a, b));
+    if wa < -EDGE_SLACK || wb < -EDGE_SLACK || wc < -EDGE_SLACK {
+        return None;
+    }
+    let area = wa + wb + wc;
+    (area > 0.0).then(|| (wa * v[0].z + wb * v[1].z + wc * v[2].z) / area)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use data_schema::keyboard::Keyboard;
+
+    fn key(name: &str) -> Key {
+        name.parse().unwrap()
+    }
+
+    fn setup() -> (ContactGeometry, Keyboard) {
+        (
+            ContactGeometry::new(&PianoMesh::standard()),
+            Keyboard::standard(),
+        )
+    }
+
+    /// A point over the front part of a white key, on its centre line.
+    fn front_of(kb: &Keyboard, name: &str) -> Vec2 {
+        Vec2::new(0.12, kb.key(key(name)).centre_y())
+    }
+
+    #[test]
+    fn a_fingertip_resting_on_a_key_centre_presses_nothing_and_2mm_below_presses_it() {
+        let (geo, kb) = setup();
+        let t = Thresholds::DISKLAVIER;
+        // C8 is a rectangle whose triangulation's diagonal runs through its centre.
+        for name in ["C4", "C8", "E4"] {
+            let (min, max) = kb.key(key(name)).outline.bounds();
+            let centre = (min + max) / 2.0;
+            assert_eq!(geo.key_below(centre).map(|h| h.key), Some(key(name)));
+            assert_eq!(
+                geo.pressed_key(centre.extend(0.0), &t),
+                None,
+                "{name} at rest height"
+            );
+            assert_eq!(
+                geo.pressed_key(centre.extend(-0.002), &t),
+                Some(key(name)),
+                "{name} 2 mm down"
+            );
+        }
+        let cs4 = Vec2::new(0.05, kb.key(key("C#4")).centre_y());
+        let hit = geo.key_below(cs4).unwrap();
+        assert_eq!((hit.key, hit.surface_z), (key("C#4"), 0.0125));
+        assert_eq!(
+            geo.pressed_key(cs4.extend(0.0125), &t),
+            None,
+            "resting on the black top"
+        );
+        assert_eq!(geo.pressed_key(cs4.extend(0.0100), &t), Some(key("C#4")));
+    }
+
+    #[test]
+    fn gaps_and_notches_belong_to_no_white_key() {
+        let (geo, kb) = setup();
+        let (_, e4_max) = kb.key(key("E4")).outline.bounds();
+        let gap = Vec2::new(0.12, e4_max.y + 0.0005);
+        assert_eq!(geo.key_below(gap), None);
+        assert_eq!(
+            geo.pressed_key(gap.extend(-0.005), &Thresholds::DISKLAVIER),
+            None
+        );
+        // In C4's notch, between the notch wall and C#4: nothing; on C#4: C#4; never C4.
+        let cs4_y = kb.key(key("C#4")).centre_y();
+        assert_eq!(geo.key_below(Vec2::new(0.05, cs4_y - 0.00525)), None);
+        for dy in [-0.0049f32, -0.003, 0.0, 0.003, 0.0049] {
+            assert_eq!(
+                geo.key_below(Vec2::new(0.05, cs4_y + dy)).map(|h| h.key),
+                Some(key("C#4"))
+            );
+        }
+        assert_eq!(
+            geo.key_below(Vec2::new(0.2, 0.5)),
+            None,
+            "in front of the keyboard"
+        );
+    }
+
+    #[test]
+    fn a_fingertip_exactly_at_the_threshold_does_not_press() {
+        let (geo, kb) = setup();
+        let t = Thresholds::DISKLAVIER;
+        let c4 = front_of(&kb, "C4");
+        assert_eq!(
+            geo.pressed_key(c4.extend(t.white), &t),
+            None,
+            "strictly below the threshold presses"
+        );
+        let below = f32::from_bits(t.white.to_bits() + 1); // the next float down (white is negative)
+        assert_eq!(geo.pressed_key(c4.extend(below), &t), Some(Key::C4));
+        let cs4 = Vec2::new(0.05, kb.key(key("C#4")).centre_y());
+        assert_eq!(geo.pressed_key(cs4.extend(t.black), &t), None);
+        assert_eq!(
+            geo.pressed_key(cs4.extend(t.black - 1e-6), &t),
+            Some(key("C#4"))
+        );
+    }
+
+    #[test]
+    fn the_bvh_agrees_with_the_outline_reference_over_the_whole_keyboard() {
+        let (geo, kb) = setup();
+        // An irregular grid (off the 0.5 mm lattice the key edges sit on).
+        for ix in 0..160 {
+            for iy in 0..1300 {
+                let p = Vec2::new(
+                    -0.002 + ix as f32 * 0.000_997,
+                    -0.003 + iy as f32 * 0.000_943,
+                );
+                assert_eq!(geo.key_below(p).map(|h| h.key), kb.key_at(p), "{p}");
+            }
+        }
+    }
+
+    #[test]
+    fn thresholds_parse_from_millimetres() {
+        assert_eq!(Thresholds::parse("disklavier"), Ok(Thresholds::DISKLAVIER));
+        let t = Thresholds::parse("black=9, white=-2").unwrap();
+        assert!((t.white + 0.002).abs() < 1e-9 && (t.black - 0.009).abs() < 1e-9);
+        assert!(Thresholds::parse("white=-1").is_err());
+        assert!(Thresholds::parse("white=x,black=1").is_err());
+        assert!(Thresholds::parse("grey=1,black=1").is_err());
+    }
+}

@@ -1,0 +1,293 @@
+//! Scoring a whole dataset: piece selection, loading, and the per-piece scores the CLI prints.
+//! Pieces are scored in parallel and one at a time in memory.
+
+use crate::contact::{ContactGeometry, Thresholds};
+use crate::f1::{Level, Match, Scope, Tally, frame_tally, note_tally};
+use crate::frames::{ScoredNote, detected, sounding};
+use crate::pose::{self, PoseTally};
+use data_schema::dataset::{Dataset, PieceId, files};
+use data_schema::mesh::PianoMesh;
+use data_schema::tables::metadata::{self, PieceMeta};
+use data_schema::tables::motion::{self, Motion};
+use data_schema::tables::splits::{self, Split};
+use data_schema::tables::{fingering, notes};
+use data_schema::{DataError, Hand, Joint};
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Which motion is scored.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum MotionSource {
+    /// `motion/` (the captured motion).
+    Captured,
+    /// `truth/` (simulated ground truth).
+    Truth,
+    /// A folder of `<piece>.parquet` files in the motion layout (a prediction).
+    Dir(PathBuf),
+}
+
+impl MotionSource {
+    /// `captured`, `truth`, or a folder path.
+    pub fn parse(text: &str) -> MotionSource {
+        match text {
+            "captured" => MotionSource::Captured,
+            "truth" => MotionSource::Truth,
+            path => MotionSource::Dir(PathBuf::from(path)),
+        }
+    }
+
+    /// The file holding `piece`'s motion.
+    pub fn path(&self, dataset: &Dataset, piece: &PieceId) -> PathBuf {
+        match self {
+            MotionSource::Captured => dataset.motion_path(piece),
+            MotionSource::Truth => dataset.truth_path(piece),
+            MotionSource::Dir(dir) => dir.join(format!("{piece}.parquet")),
+        }
+    }
+
+    /// A short name for tables.
+    pub fn label(&self) -> String {
+        match self {
+            MotionSource::Captured => "captured motion".into(),
+            MotionSource::Truth => "ground truth".into(),
+            MotionSource::Dir(dir) => dir.display().to_string(),
+        }
+    }
+}
+
+/// The pieces of `split` (all pieces when `None`), in `metadata.csv` order.
+pub fn select_pieces(dataset: &Dataset, split: Option<Split>) -> Result<Vec<PieceMeta>, DataError> {
+    let pieces = metadata::read(&dataset.metadata_path(), dataset.info().fps)?;
+    let Some(split) = split else {
+        return Ok(pieces);
+    };
+    let path = dataset.splits_path();
+    if !path.exists() {
+        return Err(DataError::invalid(
+            &path,
+            format!("no splits.csv, so no `{split}` split: run `tipiano split` first"),
+        ));
+    }
+    let of: HashMap<PieceId, Split> = splits::read(&path)?.into_iter().collect();
+    Ok(pieces
+        .into_iter()
+        .filter(|p| of.get(&p.piece_id) == Some(&split))
+        .collect())
+}
+
+/// The notes of every piece, with their annotated finger where `fingering.parquet` has one.
+pub fn load_notes(dataset: &Dataset) -> Result<HashMap<PieceId, Vec<ScoredNote>>, DataError> {
+    let path = dataset.fingering_path();
+    let codes: HashMap<(PieceId, u32), data_schema::FingeringCode> = if path.exists() {
+        fingering::read(&path)?
+            .into_iter()
+            .map(|f| ((f.piece_id, f.note_id), f.code))
+            .collect()
+    } else {
+        HashMap::new()
+    };
+    let mut by_piece: HashMap<PieceId, Vec<ScoredNote>> = HashMap::new();
+    for n in notes::read(&dataset.notes_path())? {
+        let code = codes
+            .get(&(n.piece_id.clone(), n.note_id))
+            .copied()
+            .filter(|c| c.get() > 0);
+        by_piece.entry(n.piece_id).or_default().push(ScoredNote {
+            key: n.key,
+            onset_s: n.onset_s,
+            offset_s: n.offset_s,
+            hand: n.hand,
+            code,
+        });
+    }
+    Ok(by_piece)
+}
+
+/// The dataset's key meshes (`piano/`), or the standard ones when it has none.
+pub fn load_piano(dataset: &Dataset) -> Result<PianoMesh, DataError> {
+    let dir = dataset.root().join(files::PIANO_DIR);
+    if dir.exists() {
+        PianoMesh::read_dir(&dir)
+    } else {
+        Ok(PianoMesh::standard())
+    }
+}
+
+/// Options of a key-contact evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct F1Options {
+    /// Press thresholds.
+    pub thresholds: Thresholds,
+    /// Frame, frame-mean or note level.
+    pub level: Level,
+    /// Key or key-and-finger matching.
+    pub matching: Match,
+}
+
+/// Key-contact scores of one piece: both hands, left, right.
+#[derive(Clone, Debug)]
+pub struct PieceF1 {
+    /// The piece.
+    pub piece: PieceMeta,
+    /// Both hands, left, right.
+    pub tallies: [Tally; 3],
+}
+
+/// Scores key contact of `source` on `pieces`.
+pub fn f1(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    source: &MotionSource,
+    options: F1Options,
+) -> Result<Vec<PieceF1>, DataError> {
+    let notes = load_notes(dataset)?;
+    let geometry = ContactGeometry::new(&load_piano(dataset)?);
+    let fps = dataset.info().fps;
+    pieces
+        .par_iter()
+        .map(|piece| {
+            let motion = read_motion(
+                &source.path(dataset, &piece.piece_id),
+                piece,
+                &Joint::fingertips(),
+            )?;
+            let piece_notes = notes
+                .get(&piece.piece_id)
+                .map(Vec::as_slice)
+                .unwrap_or_default();
+            let pressed = detected(&motion, &geometry, &options.thresholds);
+            let scopes = [
+                Scope::Both,
+                Scope::Hand(Hand::Left),
+                Scope::Hand(Hand::Right),
+            ];
+            let tallies = match options.level {
+                Level::Note => {
+                    scopes.map(|s| note_tally(&pressed, piece_notes, fps, s, options.matching))
+                }
+                Level::Frame | Level::FrameMean => {
+                    let down = sounding(piece_notes, fps, motion.n_frames());
+                    scopes.map(|s| frame_tally(&pressed, &down, s, options.matching))
+                }
+            };
+            Ok(PieceF1 {
+                piece: piece.clone(),
+                tallies,
+            })
+        })
+        .collect()
+}
+
+/// Pose errors of one piece.
+#[derive(Clone, Debug)]
+pub struct PiecePose {
+    /// The piece.
+    pub piece: PieceMeta,
+    /// Per group and hand.
+    pub tally: PoseTally,
+}
+
+/// Compares `pred` with the reference motion (`truth/` when the dataset has it, else `motion/`,
+/// as the paper did for real capture) on `pieces`.
+pub fn pose(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    pred: &MotionSource,
+) -> Result<(MotionSource, Vec<PiecePose>), DataError> {
+    let has_truth = dataset.root().join(files::TRUTH_DIR).is_dir();
+    let reference = if has_truth {
+        MotionSource::Truth
+    } else {
+        MotionSource::Captured
+    };
+    let all: Vec<Joint> = Joint::all().collect();
+    let scored = pieces
+        .par_iter()
+        .map(|piece| {
+            let p = read_motion(&pred.path(dataset, &piece.piece_id), piece, &all)?;
+            let r = read_motion(&reference.path(dataset, &piece.piece_id), piece, &all)?;
+            Ok(PiecePose {
+                piece: piece.clone(),
+                tally: pose::tally(&p, &r),
+            })
+        })
+        .collect::<Result<_, DataError>>()?;
+    Ok((reference, scored))
+}
+
+/// Reads `joints` of a piece's motion, which must have the piece's frame count.
+fn read_motion(path: &Path, piece: &PieceMeta, joints: &[Joint]) -> Result<Motion, DataError> {
+    let motion = motion::read_joints(path, joints)?;
+    if motion.n_frames() != piece.n_frames as usize {
+        return Err(DataError::invalid(
+            path,
+            format!(
+                "{} frames, but metadata.csv says {} for piece {}",
+                motion.n_frames(),
+                piece.n_frames,
+                piece.piece_id
+            ),
+        )
+        .in_field("frame"));
+    }
+    Ok(motion)
+}
+
+/// Heights of the annotated finger's tip at note onsets, per key colour: what the press
+/// thresholds are calibrated from.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct OnsetHeights {
+    /// At white-key onsets, metres, sorted.
+    pub white: Vec<f32>,
+    /// At black-key onsets, metres, sorted.
+    pub black: Vec<f32>,
+}
+
+/// Collects onset heights of `source` over `pieces` (notes without an annotated finger are
+/// skipped: nobody knows which tip to look at).
+pub fn onset_heights(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    source: &MotionSource,
+) -> Result<OnsetHeights, DataError> {
+    let notes = load_notes(dataset)?;
+    let fps = dataset.info().fps;
+    let per_piece = pieces
+        .par_iter()
+        .map(|piece| {
+            let motion = read_motion(
+                &source.path(dataset, &piece.piece_id),
+                piece,
+                &Joint::fingertips(),
+            )?;
+            let mut h = OnsetHeights::default();
+            for note in notes.get(&piece.piece_id).into_iter().flatten() {
+                let Some((hand, finger)) = note.code.and_then(|c| c.assignment()) else {
+                    continue;
+                };
+                let frame = fps.frame_at_or_after(note.onset_s) as usize;
+                if frame >= motion.n_frames() {
+                    continue;
+                }
+                let Some(tip) = motion.position(hand, frame, Joint::tip(finger)) else {
+                    continue;
+                };
+                if note.key.is_black() {
+                    h.black.push(tip.z)
+                } else {
+                    h.white.push(tip.z)
+                }
+            }
+            Ok(h)
+        })
+        .collect::<Result<Vec<_>, DataError>>()?;
+    let mut all = OnsetHeights::default();
+    for h in per_piece {
+        all.white.extend(h.white);
+        all.black.extend(h.black);
+    }
+    all.white.sort_by(f32::total_cmp);
+    all.black.sort_by(f32::total_cmp);
+    Ok(all)
+}

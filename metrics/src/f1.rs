@@ -1,0 +1,381 @@
+//! Precision, recall and F1 of detected key presses against the sounding notes, at three
+//! levels: summed over frames, averaged over frames (RoboPianist's), and per note.
+
+use crate::frames::{FrameKeys, ScoredNote};
+use data_schema::units::FrameRate;
+use data_schema::{FingeringCode, Hand};
+
+/// How detections are compared with notes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Level {
+    /// Per frame, detected key set against sounding key set; true and false positives and
+    /// negatives summed over all frames. Frames where nothing sounds and nothing is detected
+    /// add nothing: they are not free wins.
+    Frame,
+    /// Per-frame precision, recall and F1, averaged over frames, as RoboPianist's benchmark
+    /// reports them (scikit-learn's binary scores with zero_division = 1). Silent frames with
+    /// no detection count as perfect frames, so this is higher than `Frame` on sparse music.
+    FrameMean,
+    /// Per note: a note is recalled if its key is detected during [onset − 50 ms, offset]; a
+    /// detected press (a run of pressed frames) is correct if it overlaps such a window of a
+    /// note of its key.
+    Note,
+}
+
+/// What must agree for a detection to count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Match {
+    /// The key, by any finger (the paper's "key-only").
+    Key,
+    /// The key and the annotated finger. Notes without an annotated finger are left out.
+    KeyFinger,
+}
+
+/// Which notes and detections are scored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// All of them.
+    Both,
+    /// Those of one hand (notes of unknown hand are left out).
+    Hand(Hand),
+}
+
+/// How far before a note's onset a detection still recalls it (capture lags and leads).
+pub const NOTE_LEAD_S: f64 = 0.050;
+
+/// Sums from which precision, recall and F1 follow; they add over frames and pieces.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Tally {
+    /// Detections that are right (frames × keys, or presses).
+    pub tp_detected: u64,
+    /// Detections that are wrong.
+    pub fp: u64,
+    /// Ground truth that was found (frames × keys, or notes).
+    pub tp_truth: u64,
+    /// Ground truth that was missed.
+    pub fn_: u64,
+    /// Frames scored (for the frame-mean level).
+    pub frames: u64,
+    /// Sums of per-frame precision, recall, F1 (for the frame-mean level).
+    pub frame_sums: [f64; 3],
+}
+
+/// Precision, recall and F1.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Prf {
+    /// Right detections / all detections.
+    pub precision: f64,
+    /// Found ground truth / all ground truth.
+    pub recall: f64,
+    /// Harmonic mean of the two.
+    pub f1: f64,
+}
+
+impl Tally {
+    /// Adds `other` into `self`.
+    pub fn add(&mut self, other: &Tally) {
+        self.tp_detected += other.tp_detected;
+        self.fp += other.fp;
+        self.tp_truth += other.tp_truth;
+        self.fn_ += other.fn_;
+        self.frames += other.frames;
+        for (a, b) in self.frame_sums.iter_mut().zip(other.frame_sums) {
+            *a += b;
+        }
+    }
+
+    /// The scores at `level`. With nothing to score, a ratio is 0 (`NaN` would poison means).
+    pub fn prf(&self, level: Level) -> Prf {
+        if level == Level::FrameMean {
+            let n = self.frames.max(1) as f64;
+            return Prf {
+                precision: self.frame_sums[0] / n,
+                recall: self.frame_sums[1] / n,
+                f1: self.frame_sums[2] / n,
+            };
+        }
+        let ratio = |a: u64, b: u64| {
+            if a + b == 0 {
+                0.0
+            } else {
+                a as f64 / (a + b) as f64
+            }
+        };
+        let (precision, recall) = (
+            ratio(self.tp_detected, self.fp),
+            ratio(self.tp_truth, self.fn_),
+        );
+        let f1 = if precision + recall == 0.0 {
+            0.0
+        } else {
+            2.0 * precision * recall / (precision + recall)
+        };
+        Prf {
+            precision,
+            recall,
+            f1,
+        }
+    }
+}
+
+/// The masks compared in a frame for `scope` and `matching`: one pair for key matching, one
+/// per finger for key-and-finger matching.
+fn mask_pairs(
+    d: &FrameKeys,
+    s: &FrameKeys,
+    scope: Scope,
+    matching: Match,
+) -> impl Iterator<Item = (u128, u128)> {
+    let codes = match scope {
+        Scope::Both => 0..10,
+        Scope::Hand(Hand::Left) => 0..5,
+        Scope::Hand(Hand::Right) => 5..10,
+    };
+    let key_pair = match scope {
+        Scope::Both => (d.any, s.any),
+        Scope::Hand(h) => (d.hand[h.index()], s.hand[h.index()]),
+    };
+    let (key_pairs, code_pairs) = match matching {
+        Match::Key => (Some(key_pair), 0..0),
+        Match::KeyFinger => (None, codes),
+    };
+    key_pairs
+        .into_iter()
+        .chain(code_pairs.map(|c| (d.code[c], s.code[c])))
+}
+
+/// Scores the frame and frame-mean levels: `detected` against `sounding`, frame by frame.
+pub fn frame_tally(
+    detected: &[FrameKeys],
+    sounding: &[FrameKeys],
+    scope: Scope,
+    matching: Match,
+) -> Tally {
+    let mut tally = Tally::default();
+    for (d, s) in detected.iter().zip(sounding) {
+        let (mut tp, mut fp, mut fn_) = (0u64, 0u64, 0u64);
+        for (dm, sm) in mask_pairs(d, s, scope, matching) {
+            tp += u64::from((dm & sm).count_ones());
+            fp += u64::from((dm & !sm).count_ones());
+            fn_ += u64::from((sm & !dm).count_ones());
+        }
+        tally.tp_detected += tp;
+        tally.tp_truth += tp;
+        tally.fp += fp;
+        tally.fn_ += fn_;
+        tally.frames += 1;
+        // scikit-learn's binary scores with zero_division = 1.
+        let ratio = |a: u64, b: u64| {
+            if a + b == 0 {
+                1.0
+            } else {
+                a as f64 / (a + b) as f64
+            }
+        };
+        let f1 = if 2 * tp + fp + fn_ == 0 {
+            1.0
+        } else {
+            2.0 * tp as f64 / (2 * tp + fp + fn_) as f64
+        };
+        tally.frame_sums[0] += ratio(tp, fp);
+        tally.frame_sums[1] += ratio(tp, fn_);
+        tally.frame_sums[2] += f1;
+    }
+    tally
+}
+
+/// Which detection channel a note is looked for in, for `scope` and `matching`; `None` when the
+/// note is not scored there.
+fn note_channel(note: &ScoredNote, scope: Scope, matching: Match) -> Option<Channel> {
+    if let Scope::Hand(h) = scope
+        && note.owner() != Some(h)
+    {
+        return None;
+    }
+    match matching {
+        Match::Key => Some(match scope {
+            Scope::Both => Channel::Any,
+            Scope::Hand(h) => Channel::Hand(h),
+        }),
+        Match::KeyFinger => note.code.filter(|c| c.get() > 0).map(Channel::Code),
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Channel {
+    Any,
+    Hand(Hand),
+    Code(FingeringCode),
+}
+
+impl Channel {
+    fn mask(self, keys: &FrameKeys) -> u128 {
+        match self {
+            Channel::Any => keys.any,
+            Channel::Hand(h) => keys.hand[h.index()],
+            Channel::Code(c) => keys.code[usize::from(c.get()) - 1],
+        }
+    }
+
+    fn all(scope: Scope, matching: Match) -> Vec<Channel> {
+        match (matching, scope) {
+            (Match::Key, Scope::Both) => vec![Channel::Any],
+            (Match::Key, Scope::Hand(h)) => vec![Channel::Hand(h)],
+            (Match::KeyFinger, Scope::Both) => (1..=10)
+                .filter_map(|c| FingeringCode::new(c).map(Channel::Code))
+                .collect(),
+            (Match::KeyFinger, Scope::Hand(h)) => {
+                let codes = if h == Hand::Left { 1..=5 } else { 6..=10 };
+                codes
+                    .filter_map(|c| FingeringCode::new(c).map(Channel::Code))
+                    .collect()
+            }
+        }
+    }
+}
+
+/// Scores the note level.
+pub fn note_tally(
+    detected: &[FrameKeys],
+    notes: &[ScoredNote],
+    fps: FrameRate,
+    scope: Scope,
+    matching: Match,
+) -> Tally {
+    let n = detected.len();
+    let mut tally = Tally::default();
+    for channel in Channel::all(scope, matching) {
+        // Frames inside the window of some note of each key, for judging presses.
+        let mut windows = vec![0u128; n];
+        for note in notes
+            .iter()
+            .filter(|note| note_channel(note, scope, matching) == Some(channel))
+        {
+            let bit = 1u128 << note.key.index();
+            let lead = ScoredNote {
+                onset_s: note.onset_s - NOTE_LEAD_S,
+                ..*note
+            };
+            let range = lead.frames(fps, n);
+            // A window always holds at least the onset frame, however short the note.
+            let range = range.start..range.end.max((range.start + 1).min(n));
+            let recalled = range.clone().any(|f| channel.mask(&detected[f]) & bit != 0);
+            if recalled {
+                tally.tp_truth += 1;
+            } else {
+                tally.fn_ += 1;
+            }
+            for w in &mut windows[range] {
+                *w |= bit;
+            }
+        }
+        // Presses: maximal runs of a key's bit; each is right if any of its frames is in a window.
+        let mut open = 0u128; // keys in a run
+        let mut hit = 0u128; // runs (by key) that touched a window so far
+        for f in 0..=n {
+            let now = if f < n { channel.mask(&detected[f]) } else { 0 };
+            let ended = open & !now;
+            tally.tp_detected += u64::from((ended & hit).count_ones());
+            tally.fp += u64::from((ended & !hit).count_ones());
+            hit &= !ended;
+            open = now;
+            if f < n {
+                hit |= now & windows[f];
+            }
+        }
+    }
+    tally
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use data_schema::{Finger, Key};
+
+    fn keys(list: &[(&str, Hand, Finger)]) -> FrameKeys {
+        let mut k = FrameKeys::default();
+        for &(name, hand, finger) in list {
+            k.add(
+                name.parse::<Key>().unwrap(),
+                Some(hand),
+                Some(FingeringCode::of(hand, finger)),
+            );
+        }
+        k
+    }
+
+    /// Four frames worked by hand.
+    ///
+    /// | frame | sounding                 | detected                  |
+    /// |-------|--------------------------|---------------------------|
+    /// | 0     | –                        | –                         |
+    /// | 1     | C4 (R1)                  | C4 (R1)                   |
+    /// | 2     | C4 (R1), E2 (L5)         | C4 (R2), D2 (L4)          |
+    /// | 3     | E2 (L5)                  | –                         |
+    ///
+    /// Key matching, both hands: TP = 1 + 1 = 2 (C4, C4); FP = 1 (D2); FN = 2 (E2, E2).
+    /// Key-and-finger: frame 2's C4 is pressed by R2, not R1: TP 1, FP 2, FN 3.
+    #[test]
+    fn frame_counts_match_a_worked_example() {
+        use Finger::*;
+        use Hand::*;
+        let sounding = vec![
+            keys(&[]),
+            keys(&[("C4", Right, Thumb)]),
+            keys(&[("C4", Right, Thumb), ("E2", Left, Pinky)]),
+            keys(&[("E2", Left, Pinky)]),
+        ];
+        let detected = vec![
+            keys(&[]),
+            keys(&[("C4", Right, Thumb)]),
+            keys(&[("C4", Right, Index), ("D2", Left, Ring)]),
+            keys(&[]),
+        ];
+        let t = frame_tally(&detected, &sounding, Scope::Both, Match::Key);
+        assert_eq!((t.tp_detected, t.fp, t.fn_), (2, 1, 2));
+        let prf = t.prf(Level::Frame);
+        assert!((prf.precision - 2.0 / 3.0).abs() < 1e-12 && (prf.recall - 0.5).abs() < 1e-12);
+        assert!((prf.f1 - 4.0 / 7.0).abs() < 1e-12);
+        let t = frame_tally(&detected, &sounding, Scope::Both, Match::KeyFinger);
+        assert_eq!((t.tp_detected, t.fp, t.fn_), (1, 2, 3));
+        let right = frame_tally(&detected, &sounding, Scope::Hand(Right), Match::Key);
+        assert_eq!((right.tp_detected, right.fp, right.fn_), (2, 0, 0));
+        let left = frame_tally(&detected, &sounding, Scope::Hand(Left), Match::Key);
+        assert_eq!((left.tp_detected, left.fp, left.fn_), (0, 1, 2));
+        // Frame-mean: frame 0 is a "free" 1.0; frame 1 is 1.0; frame 2: P 1/2, R 1/2, F1 1/2;
+        // frame 3: P 1 (nothing detected), R 0, F1 0.
+        let mean = frame_tally(&detected, &sounding, Scope::Both, Match::Key).prf(Level::FrameMean);
+        assert!((mean.precision - 3.5 / 4.0).abs() < 1e-12);
+        assert!((mean.recall - 2.5 / 4.0).abs() < 1e-12);
+        assert!((mean.f1 - 2.5 / 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn note_level_recalls_within_the_lead_window_and_judges_runs() {
+        let fps = FrameRate::new(10, 1).unwrap(); // 10 fps: frame f at f/10 s
+        let c4 = Key::C4;
+        let note = |onset: f64, offset: f64| ScoredNote {
+            key: c4,
+            onset_s: onset,
+            offset_s: offset,
+            hand: Some(Hand::Right),
+            code: None,
+        };
+        // Notes at 0.5–0.8 s (frames 5..8, window from 0.45 s = frame 5) and 1.5–1.6 s (frame 15).
+        let notes = [note(0.5, 0.8), note(1.5, 1.6)];
+        let mut detected = vec![FrameKeys::default(); 20];
+        let mut press = |frames: std::ops::Range<usize>| {
+            for f in frames {
+                detected[f].add(c4, Some(Hand::Right), None);
+            }
+        };
+        press(6..9); // overlaps the first note: a right press, recalls it
+        press(11..13); // touches no note: a wrong press
+        let t = note_tally(&detected, &notes, fps, Scope::Both, Match::Key);
+        assert_eq!((t.tp_detected, t.fp, t.tp_truth, t.fn_), (1, 1, 1, 1));
+        let prf = t.prf(Level::Note);
+        assert_eq!((prf.precision, prf.recall), (0.5, 0.5));
+    }
+}

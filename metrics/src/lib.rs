@@ -1,0 +1,20 @@
+//! Scores motion against notes: which keys the fingertips press, how that compares with the
+//! keys the MIDI says sound, how far joints are from the truth, how jerky they move, and how
+//! sure we can be of a difference between two methods.
+//!
+//! What it is not: it never changes a dataset, and it never decides a fingering (the
+//! `annot` crate does, reusing [`contact`]).
+//!
+//! The design decision: every frame's key state is a 128-bit mask (88 keys fit), so set
+//! operations on "keys detected" and "keys sounding" are a few instructions, and the only
+//! expensive step left — which key lies under a fingertip — is asked only for fingertips low
+//! enough to press anything.
+#![deny(missing_docs)]
+
+pub mod contact;
+pub mod evaluate;
+pub mod f1;
+pub mod frames;
+pub mod pose;
+pub mod report;
+pub mod stats;
