@@ -7,6 +7,7 @@
 //! DIR/piano/0.obj … 87.obj    one mesh per key, FürElise numbering, Y-up
 //! DIR/notes.parquet           every note of every piece
 //! DIR/fingering.parquet       the finger of every note, with its source and review state
+//! DIR/boundaries.parquet      gestures: hand placed on / lifted from the keys
 //! DIR/motion/<piece>.parquet  captured joints
 //! DIR/truth/<piece>.parquet   ground-truth joints (simulated corpora only)
 //! DIR/midi/<piece>.mid        the performance as MIDI
@@ -109,6 +110,8 @@ pub mod files {
     pub const NOTES: &str = "notes.parquet";
     /// Fingering of all notes.
     pub const FINGERING: &str = "fingering.parquet";
+    /// Gesture boundaries.
+    pub const BOUNDARIES: &str = "boundaries.parquet";
     /// Captured motion, one file per piece.
     pub const MOTION_DIR: &str = "motion";
     /// Ground-truth motion, one file per piece.
@@ -217,6 +220,11 @@ impl Dataset {
     /// `fingering.parquet`.
     pub fn fingering_path(&self) -> PathBuf {
         self.root.join(files::FINGERING)
+    }
+
+    /// `boundaries.parquet`.
+    pub fn boundaries_path(&self) -> PathBuf {
+        self.root.join(files::BOUNDARIES)
     }
 
     /// `motion/<piece>.parquet`.

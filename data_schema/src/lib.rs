@@ -32,6 +32,7 @@ pub mod joint;
 pub mod key;
 pub mod keyboard;
 pub mod mesh;
+pub mod parallel;
 mod parquet_io;
 pub mod tables;
 pub mod units;

@@ -3,7 +3,7 @@
 use crate::dataset::{Dataset, PieceId, files};
 use crate::mesh::PianoMesh;
 use crate::tables::splits::Split;
-use crate::tables::{fingering, metadata, motion, notes, splits};
+use crate::tables::{boundaries, fingering, metadata, motion, notes, splits};
 use crate::{DataError, Key, Location};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
@@ -23,6 +23,8 @@ pub struct DatasetReport {
     pub notes: usize,
     /// Notes with a row in `fingering.parquet` (absent when the file is).
     pub fingered_notes: Option<usize>,
+    /// Gestures in `boundaries.parquet` (absent when the file is).
+    pub gestures: Option<usize>,
     /// Pieces per split, train / val / test (absent without `splits.csv`).
     pub splits: Option<[usize; 3]>,
     /// Pieces with captured motion, and their frames per hand.
@@ -117,6 +119,19 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         None
     };
 
+    let boundaries_path = dataset.boundaries_path();
+    let gestures = if boundaries_path.exists() {
+        let rows = boundaries::read(&boundaries_path)?;
+        for (row, g) in rows.iter().enumerate() {
+            if !frames_of.contains_key(&g.piece_id) {
+                return Err(unknown_piece(&boundaries_path, row, &g.piece_id));
+            }
+        }
+        Some(rows.len())
+    } else {
+        None
+    };
+
     let splits_path = dataset.splits_path();
     let splits = if splits_path.exists() {
         let assignment = splits::read(&splits_path)?;
@@ -173,6 +188,7 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         hours: pieces.iter().map(|p| p.duration_s).sum::<f64>() / 3600.0,
         notes: notes.len(),
         fingered_notes,
+        gestures,
         splits,
         motion_pieces,
         motion_frames,

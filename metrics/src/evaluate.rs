@@ -7,12 +7,12 @@ use crate::frames::{ScoredNote, detected, sounding};
 use crate::pose::{self, PoseTally};
 use data_schema::dataset::{Dataset, PieceId, files};
 use data_schema::mesh::PianoMesh;
+use data_schema::parallel::map_pieces;
 use data_schema::tables::metadata::{self, PieceMeta};
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::{self, Split};
 use data_schema::tables::{fingering, notes};
 use data_schema::{DataError, Hand, Joint};
-use rayon::prelude::*;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -144,39 +144,36 @@ pub fn f1(
     let notes = load_notes(dataset)?;
     let geometry = ContactGeometry::new(&load_piano(dataset)?);
     let fps = dataset.info().fps;
-    pieces
-        .par_iter()
-        .map(|piece| {
-            let motion = read_motion(
-                &source.path(dataset, &piece.piece_id),
-                piece,
-                &Joint::fingertips(),
-            )?;
-            let piece_notes = notes
-                .get(&piece.piece_id)
-                .map(Vec::as_slice)
-                .unwrap_or_default();
-            let pressed = detected(&motion, &geometry, &options.thresholds);
-            let scopes = [
-                Scope::Both,
-                Scope::Hand(Hand::Left),
-                Scope::Hand(Hand::Right),
-            ];
-            let tallies = match options.level {
-                Level::Note => {
-                    scopes.map(|s| note_tally(&pressed, piece_notes, fps, s, options.matching))
-                }
-                Level::Frame | Level::FrameMean => {
-                    let down = sounding(piece_notes, fps, motion.n_frames());
-                    scopes.map(|s| frame_tally(&pressed, &down, s, options.matching))
-                }
-            };
-            Ok(PieceF1 {
-                piece: piece.clone(),
-                tallies,
-            })
+    map_pieces(pieces, |piece| {
+        let motion = read_motion(
+            &source.path(dataset, &piece.piece_id),
+            piece,
+            &Joint::fingertips(),
+        )?;
+        let piece_notes = notes
+            .get(&piece.piece_id)
+            .map(Vec::as_slice)
+            .unwrap_or_default();
+        let pressed = detected(&motion, &geometry, &options.thresholds);
+        let scopes = [
+            Scope::Both,
+            Scope::Hand(Hand::Left),
+            Scope::Hand(Hand::Right),
+        ];
+        let tallies = match options.level {
+            Level::Note => {
+                scopes.map(|s| note_tally(&pressed, piece_notes, fps, s, options.matching))
+            }
+            Level::Frame | Level::FrameMean => {
+                let down = sounding(piece_notes, fps, motion.n_frames());
+                scopes.map(|s| frame_tally(&pressed, &down, s, options.matching))
+            }
+        };
+        Ok(PieceF1 {
+            piece: piece.clone(),
+            tallies,
         })
-        .collect()
+    })
 }
 
 /// Pose errors of one piece.
@@ -202,17 +199,14 @@ pub fn pose(
         MotionSource::Captured
     };
     let all: Vec<Joint> = Joint::all().collect();
-    let scored = pieces
-        .par_iter()
-        .map(|piece| {
-            let p = read_motion(&pred.path(dataset, &piece.piece_id), piece, &all)?;
-            let r = read_motion(&reference.path(dataset, &piece.piece_id), piece, &all)?;
-            Ok(PiecePose {
-                piece: piece.clone(),
-                tally: pose::tally(&p, &r),
-            })
+    let scored = map_pieces(pieces, |piece| {
+        let p = read_motion(&pred.path(dataset, &piece.piece_id), piece, &all)?;
+        let r = read_motion(&reference.path(dataset, &piece.piece_id), piece, &all)?;
+        Ok(PiecePose {
+            piece: piece.clone(),
+            tally: pose::tally(&p, &r),
         })
-        .collect::<Result<_, DataError>>()?;
+    })?;
     Ok((reference, scored))
 }
 
@@ -253,35 +247,32 @@ pub fn onset_heights(
 ) -> Result<OnsetHeights, DataError> {
     let notes = load_notes(dataset)?;
     let fps = dataset.info().fps;
-    let per_piece = pieces
-        .par_iter()
-        .map(|piece| {
-            let motion = read_motion(
-                &source.path(dataset, &piece.piece_id),
-                piece,
-                &Joint::fingertips(),
-            )?;
-            let mut h = OnsetHeights::default();
-            for note in notes.get(&piece.piece_id).into_iter().flatten() {
-                let Some((hand, finger)) = note.code.and_then(|c| c.assignment()) else {
-                    continue;
-                };
-                let frame = fps.frame_at_or_after(note.onset_s) as usize;
-                if frame >= motion.n_frames() {
-                    continue;
-                }
-                let Some(tip) = motion.position(hand, frame, Joint::tip(finger)) else {
-                    continue;
-                };
-                if note.key.is_black() {
-                    h.black.push(tip.z)
-                } else {
-                    h.white.push(tip.z)
-                }
+    let per_piece = map_pieces(pieces, |piece| {
+        let motion = read_motion(
+            &source.path(dataset, &piece.piece_id),
+            piece,
+            &Joint::fingertips(),
+        )?;
+        let mut h = OnsetHeights::default();
+        for note in notes.get(&piece.piece_id).into_iter().flatten() {
+            let Some((hand, finger)) = note.code.and_then(|c| c.assignment()) else {
+                continue;
+            };
+            let frame = fps.frame_at_or_after(note.onset_s) as usize;
+            if frame >= motion.n_frames() {
+                continue;
             }
-            Ok(h)
-        })
-        .collect::<Result<Vec<_>, DataError>>()?;
+            let Some(tip) = motion.position(hand, frame, Joint::tip(finger)) else {
+                continue;
+            };
+            if note.key.is_black() {
+                h.black.push(tip.z)
+            } else {
+                h.white.push(tip.z)
+            }
+        }
+        Ok(h)
+    })?;
     let mut all = OnsetHeights::default();
     for h in per_piece {
         all.white.extend(h.white);

@@ -2,6 +2,7 @@
 //! validating reader and atomic writer per table. `data_schema/README.md` describes the same
 //! contract for people; [`ColumnSpec`] lists describe it for programs (`tipiano dataset schema`).
 
+pub mod boundaries;
 mod csv_io;
 pub mod fingering;
 pub mod metadata;
