@@ -15,7 +15,7 @@ use std::process::ExitCode;
 #[command(
     name = "tipiano",
     version,
-    after_help = "Examples:\n  tipiano piano mesh --out piano/        write the 88 standard key meshes\n  tipiano piano info --mesh piano_meshes/ key geometry of a real piano's meshes\n  tipiano dataset check data/furelise     validate every table of a dataset\n  tipiano dataset schema                  the columns of every table\n  tipiano metrics f1 --dataset D --split test --thresholds disklavier\n                                          key-contact precision / recall / F1"
+    after_help = "Examples:\n  tipiano corpus generate --out sim --pieces 10   a small simulated corpus\n  tipiano piano mesh --out piano/        write the 88 standard key meshes\n  tipiano piano info --mesh piano_meshes/ key geometry of a real piano's meshes\n  tipiano dataset check data/furelise     validate every table of a dataset\n  tipiano dataset schema                  the columns of every table\n  tipiano metrics f1 --dataset D --split test --thresholds disklavier\n                                          key-contact precision / recall / F1"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -30,6 +30,9 @@ enum Command {
     /// Datasets: validate one, or show the on-disk contract.
     #[command(subcommand)]
     Dataset(commands::dataset::DatasetCommand),
+    /// The simulated corpus: generate it; run its fingering planner on PIG files.
+    #[command(subcommand)]
+    Corpus(commands::corpus::CorpusCommand),
     /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
     #[command(subcommand)]
     Metrics(commands::metrics::MetricsCommand),
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Piano(command) => commands::piano::run(command),
         Command::Dataset(command) => commands::dataset::run(command),
+        Command::Corpus(command) => commands::corpus::run(command),
         Command::Metrics(command) => commands::metrics::run(command),
     };
     match result {

@@ -1,5 +1,6 @@
 //! One module per subcommand group.
 
+pub mod corpus;
 pub mod dataset;
 pub mod metrics;
 pub mod piano;

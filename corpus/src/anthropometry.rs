@@ -1,0 +1,128 @@
+//! Hands: bone lengths from published anthropometry, and the pianists who own them.
+//!
+//! Bone lengths are the adult means of Buryanov & Kotiuk (2010), "Proportions of hand segments"
+//! (Int. J. Morphol. 28(3)), metacarpals and phalanges in millimetres, rounded; the distal
+//! segment adds 4 mm of finger pad beyond the bone, since MANO's tip joint sits at the pad's
+//! end. Each pianist scales the whole hand (adult hand lengths span roughly ±10 % around the
+//! mean) and varies each finger by a few percent, so no two hands are alike.
+
+use crate::rng::Rng;
+use data_schema::Finger;
+use glam::Vec3;
+
+/// Lengths of the three moving segments of a finger, metres: for fingers proximal, middle and
+/// distal phalanx (to the pad); for the thumb metacarpal, proximal and distal.
+pub type Segments = [f32; 3];
+
+/// Adult mean segment lengths in millimetres, thumb to pinky.
+const SEGMENTS_MM: [Segments; 5] = [
+    [46.0, 31.6, 27.4 + 4.0],
+    [39.8, 22.4, 15.8 + 4.0],
+    [44.6, 26.3, 17.4 + 4.0],
+    [41.4, 25.7, 17.3 + 4.0],
+    [32.7, 18.1, 15.6 + 4.0],
+];
+
+/// Base of each finger's moving chain relative to the wrist, in the hand frame (forward towards
+/// the fingers, lateral towards the pinky, up out of the back of the hand), millimetres: the
+/// thumb's carpometacarpal joint, the other fingers' knuckles (metacarpal length plus carpus).
+const BASES_MM: [[f32; 3]; 5] = [
+    [25.0, -20.0, -10.0],
+    [86.0, -24.0, 0.0],
+    [84.0, -4.0, 2.0],
+    [78.0, 14.0, 0.0],
+    [70.0, 30.0, -4.0],
+];
+
+/// One hand's dimensions (both hands of a pianist are mirror images).
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandModel {
+    /// Overall scale against the mean adult hand.
+    pub scale: f32,
+    /// Moving segments per finger, metres, thumb first.
+    pub segments: [Segments; 5],
+    /// Chain bases per finger in the hand frame (forward, lateral, up), metres.
+    pub bases: [Vec3; 5],
+}
+
+impl HandModel {
+    /// The mean adult hand.
+    pub fn mean() -> HandModel {
+        HandModel::scaled(1.0, [1.0; 5])
+    }
+
+    fn scaled(scale: f32, finger_factor: [f32; 5]) -> HandModel {
+        let mm = 0.001 * scale;
+        HandModel {
+            scale,
+            segments: std::array::from_fn(|f| SEGMENTS_MM[f].map(|l| l * mm * finger_factor[f])),
+            bases: BASES_MM.map(|b| Vec3::from(b) * mm),
+        }
+    }
+
+    /// Wrist to middle fingertip with the fingers straight, metres (the anthropometric
+    /// "hand length").
+    pub fn length(&self) -> f32 {
+        self.bases[2].length() + self.segments[2].iter().sum::<f32>()
+    }
+
+    /// The segments of `finger`.
+    pub fn finger(&self, finger: Finger) -> Segments {
+        self.segments[finger.number() as usize - 1]
+    }
+}
+
+/// A simulated pianist.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pianist {
+    /// `pianist-01`, …
+    pub id: String,
+    /// The hand dimensions (left and right mirror each other).
+    pub hand: HandModel,
+}
+
+/// `count` pianists with hand scales spread evenly over 0.90–1.10 in a seeded order, each
+/// finger varied by up to ±3 %.
+pub fn pianists(seed: u64, count: usize) -> Vec<Pianist> {
+    let mut rng = Rng::stream(seed, 0xA17);
+    let mut scales: Vec<f32> = (0..count)
+        .map(|i| 0.90 + 0.20 * (i as f32 + 0.5) / count.max(1) as f32)
+        .collect();
+    // Shuffle (Fisher–Yates) so pianist numbers say nothing about hand size.
+    for i in (1..scales.len()).rev() {
+        scales.swap(i, rng.int(0, i as i64) as usize);
+    }
+    scales
+        .into_iter()
+        .enumerate()
+        .map(|(i, scale)| Pianist {
+            id: format!("pianist-{:02}", i + 1),
+            hand: HandModel::scaled(
+                scale,
+                std::array::from_fn(|_| rng.uniform(0.97, 1.03) as f32),
+            ),
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hand_lengths_are_adult() {
+        let mean = HandModel::mean().length();
+        assert!((0.17..0.19).contains(&mean), "{mean}");
+        let ps = pianists(0, 15);
+        assert_eq!(ps.len(), 15);
+        let lengths: Vec<f32> = ps.iter().map(|p| p.hand.length()).collect();
+        let (min, max) = lengths
+            .iter()
+            .fold((1.0f32, 0.0f32), |(a, b), &l| (a.min(l), b.max(l)));
+        // Adult hand length: about 16 cm (small) to 20.5 cm (large).
+        assert!(
+            min > 0.155 && max < 0.205 && max - min > 0.025,
+            "{min} {max}"
+        );
+    }
+}

@@ -1,0 +1,394 @@
+//! `tipiano corpus generate`: the whole simulated corpus, piece by piece in parallel.
+//!
+//! Pieces are generated two (or as many as there are cores) at a time, each written as soon as
+//! it is done ([`map_pieces`]), so memory holds a few pieces, never the corpus.
+//! The dataset is built in a hidden folder beside the destination and renamed into place only
+//! when every file is written, so an interrupted run leaves nothing half-written at `DIR`.
+
+use crate::anthropometry::{Pianist, pianists};
+use crate::gestures::gestures;
+use crate::midi_out;
+use crate::music::{PieceSpec, PlayedNote, compose, ms, perform};
+use crate::noise::{NoiseModel, demand_factors};
+use crate::performer::{HandPerformer, Press};
+use crate::planner::{PlanNote, plan};
+use crate::rng::Rng;
+use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
+use data_schema::keyboard::Keyboard;
+use data_schema::mesh::PianoMesh;
+use data_schema::parallel::map_pieces;
+use data_schema::tables::boundaries::{self, Gesture};
+use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
+use data_schema::tables::motion::{self, Motion};
+use data_schema::tables::notes::{self, Note};
+use data_schema::units::FrameRate;
+use data_schema::{DataError, Finger, FingeringCode, Hand, Joint};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+/// What to generate.
+#[derive(Clone, Debug)]
+pub struct CorpusOptions {
+    /// Number of pieces.
+    pub pieces: usize,
+    /// Number of simulated pianists.
+    pub pianists: usize,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Capture noise; `None` makes the captured motion equal the truth.
+    pub noise: Option<NoiseModel>,
+    /// Name of the noise setting, for the provenance (`furelise`, `none`, a path).
+    pub noise_name: String,
+}
+
+impl CorpusOptions {
+    /// The embedded default: 153 pieces by 15 pianists, seed 0, FürElise-like capture noise.
+    pub fn furelise_like() -> CorpusOptions {
+        CorpusOptions {
+            pieces: 153,
+            pianists: 15,
+            seed: 0,
+            noise: Some(NoiseModel::furelise()),
+            noise_name: "furelise".into(),
+        }
+    }
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Pieces written.
+    pub pieces: usize,
+    /// Total duration, hours.
+    pub hours: f64,
+    /// Notes over all pieces.
+    pub notes: usize,
+    /// Motion frames per hand over all pieces.
+    pub frames: usize,
+    /// Gestures over both hands.
+    pub gestures: usize,
+}
+
+/// One piece's plan: what to write, before any of it is played.
+#[derive(Clone, Debug)]
+struct PieceTemplate {
+    index: usize,
+    id: PieceId,
+    period: Period,
+    difficulty: u8,
+    duration_s: f64,
+    pianist: usize,
+}
+
+/// A generated piece.
+struct PieceOutput {
+    meta: PieceMeta,
+    notes: Vec<Note>,
+    fingering: Vec<NoteFingering>,
+    gestures: Vec<Gesture>,
+}
+
+/// Mean piece length that makes 153 pieces last ten hours, as FürElise does.
+const MEAN_DURATION_S: f64 = 36_000.0 / 153.0;
+
+/// Which pieces there will be: every period and every difficulty level 2..=9 spread evenly
+/// (so that every split can hold every stratum), durations log-normal within 30 s – 10 min
+/// around [`MEAN_DURATION_S`], pianists in turn.
+fn templates(options: &CorpusOptions) -> Vec<PieceTemplate> {
+    let mut rng = Rng::stream(options.seed, 0x7E3);
+    let n = options.pieces;
+    let shuffled = |rng: &mut Rng, len: usize, modulo: usize| {
+        let mut v: Vec<usize> = (0..len).map(|i| i % modulo).collect();
+        for i in (1..v.len()).rev() {
+            v.swap(i, rng.int(0, i as i64) as usize);
+        }
+        v
+    };
+    let periods = shuffled(&mut rng, n, Period::ALL.len());
+    let levels = shuffled(&mut rng, n, 8);
+    let raw: Vec<f64> = (0..n).map(|_| rng.gauss(0.0, 0.7).exp()).collect();
+    // Scale to the mean, then clip; repeat so clipping does not shift the total much.
+    let mut durations = raw.clone();
+    for _ in 0..4 {
+        let mean = durations.iter().sum::<f64>() / n.max(1) as f64;
+        durations = durations
+            .iter()
+            .map(|d| (d * MEAN_DURATION_S / mean).clamp(30.0, 600.0))
+            .collect();
+    }
+    (0..n)
+        .map(|i| PieceTemplate {
+            index: i,
+            id: PieceId::new(&format!("sim-{:03}", i + 1)).expect("a valid id"),
+            period: Period::ALL[periods[i]],
+            difficulty: 2 + levels[i] as u8,
+            duration_s: ms(durations[i]),
+            pianist: i % options.pianists.max(1),
+        })
+        .collect()
+}
+
+/// Generates the corpus into `out`, which must not exist yet or be an empty folder. `tick` is
+/// called once per finished piece (for a progress bar).
+pub fn generate(
+    out: &Path,
+    options: &CorpusOptions,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Summary, DataError> {
+    if out.exists()
+        && std::fs::read_dir(out)
+            .map_err(|e| DataError::file(out, e))?
+            .next()
+            .is_some()
+    {
+        return Err(DataError::invalid(
+            out,
+            "the folder exists and is not empty; choose a new one",
+        ));
+    }
+    if options.pieces == 0 || options.pianists == 0 {
+        return Err(DataError::invalid(
+            out,
+            "need at least one piece and one pianist",
+        ));
+    }
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).map_err(|e| DataError::file(&parent, e))?;
+    let staging = tempfile::Builder::new()
+        .prefix(".tipiano-corpus-")
+        .tempdir_in(&parent)
+        .map_err(|e| DataError::file(&parent, e))?;
+
+    let fps = FrameRate::FURELISE;
+    let mut info = DatasetInfo::new("simulated", fps, DataSource::Simulated);
+    info.provenance.insert(
+        "generator".into(),
+        format!("tipiano {}", env!("CARGO_PKG_VERSION")).into(),
+    );
+    info.provenance.insert("seed".into(), options.seed.into());
+    info.provenance
+        .insert("pieces".into(), options.pieces.into());
+    info.provenance
+        .insert("pianists".into(), options.pianists.into());
+    info.provenance
+        .insert("noise".into(), options.noise_name.clone().into());
+    let dataset = Dataset::create(staging.path(), info)?;
+    PianoMesh::standard().write_dir(&dataset.piano_dir())?;
+    let keyboard = Keyboard::standard();
+    let performers = pianists(options.seed, options.pianists);
+
+    let outputs: Vec<PieceOutput> = map_pieces(&templates(options), |t| {
+        let output = piece(&dataset, t, &performers[t.pianist], &keyboard, options);
+        tick();
+        output
+    })?;
+
+    let summary = Summary {
+        pieces: outputs.len(),
+        hours: outputs.iter().map(|o| o.meta.duration_s).sum::<f64>() / 3600.0,
+        notes: outputs.iter().map(|o| o.notes.len()).sum(),
+        frames: outputs.iter().map(|o| o.meta.n_frames as usize).sum(),
+        gestures: outputs.iter().map(|o| o.gestures.len()).sum(),
+    };
+    let metas: Vec<PieceMeta> = outputs.iter().map(|o| o.meta.clone()).collect();
+    metadata::write(&dataset.metadata_path(), &metas)?;
+    let all_notes: Vec<Note> = outputs
+        .iter()
+        .flat_map(|o| o.notes.iter().cloned())
+        .collect();
+    notes::write(&dataset.notes_path(), &all_notes)?;
+    let all_fingering: Vec<NoteFingering> = outputs
+        .iter()
+        .flat_map(|o| o.fingering.iter().cloned())
+        .collect();
+    fingering::write(&dataset.fingering_path(), &all_fingering)?;
+    let all_gestures: Vec<Gesture> = outputs
+        .iter()
+        .flat_map(|o| o.gestures.iter().cloned())
+        .collect();
+    boundaries::write(&dataset.boundaries_path(), &all_gestures)?;
+
+    let staged = staging.keep();
+    if out.exists() {
+        std::fs::remove_dir(out).map_err(|e| DataError::file(out, e))?;
+    }
+    std::fs::rename(&staged, out).map_err(|e| DataError::file(out, e))?;
+    Ok(summary)
+}
+
+/// Composes, fingers, performs and captures one piece, writing its motion and MIDI files.
+fn piece(
+    dataset: &Dataset,
+    t: &PieceTemplate,
+    pianist: &Pianist,
+    keyboard: &Keyboard,
+    options: &CorpusOptions,
+) -> Result<PieceOutput, DataError> {
+    let mut rng = Rng::stream(options.seed, 1 + t.index as u64);
+    let spec = PieceSpec::draw(&mut rng, t.period, t.difficulty, t.duration_s);
+    let score = compose(&mut rng, &spec);
+    let mut played = perform(&mut rng, &spec, &score);
+    let fingers = finger_and_fit(&mut played, keyboard);
+    let duration_s = ms(played.iter().map(|n| n.offset_s).fold(0.0, f64::max) + 1.0);
+    let fps = dataset.info().fps;
+    let n_frames = fps.frames_in(duration_s) as usize;
+
+    let mut truth: [Vec<[Vec3; Joint::COUNT]>; 2] = Default::default();
+    let mut hand_gestures: [Vec<(f64, f64)>; 2] = Default::default();
+    for hand in Hand::BOTH {
+        let mine: Vec<usize> = (0..played.len())
+            .filter(|&i| played[i].hand == hand)
+            .collect();
+        hand_gestures[hand.index()] = gestures(
+            &mine
+                .iter()
+                .map(|&i| (played[i].onset_s, played[i].offset_s))
+                .collect::<Vec<_>>(),
+            duration_s,
+        );
+        let presses: Vec<Press> = mine
+            .iter()
+            .map(|&i| Press {
+                finger: fingers[i],
+                key: played[i].key,
+                onset_s: played[i].onset_s,
+                offset_s: played[i].offset_s,
+                velocity: played[i].velocity,
+            })
+            .collect();
+        let performer = HandPerformer {
+            hand,
+            model: &pianist.hand,
+            keyboard,
+            fps,
+            n_frames,
+            gestures: &hand_gestures[hand.index()],
+        };
+        truth[hand.index()] = performer.perform(&presses, &mut rng);
+    }
+    let captured = match &options.noise {
+        None => truth.clone(),
+        Some(model) => {
+            let onsets: Vec<f64> = played.iter().map(|n| n.onset_s).collect();
+            let demand = demand_factors(model, t.difficulty, &onsets, n_frames, fps);
+            Hand::BOTH.map(|h| model.apply(&truth[h.index()], &demand, fps, &mut rng))
+        }
+    };
+    let to_motion = |hands: &[Vec<[Vec3; Joint::COUNT]>; 2]| {
+        let flat = |h: usize| hands[h].iter().flatten().copied().collect::<Vec<_>>();
+        Motion::new(Joint::all().collect(), flat(0), flat(1))
+            .expect("21 joints for every frame of both hands")
+    };
+    motion::write(&dataset.truth_path(&t.id), &to_motion(&truth))?;
+    motion::write(&dataset.motion_path(&t.id), &to_motion(&captured))?;
+    midi_out::write(&dataset.midi_path(&t.id), &played)?;
+
+    let key_name = crate::music::harmony::key_name(spec.tonality);
+    let meta = PieceMeta {
+        piece_id: t.id.clone(),
+        title: format!("{} study no. {} in {key_name}", t.period, t.index + 1),
+        composer: format!("Tipiano simulator ({})", t.period),
+        period: t.period,
+        difficulty: Difficulty::new(t.difficulty).expect("levels 2..=9"),
+        pianist_id: pianist.id.clone(),
+        duration_s,
+        n_frames: n_frames as u32,
+    };
+    let notes = played
+        .iter()
+        .enumerate()
+        .map(|(i, n)| Note {
+            piece_id: t.id.clone(),
+            note_id: i as u32,
+            onset_s: n.onset_s,
+            offset_s: n.offset_s,
+            key: n.key,
+            velocity: n.velocity,
+            hand: Some(n.hand),
+        })
+        .collect();
+    let fingering = played
+        .iter()
+        .enumerate()
+        .map(|(i, n)| NoteFingering {
+            piece_id: t.id.clone(),
+            note_id: i as u32,
+            code: FingeringCode::of(n.hand, fingers[i]),
+            confidence: 1.0,
+            source: Source::Truth,
+            review: ReviewState::Unreviewed,
+            runner_up: None,
+            reason: None,
+            reviewer: None,
+            pass: None,
+            reviewed_at: None,
+        })
+        .collect();
+    let gestures = Hand::BOTH
+        .iter()
+        .flat_map(|&hand| {
+            hand_gestures[hand.index()]
+                .iter()
+                .enumerate()
+                .map(move |(g, &(placed_s, lifted_s))| Gesture {
+                    piece_id: t.id.clone(),
+                    hand,
+                    gesture: g as u32,
+                    placed_s,
+                    lifted_s,
+                    source: Source::Truth,
+                })
+        })
+        .collect();
+    Ok(PieceOutput {
+        meta,
+        notes,
+        fingering,
+        gestures,
+    })
+}
+
+/// Mean speed of a fingertip moving to its next key, m/s (peaks are 1.5 times this).
+const TRAVEL_SPEED: f64 = 1.5;
+
+/// Plans each hand's fingering, then releases a note early where its finger needs the time to
+/// reach its next key: a pianist cannot hold a key with a finger that has moved on, and lets go
+/// early before a leap. The finger travels at [`TRAVEL_SPEED`] on average.
+pub fn finger_and_fit(played: &mut [PlayedNote], keyboard: &Keyboard) -> Vec<Finger> {
+    let mut fingers = vec![Finger::Thumb; played.len()];
+    for hand in Hand::BOTH {
+        let mine: Vec<usize> = (0..played.len())
+            .filter(|&i| played[i].hand == hand)
+            .collect();
+        let plan_notes: Vec<PlanNote> = mine
+            .iter()
+            .map(|&i| PlanNote {
+                key: played[i].key,
+                onset_s: played[i].onset_s,
+                offset_s: played[i].offset_s,
+            })
+            .collect();
+        for (&i, f) in mine.iter().zip(plan(hand, &plan_notes)) {
+            fingers[i] = f;
+        }
+        let mut last: [Option<usize>; 5] = [None; 5];
+        for &i in &mine {
+            let f = fingers[i].number() as usize - 1;
+            if let Some(j) = last[f] {
+                let distance = (keyboard.key(played[i].key).centre_y()
+                    - keyboard.key(played[j].key).centre_y())
+                .abs();
+                let latest = ms(played[i].onset_s - 0.03 - f64::from(distance) / TRAVEL_SPEED);
+                if played[j].offset_s > latest {
+                    played[j].offset_s = latest.max(ms(played[j].onset_s + 0.02));
+                }
+            }
+            last[f] = Some(i);
+        }
+    }
+    fingers
+}

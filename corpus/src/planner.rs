@@ -1,0 +1,337 @@
+//! The fingering planner: for one hand's notes, the finger sequence of least biomechanical cost,
+//! found exactly by dynamic programming (Viterbi) over onset groups.
+//!
+//! The cost follows Parncutt et al. (1997), "An ergonomic model of keyboard fingering": finger
+//! pair span limits (practical, comfortable, relaxed), weak fingers, three-to-four, four on
+//! black, thumb and fifth finger on black keys, thumb-under and finger-over crossings. Rules
+//! that need three notes (position changes) are left out so the search stays first-order.
+//! Timing, which Parncutt's model lacks, enters where it matters: the same finger may move to
+//! another key, and the hand may leap beyond its span, only when there is time to get there;
+//! a fast repeated note prefers a change of finger. Chords take fingers in keyboard order (the
+//! left hand's pinky lowest), scored by the spans between adjacent chord fingers.
+//!
+//! Intervals are in semitones and mirrored for the left hand, so one table serves both hands.
+
+use data_schema::{Finger, Hand, Key};
+
+/// One note to finger.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanNote {
+    /// The key.
+    pub key: Key,
+    /// Key-down time, seconds.
+    pub onset_s: f64,
+    /// Key-up time, seconds.
+    pub offset_s: f64,
+}
+
+/// Notes whose onsets lie this close belong to one chord.
+const CHORD_WINDOW_S: f64 = 0.03;
+
+/// Parncutt's span table for the right hand: for the finger pair (lower, higher) the interval in
+/// semitones from the lower finger's key to the higher finger's key:
+/// MinPrac, MinComf, MinRel, MaxRel, MaxComf, MaxPrac.
+fn spans(lo: u8, hi: u8) -> [i32; 6] {
+    match (lo, hi) {
+        (1, 2) => [-5, -3, 1, 5, 8, 10],
+        (1, 3) => [-4, -2, 3, 7, 10, 12],
+        (1, 4) => [-3, -1, 5, 9, 12, 14],
+        (1, 5) => [-1, 1, 7, 10, 13, 15],
+        (2, 3) => [1, 1, 1, 2, 3, 5],
+        (2, 4) => [1, 1, 3, 4, 5, 7],
+        (2, 5) => [2, 2, 5, 6, 8, 10],
+        (3, 4) => [1, 1, 1, 2, 2, 4],
+        (3, 5) => [1, 1, 3, 4, 5, 7],
+        (4, 5) => [1, 1, 1, 2, 3, 5],
+        _ => unreachable!("spans are defined for two different fingers, lower first"),
+    }
+}
+
+/// Cost of the span `s` (semitones, lower finger to higher) between fingers `lo` < `hi`: the
+/// stretch, small-span and large-span rules; `impractical` is what lies beyond the practical
+/// limits (a hand shift, not a stretch).
+fn span_cost(lo: u8, hi: u8, s: i32) -> (f64, f64) {
+    let [min_prac, min_comf, min_rel, max_rel, max_comf, max_prac] = spans(lo, hi);
+    let per = if lo == 1 { 1.0 } else { 2.0 };
+    let mut cost = 0.0;
+    cost += 2.0 * ((min_comf - s).max(0) + (s - max_comf).max(0)) as f64;
+    cost += per * ((min_rel - s).max(0) + (s - max_rel).max(0)) as f64;
+    let impractical = ((min_prac - s).max(0) + (s - max_prac).max(0)) as f64;
+    (cost, impractical)
+}
+
+/// Interval from `a` to `b` as the right hand sees it (the left hand's is mirrored).
+fn interval(hand: Hand, a: Key, b: Key) -> i32 {
+    let d = b.index() as i32 - a.index() as i32;
+    if hand == Hand::Right { d } else { -d }
+}
+
+/// Cost of playing `b` with finger `fb` after `a` with finger `fa`; `gap_s` is the time from
+/// `a`'s release (or onset, if held) to `b`'s onset, `ioi_s` the inter-onset interval.
+fn step_cost(hand: Hand, fa: u8, a: Key, fb: u8, b: Key, gap_s: f64, ioi_s: f64) -> f64 {
+    // With time to spare the hand simply moves: leaps and same-finger shifts cost less.
+    let time = (gap_s / 0.3).clamp(0.0, 1.0);
+    let d = interval(hand, a, b);
+    if fa == fb {
+        return if d == 0 {
+            if ioi_s < 0.12 { 1.5 } else { 0.0 }
+        } else {
+            (6.0 + 0.5 * d.abs() as f64) * (1.0 - 0.7 * time)
+        };
+    }
+    let mut cost = if d == 0 {
+        if ioi_s < 0.12 { 0.0 } else { 1.0 }
+    } else {
+        0.0
+    };
+    let (lo, hi, s, lo_key, hi_key) = if fa < fb {
+        (fa, fb, d, a, b)
+    } else {
+        (fb, fa, -d, b, a)
+    };
+    let (span, impractical) = span_cost(lo, hi, s);
+    cost += span;
+    if impractical > 0.0 {
+        cost += (10.0 + 2.0 * impractical) * (1.0 - 0.8 * time);
+    }
+    if fa == 3 && fb == 4 {
+        cost += 1.0;
+    }
+    if (fa, fb) == (3, 4) && !a.is_black() && b.is_black()
+        || (fa, fb) == (4, 3) && a.is_black() && !b.is_black()
+    {
+        cost += 1.0;
+    }
+    // Thumb-under / finger-over: the thumb's key lies beyond the other finger's.
+    if lo == 1 && s < 0 {
+        let (lower, upper) = if interval(hand, lo_key, hi_key) < 0 {
+            (hi_key, lo_key)
+        } else {
+            (lo_key, hi_key)
+        };
+        cost += if !lower.is_black() && upper.is_black() {
+            3.0
+        } else if lower.is_black() == upper.is_black() {
+            1.0
+        } else {
+            0.0
+        };
+    }
+    // Thumb and fifth finger on a black key next to a white one.
+    for (f, k, other) in [(fa, a, b), (fb, b, a)] {
+        if k.is_black() && !other.is_black() {
+            cost += match f {
+                1 => 2.0,
+                5 => 2.0,
+                _ => 0.0,
+            };
+        }
+    }
+    cost
+}
+
+/// Cost of a single group's own fingering: weak fingers, the thumb on black, and the spans
+/// between adjacent fingers of a chord.
+fn group_cost(hand: Hand, keys: &[Key], fingers: &[u8]) -> f64 {
+    let mut cost = 0.0;
+    for (&k, &f) in keys.iter().zip(fingers) {
+        if f >= 4 {
+            cost += 1.0;
+        }
+        if f == 1 && k.is_black() {
+            cost += 1.0;
+        }
+    }
+    for i in 1..keys.len() {
+        let (fa, fb) = (fingers[i - 1], fingers[i]);
+        let (lo, hi, s) = if fa < fb {
+            (fa, fb, interval(hand, keys[i - 1], keys[i]))
+        } else {
+            (fb, fa, interval(hand, keys[i], keys[i - 1]))
+        };
+        let (span, impractical) = span_cost(lo, hi, s);
+        cost += span + 20.0 * impractical;
+    }
+    // A chord of a fifth or more sits in the whole hand: its outer notes go to the outer
+    // fingers (C–E–G is 1-3-5, not 1-2-4), half a point per finger short of them.
+    if keys.len() >= 2 && keys[keys.len() - 1].index() - keys[0].index() >= 7 {
+        let (lo, hi) = (fingers.iter().min().unwrap(), fingers.iter().max().unwrap());
+        cost += 0.5 * ((lo - 1) + (5 - hi)) as f64;
+    }
+    cost
+}
+
+/// Every way to give `m` keys (ascending) fingers in keyboard order: ascending fingers for the
+/// right hand, descending for the left.
+fn assignments(hand: Hand, m: usize) -> Vec<Vec<u8>> {
+    let mut out = Vec::new();
+    for mask in 0u8..32 {
+        if mask.count_ones() as usize == m {
+            let mut fingers: Vec<u8> = (1..=5).filter(|f| mask & (1 << (f - 1)) != 0).collect();
+            if hand == Hand::Left {
+                fingers.reverse();
+            }
+            out.push(fingers);
+        }
+    }
+    out
+}
+
+/// Notes grouped into chords: indices into the input, each group ascending by key, groups in
+/// onset order, at most five notes to a group.
+fn groups(notes: &[PlanNote]) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..notes.len()).collect();
+    order.sort_by(|&a, &b| {
+        notes[a]
+            .onset_s
+            .total_cmp(&notes[b].onset_s)
+            .then(notes[a].key.cmp(&notes[b].key))
+    });
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for i in order {
+        match out.last_mut() {
+            Some(g) if notes[i].onset_s - notes[g[0]].onset_s < CHORD_WINDOW_S && g.len() < 5 => {
+                g.push(i)
+            }
+            _ => out.push(vec![i]),
+        }
+    }
+    for g in &mut out {
+        g.sort_by_key(|&i| notes[i].key);
+    }
+    out
+}
+
+/// The planned finger of every note of `notes`, all played by `hand`, in input order.
+pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
+    let groups = groups(notes);
+    let mut fingers = vec![Finger::Thumb; notes.len()];
+    if groups.is_empty() {
+        return fingers;
+    }
+    let options: Vec<Vec<Vec<u8>>> = groups.iter().map(|g| assignments(hand, g.len())).collect();
+    let keys = |g: usize| -> Vec<Key> { groups[g].iter().map(|&i| notes[i].key).collect() };
+    // Viterbi: cost[g][s] = least cost of groups 0..=g with group g fingered by option s.
+    let mut cost: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
+    let mut back: Vec<Vec<usize>> = Vec::with_capacity(groups.len());
+    let first_keys = keys(0);
+    cost.push(
+        options[0]
+            .iter()
+            .map(|f| group_cost(hand, &first_keys, f))
+            .collect(),
+    );
+    back.push(vec![0; options[0].len()]);
+    for g in 1..groups.len() {
+        let (prev, next) = (&groups[g - 1], &groups[g]);
+        let next_keys = keys(g);
+        let onset = notes[next[0]].onset_s;
+        let prev_onset = notes[prev[0]].onset_s;
+        let mut row = Vec::with_capacity(options[g].len());
+        let mut from = Vec::with_capacity(options[g].len());
+        for fb in &options[g] {
+            let own = group_cost(hand, &next_keys, fb);
+            let mut best = (f64::INFINITY, 0);
+            for (s, fa) in options[g - 1].iter().enumerate() {
+                let mut t = 0.0;
+                for (j, &b) in next.iter().enumerate() {
+                    // Pair each new note with the previous note nearest in finger number.
+                    let (i, &f_prev) = fa
+                        .iter()
+                        .enumerate()
+                        .min_by_key(|(_, f)| (**f as i32 - fb[j] as i32).abs())
+                        .unwrap();
+                    let a = prev[i];
+                    let held = notes[a].offset_s > onset + 0.02;
+                    let gap = if held { 0.0 } else { onset - notes[a].offset_s };
+                    let mut c = step_cost(
+                        hand,
+                        f_prev,
+                        notes[a].key,
+                        fb[j],
+                        notes[b].key,
+                        gap,
+                        onset - prev_onset,
+                    );
+                    if held && f_prev == fb[j] && notes[a].key != notes[b].key {
+                        c += 20.0; // that finger is still holding its key
+                    }
+                    t += c;
+                }
+                let total = cost[g - 1][s] + t / next.len() as f64;
+                if total < best.0 {
+                    best = (total, s);
+                }
+            }
+            row.push(best.0 + own);
+            from.push(best.1);
+        }
+        cost.push(row);
+        back.push(from);
+    }
+    let last = groups.len() - 1;
+    let mut s = (0..options[last].len())
+        .min_by(|&a, &b| cost[last][a].total_cmp(&cost[last][b]))
+        .unwrap();
+    for g in (0..groups.len()).rev() {
+        for (j, &i) in groups[g].iter().enumerate() {
+            fingers[i] = Finger::from_number(options[g][s][j] as i64).expect("fingers are 1..=5");
+        }
+        s = back[g][s];
+    }
+    fingers
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(pitches: &[u8], step_s: f64) -> Vec<PlanNote> {
+        pitches
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| PlanNote {
+                key: Key::from_midi(p as i64).unwrap(),
+                onset_s: i as f64 * step_s,
+                offset_s: (i as f64 + 0.95) * step_s,
+            })
+            .collect()
+    }
+
+    fn numbers(f: &[Finger]) -> Vec<u8> {
+        f.iter().map(|f| f.number()).collect()
+    }
+
+    #[test]
+    fn c_major_scale_uses_the_textbook_thumb_under() {
+        let up = line(&[60, 62, 64, 65, 67, 69, 71, 72], 0.15);
+        assert_eq!(numbers(&plan(Hand::Right, &up)), [1, 2, 3, 1, 2, 3, 4, 5]);
+        let left_up = line(&[48, 50, 52, 53, 55, 57, 59, 60], 0.15);
+        assert_eq!(
+            numbers(&plan(Hand::Left, &left_up)),
+            [5, 4, 3, 2, 1, 3, 2, 1]
+        );
+    }
+
+    #[test]
+    fn chords_take_fingers_in_keyboard_order() {
+        let chord: Vec<PlanNote> = [60u8, 64, 67]
+            .iter()
+            .map(|&p| PlanNote {
+                key: Key::from_midi(p as i64).unwrap(),
+                onset_s: 0.0,
+                offset_s: 0.5,
+            })
+            .collect();
+        assert_eq!(numbers(&plan(Hand::Right, &chord)), [1, 3, 5]);
+        assert_eq!(numbers(&plan(Hand::Left, &chord)), [5, 3, 1]);
+    }
+
+    #[test]
+    fn fast_repeated_notes_change_finger_slow_ones_do_not() {
+        let fast = plan(Hand::Right, &line(&[64, 64, 64, 64], 0.08));
+        assert!(fast.windows(2).any(|w| w[0] != w[1]), "{fast:?}");
+        let slow = plan(Hand::Right, &line(&[64, 64, 64], 0.6));
+        assert!(slow.windows(2).all(|w| w[0] == w[1]), "{slow:?}");
+    }
+}
