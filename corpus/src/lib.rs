@@ -13,6 +13,7 @@
 pub mod anthropometry;
 pub mod generate;
 pub mod gestures;
+pub mod import;
 pub mod midi_out;
 pub mod music;
 pub mod noise;

@@ -335,3 +335,42 @@ mod tests {
         assert!(slow.windows(2).all(|w| w[0] == w[1]), "{slow:?}");
     }
 }
+
+/// How often the planner agrees with a reference fingering.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Agreement {
+    /// Notes whose planned finger is the reference's (the pressing finger of a substitution).
+    pub matched: usize,
+    /// Notes compared.
+    pub notes: usize,
+}
+
+impl Agreement {
+    /// The general match rate, 0..=1 (`None` without notes).
+    pub fn rate(&self) -> Option<f64> {
+        (self.notes > 0).then(|| self.matched as f64 / self.notes as f64)
+    }
+
+    /// Both counts added.
+    pub fn add(&mut self, other: Agreement) {
+        self.matched += other.matched;
+        self.notes += other.notes;
+    }
+}
+
+/// Plans each hand of `notes` (`(hand, note, reference finger)`) and counts the agreement with
+/// the reference, per hand (left, right).
+pub fn agreement(notes: &[(Hand, PlanNote, Finger)]) -> [Agreement; 2] {
+    Hand::BOTH.map(|hand| {
+        let mine: Vec<&(Hand, PlanNote, Finger)> = notes.iter().filter(|n| n.0 == hand).collect();
+        let planned = plan(hand, &mine.iter().map(|n| n.1).collect::<Vec<_>>());
+        Agreement {
+            matched: planned
+                .iter()
+                .zip(&mine)
+                .filter(|(p, n)| **p == n.2)
+                .count(),
+            notes: mine.len(),
+        }
+    })
+}

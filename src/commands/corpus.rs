@@ -3,7 +3,9 @@
 use super::{CommandResult, print_json};
 use clap::Subcommand;
 use corpus::generate::{CorpusOptions, generate};
+use corpus::import::pig;
 use corpus::noise::NoiseModel;
+use corpus::planner::{Agreement, PlanNote, agreement};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -33,10 +35,21 @@ pub enum CorpusCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Run the fingering planner on the notes of PIG files and report how often it matches
+    /// their fingering (the general match rate of the PIG literature), per file and overall.
+    Plan {
+        /// PIG fingering files (`//Version: PianoFingering_v170101`).
+        #[arg(long, required = true, num_args = 1..)]
+        pig: Vec<PathBuf>,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(command: CorpusCommand) -> CommandResult {
     match command {
+        CorpusCommand::Plan { pig, json } => plan(&pig, json),
         CorpusCommand::Generate {
             out,
             pieces,
@@ -80,4 +93,86 @@ pub fn run(command: CorpusCommand) -> CommandResult {
             Ok(())
         }
     }
+}
+
+#[derive(serde::Serialize)]
+struct FileAgreement {
+    file: String,
+    left: Agreement,
+    right: Agreement,
+    rate: Option<f64>,
+}
+
+fn plan(files: &[PathBuf], json: bool) -> CommandResult {
+    let mut rows = Vec::new();
+    let mut total = [Agreement::default(); 2];
+    for path in files {
+        let notes = pig::read(path)?;
+        let input: Vec<_> = notes
+            .iter()
+            .map(|n| {
+                (
+                    n.hand,
+                    PlanNote {
+                        key: n.key,
+                        onset_s: n.onset_s,
+                        offset_s: n.offset_s,
+                    },
+                    n.finger,
+                )
+            })
+            .collect();
+        let [left, right] = agreement(&input);
+        total[0].add(left);
+        total[1].add(right);
+        let mut both = left;
+        both.add(right);
+        rows.push(FileAgreement {
+            file: path.display().to_string(),
+            left,
+            right,
+            rate: both.rate(),
+        });
+    }
+    let mut overall = total[0];
+    overall.add(total[1]);
+    if json {
+        return print_json(&serde_json::json!({
+            "files": rows,
+            "overall": { "left": total[0], "right": total[1], "matched": overall.matched, "notes": overall.notes, "rate": overall.rate() },
+        }));
+    }
+    let pct = |a: &Agreement| {
+        a.rate()
+            .map_or("–".to_string(), |r| format!("{:.1} %", 100.0 * r))
+    };
+    let width = rows.iter().map(|r| r.file.len()).max().unwrap_or(4).max(7);
+    println!(
+        "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
+        "file", "notes", "left", "right", "both"
+    );
+    for r in &rows {
+        let mut both = r.left;
+        both.add(r.right);
+        println!(
+            "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
+            r.file,
+            both.notes,
+            pct(&r.left),
+            pct(&r.right),
+            pct(&both)
+        );
+    }
+    println!(
+        "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
+        "overall",
+        overall.notes,
+        pct(&total[0]),
+        pct(&total[1]),
+        pct(&overall)
+    );
+    println!(
+        "general match rate against the files' fingering (best published PIG models: 64–68 %)"
+    );
+    Ok(())
 }

@@ -1,0 +1,3 @@
+//! Readers of the formats real data comes in.
+
+pub mod pig;

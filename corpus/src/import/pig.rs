@@ -1,0 +1,255 @@
+//! The PIG fingering text format (Nakamura et al., Piano Fingering dataset, `PianoFingering_v170101`).
+//!
+//! One note a line, tab-separated: note id, onset and offset in seconds, spelled pitch (`C4`,
+//! `C#5`, `Bb4`, `E##3`), onset and offset velocity, channel (0 = right hand, 1 = left), finger
+//! (`1`..`5` right, `-1`..`-5` left, thumb = 1). A finger substitution on a held key is written
+//! `4_1` or `-3_-1`: the first finger presses the key, the second takes it over; both are kept.
+//! Lines starting with `//` are comments (the first is the version header).
+
+use data_schema::{DataError, Finger, Hand, Key, Location};
+use std::path::Path;
+
+/// One note of a PIG file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PigNote {
+    /// The note id as written (PIG ids are usually numbers, but the format does not promise it).
+    pub id: String,
+    /// Onset, seconds.
+    pub onset_s: f64,
+    /// Offset, seconds.
+    pub offset_s: f64,
+    /// The key.
+    pub key: Key,
+    /// The pitch as spelled in the file (`Bb4`): kept so an export writes it back unchanged.
+    pub spelled: String,
+    /// Onset velocity.
+    pub onset_velocity: u8,
+    /// Offset velocity.
+    pub offset_velocity: u8,
+    /// The hand (channel 0 = right, 1 = left).
+    pub hand: Hand,
+    /// The finger that presses the key.
+    pub finger: Finger,
+    /// The finger that takes the key over while it is held, if the fingering substitutes.
+    pub substitute: Option<Finger>,
+}
+
+const FIELDS: [&str; 8] = [
+    "note_id",
+    "onset",
+    "offset",
+    "pitch",
+    "onset_velocity",
+    "offset_velocity",
+    "channel",
+    "finger",
+];
+
+/// The MIDI pitch of a spelled pitch such as `C4`, `C#5`, `Bb4`, `Fx3` or `E##3` (C4 = 60).
+pub fn parse_spelled_pitch(text: &str) -> Option<i64> {
+    let mut chars = text.chars();
+    let letter = chars.next()?.to_ascii_uppercase();
+    let base = match letter {
+        'C' => 0,
+        'D' => 2,
+        'E' => 4,
+        'F' => 5,
+        'G' => 7,
+        'A' => 9,
+        'B' => 11,
+        _ => return None,
+    };
+    let rest: String = chars.collect();
+    let digits_at = rest.find(|c: char| c.is_ascii_digit() || c == '-')?;
+    let (accidentals, octave) = rest.split_at(digits_at);
+    let mut shift = 0i64;
+    for c in accidentals.chars() {
+        shift += match c {
+            '#' => 1,
+            'x' => 2,
+            'b' => -1,
+            _ => return None,
+        };
+    }
+    let octave: i64 = octave.parse().ok()?;
+    Some(12 * (octave + 1) + base + shift)
+}
+
+fn parse_finger(text: &str, hand: Hand) -> Result<(Finger, Option<Finger>), String> {
+    let one = |t: &str| -> Result<Finger, String> {
+        let n: i64 = t
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{t}` is not a finger number"))?;
+        let expected_sign = if hand == Hand::Right { 1 } else { -1 };
+        if n.signum() != expected_sign {
+            return Err(format!(
+                "finger {n} does not belong to the {} hand (channel {}): use {}1..{}5",
+                if hand == Hand::Right { "right" } else { "left" },
+                hand_channel(hand),
+                if hand == Hand::Right { "" } else { "-" },
+                if hand == Hand::Right { "" } else { "-" },
+            ));
+        }
+        Finger::from_number(n.abs()).ok_or_else(|| format!("finger {n} is outside 1..5"))
+    };
+    match text.split_once('_') {
+        None => Ok((one(text)?, None)),
+        Some((first, then)) => Ok((one(first)?, Some(one(then)?))),
+    }
+}
+
+/// The channel of a hand in PIG files.
+pub fn hand_channel(hand: Hand) -> u8 {
+    match hand {
+        Hand::Right => 0,
+        Hand::Left => 1,
+    }
+}
+
+/// Reads a PIG file; any malformed line is an error naming the file, line and field.
+pub fn read(path: &Path) -> Result<Vec<PigNote>, DataError> {
+    let text = std::fs::read_to_string(path).map_err(|e| DataError::file(path, e))?;
+    parse(&text, path)
+}
+
+/// Parses the text of a PIG file (`path` names it in errors).
+pub fn parse(text: &str, path: &Path) -> Result<Vec<PigNote>, DataError> {
+    let mut notes = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let number = i + 1;
+        let line = line.trim_end_matches('\r');
+        if line.trim().is_empty() || line.starts_with("//") {
+            continue;
+        }
+        let bad = |field: usize, message: String| {
+            DataError::invalid(path, message)
+                .at(Location::Line(number))
+                .in_field(FIELDS[field])
+        };
+        let parts: Vec<&str> = line.split(['\t', ' ']).filter(|p| !p.is_empty()).collect();
+        if parts.len() < FIELDS.len() {
+            return Err(DataError::invalid(
+                path,
+                format!(
+                    "{} fields, expected {}: {}",
+                    parts.len(),
+                    FIELDS.len(),
+                    FIELDS.join(", ")
+                ),
+            )
+            .at(Location::Line(number)));
+        }
+        let time = |field: usize| -> Result<f64, DataError> {
+            parts[field]
+                .parse::<f64>()
+                .ok()
+                .filter(|t| t.is_finite() && *t >= 0.0)
+                .ok_or_else(|| bad(field, format!("`{}` is not a time ≥ 0", parts[field])))
+        };
+        let (onset_s, offset_s) = (time(1)?, time(2)?);
+        if offset_s <= onset_s {
+            return Err(bad(
+                2,
+                format!("offset {offset_s} is not after onset {onset_s}"),
+            ));
+        }
+        let pitch = parse_spelled_pitch(parts[3]).ok_or_else(|| {
+            bad(
+                3,
+                format!("`{}` is not a spelled pitch such as C4, C#5, Bb4", parts[3]),
+            )
+        })?;
+        let key = Key::from_midi(pitch).map_err(|e| bad(3, format!("{}: {e}", parts[3])))?;
+        let velocity = |field: usize| -> Result<u8, DataError> {
+            parts[field]
+                .parse::<u8>()
+                .ok()
+                .filter(|v| *v <= 127)
+                .ok_or_else(|| {
+                    bad(
+                        field,
+                        format!("`{}` is not a velocity 0..=127", parts[field]),
+                    )
+                })
+        };
+        let (onset_velocity, offset_velocity) = (velocity(4)?, velocity(5)?);
+        let hand = match parts[6] {
+            "0" => Hand::Right,
+            "1" => Hand::Left,
+            other => {
+                return Err(bad(
+                    6,
+                    format!("`{other}` is not a channel (0 = right hand, 1 = left)"),
+                ));
+            }
+        };
+        let (finger, substitute) = parse_finger(parts[7], hand).map_err(|m| bad(7, m))?;
+        notes.push(PigNote {
+            id: parts[0].to_string(),
+            onset_s,
+            offset_s,
+            key,
+            spelled: parts[3].to_string(),
+            onset_velocity,
+            offset_velocity,
+            hand,
+            finger,
+            substitute,
+        });
+    }
+    Ok(notes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spelled_pitches() {
+        assert_eq!(parse_spelled_pitch("C4"), Some(60));
+        assert_eq!(parse_spelled_pitch("C#5"), Some(73));
+        assert_eq!(parse_spelled_pitch("Bb4"), Some(70));
+        assert_eq!(parse_spelled_pitch("B#3"), Some(60));
+        assert_eq!(parse_spelled_pitch("Cb4"), Some(59));
+        assert_eq!(parse_spelled_pitch("E##3"), Some(54));
+        assert_eq!(parse_spelled_pitch("A0"), Some(21));
+        assert_eq!(parse_spelled_pitch("H4"), None);
+        assert_eq!(parse_spelled_pitch("C"), None);
+    }
+
+    #[test]
+    fn substitutions_are_kept_and_bad_lines_are_named() {
+        let path = Path::new("x.txt");
+        let text = "//Version: PianoFingering_v170101\n0\t0.0\t0.5\tC4\t64\t80\t0\t4_1\n1\t0.0\t0.5\tC3\t64\t80\t1\t-3_-1\n";
+        let notes = parse(text, path).unwrap();
+        assert_eq!(
+            (notes[0].finger, notes[0].substitute),
+            (Finger::Ring, Some(Finger::Thumb))
+        );
+        assert_eq!(
+            (notes[1].hand, notes[1].finger, notes[1].substitute),
+            (Hand::Left, Finger::Middle, Some(Finger::Thumb))
+        );
+        let e = parse("//h\n0\t0.0\t0.5\tC4\t64\t80\t0\t7\n", path)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x.txt")
+                && e.contains("line 2")
+                && e.contains("finger")
+                && e.contains("outside 1..5"),
+            "{e}"
+        );
+        let e = parse("0\t0.0\t0.5\tC4\t64\t80\t1\t2\n", path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("left hand"), "{e}");
+        let e = parse("0\t0.5\t0.2\tC4\t64\t80\t0\t2\n", path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("offset") && e.contains("line 1"), "{e}");
+        let e = parse("0\t0.0\t0.5\tC4\n", path).unwrap_err().to_string();
+        assert!(e.contains("4 fields"), "{e}");
+    }
+}
