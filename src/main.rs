@@ -33,6 +33,9 @@ enum Command {
     /// The simulated corpus: generate it; run its fingering planner on PIG files.
     #[command(subcommand)]
     Corpus(commands::corpus::CorpusCommand),
+    /// Real data into the dataset layout: MIDI performances, PIG fingering files.
+    #[command(subcommand)]
+    Import(commands::import::ImportCommand),
     /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
     #[command(subcommand)]
     Metrics(commands::metrics::MetricsCommand),
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::Piano(command) => commands::piano::run(command),
         Command::Dataset(command) => commands::dataset::run(command),
         Command::Corpus(command) => commands::corpus::run(command),
+        Command::Import(command) => commands::import::run(command),
         Command::Metrics(command) => commands::metrics::run(command),
     };
     match result {

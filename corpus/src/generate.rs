@@ -7,12 +7,14 @@
 
 use crate::anthropometry::{Pianist, pianists};
 use crate::gestures::gestures;
+use crate::import::midi;
 use crate::midi_out;
 use crate::music::{PieceSpec, PlayedNote, compose, ms, perform};
 use crate::noise::{NoiseModel, demand_factors};
 use crate::performer::{HandPerformer, Press};
 use crate::planner::{PlanNote, plan};
 use crate::rng::Rng;
+use crate::staging::{build_dataset, piece_id_for};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
@@ -40,6 +42,11 @@ pub struct CorpusOptions {
     pub noise: Option<NoiseModel>,
     /// Name of the noise setting, for the provenance (`furelise`, `none`, a path).
     pub noise_name: String,
+    /// Real MIDI performances to play instead of composed pieces (one piece each; `pieces` is
+    /// then ignored).
+    pub midi: Vec<PathBuf>,
+    /// The period recorded for MIDI pieces (a MIDI file does not say).
+    pub midi_period: Period,
 }
 
 impl CorpusOptions {
@@ -51,6 +58,8 @@ impl CorpusOptions {
             seed: 0,
             noise: Some(NoiseModel::furelise()),
             noise_name: "furelise".into(),
+            midi: Vec::new(),
+            midi_period: Period::Classical,
         }
     }
 }
@@ -79,6 +88,8 @@ struct PieceTemplate {
     difficulty: u8,
     duration_s: f64,
     pianist: usize,
+    /// The notes, when they come from a MIDI file rather than the composer.
+    given: Option<Vec<PlayedNote>>,
 }
 
 /// A generated piece.
@@ -95,7 +106,10 @@ const MEAN_DURATION_S: f64 = 36_000.0 / 153.0;
 /// Which pieces there will be: every period and every difficulty level 2..=9 spread evenly
 /// (so that every split can hold every stratum), durations log-normal within 30 s – 10 min
 /// around [`MEAN_DURATION_S`], pianists in turn.
-fn templates(options: &CorpusOptions) -> Vec<PieceTemplate> {
+fn templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataError> {
+    if !options.midi.is_empty() {
+        return midi_templates(options);
+    }
     let mut rng = Rng::stream(options.seed, 0x7E3);
     let n = options.pieces;
     let shuffled = |rng: &mut Rng, len: usize, modulo: usize| {
@@ -117,7 +131,7 @@ fn templates(options: &CorpusOptions) -> Vec<PieceTemplate> {
             .map(|d| (d * MEAN_DURATION_S / mean).clamp(30.0, 600.0))
             .collect();
     }
-    (0..n)
+    Ok((0..n)
         .map(|i| PieceTemplate {
             index: i,
             id: PieceId::new(&format!("sim-{:03}", i + 1)).expect("a valid id"),
@@ -125,6 +139,53 @@ fn templates(options: &CorpusOptions) -> Vec<PieceTemplate> {
             difficulty: 2 + levels[i] as u8,
             duration_s: ms(durations[i]),
             pianist: i % options.pianists.max(1),
+            given: None,
+        })
+        .collect())
+}
+
+/// One piece per MIDI file: its notes rounded to whole milliseconds (so the MIDI file written
+/// back holds them exactly), hands from the track names or else split at middle C, difficulty
+/// estimated from the note rate (2 notes a second: level 2; each 1.2 more: one level up).
+fn midi_templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataError> {
+    let mut taken = std::collections::HashSet::new();
+    options
+        .midi
+        .iter()
+        .enumerate()
+        .map(|(index, path)| {
+            let performance = midi::read(path)?;
+            if performance.notes.is_empty() {
+                return Err(DataError::invalid(path, "no notes on the 88 keys"));
+            }
+            let mut notes: Vec<PlayedNote> = performance
+                .notes
+                .iter()
+                .map(|n| PlayedNote {
+                    onset_s: ms(n.onset_s),
+                    offset_s: ms(n.offset_s).max(ms(n.onset_s) + 0.001),
+                    key: n.key,
+                    velocity: n.velocity,
+                    hand: n.hand.unwrap_or(if n.key >= data_schema::Key::C4 {
+                        Hand::Right
+                    } else {
+                        Hand::Left
+                    }),
+                })
+                .collect();
+            notes.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
+            crate::music::untangle(&mut notes);
+            let end = notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
+            let rate = notes.len() as f64 / end.max(1.0);
+            Ok(PieceTemplate {
+                index,
+                id: piece_id_for(path, &mut taken),
+                period: options.midi_period,
+                difficulty: (2.0 + ((rate - 2.0) / 1.2).round()).clamp(2.0, 9.0) as u8,
+                duration_s: end,
+                pianist: index % options.pianists.max(1),
+                given: Some(notes),
+            })
         })
         .collect()
 }
@@ -136,33 +197,12 @@ pub fn generate(
     options: &CorpusOptions,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Summary, DataError> {
-    if out.exists()
-        && std::fs::read_dir(out)
-            .map_err(|e| DataError::file(out, e))?
-            .next()
-            .is_some()
-    {
-        return Err(DataError::invalid(
-            out,
-            "the folder exists and is not empty; choose a new one",
-        ));
-    }
-    if options.pieces == 0 || options.pianists == 0 {
+    if options.pianists == 0 || options.midi.is_empty() && options.pieces == 0 {
         return Err(DataError::invalid(
             out,
             "need at least one piece and one pianist",
         ));
     }
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&parent).map_err(|e| DataError::file(&parent, e))?;
-    let staging = tempfile::Builder::new()
-        .prefix(".tipiano-corpus-")
-        .tempdir_in(&parent)
-        .map_err(|e| DataError::file(&parent, e))?;
-
     let fps = FrameRate::FURELISE;
     let mut info = DatasetInfo::new("simulated", fps, DataSource::Simulated);
     info.provenance.insert(
@@ -176,48 +216,52 @@ pub fn generate(
         .insert("pianists".into(), options.pianists.into());
     info.provenance
         .insert("noise".into(), options.noise_name.clone().into());
-    let dataset = Dataset::create(staging.path(), info)?;
-    PianoMesh::standard().write_dir(&dataset.piano_dir())?;
-    let keyboard = Keyboard::standard();
-    let performers = pianists(options.seed, options.pianists);
-
-    let outputs: Vec<PieceOutput> = map_pieces(&templates(options), |t| {
-        let output = piece(&dataset, t, &performers[t.pianist], &keyboard, options);
-        tick();
-        output
-    })?;
-
-    let summary = Summary {
-        pieces: outputs.len(),
-        hours: outputs.iter().map(|o| o.meta.duration_s).sum::<f64>() / 3600.0,
-        notes: outputs.iter().map(|o| o.notes.len()).sum(),
-        frames: outputs.iter().map(|o| o.meta.n_frames as usize).sum(),
-        gestures: outputs.iter().map(|o| o.gestures.len()).sum(),
-    };
-    let metas: Vec<PieceMeta> = outputs.iter().map(|o| o.meta.clone()).collect();
-    metadata::write(&dataset.metadata_path(), &metas)?;
-    let all_notes: Vec<Note> = outputs
-        .iter()
-        .flat_map(|o| o.notes.iter().cloned())
-        .collect();
-    notes::write(&dataset.notes_path(), &all_notes)?;
-    let all_fingering: Vec<NoteFingering> = outputs
-        .iter()
-        .flat_map(|o| o.fingering.iter().cloned())
-        .collect();
-    fingering::write(&dataset.fingering_path(), &all_fingering)?;
-    let all_gestures: Vec<Gesture> = outputs
-        .iter()
-        .flat_map(|o| o.gestures.iter().cloned())
-        .collect();
-    boundaries::write(&dataset.boundaries_path(), &all_gestures)?;
-
-    let staged = staging.keep();
-    if out.exists() {
-        std::fs::remove_dir(out).map_err(|e| DataError::file(out, e))?;
+    if !options.midi.is_empty() {
+        let files: Vec<String> = options
+            .midi
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        info.provenance.insert("midi".into(), files.into());
     }
-    std::fs::rename(&staged, out).map_err(|e| DataError::file(out, e))?;
-    Ok(summary)
+    let templates = templates(options)?;
+    build_dataset(out, info, |dataset| {
+        PianoMesh::standard().write_dir(&dataset.piano_dir())?;
+        let keyboard = Keyboard::standard();
+        let performers = pianists(options.seed, options.pianists);
+
+        let outputs: Vec<PieceOutput> = map_pieces(&templates, |t| {
+            let output = piece(dataset, t, &performers[t.pianist], &keyboard, options);
+            tick();
+            output
+        })?;
+
+        let summary = Summary {
+            pieces: outputs.len(),
+            hours: outputs.iter().map(|o| o.meta.duration_s).sum::<f64>() / 3600.0,
+            notes: outputs.iter().map(|o| o.notes.len()).sum(),
+            frames: outputs.iter().map(|o| o.meta.n_frames as usize).sum(),
+            gestures: outputs.iter().map(|o| o.gestures.len()).sum(),
+        };
+        let metas: Vec<PieceMeta> = outputs.iter().map(|o| o.meta.clone()).collect();
+        metadata::write(&dataset.metadata_path(), &metas)?;
+        let all_notes: Vec<Note> = outputs
+            .iter()
+            .flat_map(|o| o.notes.iter().cloned())
+            .collect();
+        notes::write(&dataset.notes_path(), &all_notes)?;
+        let all_fingering: Vec<NoteFingering> = outputs
+            .iter()
+            .flat_map(|o| o.fingering.iter().cloned())
+            .collect();
+        fingering::write(&dataset.fingering_path(), &all_fingering)?;
+        let all_gestures: Vec<Gesture> = outputs
+            .iter()
+            .flat_map(|o| o.gestures.iter().cloned())
+            .collect();
+        boundaries::write(&dataset.boundaries_path(), &all_gestures)?;
+        Ok(summary)
+    })
 }
 
 /// Composes, fingers, performs and captures one piece, writing its motion and MIDI files.
@@ -230,8 +274,13 @@ fn piece(
 ) -> Result<PieceOutput, DataError> {
     let mut rng = Rng::stream(options.seed, 1 + t.index as u64);
     let spec = PieceSpec::draw(&mut rng, t.period, t.difficulty, t.duration_s);
-    let score = compose(&mut rng, &spec);
-    let mut played = perform(&mut rng, &spec, &score);
+    let mut played = match &t.given {
+        Some(notes) => notes.clone(),
+        None => {
+            let score = compose(&mut rng, &spec);
+            perform(&mut rng, &spec, &score)
+        }
+    };
     let fingers = finger_and_fit(&mut played, keyboard);
     let duration_s = ms(played.iter().map(|n| n.offset_s).fold(0.0, f64::max) + 1.0);
     let fps = dataset.info().fps;
@@ -290,8 +339,14 @@ fn piece(
     let key_name = crate::music::harmony::key_name(spec.tonality);
     let meta = PieceMeta {
         piece_id: t.id.clone(),
-        title: format!("{} study no. {} in {key_name}", t.period, t.index + 1),
-        composer: format!("Tipiano simulator ({})", t.period),
+        title: match &t.given {
+            Some(_) => format!("{} (simulated performance of the MIDI file)", t.id),
+            None => format!("{} study no. {} in {key_name}", t.period, t.index + 1),
+        },
+        composer: match &t.given {
+            Some(_) => "unknown (MIDI file)".to_string(),
+            None => format!("Tipiano simulator ({})", t.period),
+        },
         period: t.period,
         difficulty: Difficulty::new(t.difficulty).expect("levels 2..=9"),
         pianist_id: pianist.id.clone(),

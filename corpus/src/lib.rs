@@ -20,3 +20,4 @@ pub mod noise;
 pub mod performer;
 pub mod planner;
 pub mod rng;
+pub mod staging;

@@ -7,6 +7,7 @@
 //! DIR/piano/0.obj … 87.obj    one mesh per key, FürElise numbering, Y-up
 //! DIR/notes.parquet           every note of every piece
 //! DIR/fingering.parquet       the finger of every note, with its source and review state
+//! DIR/pedal.parquet           sustain-pedal events (MIDI controller 64)
 //! DIR/boundaries.parquet      gestures: hand placed on / lifted from the keys
 //! DIR/motion/<piece>.parquet  captured joints
 //! DIR/truth/<piece>.parquet   ground-truth joints (simulated corpora only)
@@ -110,6 +111,8 @@ pub mod files {
     pub const NOTES: &str = "notes.parquet";
     /// Fingering of all notes.
     pub const FINGERING: &str = "fingering.parquet";
+    /// Sustain-pedal events.
+    pub const PEDAL: &str = "pedal.parquet";
     /// Gesture boundaries.
     pub const BOUNDARIES: &str = "boundaries.parquet";
     /// Captured motion, one file per piece.
@@ -220,6 +223,11 @@ impl Dataset {
     /// `fingering.parquet`.
     pub fn fingering_path(&self) -> PathBuf {
         self.root.join(files::FINGERING)
+    }
+
+    /// `pedal.parquet`.
+    pub fn pedal_path(&self) -> PathBuf {
+        self.root.join(files::PEDAL)
     }
 
     /// `boundaries.parquet`.

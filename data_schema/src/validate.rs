@@ -3,7 +3,7 @@
 use crate::dataset::{Dataset, PieceId, files};
 use crate::mesh::PianoMesh;
 use crate::tables::splits::Split;
-use crate::tables::{boundaries, fingering, metadata, motion, notes, splits};
+use crate::tables::{boundaries, fingering, metadata, motion, notes, pedal, splits};
 use crate::{DataError, Key, Location};
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
@@ -25,6 +25,8 @@ pub struct DatasetReport {
     pub fingered_notes: Option<usize>,
     /// Gestures in `boundaries.parquet` (absent when the file is).
     pub gestures: Option<usize>,
+    /// Sustain-pedal events in `pedal.parquet` (absent when the file is).
+    pub pedal_events: Option<usize>,
     /// Pieces per split, train / val / test (absent without `splits.csv`).
     pub splits: Option<[usize; 3]>,
     /// Pieces with captured motion, and their frames per hand.
@@ -132,6 +134,19 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         None
     };
 
+    let pedal_path = dataset.pedal_path();
+    let pedal_events = if pedal_path.exists() {
+        let rows = pedal::read(&pedal_path)?;
+        for (row, e) in rows.iter().enumerate() {
+            if !frames_of.contains_key(&e.piece_id) {
+                return Err(unknown_piece(&pedal_path, row, &e.piece_id));
+            }
+        }
+        Some(rows.len())
+    } else {
+        None
+    };
+
     let splits_path = dataset.splits_path();
     let splits = if splits_path.exists() {
         let assignment = splits::read(&splits_path)?;
@@ -189,6 +204,7 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         notes: notes.len(),
         fingered_notes,
         gestures,
+        pedal_events,
         splits,
         motion_pieces,
         motion_frames,

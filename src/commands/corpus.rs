@@ -6,6 +6,7 @@ use corpus::generate::{CorpusOptions, generate};
 use corpus::import::pig;
 use corpus::noise::NoiseModel;
 use corpus::planner::{Agreement, PlanNote, agreement};
+use data_schema::tables::metadata::Period;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -31,6 +32,13 @@ pub enum CorpusCommand {
         /// (fields: corpus/README.md).
         #[arg(long, default_value = "furelise")]
         noise: String,
+        /// Simulate performances of these real MIDI files instead of composing pieces (one piece
+        /// per file; hands from `Right Hand` / `Left Hand` tracks, else split at middle C).
+        #[arg(long, num_args = 1..)]
+        midi: Vec<PathBuf>,
+        /// The period to record for `--midi` pieces.
+        #[arg(long, default_value = "Classical", value_parser = parse_period)]
+        period: Period,
         /// Print the summary as JSON.
         #[arg(long)]
         json: bool,
@@ -51,6 +59,8 @@ pub fn run(command: CorpusCommand) -> CommandResult {
     match command {
         CorpusCommand::Plan { pig, json } => plan(&pig, json),
         CorpusCommand::Generate {
+            midi,
+            period,
             out,
             pieces,
             pianists,
@@ -65,8 +75,11 @@ pub fn run(command: CorpusCommand) -> CommandResult {
                 seed,
                 noise: model,
                 noise_name: noise,
+                midi: midi.clone(),
+                midi_period: period,
             };
-            let bar = ProgressBar::new(pieces as u64);
+            let total = if midi.is_empty() { pieces } else { midi.len() };
+            let bar = ProgressBar::new(total as u64);
             bar.set_style(
                 ProgressStyle::with_template(
                     "{prefix} [{bar:30}] {pos}/{len} pieces, {elapsed} (eta {eta})",
@@ -175,4 +188,18 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
         "general match rate against the files' fingering (best published PIG models: 64–68 %)"
     );
     Ok(())
+}
+
+/// A period name as `metadata.csv` spells it.
+pub fn parse_period(text: &str) -> Result<Period, String> {
+    Period::ALL
+        .iter()
+        .copied()
+        .find(|p| p.to_string().eq_ignore_ascii_case(text))
+        .ok_or_else(|| {
+            format!(
+                "`{text}`: expected one of {}",
+                Period::ALL.map(|p| p.to_string()).join(", ")
+            )
+        })
 }

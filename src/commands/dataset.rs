@@ -3,7 +3,9 @@
 use super::{CommandResult, print_json};
 use clap::Subcommand;
 use data_schema::dataset::Dataset;
-use data_schema::tables::{ColumnSpec, boundaries, fingering, metadata, motion, notes, splits};
+use data_schema::tables::{
+    ColumnSpec, boundaries, fingering, metadata, motion, notes, pedal, splits,
+};
 use data_schema::units::m_to_mm;
 use data_schema::validate;
 use std::path::PathBuf;
@@ -54,6 +56,7 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
     println!("  notes           {}", report.notes);
     println!("  fingered notes  {}", count(report.fingered_notes));
     println!("  gestures        {}", count(report.gestures));
+    println!("  pedal events    {}", count(report.pedal_events));
     match report.splits {
         Some([train, val, test]) => {
             println!("  splits          {train} train / {val} val / {test} test")
@@ -78,12 +81,13 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
 }
 
 fn schema(json: bool) -> CommandResult {
-    let tables: [(&str, &[ColumnSpec]); 6] = [
+    let tables: [(&str, &[ColumnSpec]); 7] = [
         ("metadata.csv", &metadata::COLUMNS),
         ("splits.csv", &splits::COLUMNS),
         ("notes.parquet", &notes::COLUMNS),
         ("fingering.parquet", &fingering::COLUMNS),
         ("boundaries.parquet", &boundaries::COLUMNS),
+        ("pedal.parquet", &pedal::COLUMNS),
         (
             "motion/<piece>.parquet, truth/<piece>.parquet",
             &motion::COLUMNS,

@@ -2,6 +2,7 @@
 
 pub mod corpus;
 pub mod dataset;
+pub mod import;
 pub mod metrics;
 pub mod piano;
 

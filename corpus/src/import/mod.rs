@@ -1,3 +1,5 @@
 //! Readers of the formats real data comes in.
 
+pub mod dataset;
+pub mod midi;
 pub mod pig;

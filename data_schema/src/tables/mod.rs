@@ -8,6 +8,7 @@ pub mod fingering;
 pub mod metadata;
 pub mod motion;
 pub mod notes;
+pub mod pedal;
 pub mod splits;
 
 /// One column of a table's contract.

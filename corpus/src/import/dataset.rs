@@ -1,0 +1,184 @@
+//! Importers: real files into the dataset layout, all or nothing.
+
+use super::{midi, pig};
+use crate::staging::{build_dataset, piece_id_for};
+use data_schema::DataError;
+use data_schema::FingeringCode;
+use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
+use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
+use data_schema::tables::notes::{self, Note};
+use data_schema::tables::pedal::{self, PedalEvent};
+use data_schema::units::FrameRate;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+/// What a file tells nobody: recorded for every imported piece.
+#[derive(Clone, Debug)]
+pub struct ImportMeta {
+    /// Musical period.
+    pub period: Period,
+    /// Henle level.
+    pub difficulty: Difficulty,
+}
+
+/// What an import wrote.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ImportSummary {
+    /// Pieces (one per file).
+    pub pieces: usize,
+    /// Notes over all pieces.
+    pub notes: usize,
+    /// Sustain-pedal events (MIDI only).
+    pub pedal_events: usize,
+    /// Notes skipped: pitches outside the 88 keys, zero-length notes (MIDI only).
+    pub skipped_notes: usize,
+}
+
+fn info(source: DataSource, files: &[PathBuf]) -> DatasetInfo {
+    let mut info = DatasetInfo::new(
+        &format!("{source:?} import").to_lowercase(),
+        FrameRate::FURELISE,
+        source,
+    );
+    info.provenance.insert(
+        "importer".into(),
+        format!("tipiano {}", env!("CARGO_PKG_VERSION")).into(),
+    );
+    info.provenance.insert(
+        "files".into(),
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .into(),
+    );
+    info
+}
+
+fn piece_meta(id: &PieceId, path: &Path, meta: &ImportMeta, end_s: f64) -> PieceMeta {
+    let duration_s = crate::music::ms(end_s + 1.0);
+    PieceMeta {
+        piece_id: id.clone(),
+        title: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| id.to_string()),
+        composer: "unknown".into(),
+        period: meta.period,
+        difficulty: meta.difficulty,
+        pianist_id: "unknown".into(),
+        duration_s,
+        n_frames: FrameRate::FURELISE.frames_in(duration_s),
+    }
+}
+
+/// `tipiano import midi`: notes (hands from track names), the sustain pedal, and a copy of each
+/// file as `midi/<piece>.mid`.
+pub fn import_midi(
+    files: &[PathBuf],
+    out: &Path,
+    meta: &ImportMeta,
+) -> Result<ImportSummary, DataError> {
+    // Read everything first: a bad file must stop the import before anything is written.
+    let performances: Vec<midi::MidiPerformance> = files
+        .iter()
+        .map(|f| midi::read(f))
+        .collect::<Result<_, _>>()?;
+    build_dataset(out, info(DataSource::Midi, files), |dataset| {
+        let mut taken = HashSet::new();
+        let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
+        let mut skipped = 0;
+        for (path, perf) in files.iter().zip(&performances) {
+            let id = piece_id_for(path, &mut taken);
+            let end = perf.notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
+            metas.push(piece_meta(&id, path, meta, end));
+            all_notes.extend(perf.notes.iter().enumerate().map(|(i, n)| Note {
+                piece_id: id.clone(),
+                note_id: i as u32,
+                onset_s: n.onset_s,
+                offset_s: n.offset_s,
+                key: n.key,
+                velocity: n.velocity,
+                hand: n.hand,
+            }));
+            events.extend(perf.pedal.iter().map(|&(time_s, value)| PedalEvent {
+                piece_id: id.clone(),
+                time_s,
+                value,
+            }));
+            skipped += perf.outside_keyboard + perf.zero_length;
+            let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
+            data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
+        }
+        metadata::write(&dataset.metadata_path(), &metas)?;
+        notes::write(&dataset.notes_path(), &all_notes)?;
+        pedal::write(&dataset.pedal_path(), &events)?;
+        Ok(ImportSummary {
+            pieces: metas.len(),
+            notes: all_notes.len(),
+            pedal_events: events.len(),
+            skipped_notes: skipped,
+        })
+    })
+}
+
+/// `tipiano import pig`: notes and their expert fingering (`source = truth`). A substitution
+/// keeps the pressing finger as the note's code and the finger that takes over in `reason`
+/// (`substitution:<code>`), so nothing of the file is lost.
+pub fn import_pig(
+    files: &[PathBuf],
+    out: &Path,
+    meta: &ImportMeta,
+) -> Result<ImportSummary, DataError> {
+    let parsed: Vec<Vec<pig::PigNote>> = files
+        .iter()
+        .map(|f| pig::read(f))
+        .collect::<Result<_, _>>()?;
+    build_dataset(out, info(DataSource::Pig, files), |dataset| {
+        let mut taken = HashSet::new();
+        let (mut metas, mut all_notes, mut all_fingering) = (Vec::new(), Vec::new(), Vec::new());
+        for (path, file) in files.iter().zip(&parsed) {
+            let id = piece_id_for(path, &mut taken);
+            let mut order: Vec<&pig::PigNote> = file.iter().collect();
+            order.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
+            let end = order.iter().map(|n| n.offset_s).fold(0.0, f64::max);
+            metas.push(piece_meta(&id, path, meta, end));
+            for (i, n) in order.iter().enumerate() {
+                all_notes.push(Note {
+                    piece_id: id.clone(),
+                    note_id: i as u32,
+                    onset_s: n.onset_s,
+                    offset_s: n.offset_s,
+                    key: n.key,
+                    velocity: n.onset_velocity.max(1),
+                    hand: Some(n.hand),
+                });
+                all_fingering.push(NoteFingering {
+                    piece_id: id.clone(),
+                    note_id: i as u32,
+                    code: FingeringCode::of(n.hand, n.finger),
+                    confidence: 1.0,
+                    source: Source::Truth,
+                    review: ReviewState::Unreviewed,
+                    runner_up: None,
+                    reason: n
+                        .substitute
+                        .map(|s| format!("substitution:{}", FingeringCode::of(n.hand, s).get())),
+                    reviewer: None,
+                    pass: None,
+                    reviewed_at: None,
+                });
+            }
+        }
+        metadata::write(&dataset.metadata_path(), &metas)?;
+        notes::write(&dataset.notes_path(), &all_notes)?;
+        fingering::write(&dataset.fingering_path(), &all_fingering)?;
+        Ok(ImportSummary {
+            pieces: metas.len(),
+            notes: all_notes.len(),
+            pedal_events: 0,
+            skipped_notes: 0,
+        })
+    })
+}

@@ -1,0 +1,77 @@
+//! Building a dataset so that an interrupted run leaves nothing half-written: everything goes
+//! into a hidden folder beside the destination, renamed into place only once complete.
+
+use data_schema::DataError;
+use data_schema::dataset::{Dataset, DatasetInfo};
+use std::path::{Path, PathBuf};
+
+/// Creates the dataset `out` (a new folder, or an empty one) with `info`, filled by `build`.
+/// On any error the destination is untouched and the staging folder removed.
+pub fn build_dataset<T>(
+    out: &Path,
+    info: DatasetInfo,
+    build: impl FnOnce(&Dataset) -> Result<T, DataError>,
+) -> Result<T, DataError> {
+    if out.exists()
+        && std::fs::read_dir(out)
+            .map_err(|e| DataError::file(out, e))?
+            .next()
+            .is_some()
+    {
+        return Err(DataError::invalid(
+            out,
+            "the folder exists and is not empty; choose a new one",
+        ));
+    }
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).map_err(|e| DataError::file(&parent, e))?;
+    let staging = tempfile::Builder::new()
+        .prefix(".tipiano-staging-")
+        .tempdir_in(&parent)
+        .map_err(|e| DataError::file(&parent, e))?;
+    let dataset = Dataset::create(staging.path(), info)?;
+    let result = build(&dataset)?;
+    let staged = staging.keep();
+    if out.exists() {
+        std::fs::remove_dir(out).map_err(|e| DataError::file(out, e))?;
+    }
+    std::fs::rename(&staged, out).map_err(|e| DataError::file(out, e))?;
+    Ok(result)
+}
+
+/// A piece id from a file name: its stem with anything outside `A-Z a-z 0-9 _ - .` replaced by
+/// `_`, made unique among `taken` with a numeric suffix.
+pub fn piece_id_for(
+    path: &Path,
+    taken: &mut std::collections::HashSet<String>,
+) -> data_schema::dataset::PieceId {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut base: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "_-.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(56)
+        .collect();
+    base = base.trim_start_matches('.').to_string();
+    if base.is_empty() {
+        base = "piece".into();
+    }
+    let mut id = base.clone();
+    let mut n = 2;
+    while !taken.insert(id.clone()) {
+        id = format!("{base}-{n}");
+        n += 1;
+    }
+    data_schema::dataset::PieceId::new(&id).expect("sanitised ids are valid")
+}

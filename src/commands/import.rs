@@ -1,0 +1,95 @@
+//! `tipiano import …`: real data into the dataset layout.
+
+use super::corpus::parse_period;
+use super::{CommandResult, print_json};
+use clap::Subcommand;
+use corpus::import::dataset::{ImportMeta, ImportSummary, import_midi, import_pig};
+use data_schema::tables::metadata::{Difficulty, Period};
+use std::path::PathBuf;
+
+/// What every import asks for: where to write, and what the files do not say.
+#[derive(clap::Args)]
+pub struct ImportTarget {
+    /// Folder to create (must not exist, or be empty); nothing is written there unless every
+    /// file reads cleanly.
+    #[arg(long)]
+    out: PathBuf,
+    /// Musical period recorded for every imported piece.
+    #[arg(long, value_parser = parse_period)]
+    period: Period,
+    /// Henle difficulty level 1..=9 recorded for every imported piece.
+    #[arg(long, value_parser = parse_difficulty)]
+    difficulty: Difficulty,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Subcommand)]
+pub enum ImportCommand {
+    /// MIDI performances: notes with the full tempo map, hands from `Right Hand` / `Left Hand`
+    /// track names, the sustain pedal (CC64) as pedal.parquet, and a copy of each file.
+    Midi {
+        /// Standard MIDI files, one piece each.
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<PathBuf>,
+        #[command(flatten)]
+        target: ImportTarget,
+    },
+    /// PIG fingering files (`//Version: PianoFingering_v170101`): notes and their expert
+    /// fingering as `source = truth`; substitutions keep the later finger in `reason`.
+    Pig {
+        /// PIG files, one piece each.
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<PathBuf>,
+        #[command(flatten)]
+        target: ImportTarget,
+    },
+}
+
+fn parse_difficulty(text: &str) -> Result<Difficulty, String> {
+    text.parse::<u8>()
+        .ok()
+        .and_then(Difficulty::new)
+        .ok_or_else(|| format!("`{text}`: expected a Henle level 1..=9"))
+}
+
+pub fn run(command: ImportCommand) -> CommandResult {
+    let (what, summary, target) = match command {
+        ImportCommand::Midi { files, target } => {
+            let meta = ImportMeta {
+                period: target.period,
+                difficulty: target.difficulty,
+            };
+            ("MIDI", import_midi(&files, &target.out, &meta)?, target)
+        }
+        ImportCommand::Pig { files, target } => {
+            let meta = ImportMeta {
+                period: target.period,
+                difficulty: target.difficulty,
+            };
+            ("PIG", import_pig(&files, &target.out, &meta)?, target)
+        }
+    };
+    report(what, &summary, &target)
+}
+
+fn report(what: &str, summary: &ImportSummary, target: &ImportTarget) -> CommandResult {
+    if target.json {
+        return print_json(&serde_json::json!({ "out": target.out, "summary": summary }));
+    }
+    println!(
+        "imported {} {what} files into {}",
+        summary.pieces,
+        target.out.display()
+    );
+    println!("  notes          {}", summary.notes);
+    if what == "MIDI" {
+        println!("  pedal events   {}", summary.pedal_events);
+        println!(
+            "  skipped notes  {} (outside the 88 keys or of zero length)",
+            summary.skipped_notes
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,199 @@
+//! `tipiano import midi|pig` and `corpus generate --midi` on real files
+//! (`tests/fixtures/`, see `tests/fixtures/NOTICE.md`).
+
+mod common;
+
+use common::{stderr, tipiano};
+use data_schema::dataset::Dataset;
+use data_schema::tables::{fingering, notes, pedal};
+use data_schema::{Finger, FingeringCode, Hand};
+use std::path::{Path, PathBuf};
+
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+fn import(kind: &str, files: &[PathBuf], out: &Path) -> std::process::Output {
+    let mut args = vec!["import".to_string(), kind.into()];
+    args.extend(files.iter().map(|f| f.display().to_string()));
+    args.extend(
+        [
+            "--out",
+            out.to_str().unwrap(),
+            "--period",
+            "classical",
+            "--difficulty",
+            "5",
+        ]
+        .map(String::from),
+    );
+    tipiano(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+#[test]
+fn real_midi_performances_import_with_hands_tempo_and_pedal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("midi");
+    let files = [
+        "fuer_elise_hands.mid",
+        "mozart_k265_var1_raw.mid",
+        "mozart_k265_var1_hands.mid",
+    ]
+    .map(|f| fixture(&format!("performances/{f}")));
+    let run = import("midi", &files, &out);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(
+        tipiano(&["dataset", "check", out.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let dataset = Dataset::open(&out).unwrap();
+    let all = notes::read(&dataset.notes_path()).unwrap();
+    let of = |piece: &str| {
+        all.iter()
+            .filter(|n| n.piece_id.as_str() == piece)
+            .collect::<Vec<_>>()
+    };
+    // The counts the files' notice gives: Für Elise 1040 notes, 605 right and 435 left, ~156 s.
+    let elise = of("fuer_elise_hands");
+    assert_eq!(elise.len(), 1040);
+    assert_eq!(
+        elise.iter().filter(|n| n.hand == Some(Hand::Right)).count(),
+        605
+    );
+    assert_eq!(
+        elise.iter().filter(|n| n.hand == Some(Hand::Left)).count(),
+        435
+    );
+    let end = elise.iter().map(|n| n.offset_s).fold(0.0, f64::max);
+    assert!((150.0..160.0).contains(&end), "Für Elise ends at {end} s");
+    // The raw Mozart file: one track without hand names, with sustain-pedal events.
+    let raw = of("mozart_k265_var1_raw");
+    assert_eq!(raw.len(), 219);
+    assert!(raw.iter().all(|n| n.hand.is_none()));
+    let events = pedal::read(&dataset.pedal_path()).unwrap();
+    assert!(
+        events
+            .iter()
+            .any(|e| e.piece_id.as_str() == "mozart_k265_var1_raw" && e.value >= 64)
+    );
+    assert!(
+        events
+            .iter()
+            .all(|e| e.piece_id.as_str() == "mozart_k265_var1_raw"),
+        "the hand-split files carry no pedal"
+    );
+    // The same performance, hand-split: the same notes at the same times.
+    let hands = of("mozart_k265_var1_hands");
+    assert_eq!(hands.len(), raw.len());
+    assert!(
+        (raw[0].onset_s - hands[0].onset_s).abs() < 0.01,
+        "{} vs {}",
+        raw[0].onset_s,
+        hands[0].onset_s
+    );
+    assert_eq!(
+        std::fs::read(dataset.midi_path(&raw[0].piece_id)).unwrap(),
+        std::fs::read(&files[1]).unwrap()
+    );
+}
+
+#[test]
+fn a_truncated_midi_file_stops_the_import_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = std::fs::read(fixture("performances/fuer_elise_hands.mid")).unwrap();
+    let cut = dir.path().join("cut.mid");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out = dir.path().join("out");
+    let run = import(
+        "midi",
+        &[fixture("performances/mozart_k265_var1_raw.mid"), cut],
+        &out,
+    );
+    assert_eq!(run.status.code(), Some(1));
+    assert!(stderr(&run).contains("cut.mid"), "{}", stderr(&run));
+    assert!(!out.exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "no staging folder left behind"
+    );
+}
+
+#[test]
+fn pig_files_import_with_their_fingering_and_substitutions() {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("sub.txt");
+    std::fs::write(&sub, "//Version: PianoFingering_v170101\n0\t0.0\t1.0\tC4\t64\t80\t0\t4_1\n1\t0.5\t1.5\tBb2\t64\t80\t1\t-2\n").unwrap();
+    let out = dir.path().join("pig");
+    let run = import(
+        "pig",
+        &[fixture("beringer/scales_c_major_fingering.txt"), sub],
+        &out,
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let dataset = Dataset::open(&out).unwrap();
+    let all = notes::read(&dataset.notes_path()).unwrap();
+    let fingers = fingering::read(&dataset.fingering_path()).unwrap();
+    assert_eq!(
+        all.iter()
+            .filter(|n| n.piece_id.as_str() == "scales_c_major_fingering")
+            .count(),
+        174
+    );
+    let first = fingers
+        .iter()
+        .find(|f| f.piece_id.as_str() == "sub" && f.note_id == 0)
+        .unwrap();
+    assert_eq!(first.code, FingeringCode::of(Hand::Right, Finger::Ring));
+    assert_eq!(first.reason.as_deref(), Some("substitution:6"));
+    let second = fingers
+        .iter()
+        .find(|f| f.piece_id.as_str() == "sub" && f.note_id == 1)
+        .unwrap();
+    assert_eq!(second.code, FingeringCode::of(Hand::Left, Finger::Index));
+
+    let bad = dir.path().join("bad.txt");
+    std::fs::write(&bad, "0\t0.0\t1.0\tC4\t64\t80\t0\t7\n").unwrap();
+    let run = import("pig", &[bad], &dir.path().join("never"));
+    assert_eq!(run.status.code(), Some(1));
+    assert!(
+        stderr(&run).contains("bad.txt") && stderr(&run).contains("line 1"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!dir.path().join("never").exists());
+}
+
+#[test]
+fn the_corpus_can_perform_real_midi() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    let file = fixture("performances/mozart_k265_var1_hands.mid");
+    let run = tipiano(&[
+        "corpus",
+        "generate",
+        "--out",
+        out.to_str().unwrap(),
+        "--midi",
+        file.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(v["summary"]["pieces"], 1);
+    assert_eq!(v["summary"]["notes"], 219);
+    let f1 = tipiano(&[
+        "metrics",
+        "f1",
+        "--dataset",
+        out.to_str().unwrap(),
+        "--motion",
+        "truth",
+        "--json",
+    ]);
+    let f1: serde_json::Value = serde_json::from_slice(&f1.stdout).unwrap();
+    assert!(f1["summary"]["both"]["f1"].as_f64().unwrap() > 0.95, "{f1}");
+}
