@@ -197,3 +197,107 @@ fn the_corpus_can_perform_real_midi() {
     let f1: serde_json::Value = serde_json::from_slice(&f1.stdout).unwrap();
     assert!(f1["summary"]["both"]["f1"].as_f64().unwrap() > 0.95, "{f1}");
 }
+
+fn import_furelise(src: &Path, out: &Path) -> std::process::Output {
+    tipiano(&[
+        "import",
+        "furelise",
+        src.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--period",
+        "Romantic",
+        "--difficulty",
+        "6",
+        "--json",
+    ])
+}
+
+#[test]
+fn a_furelise_release_imports_joints_in_the_piano_frame_without_python() {
+    // tests/fixtures/furelise/make_fixtures.py wrote these: float32 under pickle protocol 2 with
+    // `verts`, float64 under protocol 4 with `vertices`; the right thumb presses C4 exactly while
+    // each MIDI note sounds, so a wrong axis or shift would show at once in the F1.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fe");
+    let run = import_furelise(&fixture("furelise/release"), &out);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(v["summary"]["pieces"], 2);
+    assert_eq!(v["summary"]["notes"], 4);
+    assert!(
+        tipiano(&["dataset", "check", out.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let dataset = Dataset::open(&out).unwrap();
+    let meta =
+        data_schema::tables::metadata::read(&dataset.metadata_path(), dataset.info().fps).unwrap();
+    assert_eq!(
+        meta.iter()
+            .map(|m| (
+                m.piece_id.as_str(),
+                m.n_frames,
+                m.title.as_str(),
+                m.pianist_id.as_str()
+            ))
+            .collect::<Vec<_>>(),
+        vec![
+            ("001", 100, "Fixture piece 1", "4"),
+            ("002", 90, "Fixture piece 2", "5")
+        ]
+    );
+    let f1 = tipiano(&[
+        "metrics",
+        "f1",
+        "--dataset",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let f1: serde_json::Value = serde_json::from_slice(&f1.stdout).unwrap();
+    assert_eq!(f1["summary"]["both"]["f1"].as_f64(), Some(1.0), "{f1}");
+    assert!(
+        f1["summary"]["left"].is_null(),
+        "the MIDI has no hand tracks: per-hand scores are undefined"
+    );
+}
+
+#[test]
+fn a_pickle_without_joints_or_cut_short_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = import_furelise(&fixture("furelise/no_joints"), &dir.path().join("a"));
+    assert_eq!(run.status.code(), Some(1));
+    let message = stderr(&run);
+    assert!(
+        message.contains("motion.pkl")
+            && message.contains("left.joints")
+            && message.contains("no `joints`"),
+        "{message}"
+    );
+    assert!(!dir.path().join("a").exists());
+
+    // A release whose second pickle is cut short.
+    let src = dir.path().join("release");
+    for piece in ["001", "002"] {
+        let to = src.join("dataset").join(piece);
+        std::fs::create_dir_all(&to).unwrap();
+        for f in ["motion.pkl", "midi.mid", "metadata.json"] {
+            std::fs::copy(
+                fixture(&format!("furelise/release/dataset/{piece}/{f}")),
+                to.join(f),
+            )
+            .unwrap();
+        }
+    }
+    let pkl = src.join("dataset/002/motion.pkl");
+    let bytes = std::fs::read(&pkl).unwrap();
+    std::fs::write(&pkl, &bytes[..bytes.len() / 3]).unwrap();
+    let run = import_furelise(&src, &dir.path().join("b"));
+    assert_eq!(run.status.code(), Some(1));
+    assert!(
+        stderr(&run).contains("002/motion.pkl") && stderr(&run).contains("ends early"),
+        "{}",
+        stderr(&run)
+    );
+    assert!(!dir.path().join("b").exists());
+}

@@ -370,7 +370,9 @@ fn to_y_up(p: Vec3) -> Vec3 {
     Vec3::new(p.x, p.z, -p.y)
 }
 
-fn from_y_up(p: Vec3) -> Vec3 {
+/// A point of a Y-up file (FürElise's meshes and motion) in the piano frame, before the
+/// [`PianoMesh::z_shift`] that puts the white tops at `z = 0`.
+pub fn from_y_up(p: Vec3) -> Vec3 {
     Vec3::new(p.x, -p.z, p.y)
 }
 

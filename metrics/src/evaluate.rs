@@ -132,6 +132,8 @@ pub struct PieceF1 {
     pub piece: PieceMeta,
     /// Both hands, left, right.
     pub tallies: [Tally; 3],
+    /// Whether every note of the piece has a known hand (else the per-hand tallies mean nothing).
+    pub hands_known: bool,
 }
 
 /// Scores key contact of `source` on `pieces`.
@@ -172,6 +174,7 @@ pub fn f1(
         Ok(PieceF1 {
             piece: piece.clone(),
             tallies,
+            hands_known: piece_notes.iter().all(|n| n.owner().is_some()),
         })
     })
 }

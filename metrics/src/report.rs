@@ -15,10 +15,11 @@ pub struct F1Summary {
     pub pieces: usize,
     /// Both hands: precision, recall, F1 from the pooled tallies.
     pub both: HandScore,
-    /// Left hand.
-    pub left: HandScore,
-    /// Right hand.
-    pub right: HandScore,
+    /// Left hand; `None` when some scored note's hand is unknown (a MIDI file without hand
+    /// tracks and no fingering), since its presses could then not be told apart.
+    pub left: Option<HandScore>,
+    /// Right hand; `None` as for `left`.
+    pub right: Option<HandScore>,
     /// Per-piece F1 (both hands): mean ± sd and 95 % confidence interval.
     pub per_piece_f1: Option<Summary>,
 }
@@ -46,11 +47,12 @@ pub fn summarize_f1(pieces: &[&PieceF1], level: Level) -> F1Summary {
         }
     };
     let f1s: Vec<f64> = pieces.iter().map(|p| p.tallies[0].prf(level).f1).collect();
+    let hands_known = pieces.iter().all(|p| p.hands_known);
     F1Summary {
         pieces: pieces.len(),
         both: pooled(0),
-        left: pooled(1),
-        right: pooled(2),
+        left: hands_known.then(|| pooled(1)),
+        right: hands_known.then(|| pooled(2)),
         per_piece_f1: summarize(&f1s),
     }
 }

@@ -4,6 +4,7 @@ use super::corpus::parse_period;
 use super::{CommandResult, print_json};
 use clap::Subcommand;
 use corpus::import::dataset::{ImportMeta, ImportSummary, import_midi, import_pig};
+use corpus::import::furelise::import_furelise;
 use data_schema::tables::metadata::{Difficulty, Period};
 use std::path::PathBuf;
 
@@ -36,6 +37,14 @@ pub enum ImportCommand {
         #[command(flatten)]
         target: ImportTarget,
     },
+    /// A FürElise release folder (`dataset/001/motion.pkl`, `midi.mid`, `metadata.json`;
+    /// `piano_meshes/`): captured joints, notes, pedal and the piano's meshes, read without Python.
+    Furelise {
+        /// The release folder (the one holding `dataset/`).
+        src: PathBuf,
+        #[command(flatten)]
+        target: ImportTarget,
+    },
     /// PIG fingering files (`//Version: PianoFingering_v170101`): notes and their expert
     /// fingering as `source = truth`; substitutions keep the later finger in `reason`.
     Pig {
@@ -63,6 +72,17 @@ pub fn run(command: ImportCommand) -> CommandResult {
             };
             ("MIDI", import_midi(&files, &target.out, &meta)?, target)
         }
+        ImportCommand::Furelise { src, target } => {
+            let meta = ImportMeta {
+                period: target.period,
+                difficulty: target.difficulty,
+            };
+            (
+                "FürElise",
+                import_furelise(&src, &target.out, &meta)?,
+                target,
+            )
+        }
         ImportCommand::Pig { files, target } => {
             let meta = ImportMeta {
                 period: target.period,
@@ -84,7 +104,7 @@ fn report(what: &str, summary: &ImportSummary, target: &ImportTarget) -> Command
         target.out.display()
     );
     println!("  notes          {}", summary.notes);
-    if what == "MIDI" {
+    if what != "PIG" {
         println!("  pedal events   {}", summary.pedal_events);
         println!(
             "  skipped notes  {} (outside the 88 keys or of zero length)",

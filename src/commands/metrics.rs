@@ -252,11 +252,22 @@ fn f1(args: F1Args) -> CommandResult {
 }
 
 fn print_rows(label: &str, s: &F1Summary) {
-    for (i, (hand, h)) in [("both", &s.both), ("left", &s.left), ("right", &s.right)]
-        .into_iter()
-        .enumerate()
+    for (i, (hand, h)) in [
+        ("both", Some(&s.both)),
+        ("left", s.left.as_ref()),
+        ("right", s.right.as_ref()),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let name = if i == 0 { label } else { "" };
+        let Some(h) = h else {
+            println!(
+                "{name:<28} {hand:<6} {:>6} {:>6} {:>6}   (some notes have no hand: see notes.parquet `hand`)",
+                "–", "–", "–"
+            );
+            continue;
+        };
         println!(
             "{:<28} {:<6} {:>6.3} {:>6.3} {:>6.3}   {:>10} {:>10} {:>10}",
             name,
