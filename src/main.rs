@@ -36,6 +36,9 @@ enum Command {
     /// Real data into the dataset layout: MIDI performances, PIG fingering files.
     #[command(subcommand)]
     Import(commands::import::ImportCommand),
+    /// Datasets out to other formats: PIG fingering files.
+    #[command(subcommand)]
+    Export(commands::import::ExportCommand),
     /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
     #[command(subcommand)]
     Metrics(commands::metrics::MetricsCommand),
@@ -48,6 +51,7 @@ fn main() -> ExitCode {
         Command::Dataset(command) => commands::dataset::run(command),
         Command::Corpus(command) => commands::corpus::run(command),
         Command::Import(command) => commands::import::run(command),
+        Command::Export(command) => commands::import::export(command),
         Command::Metrics(command) => commands::metrics::run(command),
     };
     match result {

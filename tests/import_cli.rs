@@ -301,3 +301,67 @@ fn a_pickle_without_joints_or_cut_short_is_a_clear_error() {
     );
     assert!(!dir.path().join("b").exists());
 }
+
+#[test]
+fn pig_export_gives_back_what_was_imported() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pig");
+    let originals = [
+        fixture("beringer/broken_chords_bflat_minor_fingering.txt"),
+        fixture("beringer/scales_e_major_fingering.txt"),
+    ];
+    assert!(import("pig", &originals, &out).status.success());
+    for original in &originals {
+        let piece = original.file_stem().unwrap().to_str().unwrap();
+        let exported = dir.path().join(format!("{piece}.txt"));
+        let run = tipiano(&[
+            "export",
+            "pig",
+            "--dataset",
+            out.to_str().unwrap(),
+            "--piece",
+            piece,
+            "--out",
+            exported.to_str().unwrap(),
+        ]);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let key = |n: &corpus::import::pig::PigNote| (n.onset_s.to_bits(), n.key);
+        let mut before = corpus::import::pig::read(original).unwrap();
+        before.sort_by_key(key);
+        let after = corpus::import::pig::read(&exported).unwrap();
+        assert_eq!(before.len(), after.len());
+        for (b, a) in before.iter().zip(&after) {
+            assert_eq!(
+                (
+                    b.onset_s,
+                    b.offset_s,
+                    b.key,
+                    b.onset_velocity,
+                    b.hand,
+                    b.finger
+                ),
+                (
+                    a.onset_s,
+                    a.offset_s,
+                    a.key,
+                    a.onset_velocity,
+                    a.hand,
+                    a.finger
+                ),
+                "{piece}"
+            );
+        }
+    }
+    let run = tipiano(&[
+        "export",
+        "pig",
+        "--dataset",
+        out.to_str().unwrap(),
+        "--piece",
+        "nope",
+        "--out",
+        dir.path().join("x.txt").to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(1));
+    assert!(stderr(&run).contains("nope"), "{}", stderr(&run));
+}

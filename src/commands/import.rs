@@ -113,3 +113,34 @@ fn report(what: &str, summary: &ImportSummary, target: &ImportTarget) -> Command
     }
     Ok(())
 }
+
+#[derive(Subcommand)]
+pub enum ExportCommand {
+    /// One piece's notes and fingering as a PIG fingering file (sharps for black keys; offset
+    /// velocity 80, which Tipiano does not keep).
+    Pig {
+        /// The dataset.
+        #[arg(long)]
+        dataset: PathBuf,
+        /// The piece to export.
+        #[arg(long)]
+        piece: String,
+        /// The PIG file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+pub fn export(command: ExportCommand) -> CommandResult {
+    let ExportCommand::Pig {
+        dataset,
+        piece,
+        out,
+    } = command;
+    let dataset = data_schema::dataset::Dataset::open(&dataset)?;
+    let piece =
+        data_schema::dataset::PieceId::new(&piece).map_err(|m| format!("--piece {piece}: {m}"))?;
+    let n = corpus::import::dataset::export_pig(&dataset, &piece, &out)?;
+    println!("wrote {n} notes of {piece} to {}", out.display());
+    Ok(())
+}

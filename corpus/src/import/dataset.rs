@@ -182,3 +182,67 @@ pub fn import_pig(
         })
     })
 }
+
+/// `tipiano export pig`: one piece's notes and fingering as a PIG file, written atomically.
+/// Every note needs a finger: a note without one (code 0, or no fingering row) is an error
+/// naming it, since PIG has no way to say "unknown".
+pub fn export_pig(
+    dataset: &data_schema::dataset::Dataset,
+    piece: &PieceId,
+    out: &Path,
+) -> Result<usize, DataError> {
+    let all = notes::read(&dataset.notes_path())?;
+    let mut mine: Vec<&Note> = all.iter().filter(|n| &n.piece_id == piece).collect();
+    if mine.is_empty() {
+        return Err(DataError::invalid(
+            dataset.notes_path(),
+            format!("piece {piece} has no notes"),
+        ));
+    }
+    mine.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
+    let path = dataset.fingering_path();
+    let rows = fingering::read(&path)?;
+    let by_note: std::collections::HashMap<u32, &NoteFingering> = rows
+        .iter()
+        .filter(|f| &f.piece_id == piece)
+        .map(|f| (f.note_id, f))
+        .collect();
+    let mut text = String::from(pig::HEADER);
+    text.push('\n');
+    for n in &mine {
+        let f = by_note.get(&n.note_id).copied();
+        let (hand, finger) = f.and_then(|f| f.code.assignment()).ok_or_else(|| {
+            DataError::invalid(
+                &path,
+                format!(
+                    "note {} of piece {piece} has no finger; PIG needs one for every note",
+                    n.note_id
+                ),
+            )
+            .in_field("code")
+        })?;
+        let substitute = f
+            .and_then(|f| f.reason.as_deref())
+            .and_then(|r| r.strip_prefix("substitution:"))
+            .and_then(|c| c.parse::<i64>().ok())
+            .and_then(FingeringCode::new)
+            .and_then(|c| c.finger());
+        // Sharps for black keys (the notes table keeps keys, not spellings); the offset
+        // velocity, which Tipiano does not keep, as 80, the value Beringer's files use.
+        text.push_str(&pig::line(&pig::PigNote {
+            id: n.note_id.to_string(),
+            onset_s: n.onset_s,
+            offset_s: n.offset_s,
+            key: n.key,
+            spelled: n.key.name(),
+            onset_velocity: n.velocity,
+            offset_velocity: 80,
+            hand,
+            finger,
+            substitute,
+        }));
+        text.push('\n');
+    }
+    data_schema::atomic::write_bytes_atomic(out, text.as_bytes())?;
+    Ok(mine.len())
+}

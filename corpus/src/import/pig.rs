@@ -201,6 +201,28 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<PigNote>, DataError> {
     Ok(notes)
 }
 
+/// The PIG line of `n`: `id onset offset pitch onset_vel offset_vel channel finger`.
+pub fn line(n: &PigNote) -> String {
+    let sign = if n.hand == Hand::Right { "" } else { "-" };
+    let finger = match n.substitute {
+        None => format!("{sign}{}", n.finger.number()),
+        Some(s) => format!("{sign}{}_{sign}{}", n.finger.number(), s.number()),
+    };
+    format!(
+        "{}\t{:.6}\t{:.6}\t{}\t{}\t{}\t{}\t{finger}",
+        n.id,
+        n.onset_s,
+        n.offset_s,
+        n.spelled,
+        n.onset_velocity,
+        n.offset_velocity,
+        hand_channel(n.hand)
+    )
+}
+
+/// The header line of a PIG file.
+pub const HEADER: &str = "//Version: PianoFingering_v170101";
+
 #[cfg(test)]
 mod tests {
     use super::*;
