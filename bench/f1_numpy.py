@@ -93,6 +93,7 @@ def main():
     ap.add_argument("dataset")
     ap.add_argument("--split")
     ap.add_argument("--thresholds", default="-1.19,10.38")
+    ap.add_argument("--per-piece", action="store_true", help="also print each piece's counts")
     args = ap.parse_args()
     start = time.perf_counter()
     root = args.dataset
@@ -135,9 +136,10 @@ def main():
         b = np.minimum(frame_at_or_after(offset[mine], fps), n)
         for s, e, kk in zip(a, b, key[mine]):
             sounding[s:e, kk] = True
-        tp += int((detected & sounding).sum())
-        fp += int((detected & ~sounding).sum())
-        fn += int((~detected & sounding).sum())
+        counts = [int((detected & sounding).sum()), int((detected & ~sounding).sum()), int((~detected & sounding).sum())]
+        if args.per_piece:
+            print(json.dumps({"piece": piece, "tp": counts[0], "fp": counts[1], "fn": counts[2]}))
+        tp, fp, fn = tp + counts[0], fp + counts[1], fn + counts[2]
     print(json.dumps({"tp": tp, "fp": fp, "fn": fn, "pieces": len(pieces), "seconds": time.perf_counter() - start}))
 
 

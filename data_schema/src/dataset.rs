@@ -23,9 +23,16 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// A piece's identifier: 1–64 characters of `A-Z a-z 0-9 _ - .`, not starting with a dot, so
-/// that it can name the piece's files (`motion/<piece>.parquet`) on every platform.
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
-pub struct PieceId(String);
+/// that it can name the piece's files (`motion/<piece>.parquet`) on every platform. Shared, so
+/// that the 300 000 notes of a corpus hold 153 strings, not 300 000.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct PieceId(std::sync::Arc<str>);
+
+impl Serialize for PieceId {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.0)
+    }
+}
 
 impl PieceId {
     /// A checked identifier.
@@ -36,7 +43,7 @@ impl PieceId {
                 "`{id}` is not a piece id (1–64 of A-Z a-z 0-9 _ - ., not starting with a dot)"
             ))
         } else {
-            Ok(PieceId(id.to_string()))
+            Ok(PieceId(id.into()))
         }
     }
 

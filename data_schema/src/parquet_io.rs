@@ -184,6 +184,42 @@ impl Table {
         Ok(strings.iter().map(|s| s.map(str::to_string)).collect())
     }
 
+    /// A string column parsed row by row without copying the strings; nulls and values `parse`
+    /// refuses are errors naming the row.
+    pub fn parse_strings<T>(
+        &self,
+        name: &str,
+        mut parse: impl FnMut(&str) -> Result<T, String>,
+    ) -> Result<Vec<T>, DataError> {
+        let column = self.column(name)?;
+        let strings = column
+            .as_materialized_series()
+            .str()
+            .map_err(|_| self.wrong_type(name, "a string column", column.dtype()))?;
+        strings
+            .iter()
+            .enumerate()
+            .map(|(row, s)| match s {
+                None => Err(self.error(row, name, "missing value")),
+                Some(s) => parse(s).map_err(|m| self.error(row, name, m)),
+            })
+            .collect()
+    }
+
+    /// Piece ids of column `name`, parsed once per run of equal values (tables hold a piece's
+    /// rows together) and shared.
+    pub fn piece_ids(&self, name: &str) -> Result<Vec<crate::dataset::PieceId>, DataError> {
+        let mut last: Option<crate::dataset::PieceId> = None;
+        self.parse_strings(name, |s| match &last {
+            Some(id) if id.as_str() == s => Ok(id.clone()),
+            _ => {
+                let id = crate::dataset::PieceId::new(s)?;
+                last = Some(id.clone());
+                Ok(id)
+            }
+        })
+    }
+
     /// `values` with nulls refused.
     pub fn required<T>(&self, name: &str, values: Vec<Option<T>>) -> Result<Vec<T>, DataError> {
         values

@@ -4,7 +4,7 @@
 const MM_PER_M: f32 = 1000.0;
 
 /// Converts millimetres (as users type and read them) to metres (as Tipiano computes).
-pub fn mm_to_m(mm: f32) -> f32 {
+pub const fn mm_to_m(mm: f32) -> f32 {
     mm / MM_PER_M
 }
 

@@ -25,9 +25,11 @@ pub struct Thresholds {
 impl Thresholds {
     /// The paper's thresholds, calibrated against the Yamaha Disklavier DS7X ENPRO's 8 mm trigger
     /// depth: −1.19 mm for white keys, +10.38 mm for black keys (2.12 mm below the black top).
+    /// Written through [`mm_to_m`] so that `disklavier` and `white=-1.19,black=10.38` are the same
+    /// bits (the literal -0.00119 is one ulp away from -1.19 / 1000).
     pub const DISKLAVIER: Thresholds = Thresholds {
-        white: -0.00119,
-        black: 0.01038,
+        white: mm_to_m(-1.19),
+        black: mm_to_m(10.38),
     };
 
     /// Parses `disklavier` or `white=-1.19,black=10.38` (millimetres, either order).
@@ -97,6 +99,12 @@ pub struct ContactGeometry {
 /// (same key); Möller–Trumbore's non-watertight edges would let it fall through.
 const EDGE_SLACK: f32 = 1e-9;
 
+/// Widening of every BVH box in X and Y, metres. obvhs inverts a zero direction component as
+/// 1/ε, so its box test sees our vertical ray as leaning 1.2e-7 m per metre travelled and missed
+/// points that close inside a box face (found against the numpy baseline on the full corpus).
+/// Wider boxes only let more triangles reach the exact test in `surface_z`.
+const BOX_PAD: f32 = 1e-5;
+
 impl ContactGeometry {
     /// Builds the BVH for `piano`.
     pub fn new(piano: &PianoMesh) -> ContactGeometry {
@@ -117,11 +125,15 @@ impl ContactGeometry {
                 v2: v[2].into(),
             })
             .collect();
-        let bvh = build_bvh2_from_tris(
+        let mut bvh = build_bvh2_from_tris(
             &obvhs_tris,
             BvhBuildParams::medium_build(),
             &mut Duration::default(),
         );
+        for node in &mut bvh.nodes {
+            node.aabb.min -= Vec3A::new(BOX_PAD, BOX_PAD, 0.0);
+            node.aabb.max += Vec3A::new(BOX_PAD, BOX_PAD, 0.0);
+        }
         let triangles = bvh
             .primitive_indices
             .iter()
@@ -260,6 +272,36 @@ mod tests {
             geo.key_below(Vec2::new(0.2, 0.5)),
             None,
             "in front of the keyboard"
+        );
+    }
+
+    #[test]
+    fn points_a_hair_inside_a_key_edge_are_on_the_key() {
+        // The case the numpy baseline caught: 0.1 µm inside G♯2's edge, where obvhs' box test
+        // once missed.
+        let (geo, kb) = setup();
+        for key in Key::all() {
+            let (min, max) = kb.key(key).outline.bounds();
+            let x = if key.is_black() { 0.0619 } else { 0.13 };
+            for y in [min.y + 1e-7, max.y - 1e-7] {
+                assert_eq!(
+                    geo.key_below(Vec2::new(x, y)).map(|h| h.key),
+                    Some(key),
+                    "{key:?} at y = {y}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_preset_and_the_typed_millimetres_are_the_same_thresholds() {
+        assert_eq!(
+            Thresholds::parse("white=-1.19,black=10.38"),
+            Ok(Thresholds::DISKLAVIER)
+        );
+        assert_eq!(
+            Thresholds::parse("black=10.38, white=-1.19"),
+            Ok(Thresholds::DISKLAVIER)
         );
     }
 

@@ -105,7 +105,7 @@ pub fn write(path: &Path, gestures: &[Gesture]) -> Result<(), DataError> {
 /// hand gestures numbered 0.. in time order without overlap.
 pub fn read(path: &Path) -> Result<Vec<Gesture>, DataError> {
     let t = read_table(path, TABLE)?;
-    let pieces = t.required("piece_id", t.strings("piece_id")?)?;
+    let pieces = t.piece_ids("piece_id")?;
     let hands = t.required("hand", t.strings("hand")?)?;
     let numbers = t.required("gesture", t.ints("gesture")?)?;
     let placed = t.required("placed_s", t.floats("placed_s")?)?;
@@ -115,7 +115,7 @@ pub fn read(path: &Path) -> Result<Vec<Gesture>, DataError> {
     // (piece, hand) -> (row, gesture number, lifted_s) of the latest gesture seen.
     let mut last: HashMap<(String, Hand), (usize, u32, f64)> = HashMap::new();
     for row in 0..t.height() {
-        let piece_id = PieceId::new(&pieces[row]).map_err(|m| t.error(row, "piece_id", m))?;
+        let piece_id = pieces[row].clone();
         let hand = Hand::from_letter(&hands[row])
             .ok_or_else(|| t.error(row, "hand", format!("`{}` is not L or R", hands[row])))?;
         let gesture = u32::try_from(numbers[row]).map_err(|_| {

@@ -199,12 +199,17 @@ pub fn write(path: &Path, rows: &[NoteFingering]) -> Result<(), DataError> {
 /// passes, human rows carrying reviewer, pass and time, unique `(piece_id, note_id)`.
 pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
     let t = read_table(path, TABLE)?;
-    let pieces = t.required("piece_id", t.strings("piece_id")?)?;
+    let pieces = t.piece_ids("piece_id")?;
     let ids = t.required("note_id", t.ints("note_id")?)?;
     let codes = t.required("code", t.ints("code")?)?;
     let confidences = t.required("confidence", t.floats("confidence")?)?;
-    let sources = t.required("source", t.strings("source")?)?;
-    let reviews = t.required("review", t.strings("review")?)?;
+    let sources = t.parse_strings("source", |s| {
+        Source::parse(s).ok_or_else(|| format!("`{s}` is not truth, rule, model or human"))
+    })?;
+    let reviews = t.parse_strings("review", |s| {
+        ReviewState::parse(s)
+            .ok_or_else(|| format!("`{s}` is not unreviewed, queued, reviewed or conflict"))
+    })?;
     let runner_ups = t.ints("runner_up")?;
     let reasons = t.strings("reason")?;
     let reviewers = t.strings("reviewer")?;
@@ -216,7 +221,7 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
     };
     let mut rows = Vec::with_capacity(t.height());
     for row in 0..t.height() {
-        let piece_id = PieceId::new(&pieces[row]).map_err(|m| t.error(row, "piece_id", m))?;
+        let piece_id = pieces[row].clone();
         let note_id = u32::try_from(ids[row])
             .map_err(|_| t.error(row, "note_id", format!("{} is not a note id", ids[row])))?;
         let code = code_at(row, "code", codes[row])?;
@@ -224,23 +229,7 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
         if !(0.0..=1.0).contains(&confidence) {
             return Err(t.error(row, "confidence", format!("{confidence} is outside 0..=1")));
         }
-        let source = Source::parse(&sources[row]).ok_or_else(|| {
-            t.error(
-                row,
-                "source",
-                format!("`{}` is not truth, rule, model or human", sources[row]),
-            )
-        })?;
-        let review = ReviewState::parse(&reviews[row]).ok_or_else(|| {
-            t.error(
-                row,
-                "review",
-                format!(
-                    "`{}` is not unreviewed, queued, reviewed or conflict",
-                    reviews[row]
-                ),
-            )
-        })?;
+        let (source, review) = (sources[row], reviews[row]);
         let runner_up = runner_ups[row]
             .map(|v| code_at(row, "runner_up", v))
             .transpose()?;
@@ -282,7 +271,7 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
         });
     }
     check_unique_notes(
-        rows.iter().map(|r| (r.piece_id.to_string(), r.note_id)),
+        rows.iter().map(|r| (r.piece_id.clone(), r.note_id)),
         |row, m| t.error(row, "note_id", m),
     )?;
     Ok(rows)

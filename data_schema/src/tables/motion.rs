@@ -151,7 +151,9 @@ fn read_checked(t: Table) -> Result<Motion, DataError> {
     let path = t.path.clone();
     let path = path.as_path();
     let frames = t.required("frame", t.ints("frame")?)?;
-    let hands = t.required("hand", t.strings("hand")?)?;
+    let row_hand = t.parse_strings("hand", |text| {
+        Hand::from_letter(text).ok_or_else(|| format!("`{text}` is not L or R"))
+    })?;
     let mut known = vec!["frame".to_string(), "hand".to_string()];
     let mut joints = Vec::new();
     for joint in Joint::all() {
@@ -188,13 +190,9 @@ fn read_checked(t: Table) -> Result<Motion, DataError> {
         ));
     }
     // Where each row goes: (hand, frame), each exactly once, frames 0..n without gaps.
-    let mut row_hand = Vec::with_capacity(t.height());
     let mut counts = [0usize; 2];
-    for (row, text) in hands.iter().enumerate() {
-        let hand = Hand::from_letter(text)
-            .ok_or_else(|| t.error(row, "hand", format!("`{text}` is not L or R")))?;
+    for hand in &row_hand {
         counts[hand.index()] += 1;
-        row_hand.push(hand);
     }
     if counts[0] != counts[1] {
         return Err(DataError::invalid(

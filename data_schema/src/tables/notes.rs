@@ -99,7 +99,7 @@ pub fn write(path: &Path, notes: &[Note]) -> Result<(), DataError> {
 /// before offset, known hands, unique `(piece_id, note_id)`.
 pub fn read(path: &Path) -> Result<Vec<Note>, DataError> {
     let t = read_table(path, TABLE)?;
-    let pieces = t.required("piece_id", t.strings("piece_id")?)?;
+    let pieces = t.piece_ids("piece_id")?;
     let ids = t.required("note_id", t.ints("note_id")?)?;
     let onsets = t.required("onset_s", t.floats("onset_s")?)?;
     let offsets = t.required("offset_s", t.floats("offset_s")?)?;
@@ -108,7 +108,7 @@ pub fn read(path: &Path) -> Result<Vec<Note>, DataError> {
     let hands = t.strings("hand")?;
     let mut notes = Vec::with_capacity(t.height());
     for row in 0..t.height() {
-        let piece_id = PieceId::new(&pieces[row]).map_err(|m| t.error(row, "piece_id", m))?;
+        let piece_id = pieces[row].clone();
         let note_id = u32::try_from(ids[row]).map_err(|_| {
             t.error(
                 row,
@@ -156,7 +156,7 @@ pub fn read(path: &Path) -> Result<Vec<Note>, DataError> {
         });
     }
     check_unique_notes(
-        notes.iter().map(|n| (n.piece_id.to_string(), n.note_id)),
+        notes.iter().map(|n| (n.piece_id.clone(), n.note_id)),
         |row, m| t.error(row, "note_id", m),
     )?;
     Ok(notes)

@@ -62,12 +62,12 @@ pub fn write(path: &Path, events: &[PedalEvent]) -> Result<(), DataError> {
 /// Reads and validates `path`: finite times ≥ 0, ascending within a piece, values 0..=127.
 pub fn read(path: &Path) -> Result<Vec<PedalEvent>, DataError> {
     let t = read_table(path, TABLE)?;
-    let pieces = t.required("piece_id", t.strings("piece_id")?)?;
+    let pieces = t.piece_ids("piece_id")?;
     let times = t.required("time_s", t.floats("time_s")?)?;
     let values = t.required("value", t.ints("value")?)?;
     let mut events: Vec<PedalEvent> = Vec::with_capacity(t.height());
     for row in 0..t.height() {
-        let piece_id = PieceId::new(&pieces[row]).map_err(|m| t.error(row, "piece_id", m))?;
+        let piece_id = pieces[row].clone();
         let time_s = times[row];
         if !(time_s.is_finite() && time_s >= 0.0) {
             return Err(t.error(row, "time_s", format!("{time_s} is not a time ≥ 0")));
