@@ -6,7 +6,7 @@ mod common;
 use common::{stderr, stdout, tipiano};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
-use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::notes::{self, Note};
@@ -69,18 +69,8 @@ fn write_dataset(dir: &Path, motion_of: impl Fn(Hand, Finger, usize) -> Vec3) ->
         ],
     )
     .unwrap();
-    let fingered = |id: u32, hand: Hand, finger: Finger| NoteFingering {
-        piece_id: piece.clone(),
-        note_id: id,
-        code: FingeringCode::of(hand, finger),
-        confidence: 1.0,
-        source: Source::Truth,
-        review: ReviewState::Unreviewed,
-        runner_up: None,
-        reason: None,
-        reviewer: None,
-        pass: None,
-        reviewed_at: None,
+    let fingered = |id: u32, hand: Hand, finger: Finger| {
+        NoteFingering::truth(piece.clone(), id, FingeringCode::of(hand, finger))
     };
     fingering::write(
         &dataset.fingering_path(),

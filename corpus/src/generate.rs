@@ -20,7 +20,7 @@ use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
 use data_schema::parallel::map_pieces;
 use data_schema::tables::boundaries::{self, Gesture};
-use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::fingering::{self, NoteFingering, Source};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::notes::{self, Note};
@@ -369,18 +369,12 @@ fn piece(
     let fingering = played
         .iter()
         .enumerate()
-        .map(|(i, n)| NoteFingering {
-            piece_id: t.id.clone(),
-            note_id: i as u32,
-            code: FingeringCode::of(n.hand, fingers[i]),
-            confidence: 1.0,
-            source: Source::Truth,
-            review: ReviewState::Unreviewed,
-            runner_up: None,
-            reason: None,
-            reviewer: None,
-            pass: None,
-            reviewed_at: None,
+        .map(|(i, n)| {
+            NoteFingering::truth(
+                t.id.clone(),
+                i as u32,
+                FingeringCode::of(n.hand, fingers[i]),
+            )
         })
         .collect();
     let gestures = Hand::BOTH

@@ -5,7 +5,7 @@
 
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::mesh::PianoMesh;
-use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::notes::{self, Note};
@@ -101,19 +101,11 @@ pub fn write_tiny_dataset(dir: &Path) -> Dataset {
                 velocity: 70,
                 hand: Some(hand),
             });
-            all_fingering.push(NoteFingering {
-                piece_id: id.clone(),
+            all_fingering.push(NoteFingering::truth(
+                id.clone(),
                 note_id,
-                code: FingeringCode::of(hand, finger),
-                confidence: 1.0,
-                source: Source::Truth,
-                review: ReviewState::Unreviewed,
-                runner_up: None,
-                reason: None,
-                reviewer: None,
-                pass: None,
-                reviewed_at: None,
-            });
+                FingeringCode::of(hand, finger),
+            ));
         };
         push("C3", 0.0, 1.9, Hand::Left, Finger::Pinky);
         for (i, (key, finger)) in [

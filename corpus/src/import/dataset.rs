@@ -5,10 +5,10 @@ use crate::staging::{build_dataset, piece_id_for};
 use data_schema::DataError;
 use data_schema::FingeringCode;
 use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
-use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::notes::{self, Note};
-use data_schema::tables::pedal::{self, PedalEvent};
+use data_schema::tables::pedal;
 use data_schema::units::FrameRate;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -93,20 +93,8 @@ pub fn import_midi(
             let id = piece_id_for(path, &mut taken);
             let end = perf.notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
             metas.push(piece_meta(&id, path, meta, end));
-            all_notes.extend(perf.notes.iter().enumerate().map(|(i, n)| Note {
-                piece_id: id.clone(),
-                note_id: i as u32,
-                onset_s: n.onset_s,
-                offset_s: n.offset_s,
-                key: n.key,
-                velocity: n.velocity,
-                hand: n.hand,
-            }));
-            events.extend(perf.pedal.iter().map(|&(time_s, value)| PedalEvent {
-                piece_id: id.clone(),
-                time_s,
-                value,
-            }));
+            all_notes.extend(perf.note_rows(&id));
+            events.extend(perf.pedal_rows(&id));
             skipped += perf.outside_keyboard + perf.zero_length;
             let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
             data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
@@ -154,21 +142,12 @@ pub fn import_pig(
                     velocity: n.onset_velocity.max(1),
                     hand: Some(n.hand),
                 });
-                all_fingering.push(NoteFingering {
-                    piece_id: id.clone(),
-                    note_id: i as u32,
-                    code: FingeringCode::of(n.hand, n.finger),
-                    confidence: 1.0,
-                    source: Source::Truth,
-                    review: ReviewState::Unreviewed,
-                    runner_up: None,
-                    reason: n
-                        .substitute
-                        .map(|s| format!("substitution:{}", FingeringCode::of(n.hand, s).get())),
-                    reviewer: None,
-                    pass: None,
-                    reviewed_at: None,
-                });
+                let mut fingering =
+                    NoteFingering::truth(id.clone(), i as u32, FingeringCode::of(n.hand, n.finger));
+                fingering.reason = n
+                    .substitute
+                    .map(|s| format!("substitution:{}", FingeringCode::of(n.hand, s).get()));
+                all_fingering.push(fingering);
             }
         }
         metadata::write(&dataset.metadata_path(), &metas)?;

@@ -14,8 +14,8 @@ use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
 use data_schema::mesh::{PianoMesh, from_y_up};
 use data_schema::tables::metadata::{self, PieceMeta};
 use data_schema::tables::motion::{self, Motion};
-use data_schema::tables::notes::{self, Note};
-use data_schema::tables::pedal::{self, PedalEvent};
+use data_schema::tables::notes;
+use data_schema::tables::pedal;
 use data_schema::units::FrameRate;
 use data_schema::{DataError, ErrorKind, Joint};
 use glam::Vec3;
@@ -204,20 +204,8 @@ pub fn import_furelise(
                 duration_s,
                 n_frames: p.n_frames as u32,
             });
-            all_notes.extend(p.midi.notes.iter().enumerate().map(|(i, n)| Note {
-                piece_id: p.id.clone(),
-                note_id: i as u32,
-                onset_s: n.onset_s,
-                offset_s: n.offset_s,
-                key: n.key,
-                velocity: n.velocity,
-                hand: n.hand,
-            }));
-            events.extend(p.midi.pedal.iter().map(|&(time_s, value)| PedalEvent {
-                piece_id: p.id.clone(),
-                time_s,
-                value,
-            }));
+            all_notes.extend(p.midi.note_rows(&p.id));
+            events.extend(p.midi.pedal_rows(&p.id));
         }
         metadata::write(&dataset.metadata_path(), &metas)?;
         notes::write(&dataset.notes_path(), &all_notes)?;

@@ -8,6 +8,9 @@
 //! `Right Hand` / `Left Hand`), else they are unknown. midly's `strict` mode refuses truncated
 //! and malformed files.
 
+use data_schema::dataset::PieceId;
+use data_schema::tables::notes::Note;
+use data_schema::tables::pedal::PedalEvent;
 use data_schema::{DataError, ErrorKind, Hand, Key};
 use midly::{MetaMessage, MidiMessage, Smf, Timing, TrackEventKind};
 use std::path::Path;
@@ -38,6 +41,37 @@ pub struct MidiPerformance {
     pub outside_keyboard: usize,
     /// Notes of zero length, skipped.
     pub zero_length: usize,
+}
+
+impl MidiPerformance {
+    /// The notes as rows of `notes.parquet` for `piece`, numbered in onset order.
+    pub fn note_rows(&self, piece: &PieceId) -> Vec<Note> {
+        self.notes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| Note {
+                piece_id: piece.clone(),
+                note_id: i as u32,
+                onset_s: n.onset_s,
+                offset_s: n.offset_s,
+                key: n.key,
+                velocity: n.velocity,
+                hand: n.hand,
+            })
+            .collect()
+    }
+
+    /// The sustain pedal as rows of `pedal.parquet` for `piece`.
+    pub fn pedal_rows(&self, piece: &PieceId) -> Vec<PedalEvent> {
+        self.pedal
+            .iter()
+            .map(|&(time_s, value)| PedalEvent {
+                piece_id: piece.clone(),
+                time_s,
+                value,
+            })
+            .collect()
+    }
 }
 
 /// Reads the MIDI file at `path`.

@@ -45,36 +45,6 @@ const FIELDS: [&str; 8] = [
     "finger",
 ];
 
-/// The MIDI pitch of a spelled pitch such as `C4`, `C#5`, `Bb4`, `Fx3` or `E##3` (C4 = 60).
-pub fn parse_spelled_pitch(text: &str) -> Option<i64> {
-    let mut chars = text.chars();
-    let letter = chars.next()?.to_ascii_uppercase();
-    let base = match letter {
-        'C' => 0,
-        'D' => 2,
-        'E' => 4,
-        'F' => 5,
-        'G' => 7,
-        'A' => 9,
-        'B' => 11,
-        _ => return None,
-    };
-    let rest: String = chars.collect();
-    let digits_at = rest.find(|c: char| c.is_ascii_digit() || c == '-')?;
-    let (accidentals, octave) = rest.split_at(digits_at);
-    let mut shift = 0i64;
-    for c in accidentals.chars() {
-        shift += match c {
-            '#' => 1,
-            'x' => 2,
-            'b' => -1,
-            _ => return None,
-        };
-    }
-    let octave: i64 = octave.parse().ok()?;
-    Some(12 * (octave + 1) + base + shift)
-}
-
 fn parse_finger(text: &str, hand: Hand) -> Result<(Finger, Option<Finger>), String> {
     let one = |t: &str| -> Result<Finger, String> {
         let n: i64 = t
@@ -154,13 +124,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<PigNote>, DataError> {
                 format!("offset {offset_s} is not after onset {onset_s}"),
             ));
         }
-        let pitch = parse_spelled_pitch(parts[3]).ok_or_else(|| {
-            bad(
-                3,
-                format!("`{}` is not a spelled pitch such as C4, C#5, Bb4", parts[3]),
-            )
-        })?;
-        let key = Key::from_midi(pitch).map_err(|e| bad(3, format!("{}: {e}", parts[3])))?;
+        let key: Key = parts[3]
+            .parse()
+            .map_err(|e| bad(3, format!("{e} (a spelled pitch such as C4, C#5, Bb4)")))?;
         let velocity = |field: usize| -> Result<u8, DataError> {
             parts[field]
                 .parse::<u8>()
@@ -226,19 +192,6 @@ pub const HEADER: &str = "//Version: PianoFingering_v170101";
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn spelled_pitches() {
-        assert_eq!(parse_spelled_pitch("C4"), Some(60));
-        assert_eq!(parse_spelled_pitch("C#5"), Some(73));
-        assert_eq!(parse_spelled_pitch("Bb4"), Some(70));
-        assert_eq!(parse_spelled_pitch("B#3"), Some(60));
-        assert_eq!(parse_spelled_pitch("Cb4"), Some(59));
-        assert_eq!(parse_spelled_pitch("E##3"), Some(54));
-        assert_eq!(parse_spelled_pitch("A0"), Some(21));
-        assert_eq!(parse_spelled_pitch("H4"), None);
-        assert_eq!(parse_spelled_pitch("C"), None);
-    }
 
     #[test]
     fn substitutions_are_kept_and_bad_lines_are_named() {

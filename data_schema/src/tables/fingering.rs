@@ -141,6 +141,26 @@ pub struct NoteFingering {
     pub reviewed_at: Option<String>,
 }
 
+impl NoteFingering {
+    /// A fingering known by construction (`source = truth`: a simulated corpus, an expert
+    /// file), certain, unreviewed, with no automatic-source or review fields.
+    pub fn truth(piece_id: PieceId, note_id: u32, code: FingeringCode) -> NoteFingering {
+        NoteFingering {
+            piece_id,
+            note_id,
+            code,
+            confidence: 1.0,
+            source: Source::Truth,
+            review: ReviewState::Unreviewed,
+            runner_up: None,
+            reason: None,
+            reviewer: None,
+            pass: None,
+            reviewed_at: None,
+        }
+    }
+}
+
 /// Writes `rows` to `path` atomically.
 pub fn write(path: &Path, rows: &[NoteFingering]) -> Result<(), DataError> {
     let c = |i: usize| COLUMNS[i].name.into();
