@@ -7,7 +7,6 @@
 //! mean) and varies each finger by a few percent, so no two hands are alike.
 
 use crate::rng::Rng;
-use data_schema::Finger;
 use glam::Vec3;
 
 /// Lengths of the three moving segments of a finger, metres: for fingers proximal, middle and
@@ -64,11 +63,6 @@ impl HandModel {
     /// "hand length").
     pub fn length(&self) -> f32 {
         self.bases[2].length() + self.segments[2].iter().sum::<f32>()
-    }
-
-    /// The segments of `finger`.
-    pub fn finger(&self, finger: Finger) -> Segments {
-        self.segments[finger.number() as usize - 1]
     }
 }
 

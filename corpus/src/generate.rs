@@ -49,21 +49,6 @@ pub struct CorpusOptions {
     pub midi_period: Period,
 }
 
-impl CorpusOptions {
-    /// The embedded default: 153 pieces by 15 pianists, seed 0, FürElise-like capture noise.
-    pub fn furelise_like() -> CorpusOptions {
-        CorpusOptions {
-            pieces: 153,
-            pianists: 15,
-            seed: 0,
-            noise: Some(NoiseModel::furelise()),
-            noise_name: "furelise".into(),
-            midi: Vec::new(),
-            midi_period: Period::Classical,
-        }
-    }
-}
-
 /// What a run produced.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Summary {
