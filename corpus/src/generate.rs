@@ -201,6 +201,13 @@ pub fn generate(
         .insert("pianists".into(), options.pianists.into());
     info.provenance
         .insert("noise".into(), options.noise_name.clone().into());
+    // The parameters themselves, so the dataset says how it was made even if the file changes.
+    if let Some(model) = &options.noise {
+        info.provenance.insert(
+            "noise_parameters".into(),
+            serde_json::to_value(model).expect("noise parameters serialise"),
+        );
+    }
     if !options.midi.is_empty() {
         let files: Vec<String> = options
             .midi

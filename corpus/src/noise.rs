@@ -22,7 +22,8 @@ use std::path::Path;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Drift {
-    /// Mean offset, millimetres (vertical only: markerless tips float above the keys).
+    /// Mean offset, millimetres; 0 when left out (a positive vertical mean makes tips float
+    /// above the keys, as markerless tips do).
     #[serde(default)]
     pub mean_mm: f64,
     /// Standard deviation around the mean, millimetres.
