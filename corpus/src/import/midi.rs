@@ -290,6 +290,29 @@ mod tests {
     }
 
     #[test]
+    fn running_status_is_read() {
+        // Format 0, 96 ticks a quarter (default 120 bpm: 1 tick = 1/192 s). Bytes written by
+        // hand: after the first note-on (0x90) the status byte is left out.
+        let track: &[u8] = &[
+            0x00, 0x90, 60, 80, // C4 on at 0
+            0x60, 64, 90, // E4 on at tick 96 (running status)
+            0x60, 60, 0, // C4 "on" with velocity 0 = off at tick 192
+            0x00, 64, 0, // E4 off at tick 192
+            0x00, 0xFF, 0x2F, 0x00,
+        ];
+        let mut bytes = b"MThd\x00\x00\x00\x06\x00\x00\x00\x01\x00\x60MTrk".to_vec();
+        bytes.extend_from_slice(&(track.len() as u32).to_be_bytes());
+        bytes.extend_from_slice(track);
+        let perf = decode(&bytes, Path::new("rs.mid")).unwrap();
+        let got: Vec<(f64, f64, u8)> = perf
+            .notes
+            .iter()
+            .map(|n| (n.onset_s, n.offset_s, n.key.midi()))
+            .collect();
+        assert_eq!(got, vec![(0.0, 1.0, 60), (0.5, 1.0, 64)]);
+    }
+
+    #[test]
     fn truncated_files_are_refused() {
         let bytes = file();
         let e = decode(&bytes[..bytes.len() - 7], Path::new("cut.mid"))
