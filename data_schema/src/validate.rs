@@ -90,13 +90,8 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
     let frames_of: HashMap<&PieceId, u32> =
         pieces.iter().map(|p| (&p.piece_id, p.n_frames)).collect();
 
-    let notes_path = dataset.notes_path();
-    let notes = notes::read(&notes_path)?;
-    for (row, note) in notes.iter().enumerate() {
-        if !frames_of.contains_key(&note.piece_id) {
-            return Err(unknown_piece(&notes_path, row, &note.piece_id));
-        }
-    }
+    let notes = notes::read(&dataset.notes_path())?;
+    check_known_pieces(&dataset.notes_path(), &notes, |n| &n.piece_id, &frames_of)?;
 
     let fingering_path = dataset.fingering_path();
     let fingered_notes = if fingering_path.exists() {
@@ -121,31 +116,18 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         None
     };
 
-    let boundaries_path = dataset.boundaries_path();
-    let gestures = if boundaries_path.exists() {
-        let rows = boundaries::read(&boundaries_path)?;
-        for (row, g) in rows.iter().enumerate() {
-            if !frames_of.contains_key(&g.piece_id) {
-                return Err(unknown_piece(&boundaries_path, row, &g.piece_id));
-            }
-        }
-        Some(rows.len())
-    } else {
-        None
-    };
-
-    let pedal_path = dataset.pedal_path();
-    let pedal_events = if pedal_path.exists() {
-        let rows = pedal::read(&pedal_path)?;
-        for (row, e) in rows.iter().enumerate() {
-            if !frames_of.contains_key(&e.piece_id) {
-                return Err(unknown_piece(&pedal_path, row, &e.piece_id));
-            }
-        }
-        Some(rows.len())
-    } else {
-        None
-    };
+    let gestures = optional_rows(
+        &dataset.boundaries_path(),
+        boundaries::read,
+        |g| &g.piece_id,
+        &frames_of,
+    )?;
+    let pedal_events = optional_rows(
+        &dataset.pedal_path(),
+        pedal::read,
+        |e| &e.piece_id,
+        &frames_of,
+    )?;
 
     let splits_path = dataset.splits_path();
     let splits = if splits_path.exists() {
@@ -212,6 +194,39 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         midi_pieces,
         piano,
     })
+}
+
+/// Refuses a row of `rows` (read from `path`) whose piece is not in `metadata.csv`.
+fn check_known_pieces<T>(
+    path: &Path,
+    rows: &[T],
+    piece: impl Fn(&T) -> &PieceId,
+    frames_of: &HashMap<&PieceId, u32>,
+) -> Result<(), DataError> {
+    match rows
+        .iter()
+        .enumerate()
+        .find(|(_, r)| !frames_of.contains_key(piece(r)))
+    {
+        Some((row, r)) => Err(unknown_piece(path, row, piece(r))),
+        None => Ok(()),
+    }
+}
+
+/// The row count of an optional table (`None` when its file is absent), read with `read` and
+/// checked to hold only known pieces.
+fn optional_rows<T>(
+    path: &Path,
+    read: fn(&Path) -> Result<Vec<T>, DataError>,
+    piece: impl Fn(&T) -> &PieceId,
+    frames_of: &HashMap<&PieceId, u32>,
+) -> Result<Option<usize>, DataError> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let rows = read(path)?;
+    check_known_pieces(path, &rows, piece, frames_of)?;
+    Ok(Some(rows.len()))
 }
 
 fn unknown_piece(path: &Path, row: usize, piece: &PieceId) -> DataError {

@@ -73,6 +73,25 @@ fn piece_meta(id: &PieceId, path: &Path, meta: &ImportMeta, end_s: f64) -> Piece
     }
 }
 
+/// Writes the tables every MIDI-based import has (metadata, notes, pedal) and sums them up.
+pub(super) fn write_performances(
+    dataset: &data_schema::dataset::Dataset,
+    metas: &[PieceMeta],
+    all_notes: &[Note],
+    events: &[pedal::PedalEvent],
+    skipped_notes: usize,
+) -> Result<ImportSummary, DataError> {
+    metadata::write(&dataset.metadata_path(), metas)?;
+    notes::write(&dataset.notes_path(), all_notes)?;
+    pedal::write(&dataset.pedal_path(), events)?;
+    Ok(ImportSummary {
+        pieces: metas.len(),
+        notes: all_notes.len(),
+        pedal_events: events.len(),
+        skipped_notes,
+    })
+}
+
 /// `tipiano import midi`: notes (hands from track names), the sustain pedal, and a copy of each
 /// file as `midi/<piece>.mid`.
 pub fn import_midi(
@@ -99,15 +118,7 @@ pub fn import_midi(
             let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
             data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
         }
-        metadata::write(&dataset.metadata_path(), &metas)?;
-        notes::write(&dataset.notes_path(), &all_notes)?;
-        pedal::write(&dataset.pedal_path(), &events)?;
-        Ok(ImportSummary {
-            pieces: metas.len(),
-            notes: all_notes.len(),
-            pedal_events: events.len(),
-            skipped_notes: skipped,
-        })
+        write_performances(dataset, &metas, &all_notes, &events, skipped)
     })
 }
 

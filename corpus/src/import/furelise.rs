@@ -7,15 +7,13 @@
 //! `(x, −z, y)`) and the same vertical shift that puts the white key tops at `z = 0`, so that
 //! motion and keys stay where the capture put them relative to each other.
 
-use super::dataset::{ImportMeta, ImportSummary};
+use super::dataset::{ImportMeta, ImportSummary, write_performances};
 use super::{midi, pickle};
 use crate::staging::build_dataset;
 use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
 use data_schema::mesh::{PianoMesh, from_y_up};
-use data_schema::tables::metadata::{self, PieceMeta};
+use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
-use data_schema::tables::notes;
-use data_schema::tables::pedal;
 use data_schema::units::FrameRate;
 use data_schema::{DataError, ErrorKind, Joint};
 use glam::Vec3;
@@ -207,17 +205,10 @@ pub fn import_furelise(
             all_notes.extend(p.midi.note_rows(&p.id));
             events.extend(p.midi.pedal_rows(&p.id));
         }
-        metadata::write(&dataset.metadata_path(), &metas)?;
-        notes::write(&dataset.notes_path(), &all_notes)?;
-        pedal::write(&dataset.pedal_path(), &events)?;
-        Ok(ImportSummary {
-            pieces: metas.len(),
-            notes: all_notes.len(),
-            pedal_events: events.len(),
-            skipped_notes: pieces
-                .iter()
-                .map(|p| p.midi.outside_keyboard + p.midi.zero_length)
-                .sum(),
-        })
+        let skipped = pieces
+            .iter()
+            .map(|p| p.midi.outside_keyboard + p.midi.zero_length)
+            .sum();
+        write_performances(dataset, &metas, &all_notes, &events, skipped)
     })
 }
