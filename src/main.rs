@@ -39,6 +39,11 @@ enum Command {
     /// Datasets out to other formats: PIG fingering files.
     #[command(subcommand)]
     Export(commands::import::ExportCommand),
+    /// Fingering annotation: extraction, review queues, applying reviews, gesture boundaries.
+    #[command(subcommand)]
+    Annot(commands::annot::AnnotCommand),
+    /// Train / val / test splits stratified by difficulty (primary) and period (secondary).
+    Split(commands::split::SplitArgs),
     /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
     #[command(subcommand)]
     Metrics(commands::metrics::MetricsCommand),
@@ -52,6 +57,8 @@ fn main() -> ExitCode {
         Command::Corpus(command) => commands::corpus::run(command),
         Command::Import(command) => commands::import::run(command),
         Command::Export(command) => commands::import::export(command),
+        Command::Annot(command) => commands::annot::run(command),
+        Command::Split(args) => commands::split::run(args),
         Command::Metrics(command) => commands::metrics::run(command),
     };
     match result {

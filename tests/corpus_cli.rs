@@ -73,9 +73,11 @@ fn same_seed_same_bytes_and_the_dataset_is_valid() {
     let report: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
     assert_eq!(report["truth_pieces"], 3);
     assert_eq!(report["midi_pieces"], 3);
-    assert_eq!(report["fingered_notes"], report["notes"]);
+    // Ground truth stays apart from the annotation tables, which extraction rewrites.
+    assert_eq!(report["truth_fingered_notes"], report["notes"]);
+    assert!(report["fingered_notes"].is_null());
     assert!(
-        report["gestures"].as_u64().unwrap() >= 6,
+        report["truth_gestures"].as_u64().unwrap() >= 6,
         "every hand has a gesture: {report}"
     );
 
@@ -149,7 +151,7 @@ fn truth_is_plausible_motion_and_capture_degrades_contact_f1() {
             }
         }
     }
-    let gestures = boundaries::read(&dataset.boundaries_path()).unwrap();
+    let gestures = boundaries::read(&dataset.truth_boundaries_path()).unwrap();
     assert!(gestures.iter().all(|g| g.lifted_s > g.placed_s));
 
     let f1 = |motion: &str| -> f64 {

@@ -246,12 +246,12 @@ pub fn generate(
             .iter()
             .flat_map(|o| o.fingering.iter().cloned())
             .collect();
-        fingering::write(&dataset.fingering_path(), &all_fingering)?;
+        fingering::write(&dataset.truth_fingering_path(), &all_fingering)?;
         let all_gestures: Vec<Gesture> = outputs
             .iter()
             .flat_map(|o| o.gestures.iter().cloned())
             .collect();
-        boundaries::write(&dataset.boundaries_path(), &all_gestures)?;
+        boundaries::write(&dataset.truth_boundaries_path(), &all_gestures)?;
         Ok(summary)
     })
 }

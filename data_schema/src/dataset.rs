@@ -122,10 +122,21 @@ pub mod files {
     pub const PEDAL: &str = "pedal.parquet";
     /// Gesture boundaries.
     pub const BOUNDARIES: &str = "boundaries.parquet";
+    /// Ground-truth fingering (simulated corpora): kept apart from `fingering.parquet`, which
+    /// annotation rewrites, so that extraction can always be scored against it.
+    pub const TRUTH_FINGERING: &str = "truth_fingering.parquet";
+    /// Ground-truth gesture boundaries (simulated corpora), apart from detected ones.
+    pub const TRUTH_BOUNDARIES: &str = "truth_boundaries.parquet";
+    /// Append-only log of every change a review made (JSON lines).
+    pub const AUDIT_LOG: &str = "audit.jsonl";
+    /// The position prior built from the training split.
+    pub const PRIOR: &str = "prior.parquet";
     /// Captured motion, one file per piece.
     pub const MOTION_DIR: &str = "motion";
     /// Ground-truth motion, one file per piece.
     pub const TRUTH_DIR: &str = "truth";
+    /// Per-frame fingering matrices, one file per piece.
+    pub const FRAMES_DIR: &str = "frames";
     /// MIDI, one file per piece.
     pub const MIDI_DIR: &str = "midi";
 }
@@ -242,6 +253,26 @@ impl Dataset {
         self.root.join(files::BOUNDARIES)
     }
 
+    /// `truth_fingering.parquet`.
+    pub fn truth_fingering_path(&self) -> PathBuf {
+        self.root.join(files::TRUTH_FINGERING)
+    }
+
+    /// `truth_boundaries.parquet`.
+    pub fn truth_boundaries_path(&self) -> PathBuf {
+        self.root.join(files::TRUTH_BOUNDARIES)
+    }
+
+    /// `audit.jsonl`.
+    pub fn audit_path(&self) -> PathBuf {
+        self.root.join(files::AUDIT_LOG)
+    }
+
+    /// `prior.parquet`.
+    pub fn prior_path(&self) -> PathBuf {
+        self.root.join(files::PRIOR)
+    }
+
     /// `motion/<piece>.parquet`.
     pub fn motion_path(&self, piece: &PieceId) -> PathBuf {
         self.root
@@ -253,6 +284,13 @@ impl Dataset {
     pub fn truth_path(&self, piece: &PieceId) -> PathBuf {
         self.root
             .join(files::TRUTH_DIR)
+            .join(format!("{piece}.parquet"))
+    }
+
+    /// `frames/<piece>.parquet`.
+    pub fn frames_path(&self, piece: &PieceId) -> PathBuf {
+        self.root
+            .join(files::FRAMES_DIR)
             .join(format!("{piece}.parquet"))
     }
 

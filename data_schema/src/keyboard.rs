@@ -111,6 +111,16 @@ impl Outline {
         (min, max)
     }
 
+    /// How far `p` is from the outline: 0 inside or on it, else the distance to the nearest edge.
+    pub fn distance(&self, p: Vec2) -> f32 {
+        if self.contains(p) {
+            return 0.0;
+        }
+        self.edges()
+            .map(|(a, b)| distance_to_segment(p, a, b))
+            .fold(f32::INFINITY, f32::min)
+    }
+
     /// Whether `p` lies inside or on the boundary.
     pub fn contains(&self, p: Vec2) -> bool {
         let (min, max) = self.bounds();

@@ -23,8 +23,12 @@ pub struct DatasetReport {
     pub notes: usize,
     /// Notes with a row in `fingering.parquet` (absent when the file is).
     pub fingered_notes: Option<usize>,
+    /// Notes with a row in `truth_fingering.parquet` (absent when the file is).
+    pub truth_fingered_notes: Option<usize>,
     /// Gestures in `boundaries.parquet` (absent when the file is).
     pub gestures: Option<usize>,
+    /// Gestures in `truth_boundaries.parquet` (absent when the file is).
+    pub truth_gestures: Option<usize>,
     /// Sustain-pedal events in `pedal.parquet` (absent when the file is).
     pub pedal_events: Option<usize>,
     /// Pieces per split, train / val / test (absent without `splits.csv`).
@@ -93,31 +97,16 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
     let notes = notes::read(&dataset.notes_path())?;
     check_known_pieces(&dataset.notes_path(), &notes, |n| &n.piece_id, &frames_of)?;
 
-    let fingering_path = dataset.fingering_path();
-    let fingered_notes = if fingering_path.exists() {
-        let known: HashSet<(&PieceId, u32)> =
-            notes.iter().map(|n| (&n.piece_id, n.note_id)).collect();
-        let rows = fingering::read(&fingering_path)?;
-        for (row, f) in rows.iter().enumerate() {
-            if !known.contains(&(&f.piece_id, f.note_id)) {
-                return Err(DataError::invalid(
-                    &fingering_path,
-                    format!(
-                        "note {} of piece {} is not in notes.parquet",
-                        f.note_id, f.piece_id
-                    ),
-                )
-                .at(Location::Row(row))
-                .in_field("note_id"));
-            }
-        }
-        Some(rows.len())
-    } else {
-        None
-    };
-
+    let fingered_notes = check_fingering(&dataset.fingering_path(), &notes)?;
+    let truth_fingered_notes = check_fingering(&dataset.truth_fingering_path(), &notes)?;
     let gestures = optional_rows(
         &dataset.boundaries_path(),
+        boundaries::read,
+        |g| &g.piece_id,
+        &frames_of,
+    )?;
+    let truth_gestures = optional_rows(
+        &dataset.truth_boundaries_path(),
         boundaries::read,
         |g| &g.piece_id,
         &frames_of,
@@ -185,7 +174,9 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         hours: pieces.iter().map(|p| p.duration_s).sum::<f64>() / 3600.0,
         notes: notes.len(),
         fingered_notes,
+        truth_fingered_notes,
         gestures,
+        truth_gestures,
         pedal_events,
         splits,
         motion_pieces,
@@ -194,6 +185,30 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         midi_pieces,
         piano,
     })
+}
+
+/// The row count of a fingering table at `path` (`None` when absent), every row naming a note
+/// of `notes`.
+fn check_fingering(path: &Path, notes: &[notes::Note]) -> Result<Option<usize>, DataError> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let known: HashSet<(&PieceId, u32)> = notes.iter().map(|n| (&n.piece_id, n.note_id)).collect();
+    let rows = fingering::read(path)?;
+    for (row, f) in rows.iter().enumerate() {
+        if !known.contains(&(&f.piece_id, f.note_id)) {
+            return Err(DataError::invalid(
+                path,
+                format!(
+                    "note {} of piece {} is not in notes.parquet",
+                    f.note_id, f.piece_id
+                ),
+            )
+            .at(Location::Row(row))
+            .in_field("note_id"));
+        }
+    }
+    Ok(Some(rows.len()))
 }
 
 /// Refuses a row of `rows` (read from `path`) whose piece is not in `metadata.csv`.

@@ -76,17 +76,10 @@ pub fn select_pieces(dataset: &Dataset, split: Option<Split>) -> Result<Vec<Piec
         .collect())
 }
 
-/// The notes of every piece, with their annotated finger where `fingering.parquet` has one.
+/// The notes of every piece, with the dataset's best fingering where it has one (see
+/// [`fingering::Choice::Best`]).
 pub fn load_notes(dataset: &Dataset) -> Result<HashMap<PieceId, Vec<ScoredNote>>, DataError> {
-    let path = dataset.fingering_path();
-    let codes: HashMap<(PieceId, u32), data_schema::FingeringCode> = if path.exists() {
-        fingering::read(&path)?
-            .into_iter()
-            .map(|f| ((f.piece_id, f.note_id), f.code))
-            .collect()
-    } else {
-        HashMap::new()
-    };
+    let codes = fingering::chosen(dataset, fingering::Choice::Best)?;
     let mut by_piece: HashMap<PieceId, Vec<ScoredNote>> = HashMap::new();
     for n in notes::read(&dataset.notes_path())? {
         let code = codes
@@ -214,7 +207,9 @@ pub fn pose(
 }
 
 /// Reads `joints` of a piece's motion, which must have the piece's frame count.
-fn read_motion(path: &Path, piece: &PieceMeta, joints: &[Joint]) -> Result<Motion, DataError> {
+/// Reads `joints` of a piece's motion file, refusing one whose frame count is not the one
+/// `metadata.csv` gives.
+pub fn read_motion(path: &Path, piece: &PieceMeta, joints: &[Joint]) -> Result<Motion, DataError> {
     let motion = motion::read_joints(path, joints)?;
     if motion.n_frames() != piece.n_frames as usize {
         return Err(DataError::invalid(

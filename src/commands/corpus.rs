@@ -1,13 +1,12 @@
 //! `tipiano corpus …`: generate the simulated corpus; run the fingering planner on PIG files.
 
-use super::{CommandResult, print_json};
+use super::{CommandResult, pieces_bar, print_json};
 use clap::Subcommand;
 use corpus::generate::{CorpusOptions, generate};
 use corpus::import::pig;
 use corpus::noise::NoiseModel;
 use corpus::planner::{Agreement, PlanNote, agreement};
 use data_schema::tables::metadata::Period;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -79,15 +78,7 @@ pub fn run(command: CorpusCommand) -> CommandResult {
                 midi_period: period,
             };
             let total = if midi.is_empty() { pieces } else { midi.len() };
-            let bar = ProgressBar::new(total as u64);
-            bar.set_style(
-                ProgressStyle::with_template(
-                    "{prefix} [{bar:30}] {pos}/{len} pieces, {elapsed} (eta {eta})",
-                )
-                .expect("a valid template")
-                .progress_chars("=> "),
-            );
-            bar.set_prefix("generating");
+            let bar = pieces_bar("generating", total);
             let started = Instant::now();
             let summary = generate(&out, &options, &|| bar.inc(1))?;
             bar.finish_and_clear();

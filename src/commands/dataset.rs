@@ -4,7 +4,7 @@ use super::{CommandResult, print_json};
 use clap::Subcommand;
 use data_schema::dataset::Dataset;
 use data_schema::tables::{
-    ColumnSpec, boundaries, fingering, metadata, motion, notes, pedal, splits,
+    ColumnSpec, boundaries, fingering, frame_fingering, metadata, motion, notes, pedal, splits,
 };
 use data_schema::units::m_to_mm;
 use data_schema::validate;
@@ -55,7 +55,9 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
     );
     println!("  notes           {}", report.notes);
     println!("  fingered notes  {}", count(report.fingered_notes));
+    println!("  truth fingering {}", count(report.truth_fingered_notes));
     println!("  gestures        {}", count(report.gestures));
+    println!("  truth gestures  {}", count(report.truth_gestures));
     println!("  pedal events    {}", count(report.pedal_events));
     match report.splits {
         Some([train, val, test]) => {
@@ -81,7 +83,7 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
 }
 
 fn schema(json: bool) -> CommandResult {
-    let tables: [(&str, &[ColumnSpec]); 7] = [
+    let tables: [(&str, &[ColumnSpec]); 8] = [
         ("metadata.csv", &metadata::COLUMNS),
         ("splits.csv", &splits::COLUMNS),
         ("notes.parquet", &notes::COLUMNS),
@@ -92,6 +94,7 @@ fn schema(json: bool) -> CommandResult {
             "motion/<piece>.parquet, truth/<piece>.parquet",
             &motion::COLUMNS,
         ),
+        ("frames/<piece>.parquet", &frame_fingering::COLUMNS),
     ];
     if json {
         let map: serde_json::Map<String, serde_json::Value> = tables

@@ -296,3 +296,65 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
     )?;
     Ok(rows)
 }
+
+text_enum! {
+    /// Which fingering a consumer (prior, per-frame matrix, key-finger metrics) reads.
+    Choice { /// What annotation settled on: a reviewer's finger where a note was reviewed, else
+        /// the automatic proposal, else the dataset's truth (a corpus nobody has annotated yet).
+        Best = "best", /// Reviewed notes only.
+        Human = "human", /// The rule-based extractor's proposals only.
+        Rule = "rule", /// Ground truth only: `truth_fingering.parquet`, or the truth rows of
+        /// `fingering.parquet` (expert files imported from PIG).
+        Truth = "truth" }
+}
+
+/// `(piece, note)` → finger, as `choice` reads the dataset's fingering tables. Notes no row
+/// speaks for are absent; conflicting human rows count as not reviewed (their reviewers have
+/// not agreed yet).
+pub fn chosen(
+    dataset: &crate::dataset::Dataset,
+    choice: Choice,
+) -> Result<std::collections::HashMap<(PieceId, u32), FingeringCode>, DataError> {
+    let read_if = |path: &Path| -> Result<Vec<NoteFingering>, DataError> {
+        if path.exists() {
+            read(path)
+        } else {
+            Ok(Vec::new())
+        }
+    };
+    let annotated = read_if(&dataset.fingering_path())?;
+    let rank = |r: &NoteFingering| -> Option<u8> {
+        let reviewed = r.source == Source::Human && r.review == ReviewState::Reviewed;
+        let automatic = matches!(r.source, Source::Rule | Source::Model);
+        match choice {
+            Choice::Human => reviewed.then_some(0),
+            Choice::Rule => (r.source == Source::Rule).then_some(0),
+            Choice::Truth => (r.source == Source::Truth).then_some(0),
+            Choice::Best if reviewed => Some(0),
+            Choice::Best if automatic => Some(1),
+            Choice::Best if r.source == Source::Truth => Some(2),
+            Choice::Best => None,
+        }
+    };
+    let mut best: std::collections::HashMap<(PieceId, u32), (u8, FingeringCode)> =
+        std::collections::HashMap::new();
+    let mut offer = |r: &NoteFingering, rank: u8| {
+        let slot = best
+            .entry((r.piece_id.clone(), r.note_id))
+            .or_insert((rank, r.code));
+        if rank < slot.0 {
+            *slot = (rank, r.code);
+        }
+    };
+    for r in &annotated {
+        if let Some(k) = rank(r) {
+            offer(r, k);
+        }
+    }
+    if matches!(choice, Choice::Best | Choice::Truth) {
+        for r in read_if(&dataset.truth_fingering_path())? {
+            offer(&r, 3);
+        }
+    }
+    Ok(best.into_iter().map(|(k, (_, code))| (k, code)).collect())
+}

@@ -5,6 +5,7 @@
 pub mod boundaries;
 mod csv_io;
 pub mod fingering;
+pub mod frame_fingering;
 pub mod metadata;
 pub mod motion;
 pub mod notes;

@@ -1,0 +1,379 @@
+//! Applying a review file: validate every row, then record every decision in one crash-safe
+//! step ([`crate::audit`]).
+
+use crate::audit::{self, Decision, Entry, Outcome};
+use crate::review_file::{Identity, REQUIRED, parse_finger, parse_hand};
+use data_schema::dataset::{Dataset, PieceId};
+use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
+use data_schema::tables::notes;
+use data_schema::{DataError, FingeringCode};
+use std::collections::{HashMap, HashSet};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Who applies, in which pass, when.
+#[derive(Clone, Debug)]
+pub struct ApplyOptions {
+    /// The reviewer's name.
+    pub reviewer: String,
+    /// The pass.
+    pub pass: ReviewPass,
+    /// ISO 8601 UTC time recorded as `reviewed_at`.
+    pub at: String,
+}
+
+/// One problem with one row of a review file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// Line in the file, 1-based as editors count (the header is line 1).
+    pub line: usize,
+    /// The column.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Why nothing was applied.
+#[derive(Debug)]
+pub enum ApplyError {
+    /// A file could not be read or written, or the dataset is invalid.
+    Data(DataError),
+    /// Rows of the review file are invalid (every one listed).
+    Rows {
+        /// The review file.
+        path: PathBuf,
+        /// Every problem found.
+        problems: Vec<Problem>,
+    },
+}
+
+impl fmt::Display for ApplyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ApplyError::Data(e) => write!(f, "{e}"),
+            ApplyError::Rows { path, problems } => {
+                write!(
+                    f,
+                    "{}: {} problem(s), nothing applied",
+                    path.display(),
+                    problems.len()
+                )?;
+                for p in problems {
+                    write!(f, "\n  line {}, field `{}`: {}", p.line, p.field, p.message)?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl std::error::Error for ApplyError {}
+
+impl From<DataError> for ApplyError {
+    fn from(e: DataError) -> ApplyError {
+        ApplyError::Data(e)
+    }
+}
+
+/// What an application did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ApplyReport {
+    /// Rows read.
+    pub rows: usize,
+    /// Proposals kept.
+    pub accepted: usize,
+    /// Fingers changed.
+    pub changed: usize,
+    /// Same finger as another reviewer of the pass.
+    pub agreed: usize,
+    /// A different finger from another reviewer of the pass.
+    pub conflicts: usize,
+    /// Rows this reviewer had already applied in this pass, with the same finger.
+    pub repeated: usize,
+}
+
+struct Row {
+    piece: PieceId,
+    note_id: u32,
+    code: FingeringCode,
+    comment: Option<String>,
+}
+
+/// Validates `file` against the dataset, then applies it. Any invalid row: every problem
+/// listed, nothing changed.
+pub fn apply(
+    dataset: &Dataset,
+    file: &Path,
+    options: &ApplyOptions,
+) -> Result<ApplyReport, ApplyError> {
+    let committed = audit::recover(dataset)?;
+    let rows = read_rows(dataset, file)?;
+    let fingering_path = dataset.fingering_path();
+    let mut table = fingering::read(&fingering_path)?;
+    let index: HashMap<(PieceId, u32), usize> = table
+        .iter()
+        .enumerate()
+        .map(|(i, r)| ((r.piece_id.clone(), r.note_id), i))
+        .collect();
+    let pass = options.pass.as_str();
+    let mut earlier: HashMap<(String, u32), Vec<&Decision>> = HashMap::new();
+    for d in committed.iter().filter(|d| d.pass == pass) {
+        earlier
+            .entry((d.piece_id.clone(), d.note_id))
+            .or_default()
+            .push(d);
+    }
+    let entries = audit::read(&dataset.audit_path())?;
+    let batch = audit::next_batch(&entries);
+    let mut report = ApplyReport {
+        rows: rows.len(),
+        ..ApplyReport::default()
+    };
+    let mut decisions = Vec::new();
+    for row in &rows {
+        let i = index[&(row.piece.clone(), row.note_id)];
+        let old = table[i].clone();
+        let before = earlier
+            .get(&(row.piece.to_string(), row.note_id))
+            .map(Vec::as_slice)
+            .unwrap_or_default();
+        if before
+            .iter()
+            .any(|d| d.reviewer == options.reviewer && d.new_code == row.code.get())
+        {
+            report.repeated += 1;
+            continue;
+        }
+        let others: Vec<&&Decision> = before
+            .iter()
+            .filter(|d| d.reviewer != options.reviewer)
+            .collect();
+        let outcome = if others.is_empty() {
+            if row.code == old.code {
+                Outcome::Accepted
+            } else {
+                Outcome::Changed
+            }
+        } else if others.iter().all(|d| d.new_code == row.code.get()) {
+            Outcome::Agreed
+        } else {
+            Outcome::Conflict
+        };
+        match outcome {
+            Outcome::Accepted | Outcome::Changed => {
+                table[i] = NoteFingering {
+                    code: row.code,
+                    confidence: 1.0,
+                    source: Source::Human,
+                    review: ReviewState::Reviewed,
+                    reviewer: Some(options.reviewer.clone()),
+                    pass: Some(options.pass),
+                    reviewed_at: Some(options.at.clone()),
+                    ..old.clone()
+                };
+            }
+            Outcome::Agreed => {}
+            Outcome::Conflict => table[i].review = ReviewState::Conflict,
+        }
+        match outcome {
+            Outcome::Accepted => report.accepted += 1,
+            Outcome::Changed => report.changed += 1,
+            Outcome::Agreed => report.agreed += 1,
+            Outcome::Conflict => report.conflicts += 1,
+        }
+        decisions.push(Entry::Decision(Decision {
+            batch,
+            piece_id: row.piece.to_string(),
+            note_id: row.note_id,
+            pass: pass.to_string(),
+            reviewer: options.reviewer.clone(),
+            at: options.at.clone(),
+            old_code: old.code.get(),
+            old_source: old.source.as_str().to_string(),
+            new_code: row.code.get(),
+            outcome,
+            comment: row.comment.clone(),
+            file: file.display().to_string(),
+        }));
+    }
+    if decisions.is_empty() {
+        return Ok(report);
+    }
+    let audit_path = dataset.audit_path();
+    audit::append(&audit_path, &decisions)?;
+    fingering::write(&fingering_path, &table)?;
+    audit::append(&audit_path, &[Entry::Commit { batch }])?;
+    Ok(report)
+}
+
+/// Reads and validates every row of `file`.
+fn read_rows(dataset: &Dataset, file: &Path) -> Result<Vec<Row>, ApplyError> {
+    let data = |e: csv::Error| DataError::invalid(file, format!("not a readable CSV file: {e}"));
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(file)
+        .map_err(|e| match e.into_kind() {
+            csv::ErrorKind::Io(io) => DataError::file(file, io),
+            other => DataError::invalid(file, format!("{other:?}")),
+        })?;
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(data)?
+        .iter()
+        .map(|h| h.trim_start_matches('\u{feff}').trim().to_string())
+        .collect();
+    let column = |name: &str| header.iter().position(|h| h == name);
+    let missing: Vec<&str> = REQUIRED
+        .iter()
+        .copied()
+        .filter(|c| column(c).is_none())
+        .collect();
+    if !missing.is_empty() {
+        return Err(DataError::invalid(
+            file,
+            format!("the header lacks column(s) {}", missing.join(", ")),
+        )
+        .at(data_schema::Location::Line(1))
+        .into());
+    }
+    let fingering_rows = fingering::read(&dataset.fingering_path())?;
+    let has_fingering: HashSet<(PieceId, u32)> = fingering_rows
+        .into_iter()
+        .map(|r| (r.piece_id, r.note_id))
+        .collect();
+    let known_notes: HashSet<(PieceId, u32)> = notes::read(&dataset.notes_path())?
+        .into_iter()
+        .map(|n| (n.piece_id, n.note_id))
+        .collect();
+    let mut problems = Vec::new();
+    let mut rows = Vec::new();
+    let mut seen: HashMap<(PieceId, u32), usize> = HashMap::new();
+    for (i, record) in reader.records().enumerate() {
+        let line = i + 2;
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => {
+                problems.push(Problem {
+                    line: e.position().map_or(line, |p| p.line() as usize),
+                    field: "-".into(),
+                    message: format!("unreadable row: {e}"),
+                });
+                continue;
+            }
+        };
+        let cell = |name: &str| {
+            column(name)
+                .and_then(|c| record.get(c))
+                .unwrap_or("")
+                .trim()
+        };
+        let mut problem = |field: &str, message: String| {
+            problems.push(Problem {
+                line,
+                field: field.into(),
+                message,
+            })
+        };
+        let piece = match PieceId::new(cell("piece_id")) {
+            Ok(p) => p,
+            Err(e) => {
+                problem("piece_id", e);
+                continue;
+            }
+        };
+        let Ok(note_id) = cell("note_id").parse::<u32>() else {
+            problem(
+                "note_id",
+                format!("`{}` is not a note number", cell("note_id")),
+            );
+            continue;
+        };
+        if !known_notes.contains(&(piece.clone(), note_id)) {
+            problem(
+                "note_id",
+                format!("note {note_id} of piece {piece} is not in notes.parquet"),
+            );
+            continue;
+        }
+        if !has_fingering.contains(&(piece.clone(), note_id)) {
+            problem(
+                "note_id",
+                format!("note {note_id} of piece {piece} has no fingering to review"),
+            );
+            continue;
+        }
+        let proposed = match (
+            parse_hand(cell("proposed_hand")),
+            parse_finger(cell("proposed_finger")),
+        ) {
+            (Ok(Some(h)), Ok(Some(f))) => FingeringCode::of(h, f),
+            _ => {
+                problem("proposed_finger", "the proposed hand and finger were changed or removed: put them back (fill in `hand` and `finger` instead)".into());
+                continue;
+            }
+        };
+        let onset_s: f64 = match cell("onset_s").parse() {
+            Ok(t) => t,
+            Err(_) => {
+                problem(
+                    "onset_s",
+                    format!("`{}` is not a time in seconds", cell("onset_s")),
+                );
+                continue;
+            }
+        };
+        let identity = Identity {
+            piece_id: piece.to_string(),
+            note_id,
+            onset_s,
+            pitch: cell("pitch").to_string(),
+            proposed,
+        };
+        if identity.checksum() != cell("checksum") {
+            problem("checksum", "the row's identity columns (piece_id, note_id, onset_s, pitch, proposed_hand, proposed_finger) were changed: restore them from the original file".into());
+            continue;
+        }
+        let hand = parse_hand(cell("hand"));
+        let finger = parse_finger(cell("finger"));
+        let code = match (hand, finger) {
+            (Err(m), _) => {
+                problem("hand", m);
+                continue;
+            }
+            (_, Err(m)) => {
+                problem("finger", m);
+                continue;
+            }
+            (Ok(None), Ok(None)) => proposed,
+            (Ok(Some(h)), Ok(None)) if Some(h) == proposed.hand() => proposed,
+            (Ok(Some(_)), Ok(None)) => {
+                problem("finger", "the hand was changed but no finger given".into());
+                continue;
+            }
+            (Ok(h), Ok(Some(f))) => {
+                FingeringCode::of(h.or(proposed.hand()).expect("proposal has a hand"), f)
+            }
+        };
+        if let Some(first) = seen.insert((piece.clone(), note_id), line) {
+            problem(
+                "note_id",
+                format!("note {note_id} of piece {piece} is also on line {first}"),
+            );
+            continue;
+        }
+        let comment = Some(cell("comment").to_string()).filter(|c| !c.is_empty());
+        rows.push(Row {
+            piece,
+            note_id,
+            code,
+            comment,
+        });
+    }
+    if !problems.is_empty() {
+        return Err(ApplyError::Rows {
+            path: file.to_path_buf(),
+            problems,
+        });
+    }
+    Ok(rows)
+}

@@ -1,0 +1,208 @@
+//! The audit log (`audit.jsonl`): every decision a review made, old → new, appended and never
+//! rewritten, and the commit protocol that keeps it and `fingering.parquet` in step.
+//!
+//! Applying a review file is: append its decisions (fsynced) as a *pending* batch, replace
+//! `fingering.parquet` atomically, append a `commit` line. A process killed between those steps
+//! leaves a pending batch; [`recover`] (run before anything reads the log) looks at
+//! `fingering.parquet` to see whether the replacement happened and appends `commit` or `abort`
+//! accordingly. Either way the dataset holds exactly the old or exactly the new state, and the
+//! log says which.
+
+use data_schema::dataset::{Dataset, PieceId};
+use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
+use data_schema::{DataError, FingeringCode, Location};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+/// What a decision did to its note.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Outcome {
+    /// The reviewer kept the proposal.
+    Accepted,
+    /// The reviewer gave another finger.
+    Changed,
+    /// Another reviewer of the same pass had given the same finger.
+    Agreed,
+    /// Another reviewer of the same pass had given a different finger: both kept, the note
+    /// marked `conflict`.
+    Conflict,
+}
+
+/// One reviewer's decision on one note.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Decision {
+    /// The batch (one applied review file).
+    pub batch: u64,
+    /// The note.
+    pub piece_id: String,
+    /// See `piece_id`.
+    pub note_id: u32,
+    /// `r1` / `r2` / `r3`.
+    pub pass: String,
+    /// Who decided.
+    pub reviewer: String,
+    /// When, ISO 8601 UTC.
+    pub at: String,
+    /// The code before.
+    pub old_code: u8,
+    /// Who had set it.
+    pub old_source: String,
+    /// The reviewer's code.
+    pub new_code: u8,
+    /// What it did.
+    pub outcome: Outcome,
+    /// The reviewer's comment, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub comment: Option<String>,
+    /// The review file it came from.
+    pub file: String,
+}
+
+/// A line of the log.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Entry {
+    /// A decision of a batch.
+    Decision(Decision),
+    /// The batch's `fingering.parquet` is in place.
+    Commit {
+        /// The batch.
+        batch: u64,
+    },
+    /// The batch never reached `fingering.parquet`; its decisions do not count.
+    Abort {
+        /// The batch.
+        batch: u64,
+    },
+}
+
+/// Reads the log (empty when absent); a line that is not an entry is an error naming it.
+pub fn read(path: &Path) -> Result<Vec<Entry>, DataError> {
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(DataError::file(path, e)),
+    };
+    let mut entries = Vec::new();
+    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+        let line = line.map_err(|e| DataError::file(path, e))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let entry = serde_json::from_str(&line).map_err(|e| {
+            DataError::invalid(path, format!("not an audit entry: {e}")).at(Location::Line(i + 1))
+        })?;
+        entries.push(entry);
+    }
+    Ok(entries)
+}
+
+/// Appends `entries` and fsyncs.
+pub fn append(path: &Path, entries: &[Entry]) -> Result<(), DataError> {
+    let io = |e: std::io::Error| DataError::file(path, e);
+    let mut file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(io)?;
+    let mut text = String::new();
+    for e in entries {
+        text.push_str(&serde_json::to_string(e).expect("entries serialise"));
+        text.push('\n');
+    }
+    file.write_all(text.as_bytes()).map_err(io)?;
+    file.sync_all().map_err(io)
+}
+
+/// The number the next batch gets.
+pub fn next_batch(entries: &[Entry]) -> u64 {
+    entries
+        .iter()
+        .map(|e| match e {
+            Entry::Decision(d) => d.batch,
+            Entry::Commit { batch } | Entry::Abort { batch } => *batch,
+        })
+        .max()
+        .map_or(1, |b| b + 1)
+}
+
+/// Whether `row` shows `d` applied.
+fn reflects(row: Option<&NoteFingering>, d: &Decision) -> bool {
+    let Some(row) = row else { return false };
+    match d.outcome {
+        Outcome::Conflict => row.review == ReviewState::Conflict,
+        Outcome::Agreed => row.code.get() == d.new_code,
+        Outcome::Accepted | Outcome::Changed => {
+            row.source == Source::Human
+                && row.code.get() == d.new_code
+                && row.reviewer.as_deref() == Some(d.reviewer.as_str())
+                && row.pass.map(ReviewPass::as_str) == Some(d.pass.as_str())
+                && row.reviewed_at.as_deref() == Some(d.at.as_str())
+        }
+    }
+}
+
+/// Settles a batch left pending by a killed `apply`, then returns the committed decisions in
+/// log order.
+pub fn recover(dataset: &Dataset) -> Result<Vec<Decision>, DataError> {
+    let path = dataset.audit_path();
+    let entries = read(&path)?;
+    let mut settled: HashMap<u64, bool> = HashMap::new();
+    for e in &entries {
+        match e {
+            Entry::Commit { batch } => {
+                settled.insert(*batch, true);
+            }
+            Entry::Abort { batch } => {
+                settled.insert(*batch, false);
+            }
+            Entry::Decision(_) => {}
+        }
+    }
+    let pending: Vec<&Decision> = entries
+        .iter()
+        .filter_map(|e| match e {
+            Entry::Decision(d) if !settled.contains_key(&d.batch) => Some(d),
+            _ => None,
+        })
+        .collect();
+    if let Some(first) = pending.first() {
+        let batch = first.batch;
+        let rows = if dataset.fingering_path().exists() {
+            fingering::read(&dataset.fingering_path())?
+        } else {
+            Vec::new()
+        };
+        let by_note: HashMap<(PieceId, u32), &NoteFingering> = rows
+            .iter()
+            .map(|r| ((r.piece_id.clone(), r.note_id), r))
+            .collect();
+        let applied = pending.iter().all(|d| {
+            PieceId::new(&d.piece_id)
+                .is_ok_and(|p| reflects(by_note.get(&(p, d.note_id)).copied(), d))
+        });
+        let entry = if applied {
+            Entry::Commit { batch }
+        } else {
+            Entry::Abort { batch }
+        };
+        append(&path, &[entry])?;
+        settled.insert(batch, applied);
+    }
+    Ok(entries
+        .into_iter()
+        .filter_map(|e| match e {
+            Entry::Decision(d) if settled.get(&d.batch) == Some(&true) => Some(d),
+            _ => None,
+        })
+        .collect())
+}
+
+/// The code of a decision, as a fingering code.
+pub fn code(d: &Decision) -> FingeringCode {
+    FingeringCode::new(i64::from(d.new_code)).unwrap_or(FingeringCode::NONE)
+}

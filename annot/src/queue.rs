@@ -1,0 +1,233 @@
+//! Review queues: the doubtful notes, most likely wrong first, written as a review file with a
+//! picture per note.
+
+use crate::picture;
+use crate::review_file::{COLUMNS, Identity, clock, short};
+use data_schema::atomic::write_atomic;
+use data_schema::dataset::{Dataset, PieceId};
+use data_schema::keyboard::Keyboard;
+use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
+use data_schema::tables::metadata::PieceMeta;
+use data_schema::tables::notes::{self, Note};
+use data_schema::{DataError, FingeringCode, Joint};
+use metrics::evaluate::{MotionSource, read_motion};
+use std::collections::{HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+/// What goes into a queue.
+#[derive(Clone, Debug)]
+pub struct QueueOptions {
+    /// The pass the queue is for: notes already decided in it are left out.
+    pub pass: ReviewPass,
+    /// Notes proposed with confidence below this.
+    pub below: f64,
+    /// At most this many rows.
+    pub max: Option<usize>,
+    /// Only these pieces (all when empty).
+    pub pieces: Vec<PieceId>,
+}
+
+/// One queued note.
+#[derive(Clone, Debug)]
+pub struct QueuedNote {
+    /// The note.
+    pub note: Note,
+    /// Its row in `fingering.parquet`.
+    pub fingering: NoteFingering,
+    /// Previous and next proposal in the same hand.
+    pub neighbours: [Option<FingeringCode>; 2],
+}
+
+/// The notes to queue, highest expected error (1 − confidence) first; ties by piece, note.
+/// `decided` holds the notes with a decision in the pass already (from the audit log).
+pub fn select(
+    dataset: &Dataset,
+    options: &QueueOptions,
+    decided: &HashSet<(PieceId, u32)>,
+) -> Result<Vec<QueuedNote>, DataError> {
+    let path = dataset.fingering_path();
+    if !path.exists() {
+        return Err(DataError::invalid(
+            &path,
+            "no fingering.parquet: run `tipiano annot extract` first",
+        ));
+    }
+    let rows = fingering::read(&path)?;
+    let by_note: HashMap<(PieceId, u32), &NoteFingering> = rows
+        .iter()
+        .map(|r| ((r.piece_id.clone(), r.note_id), r))
+        .collect();
+    let wanted: HashSet<&PieceId> = options.pieces.iter().collect();
+    let mut by_piece: HashMap<PieceId, Vec<Note>> = HashMap::new();
+    for n in notes::read(&dataset.notes_path())? {
+        if wanted.is_empty() || wanted.contains(&n.piece_id) {
+            by_piece.entry(n.piece_id.clone()).or_default().push(n);
+        }
+    }
+    let mut queued = Vec::new();
+    for (piece, mut list) in by_piece {
+        list.sort_by(|a, b| {
+            a.onset_s
+                .total_cmp(&b.onset_s)
+                .then(a.note_id.cmp(&b.note_id))
+        });
+        let codes: Vec<Option<&NoteFingering>> = list
+            .iter()
+            .map(|n| by_note.get(&(piece.clone(), n.note_id)).copied())
+            .collect();
+        for (i, note) in list.iter().enumerate() {
+            let Some(f) = codes[i] else { continue };
+            let automatic = matches!(f.source, Source::Rule | Source::Model);
+            if !automatic
+                || f64::from(f.confidence) >= options.below
+                || decided.contains(&(piece.clone(), note.note_id))
+            {
+                continue;
+            }
+            let hand = f.code.hand();
+            let same_hand = |r: &&Option<&NoteFingering>| {
+                r.is_some_and(|r| r.code.hand() == hand && hand.is_some())
+            };
+            let prev = codes[..i]
+                .iter()
+                .rev()
+                .find(same_hand)
+                .and_then(|r| r.map(|r| r.code));
+            let next = codes[i + 1..]
+                .iter()
+                .find(same_hand)
+                .and_then(|r| r.map(|r| r.code));
+            queued.push(QueuedNote {
+                note: note.clone(),
+                fingering: f.clone(),
+                neighbours: [prev, next],
+            });
+        }
+    }
+    queued.sort_by(|a, b| {
+        a.fingering
+            .confidence
+            .total_cmp(&b.fingering.confidence)
+            .then_with(|| a.note.piece_id.cmp(&b.note.piece_id))
+            .then(a.note.note_id.cmp(&b.note.note_id))
+    });
+    if let Some(max) = options.max {
+        queued.truncate(max);
+    }
+    Ok(queued)
+}
+
+/// Where the pictures of a review file go: `<file stem>_pictures/` beside it.
+pub fn pictures_dir(csv: &Path) -> PathBuf {
+    let stem = csv
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "queue".into());
+    csv.with_file_name(format!("{stem}_pictures"))
+}
+
+/// Writes the review file `out` (refusing to replace an existing one: it may hold a
+/// reviewer's work), a picture per row, and marks the queued notes `queued` in
+/// `fingering.parquet`.
+pub fn write(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    queued: &[QueuedNote],
+    out: &Path,
+) -> Result<(), DataError> {
+    if out.exists() {
+        return Err(DataError::invalid(
+            out,
+            "already exists and may hold a reviewer's work: apply it, move it, or pick another name",
+        ));
+    }
+    let pictures = pictures_dir(out);
+    let keyboard = Keyboard::standard();
+    let meta: HashMap<&PieceId, &PieceMeta> = pieces.iter().map(|p| (&p.piece_id, p)).collect();
+    let mut per_piece: HashMap<&PieceId, Vec<&QueuedNote>> = HashMap::new();
+    for q in queued {
+        per_piece.entry(&q.note.piece_id).or_default().push(q);
+    }
+    let fps = dataset.info().fps;
+    for (piece, list) in &per_piece {
+        let meta = meta.get(piece).ok_or_else(|| {
+            DataError::invalid(
+                dataset.metadata_path(),
+                format!("piece {piece} is not in metadata.csv"),
+            )
+        })?;
+        let motion = read_motion(
+            &MotionSource::Captured.path(dataset, piece),
+            meta,
+            &Joint::fingertips(),
+        )?;
+        for q in list {
+            let frame = (fps.frame_at_or_after(q.note.onset_s) as usize).min(motion.n_frames() - 1);
+            let svg = picture::render(&keyboard, &motion, frame, q);
+            let path = pictures.join(picture_name(q));
+            write_atomic(&path, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
+        }
+    }
+    let picture_dir_name = pictures
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    write_atomic(out, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(COLUMNS)?;
+        for (rank, q) in queued.iter().enumerate() {
+            let f = &q.fingering;
+            let (hand, finger) = f.code.assignment().expect("queued notes have a finger");
+            let identity = Identity {
+                piece_id: q.note.piece_id.to_string(),
+                note_id: q.note.note_id,
+                onset_s: q.note.onset_s,
+                pitch: q.note.key.name(),
+                proposed: f.code,
+            };
+            csv.write_record([
+                (rank + 1).to_string(),
+                identity.piece_id.clone(),
+                identity.note_id.to_string(),
+                format!("{:.3}", q.note.onset_s),
+                clock(q.note.onset_s),
+                identity.pitch.clone(),
+                q.note.key.index().to_string(),
+                hand.letter().to_string(),
+                finger.number().to_string(),
+                f.runner_up.map(short).unwrap_or_default(),
+                format!("{:.3}", f.confidence),
+                f.reason.clone().unwrap_or_default(),
+                q.neighbours[0].map(short).unwrap_or_default(),
+                q.neighbours[1].map(short).unwrap_or_default(),
+                format!("{picture_dir_name}/{}", picture_name(q)),
+                String::new(),
+                String::new(),
+                String::new(),
+                identity.checksum(),
+            ])?;
+        }
+        csv.flush()
+    })?;
+    mark_queued(dataset, queued)
+}
+
+fn picture_name(q: &QueuedNote) -> String {
+    format!("{}_{}.svg", q.note.piece_id, q.note.note_id)
+}
+
+/// Sets `review = queued` on the automatic rows of `queued`.
+fn mark_queued(dataset: &Dataset, queued: &[QueuedNote]) -> Result<(), DataError> {
+    let ids: HashSet<(&PieceId, u32)> = queued
+        .iter()
+        .map(|q| (&q.note.piece_id, q.note.note_id))
+        .collect();
+    let path = dataset.fingering_path();
+    let mut rows = fingering::read(&path)?;
+    for r in &mut rows {
+        if r.review == ReviewState::Unreviewed && ids.contains(&(&r.piece_id, r.note_id)) {
+            r.review = ReviewState::Queued;
+        }
+    }
+    fingering::write(&path, &rows)
+}

@@ -1,0 +1,161 @@
+//! The review file: one CSV row per queued note, as a pianist sees it in a spreadsheet.
+//!
+//! Columns are fixed and in this order ([`COLUMNS`]). The identity columns (piece, note, time,
+//! pitch, proposal) are what the reviewer decides about; a checksum over their *values*
+//! (numbers re-formatted, so a spreadsheet that writes `12.5` for `12.500` still matches)
+//! catches a row that was edited or shifted by mistake. Reviewers fill in `hand`, `finger`
+//! and `comment`; everything else is for reading.
+
+use data_schema::{Finger, FingeringCode, Hand};
+
+/// The columns of a review file, in order.
+pub const COLUMNS: [&str; 19] = [
+    "priority",
+    "piece_id",
+    "note_id",
+    "onset_s",
+    "time",
+    "pitch",
+    "key",
+    "proposed_hand",
+    "proposed_finger",
+    "runner_up",
+    "confidence",
+    "reason",
+    "prev_finger",
+    "next_finger",
+    "picture",
+    "hand",
+    "finger",
+    "comment",
+    "checksum",
+];
+
+/// The columns a file must keep for `apply` to read it (others may be dropped or added).
+pub const REQUIRED: [&str; 9] = [
+    "piece_id",
+    "note_id",
+    "onset_s",
+    "pitch",
+    "proposed_hand",
+    "proposed_finger",
+    "hand",
+    "finger",
+    "checksum",
+];
+
+/// What identifies a row: the note and what was proposed for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Identity {
+    /// Piece.
+    pub piece_id: String,
+    /// Note.
+    pub note_id: u32,
+    /// Onset, seconds.
+    pub onset_s: f64,
+    /// Pitch name, e.g. `C#4`.
+    pub pitch: String,
+    /// The proposal shown.
+    pub proposed: FingeringCode,
+}
+
+impl Identity {
+    /// FNV-1a (64 bit) over the normalised identity values, as 16 hex digits. Not a security
+    /// measure: it catches accidents (an edited proposal, a row pasted into the wrong place).
+    pub fn checksum(&self) -> String {
+        let (hand, finger) = self.proposed.assignment().expect("a proposal is a finger");
+        let text = format!(
+            "{}\u{1f}{}\u{1f}{:.3}\u{1f}{}\u{1f}{}\u{1f}{}",
+            self.piece_id.trim(),
+            self.note_id,
+            self.onset_s,
+            self.pitch.trim(),
+            hand.letter(),
+            finger.number()
+        );
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+}
+
+/// `R3`, `L1`: hand letter and finger number of a code.
+pub fn short(code: FingeringCode) -> String {
+    match code.assignment() {
+        Some((hand, finger)) => format!("{}{}", hand.letter(), finger.number()),
+        None => String::new(),
+    }
+}
+
+/// `m:ss.mmm` for a time in seconds.
+pub fn clock(seconds: f64) -> String {
+    let ms = (seconds * 1000.0).round().max(0.0) as u64;
+    format!("{}:{:02}.{:03}", ms / 60_000, (ms / 1000) % 60, ms % 1000)
+}
+
+/// Parses a hand cell: `L`/`R` (any case, also `left`/`right`); `None` when blank.
+pub fn parse_hand(cell: &str) -> Result<Option<Hand>, String> {
+    let cell = cell.trim();
+    if cell.is_empty() {
+        return Ok(None);
+    }
+    Hand::parse(cell)
+        .map(Some)
+        .ok_or_else(|| format!("`{cell}` is not a hand: write L or R"))
+}
+
+/// Parses a finger cell: 1..=5 (a spreadsheet's `3.0` too); `None` when blank.
+pub fn parse_finger(cell: &str) -> Result<Option<Finger>, String> {
+    let cell = cell.trim();
+    if cell.is_empty() {
+        return Ok(None);
+    }
+    let number = cell
+        .strip_suffix(".0")
+        .unwrap_or(cell)
+        .parse::<i64>()
+        .map_err(|_| format!("`{cell}` is not a finger: write 1 (thumb) to 5 (pinky)"))?;
+    Finger::from_number(number)
+        .map(Some)
+        .ok_or_else(|| format!("{number} is not a finger: write 1 (thumb) to 5 (pinky)"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checksum_survives_a_spreadsheet_reformatting_numbers() {
+        let a = Identity {
+            piece_id: "p1".into(),
+            note_id: 7,
+            onset_s: 12.5,
+            pitch: "C#4".into(),
+            proposed: FingeringCode::new(8).unwrap(),
+        };
+        let b = Identity {
+            onset_s: "12.500".parse().unwrap(),
+            ..a.clone()
+        };
+        assert_eq!(a.checksum(), b.checksum());
+        let edited = Identity {
+            proposed: FingeringCode::new(7).unwrap(),
+            ..a.clone()
+        };
+        assert_ne!(a.checksum(), edited.checksum());
+    }
+
+    #[test]
+    fn cells_parse_as_pianists_and_spreadsheets_write_them() {
+        assert_eq!(parse_finger(" 3 "), Ok(Some(Finger::Middle)));
+        assert_eq!(parse_finger("3.0"), Ok(Some(Finger::Middle)));
+        assert_eq!(parse_finger(""), Ok(None));
+        assert!(parse_finger("6").unwrap_err().contains("6 is not a finger"));
+        assert_eq!(parse_hand("r"), Ok(Some(Hand::Right)));
+        assert!(parse_hand("X").is_err());
+        assert_eq!(clock(83.0456), "1:23.046");
+    }
+}

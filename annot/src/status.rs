@@ -1,0 +1,153 @@
+//! Where review stands: per piece and in total, and how far reviewers agree.
+
+use crate::audit::Decision;
+use data_schema::tables::fingering::{NoteFingering, ReviewPass, ReviewState, Source};
+use std::collections::{BTreeMap, HashMap};
+
+/// Counts for one piece (or the total).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Counts {
+    /// Notes with a fingering row.
+    pub notes: usize,
+    /// Automatic proposals never queued: accepted as they are.
+    pub automatic: usize,
+    /// Waiting in a queue.
+    pub queued: usize,
+    /// Notes with a committed decision in r1, r2, r3.
+    pub reviewed: [usize; 3],
+    /// Notes whose reviewers disagree.
+    pub conflicts: usize,
+}
+
+/// A note two reviewers of one pass decided differently.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Conflict {
+    /// The note.
+    pub piece_id: String,
+    /// See `piece_id`.
+    pub note_id: u32,
+    /// The pass.
+    pub pass: String,
+    /// Each reviewer's finger (code), in the order they applied.
+    pub decisions: Vec<(String, u8)>,
+}
+
+/// The whole picture.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Status {
+    /// Per piece.
+    pub pieces: BTreeMap<String, Counts>,
+    /// All pieces.
+    pub total: Counts,
+    /// Every conflict.
+    pub conflicts: Vec<Conflict>,
+    /// Notes decided by two reviewers in one pass.
+    pub doubly_reviewed: usize,
+    /// Cohen's kappa over those (first two reviewers of each note), when there are any.
+    pub kappa: Option<f64>,
+}
+
+/// The status of `rows` given the committed `decisions`.
+pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
+    let mut pieces: BTreeMap<String, Counts> = BTreeMap::new();
+    for r in rows {
+        let c = pieces.entry(r.piece_id.to_string()).or_default();
+        c.notes += 1;
+        match r.review {
+            ReviewState::Queued => c.queued += 1,
+            ReviewState::Conflict => c.conflicts += 1,
+            ReviewState::Unreviewed if r.source != Source::Human => c.automatic += 1,
+            _ => {}
+        }
+    }
+    // Per (note, pass): each reviewer's latest finger, in first-decision order.
+    let mut by_note: BTreeMap<(String, u32, String), Vec<(String, u8)>> = BTreeMap::new();
+    for d in decisions {
+        let list = by_note
+            .entry((d.piece_id.clone(), d.note_id, d.pass.clone()))
+            .or_default();
+        match list.iter_mut().find(|(who, _)| *who == d.reviewer) {
+            Some(slot) => slot.1 = d.new_code,
+            None => list.push((d.reviewer.clone(), d.new_code)),
+        }
+    }
+    let mut conflicts = Vec::new();
+    let mut pairs = Vec::new();
+    for ((piece, note, pass), list) in &by_note {
+        if let Some(p) = ReviewPass::parse(pass) {
+            let slot = ReviewPass::ALL
+                .iter()
+                .position(|&x| x == p)
+                .expect("listed");
+            pieces.entry(piece.clone()).or_default().reviewed[slot] += 1;
+        }
+        if list.len() >= 2 {
+            pairs.push((list[0].1, list[1].1));
+            if list.iter().any(|d| d.1 != list[0].1) {
+                conflicts.push(Conflict {
+                    piece_id: piece.clone(),
+                    note_id: *note,
+                    pass: pass.clone(),
+                    decisions: list.clone(),
+                });
+            }
+        }
+    }
+    let mut total = Counts::default();
+    for c in pieces.values() {
+        total.notes += c.notes;
+        total.automatic += c.automatic;
+        total.queued += c.queued;
+        total.conflicts += c.conflicts;
+        for i in 0..3 {
+            total.reviewed[i] += c.reviewed[i];
+        }
+    }
+    Status {
+        pieces,
+        total,
+        conflicts,
+        doubly_reviewed: pairs.len(),
+        kappa: cohen_kappa(&pairs),
+    }
+}
+
+/// Cohen's kappa of two raters over `pairs` of categories; `None` without pairs or when
+/// chance agreement is total (both raters always said the same one category).
+pub fn cohen_kappa(pairs: &[(u8, u8)]) -> Option<f64> {
+    if pairs.is_empty() {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    let observed = pairs.iter().filter(|(a, b)| a == b).count() as f64 / n;
+    let mut first: HashMap<u8, f64> = HashMap::new();
+    let mut second: HashMap<u8, f64> = HashMap::new();
+    for &(a, b) in pairs {
+        *first.entry(a).or_default() += 1.0 / n;
+        *second.entry(b).or_default() += 1.0 / n;
+    }
+    let chance: f64 = first
+        .iter()
+        .map(|(c, p)| p * second.get(c).copied().unwrap_or(0.0))
+        .sum();
+    (chance < 1.0).then(|| (observed - chance) / (1.0 - chance))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kappa_matches_a_worked_example() {
+        // 10 notes: 7 agreements; rater A says 7 five times, 8 five times; rater B says 7 six
+        // times, 8 four times. Pairs: (7,7)x4, (8,8)x3, (7,8)x1, (8,7)x2.
+        // p_o = 0.7, p_e = 0.5*0.6 + 0.5*0.4 = 0.5, kappa = 0.2 / 0.5 = 0.4.
+        let mut pairs = vec![(7, 7); 4];
+        pairs.extend([(8, 8); 3]);
+        pairs.push((7, 8));
+        pairs.extend([(8, 7); 2]);
+        assert!((cohen_kappa(&pairs).unwrap() - 0.4).abs() < 1e-12);
+        assert_eq!(cohen_kappa(&[]), None);
+        assert_eq!(cohen_kappa(&[(7, 7), (7, 7)]), None);
+    }
+}

@@ -1,0 +1,89 @@
+//! `tipiano split`: train / val / test, stratified by difficulty and period.
+
+use super::{CommandResult, print_json};
+use clap::Args;
+use data_schema::dataset::Dataset;
+use data_schema::tables::metadata;
+use data_schema::tables::splits::{self, Split};
+use split::{Ratios, SplitOptions, SplitResult};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct SplitArgs {
+    /// The dataset folder.
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Seed of the order within each stratum.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// TRAIN/VAL/TEST: counts (used as proportions when they do not add up to the number of
+    /// pieces: 96/28/27 gives 97/29/27 on 153) or fractions such as 0.63/0.18/0.18.
+    #[arg(long, default_value = "96/28/27", value_parser = Ratios::parse)]
+    ratios: Ratios,
+    /// `pianist`: keep each pianist's pieces in one split.
+    #[arg(long, value_parser = ["pianist"])]
+    group_by: Option<String>,
+    /// Replace an existing splits.csv.
+    #[arg(long)]
+    force: bool,
+    /// Print as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: SplitArgs) -> CommandResult {
+    let dataset = Dataset::open(&args.dataset)?;
+    let path = dataset.splits_path();
+    if path.exists() && !args.force {
+        return Err(format!(
+            "{} already exists: models trained on it would no longer match (use --force to replace it)",
+            path.display()
+        )
+        .into());
+    }
+    let pieces = metadata::read(&dataset.metadata_path(), dataset.info().fps)?;
+    let options = SplitOptions {
+        ratios: args.ratios,
+        seed: args.seed,
+        group_by_pianist: args.group_by.is_some(),
+    };
+    let result = split::split(&pieces, &options);
+    splits::write(&path, &result.assignment)?;
+    if args.json {
+        return print_json(&serde_json::json!({ "wrote": path, "split": result }));
+    }
+    println!("wrote {}", path.display());
+    print_tables(&result);
+    Ok(())
+}
+
+/// Split × difficulty and split × period, then what could not be covered.
+pub fn print_tables(result: &SplitResult) {
+    let header = |name: &str| {
+        println!(
+            "{name:<14} {:>6} {:>6} {:>6}",
+            Split::Train,
+            Split::Val,
+            Split::Test
+        );
+    };
+    let row =
+        |name: String, c: &[usize; 3]| println!("{name:<14} {:>6} {:>6} {:>6}", c[0], c[1], c[2]);
+    header("difficulty");
+    for (level, c) in &result.by_difficulty {
+        row(level.to_string(), c);
+    }
+    println!();
+    header("period");
+    for (period, c) in &result.by_period {
+        row(period.clone(), c);
+    }
+    row("total".into(), &result.counts);
+    println!();
+    if result.gaps.is_empty() {
+        println!("every split holds every difficulty level and every period of the data");
+    }
+    for g in &result.gaps {
+        println!("{} lacks {}: {}", g.split, g.stratum, g.why);
+    }
+}

@@ -1,0 +1,343 @@
+//! `tipiano annot`: extraction against the simulated truth, review files and their safe
+//! re-import (validation, audit log, conflicts, kappa, a process killed mid-apply), gesture
+//! boundaries, the per-frame matrix.
+
+mod common;
+
+use common::{stderr, stdout, tipiano};
+use data_schema::dataset::Dataset;
+use data_schema::tables::fingering::{self, Source};
+use data_schema::tables::frame_fingering;
+use data_schema::tables::notes;
+use std::path::Path;
+use std::process::Command;
+
+/// A 4-piece simulated corpus with the FürElise-like capture noise, extracted once.
+fn extracted_corpus(dir: &Path) -> std::path::PathBuf {
+    let root = dir.join("sim");
+    let out = tipiano(&[
+        "corpus",
+        "generate",
+        "--out",
+        root.to_str().unwrap(),
+        "--pieces",
+        "4",
+        "--seed",
+        "3",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = tipiano(&[
+        "annot",
+        "extract",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    root
+}
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", stderr(out));
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+#[test]
+fn extraction_meets_its_accuracy_goal_and_keeps_reviewed_notes() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = extracted_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let report = json(&tipiano(&["annot", "extract", "--dataset", r, "--json"]));
+    let accuracy = report["accuracy"].as_f64().unwrap();
+    assert!(accuracy >= 0.95, "accuracy {accuracy}");
+    let hand = &report["scores"]["hand"];
+    assert!(hand["right"].as_f64().unwrap() / hand["notes"].as_f64().unwrap() > 0.99);
+    // The reliability table: the most confident bin is more often right than the least.
+    let bins = report["scores"]["reliability"].as_array().unwrap();
+    let acc = |b: &serde_json::Value| {
+        b["count"]["right"].as_f64().unwrap() / b["count"]["notes"].as_f64().unwrap()
+    };
+    assert!(acc(bins.last().unwrap()) > acc(&bins[0]) + 0.1, "{bins:?}");
+
+    // A reviewer's row survives a rerun exactly, even when it disagrees with the rules.
+    let dataset = Dataset::open(&root).unwrap();
+    let mut rows = fingering::read(&dataset.fingering_path()).unwrap();
+    let target = rows.iter().position(|r| r.code.get() == 7).unwrap();
+    rows[target].code = data_schema::FingeringCode::new(9).unwrap();
+    rows[target].source = Source::Human;
+    rows[target].reviewer = Some("clara".into());
+    rows[target].pass = Some(fingering::ReviewPass::R1);
+    rows[target].reviewed_at = Some("2026-12-13T10:00:00Z".into());
+    rows[target].confidence = 1.0;
+    fingering::write(&dataset.fingering_path(), &rows).unwrap();
+    let report = json(&tipiano(&["annot", "extract", "--dataset", r, "--json"]));
+    assert_eq!(report["merge"]["kept_human"], 1);
+    let after = fingering::read(&dataset.fingering_path()).unwrap();
+    let kept = after
+        .iter()
+        .find(|a| a.piece_id == rows[target].piece_id && a.note_id == rows[target].note_id)
+        .unwrap();
+    assert_eq!(kept, &rows[target]);
+}
+
+#[test]
+fn a_review_round_trip_validates_records_and_measures_agreement() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = extracted_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let queue = dir.path().join("r1.csv");
+    let q = queue.to_str().unwrap();
+    let out = tipiano(&["annot", "queue", "--dataset", r, "--out", q, "--max", "20"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    // Never replaces a file that may hold a reviewer's work.
+    let again = tipiano(&["annot", "queue", "--dataset", r, "--out", q]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        stderr(&again).contains("already exists"),
+        "{}",
+        stderr(&again)
+    );
+
+    let text = std::fs::read_to_string(&queue).unwrap();
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    assert_eq!(&header[0], "priority");
+    assert_eq!(&header[18], "checksum");
+    let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(records.len(), 20);
+    let confidences: Vec<f64> = records.iter().map(|r| r[10].parse().unwrap()).collect();
+    assert!(
+        confidences.windows(2).all(|w| w[0] <= w[1]),
+        "highest expected error first"
+    );
+    // Each row's picture exists and is SVG.
+    for rec in &records {
+        let svg = std::fs::read_to_string(dir.path().join(&rec[14])).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("</svg>"));
+    }
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let write = |path: &Path, edit: &dyn Fn(usize, &mut Vec<String>)| {
+        let mut w = csv::Writer::from_path(path).unwrap();
+        w.write_record(&header).unwrap();
+        for (i, rec) in records.iter().enumerate() {
+            let mut cells: Vec<String> = rec.iter().map(String::from).collect();
+            edit(i, &mut cells);
+            w.write_record(&cells).unwrap();
+        }
+        w.flush().unwrap();
+    };
+
+    // Invalid rows: all listed with line numbers, nothing applied.
+    let bad = dir.path().join("bad.csv");
+    write(&bad, &|i, cells| match i {
+        0 => cells[col("finger")] = "11".into(),
+        1 => cells[col("hand")] = "X".into(),
+        2 => cells[col("proposed_finger")] = "5".into(),
+        3 => cells[col("note_id")] = "999999".into(),
+        _ => {}
+    });
+    let before = std::fs::read(Dataset::open(&root).unwrap().fingering_path()).unwrap();
+    let out = tipiano(&[
+        "annot",
+        "apply",
+        bad.to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "ann",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    for expected in [
+        "line 2, field `finger`: 11 is not a finger",
+        "line 3, field `hand`: `X` is not a hand",
+        "line 4, field `checksum`: the row's identity columns",
+        "line 5, field `note_id`: note 999999",
+        "4 problem(s), nothing applied",
+    ] {
+        assert!(err.contains(expected), "missing `{expected}` in:\n{err}");
+    }
+    let dataset = Dataset::open(&root).unwrap();
+    assert_eq!(std::fs::read(dataset.fingering_path()).unwrap(), before);
+    assert!(!dataset.audit_path().exists());
+
+    // Ann accepts all but the first two (changed); Ben agrees except on the first.
+    let finger_other = |cells: &mut Vec<String>| {
+        let f: u8 = cells[col("proposed_finger")].parse().unwrap();
+        cells[col("finger")] = (f % 5 + 1).to_string();
+    };
+    let ann = dir.path().join("ann.csv");
+    write(&ann, &|i, cells| {
+        if i < 2 {
+            finger_other(cells)
+        }
+    });
+    let ben = dir.path().join("ben.csv");
+    write(&ben, &|i, cells| {
+        if i == 1 {
+            finger_other(cells)
+        }
+    });
+    let at = ["--at", "2026-12-13T09:00:00Z"];
+    let applied = |file: &Path, who: &str| {
+        let mut args = vec![
+            "annot",
+            "apply",
+            file.to_str().unwrap(),
+            "--dataset",
+            r,
+            "--reviewer",
+            who,
+            "--json",
+        ];
+        args.extend(at);
+        json(&tipiano(&args))
+    };
+    let a = applied(&ann, "ann");
+    assert_eq!(
+        (a["accepted"].as_u64(), a["changed"].as_u64()),
+        (Some(18), Some(2))
+    );
+    let b = applied(&ben, "ben");
+    assert_eq!(
+        (b["agreed"].as_u64(), b["conflicts"].as_u64()),
+        (Some(19), Some(1))
+    );
+    // Applying the same file again changes nothing.
+    assert_eq!(applied(&ann, "ann")["repeated"].as_u64(), Some(20));
+
+    let s = json(&tipiano(&["annot", "status", "--dataset", r, "--json"]));
+    assert_eq!(s["total"]["reviewed"][0], 20);
+    assert_eq!(s["total"]["conflicts"], 1);
+    assert_eq!(s["doubly_reviewed"], 20);
+    // 19 of 20 agree; kappa from the categories actually used, recomputed here.
+    let conflicts = s["conflicts"].as_array().unwrap();
+    assert_eq!(conflicts.len(), 1);
+    assert_eq!(
+        conflicts[0]["note_id"].as_u64().unwrap(),
+        records[0][col("note_id")].parse::<u64>().unwrap()
+    );
+    let kappa = s["kappa"].as_f64().unwrap();
+    assert!(kappa > 0.85 && kappa < 1.0, "{kappa}");
+    let audit = std::fs::read_to_string(dataset.audit_path()).unwrap();
+    assert_eq!(
+        audit.lines().filter(|l| l.contains("\"commit\"")).count(),
+        2
+    );
+    let rows = fingering::read(&dataset.fingering_path()).unwrap();
+    let human = rows.iter().filter(|r| r.source == Source::Human).count();
+    assert_eq!(human, 20);
+    assert!(
+        rows.iter()
+            .filter(|r| r.source == Source::Human)
+            .all(|r| r.reviewer.as_deref() == Some("ann")
+                && r.reviewed_at.as_deref() == Some("2026-12-13T09:00:00Z"))
+    );
+}
+
+#[test]
+fn a_killed_apply_leaves_the_old_or_the_new_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = extracted_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let queue = dir.path().join("q.csv");
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        r,
+        "--out",
+        queue.to_str().unwrap(),
+        "--max",
+        "200",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let dataset = Dataset::open(&root).unwrap();
+    let pristine = dir.path().join("pristine.parquet");
+    std::fs::copy(dataset.fingering_path(), &pristine).unwrap();
+    let old = std::fs::read(&pristine).unwrap();
+    let mut saw = [0usize; 2];
+    for attempt in 0..12u64 {
+        std::fs::copy(&pristine, dataset.fingering_path()).unwrap();
+        let _ = std::fs::remove_file(dataset.audit_path());
+        let mut child = Command::new(env!("CARGO_BIN_EXE_tipiano"))
+            .args([
+                "annot",
+                "apply",
+                queue.to_str().unwrap(),
+                "--dataset",
+                r,
+                "--reviewer",
+                "kim",
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // Spread the kill over the whole run (it takes a few hundred milliseconds).
+        std::thread::sleep(std::time::Duration::from_millis(attempt * 40));
+        let _ = child.kill();
+        let _ = child.wait();
+        // Whatever state the kill left, `status` settles it, then the dataset is whole.
+        let s = tipiano(&["annot", "status", "--dataset", r, "--json"]);
+        assert!(s.status.success(), "{}", stderr(&s));
+        let s: serde_json::Value = serde_json::from_slice(&s.stdout).unwrap();
+        let rows = fingering::read(&dataset.fingering_path()).unwrap();
+        let human = rows.iter().filter(|r| r.source == Source::Human).count();
+        let reviewed = s["total"]["reviewed"][0].as_u64().unwrap() as usize;
+        if human == 0 {
+            assert_eq!(
+                std::fs::read(dataset.fingering_path()).unwrap(),
+                old,
+                "attempt {attempt}"
+            );
+            assert_eq!(
+                reviewed, 0,
+                "attempt {attempt}: the log counts an aborted batch"
+            );
+            saw[0] += 1;
+        } else {
+            assert_eq!(human, 200, "attempt {attempt}: a partly applied file");
+            assert_eq!(reviewed, 200, "attempt {attempt}");
+            saw[1] += 1;
+        }
+    }
+    assert!(
+        saw[0] > 0 && saw[1] > 0,
+        "kills hit both before and after the commit: {saw:?}"
+    );
+}
+
+#[test]
+fn boundaries_and_frames_come_from_the_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = extracted_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let b = json(&tipiano(&["annot", "boundaries", "--dataset", r, "--json"]));
+    assert!(b["f1"].as_f64().unwrap() > 0.9, "{b}");
+    let out = tipiano(&["annot", "frames", "--dataset", r, "--source", "truth"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stdout(&out).contains("4 pieces"));
+    // Every note's key holds its true finger over the frames it sounds.
+    let dataset = Dataset::open(&root).unwrap();
+    let truth = fingering::chosen(&dataset, fingering::Choice::Truth).unwrap();
+    let fps = dataset.info().fps;
+    let all = notes::read(&dataset.notes_path()).unwrap();
+    let piece = all[0].piece_id.clone();
+    let f = frame_fingering::read(&dataset.frames_path(&piece)).unwrap();
+    let mut checked = 0;
+    for n in all.iter().filter(|n| n.piece_id == piece) {
+        let frame = fps.frame_at_or_after(n.onset_s) as usize;
+        let later_same_key = all.iter().any(|m| {
+            m.piece_id == piece && m.key == n.key && m.onset_s > n.onset_s && m.onset_s < n.offset_s
+        });
+        if frame < f.rows.len() && fps.time_of(frame as u32) < n.offset_s && !later_same_key {
+            assert_eq!(
+                f.rows[frame][n.key.index()],
+                truth[&(piece.clone(), n.note_id)]
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100);
+}
