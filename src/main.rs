@@ -44,6 +44,14 @@ enum Command {
     Annot(commands::annot::AnnotCommand),
     /// Train / val / test splits stratified by difficulty (primary) and period (secondary).
     Split(commands::split::SplitArgs),
+    /// The fingertip position prior: build it from the training split, show it.
+    #[command(subcommand)]
+    Prior(commands::prior::PriorCommand),
+    /// Hand-motion synthesis: Stage 1, statistical fingertips through the prior.
+    Synth(commands::synth::SynthArgs),
+    /// The paper's first loop on the simulated corpus: generate, extract, split, prior,
+    /// Stage 1, and the table of captured motion vs Stage 1.
+    Demo(commands::demo::DemoArgs),
     /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
     #[command(subcommand)]
     Metrics(commands::metrics::MetricsCommand),
@@ -59,6 +67,9 @@ fn main() -> ExitCode {
         Command::Export(command) => commands::import::export(command),
         Command::Annot(command) => commands::annot::run(command),
         Command::Split(args) => commands::split::run(args),
+        Command::Prior(command) => commands::prior::run(command),
+        Command::Synth(args) => commands::synth::run(args),
+        Command::Demo(args) => commands::demo::run(args),
         Command::Metrics(command) => commands::metrics::run(command),
     };
     match result {

@@ -110,3 +110,26 @@ pub fn write_per_piece_csv(path: &Path, pieces: &[PieceF1], level: Level) -> Res
         out.flush()
     })
 }
+
+/// Pose sums pooled over pieces, per group of [`crate::pose::Group::ALL`] and left / right /
+/// both; `None` where a piece lacks the group's joints.
+pub fn pool_pose(scored: &[crate::evaluate::PiecePose]) -> Vec<[Option<crate::pose::PoseSums>; 3]> {
+    (0..crate::pose::Group::ALL.len())
+        .map(|g| {
+            let hand = |h: usize| {
+                scored
+                    .iter()
+                    .try_fold(crate::pose::PoseSums::default(), |mut acc, p| {
+                        acc.add(p.tally[g][h].as_ref()?);
+                        Some(acc)
+                    })
+            };
+            let (l, r) = (hand(0), hand(1));
+            let both = l.zip(r).map(|(mut a, b)| {
+                a.add(&b);
+                a
+            });
+            [l, r, both]
+        })
+        .collect()
+}

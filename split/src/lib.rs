@@ -306,3 +306,66 @@ mod tests {
         assert!(Ratios::parse("a/b/c").is_err());
     }
 }
+
+#[cfg(test)]
+mod corpus_sized {
+    use super::*;
+    use data_schema::tables::metadata::{Difficulty, Period};
+
+    /// 153 pieces over levels 2..=9 and all seven periods, as the simulated corpus has them.
+    fn pieces() -> Vec<PieceMeta> {
+        (0..153)
+            .map(|i| PieceMeta {
+                piece_id: PieceId::new(&format!("p{i:03}")).unwrap(),
+                title: "t".into(),
+                composer: "c".into(),
+                period: Period::ALL[(i * 3 + i / 21) % 7],
+                difficulty: Difficulty::new(2 + (i % 8) as u8).unwrap(),
+                pianist_id: format!("pianist-{:02}", i % 15),
+                duration_s: 60.0,
+                n_frames: 3597,
+            })
+            .collect()
+    }
+
+    fn options(seed: u64, group: bool) -> SplitOptions {
+        SplitOptions {
+            ratios: Ratios::parse("96/28/27").unwrap(),
+            seed,
+            group_by_pianist: group,
+        }
+    }
+
+    #[test]
+    fn the_default_covers_every_level_and_period_in_every_split() {
+        let r = split(&pieces(), &options(0, false));
+        assert_eq!(r.counts, [97, 29, 27]);
+        assert!(r.gaps.is_empty(), "{:?}", r.gaps);
+        // Difficulty is spread in proportion: no level has more than one piece off its share.
+        for (level, c) in &r.by_difficulty {
+            let total: usize = c.iter().sum();
+            let share = total as f64 * 27.0 / 153.0;
+            assert!((c[2] as f64 - share).abs() <= 1.5, "level {level}: {c:?}");
+        }
+        // Deterministic per seed; another seed gives another split of the same shape.
+        assert_eq!(split(&pieces(), &options(0, false)), r);
+        let other = split(&pieces(), &options(1, false));
+        assert_ne!(other.assignment, r.assignment);
+        assert_eq!(other.counts, r.counts);
+    }
+
+    #[test]
+    fn grouping_by_pianist_keeps_each_pianist_in_one_split() {
+        let all = pieces();
+        let r = split(&all, &options(0, true));
+        let mut of: BTreeMap<&str, BTreeSet<String>> = BTreeMap::new();
+        for (p, (_, s)) in all.iter().zip(&r.assignment) {
+            of.entry(p.pianist_id.as_str())
+                .or_default()
+                .insert(s.to_string());
+        }
+        assert!(of.values().all(|s| s.len() == 1), "{of:?}");
+        assert_eq!(r.counts.iter().sum::<usize>(), 153);
+        assert!(r.counts.iter().all(|&c| c > 0));
+    }
+}

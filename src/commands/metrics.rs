@@ -286,27 +286,7 @@ fn pose(common: Common, motion: String) -> CommandResult {
     let (dataset, pieces) = open(&common)?;
     let pred = MotionSource::parse(&motion);
     let (reference, scored) = evaluate::pose(&dataset, &pieces, &pred)?;
-    // Pool per group and hand; "both" pools the two hands.
-    let pooled: Vec<[Option<metrics::pose::PoseSums>; 3]> = Group::ALL
-        .iter()
-        .enumerate()
-        .map(|(g, _)| {
-            let hand = |h: usize| {
-                scored
-                    .iter()
-                    .try_fold(metrics::pose::PoseSums::default(), |mut acc, p| {
-                        acc.add(p.tally[g][h].as_ref()?);
-                        Some(acc)
-                    })
-            };
-            let (l, r) = (hand(0), hand(1));
-            let both = l.zip(r).map(|(mut a, b)| {
-                a.add(&b);
-                a
-            });
-            [l, r, both]
-        })
-        .collect();
+    let pooled = report::pool_pose(&scored);
     if common.json {
         let mut value = serde_json::json!({ "motion": pred.label(), "reference": reference.label(), "pieces": scored.len() });
         for (g, group) in Group::ALL.iter().enumerate() {

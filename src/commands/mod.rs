@@ -3,10 +3,13 @@
 pub mod annot;
 pub mod corpus;
 pub mod dataset;
+pub mod demo;
 pub mod import;
 pub mod metrics;
 pub mod piano;
+pub mod prior;
 pub mod split;
+pub mod synth;
 
 /// What a command returns: any error is printed and turns into exit code 1.
 pub type CommandResult = Result<(), Box<dyn std::error::Error>>;

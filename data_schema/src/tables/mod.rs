@@ -10,6 +10,7 @@ pub mod metadata;
 pub mod motion;
 pub mod notes;
 pub mod pedal;
+pub mod prior;
 pub mod splits;
 
 /// One column of a table's contract.

@@ -1,0 +1,151 @@
+//! The position prior: where each fingertip is when it presses each key, learned from the
+//! captured motion of the training split only.
+//!
+//! The paper's central claim rests on it: statistics over many noisy frames locate a pressing
+//! fingertip better than any single captured frame. Per (hand, finger, key) the prior keeps
+//! mean, standard deviation and quartiles per axis ([`data_schema::tables::prior`]); entries
+//! with too few frames are interpolated from same-colour keys of the same finger, never left
+//! empty. Beside them, per hand: how high non-pressing fingers hover, where they sit relative
+//! to a pressing finger, and where the wrist sits relative to the pressing fingertips in 8
+//! regions of the keyboard ([`HandPrior`], in `prior.json`).
+#![deny(missing_docs)]
+
+pub mod build;
+pub mod heatmap;
+
+use data_schema::tables::prior::PriorEntry;
+use data_schema::{DataError, Finger, Hand, Key};
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The 8 keyboard regions of the wrist prior, key index ranges `[lo, hi)`.
+pub const REGIONS: [(u8, u8); 8] = [
+    (0, 15),
+    (15, 25),
+    (25, 35),
+    (35, 45),
+    (45, 55),
+    (55, 65),
+    (65, 75),
+    (75, 88),
+];
+
+/// The region of a (fractional) key position.
+pub fn region_of(key: f32) -> usize {
+    REGIONS
+        .iter()
+        .position(|&(_, hi)| key < f32::from(hi))
+        .unwrap_or(REGIONS.len() - 1)
+}
+
+/// The wrist relative to the centroid of the pressing fingertips in one region.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WristRegion {
+    /// Frames averaged.
+    pub n: u64,
+    /// Mean of wrist − centroid, metres (zero when `n` is 0).
+    pub offset: [f32; 3],
+}
+
+/// What the prior knows of one hand besides the fingertip entries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HandPrior {
+    /// Median height of non-pressing fingertips above the white-key tops while the hand
+    /// presses something, metres.
+    pub hover_z: f32,
+    /// `lateral[g][f]`: mean position of finger `f`'s tip relative to finger `g`'s while `g`
+    /// presses and `f` does not, metres (thumb = 0). The diagonal is zero.
+    pub lateral: [[[f32; 3]; 5]; 5],
+    /// Per region of [`REGIONS`].
+    pub wrist: [WristRegion; 8],
+}
+
+/// Where a prior came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PriorInfo {
+    /// The fingering read (`best`, `truth`, …).
+    pub fingering: String,
+    /// Entries with fewer frames are interpolated.
+    pub min_count: u32,
+    /// The pieces it was built from.
+    pub pieces: Vec<String>,
+    /// Whether pieces outside the training split were allowed in.
+    pub leakage: bool,
+}
+
+/// The per-hand part, stored as `prior.json` beside `prior.parquet`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PriorExtras {
+    /// Provenance.
+    pub info: PriorInfo,
+    /// Left, right.
+    pub hands: [HandPrior; 2],
+}
+
+/// A complete prior.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prior {
+    /// All 880 entries in [`data_schema::tables::prior::index`] order.
+    pub entries: Vec<PriorEntry>,
+    /// Per hand.
+    pub extras: PriorExtras,
+}
+
+impl Prior {
+    /// The entry of (hand, finger, key).
+    pub fn entry(&self, hand: Hand, finger: Finger, key: Key) -> &PriorEntry {
+        &self.entries[data_schema::tables::prior::index(hand, finger, key)]
+    }
+
+    /// The per-hand part.
+    pub fn hand(&self, hand: Hand) -> &HandPrior {
+        &self.extras.hands[hand.index()]
+    }
+
+    /// `prior.json` beside `prior.parquet`.
+    pub fn extras_path(parquet: &Path) -> std::path::PathBuf {
+        parquet.with_extension("json")
+    }
+
+    /// Writes `prior.parquet` and `prior.json`, each atomically.
+    pub fn write(&self, parquet: &Path) -> Result<(), DataError> {
+        data_schema::tables::prior::write(parquet, &self.entries)?;
+        let json = serde_json::to_string_pretty(&self.extras).expect("the prior serialises");
+        data_schema::atomic::write_bytes_atomic(&Prior::extras_path(parquet), json.as_bytes())
+    }
+
+    /// Reads both files.
+    pub fn read(parquet: &Path) -> Result<Prior, DataError> {
+        if !parquet.exists() {
+            return Err(DataError::invalid(
+                parquet,
+                "no prior: run `tipiano prior build` first",
+            ));
+        }
+        let entries = data_schema::tables::prior::read(parquet)?;
+        let path = Prior::extras_path(parquet);
+        let text = std::fs::read_to_string(&path).map_err(|e| DataError::file(&path, e))?;
+        let extras = serde_json::from_str(&text)
+            .map_err(|e| DataError::invalid(&path, format!("not a prior description: {e}")))?;
+        Ok(Prior { entries, extras })
+    }
+
+    /// Entries measured from at least `min_count` frames, and the mean standard deviation per
+    /// axis over them (metres).
+    pub fn coverage(&self) -> (usize, Vec3) {
+        let measured: Vec<&PriorEntry> = self
+            .entries
+            .iter()
+            .filter(|e| e.basis == data_schema::tables::prior::Basis::Measured)
+            .collect();
+        let mean = measured.iter().map(|e| e.std()).sum::<Vec3>() / measured.len().max(1) as f32;
+        (measured.len(), mean)
+    }
+}
+
+/// `v` as a glam vector.
+pub fn vec3(v: [f32; 3]) -> Vec3 {
+    Vec3::from_array(v)
+}

@@ -1,0 +1,158 @@
+//! `tipiano demo`: the paper's first loop end to end on the embedded simulated corpus —
+//! generate, extract fingering, split, build the prior, synthesize Stage 1 for the test
+//! split, and score it beside the captured motion. Every number printed is computed here.
+
+use super::synth::{print_rows, score};
+use super::{CommandResult, pieces_bar};
+use annot::extract::{self, ExtractOptions};
+use clap::Args;
+use corpus::generate::{CorpusOptions, generate};
+use corpus::noise::NoiseModel;
+use data_schema::dataset::Dataset;
+use data_schema::tables::fingering::{self, Choice};
+use data_schema::tables::splits::{self, Split};
+use metrics::evaluate::{MotionSource, select_pieces};
+use prior::build::{BuildOptions, build, training_pieces};
+use split::{Ratios, SplitOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct DemoArgs {
+    /// Folder to write everything into (must not exist yet).
+    #[arg(long, default_value = "tipiano-demo")]
+    out: PathBuf,
+    /// Pieces to generate (the full corpus has 153).
+    #[arg(long, default_value_t = 153)]
+    pieces: usize,
+    /// Seed of the corpus and the split.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+pub fn run(args: DemoArgs) -> CommandResult {
+    if args.out.exists() {
+        return Err(format!(
+            "{} already exists: remove it or give another --out (the demo never overwrites)",
+            args.out.display()
+        )
+        .into());
+    }
+    if args.pieces < 3 {
+        return Err("--pieces: the demo needs at least 3 pieces (one per split)".into());
+    }
+    let started = Instant::now();
+    let step = |n: usize, what: &str| println!("[{n}/6] {what}");
+
+    step(1, "generating the simulated corpus");
+    let options = CorpusOptions {
+        pieces: args.pieces,
+        pianists: 15,
+        seed: args.seed,
+        noise: NoiseModel::load("furelise")?,
+        noise_name: "furelise".into(),
+        midi: Vec::new(),
+        midi_period: data_schema::tables::metadata::Period::Classical, // unused without --midi
+    };
+    let bar = pieces_bar("generating", args.pieces);
+    let summary = generate(&args.out, &options, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    println!(
+        "      {} pieces, {:.2} h, {} notes, {} frames per hand",
+        summary.pieces, summary.hours, summary.notes, summary.frames
+    );
+    let dataset = Dataset::open(&args.out)?;
+
+    step(2, "extracting fingering from the captured motion");
+    let pieces = select_pieces(&dataset, None)?;
+    let bar = pieces_bar("extracting", pieces.len());
+    let proposals = extract::extract(
+        &dataset,
+        &pieces,
+        &ExtractOptions {
+            motion: MotionSource::Captured,
+        },
+        || bar.inc(1),
+    )?;
+    extract::merge(&dataset, &proposals)?;
+    bar.finish_and_clear();
+    let truth = fingering::chosen(&dataset, Choice::Truth)?;
+    let accuracy = annot::accuracy::score(&proposals, &truth, &pieces);
+    println!(
+        "      accuracy against the truth {:.1} % ({} notes); the 10 % least confident hold {:.1} % of the errors",
+        100.0 * accuracy.overall.fraction().unwrap_or(0.0),
+        accuracy.overall.notes,
+        100.0 * accuracy.errors_in_top_decile.unwrap_or(0.0)
+    );
+
+    step(3, "splitting by difficulty and period");
+    let result = split::split(
+        &pieces,
+        &SplitOptions {
+            ratios: Ratios::parse("96/28/27")?,
+            seed: args.seed,
+            group_by_pianist: false,
+        },
+    );
+    splits::write(&dataset.splits_path(), &result.assignment)?;
+    println!(
+        "      train {} / val {} / test {}{}",
+        result.counts[0],
+        result.counts[1],
+        result.counts[2],
+        if result.gaps.is_empty() {
+            ", every difficulty level and period in every split".to_string()
+        } else {
+            format!(", {} stratum gaps (see `tipiano split`)", result.gaps.len())
+        }
+    );
+
+    step(4, "building the position prior from the training split");
+    let train = training_pieces(&dataset, false)?;
+    let bar = pieces_bar("prior", train.len());
+    let prior = build(
+        &dataset,
+        &train,
+        &BuildOptions {
+            fingering: Choice::Best,
+            min_count: 10,
+            allow_leakage: false,
+        },
+        || bar.inc(1),
+    )?;
+    prior.write(&dataset.prior_path())?;
+    bar.finish_and_clear();
+    super::prior::print_summary(&prior);
+
+    step(5, "synthesizing Stage-1 fingertips for the test split");
+    let test = select_pieces(&dataset, Some(Split::Test))?;
+    let stage1_dir = args.out.join("stage1");
+    let bar = pieces_bar("stage 1", test.len());
+    synth::stage1_dataset(&dataset, &test, &prior, Choice::Best, &stage1_dir, || {
+        bar.inc(1)
+    })?;
+    bar.finish_and_clear();
+
+    step(6, "scoring");
+    let rows = score(
+        &dataset,
+        &test,
+        &[
+            ("captured motion".into(), MotionSource::Captured),
+            ("Stage 1".into(), MotionSource::Dir(stage1_dir.clone())),
+        ],
+    )?;
+    print_rows(&rows, test.len(), Split::Test);
+    println!();
+    println!("done in {:.0} s. Written:", started.elapsed().as_secs_f64());
+    for (what, path) in [
+        ("dataset", args.out.clone()),
+        ("fingering (rule)", dataset.fingering_path()),
+        ("splits", dataset.splits_path()),
+        ("prior", dataset.prior_path()),
+        ("Stage-1 motion", stage1_dir),
+    ] {
+        println!("  {what:<18} {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,256 @@
+//! Stage 1: fingertip trajectories from notes and fingering alone, through the prior.
+//!
+//! A pressing fingertip sits at the prior's median for its (hand, finger, key) for exactly
+//! the frames its note sounds. A finger that is not pressing hovers at the prior's hover
+//! height where the pressing fingers of its hand put it (their positions plus the prior's
+//! lateral offsets), and near its own presses it blends towards them: it leaves a key by
+//! rising and drifting back to the hand over [`TRANSITION_S`], and arrives the same way, so
+//! nothing teleports and the hands move independently. The captured motion of the piece is
+//! never read.
+
+use data_schema::keyboard::Keyboard;
+use data_schema::units::FrameRate;
+use data_schema::{Finger, FingeringCode, Hand, Key};
+use glam::{Vec2, Vec3};
+use prior::Prior;
+
+/// Time a finger takes to leave a key for its hover place, or to come down, seconds.
+pub const TRANSITION_S: f64 = 0.1;
+/// A finger hovering near a black key stays at least this far above its top, metres.
+const BLACK_CLEARANCE: f32 = 0.004;
+/// How far down a pressed key is at least, as a fraction of its travel (the Disklavier
+/// thresholds sit at 12 % of a white key's travel and 26 % of a black key's).
+const PRESSED_DEPTH: f32 = 0.4;
+/// Half-width of the moving average that smooths where the hand puts a free finger, seconds.
+const ANCHOR_SMOOTHING_S: f64 = 0.1;
+
+/// A note to play: key, sounding time, and the finger chosen for it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Press {
+    /// The key.
+    pub key: Key,
+    /// Onset, seconds.
+    pub onset_s: f64,
+    /// Offset, seconds.
+    pub offset_s: f64,
+    /// The finger.
+    pub code: FingeringCode,
+}
+
+/// One press of one finger in frames `[on, off)`, at `target`.
+#[derive(Clone, Copy, Debug)]
+struct Span {
+    on: usize,
+    off: usize,
+    key: Key,
+    target: Vec3,
+}
+
+/// A pressing fingertip is on its key and at least [`PRESSED_DEPTH`] of the key's travel
+/// down: `median` as it is when it is, else moved onto the key's centre line and down. A prior median
+/// breaks this where the fingering it was built from was wrong often enough for that entry
+/// (few training frames, automatic fingering); the paper's later stages mask such positions
+/// geometrically, Stage 1 keeps only this much of that rule.
+pub fn on_key(median: Vec3, key: Key, keyboard: &Keyboard) -> Vec3 {
+    let shape = keyboard.key(key);
+    let mut p = median;
+    if keyboard.key_at(p.truncate()) != Some(key) {
+        let (min, max) = shape.outline.bounds();
+        let inset = (max.x - min.x) * 0.1;
+        p.x = p.x.clamp(min.x + inset, max.x - inset);
+        p.y = shape.centre_y();
+        if keyboard.key_at(p.truncate()) != Some(key) {
+            p.x = (min.x + max.x) / 2.0;
+        }
+    }
+    p.z = p.z.min(shape.top_z - PRESSED_DEPTH * shape.travel);
+    p
+}
+
+/// The fingertip trajectories of `hand` over `n_frames` frames: `[frame][finger]`.
+pub fn hand_tips(
+    prior: &Prior,
+    keyboard: &Keyboard,
+    hand: Hand,
+    presses: &[Press],
+    fps: FrameRate,
+    n_frames: usize,
+) -> Vec<[Vec3; 5]> {
+    let at = |t: f64| (fps.frame_at_or_after(t) as usize).min(n_frames);
+    let mut spans: [Vec<Span>; 5] = Default::default();
+    for p in presses {
+        let Some((h, finger)) = p.code.assignment() else {
+            continue;
+        };
+        if h != hand {
+            continue;
+        }
+        let (on, off) = (at(p.onset_s), at(p.offset_s));
+        if on >= off {
+            continue;
+        }
+        let f = usize::from(finger.number()) - 1;
+        spans[f].push(Span {
+            on,
+            off,
+            key: p.key,
+            target: on_key(prior.entry(hand, finger, p.key).median(), p.key, keyboard),
+        });
+    }
+    // One finger presses one key at a time: a press ends where the finger's next one starts.
+    for list in &mut spans {
+        list.sort_by_key(|s| s.on);
+        for i in 1..list.len() {
+            let next_on = list[i].on;
+            if list[i - 1].off > next_on {
+                list[i - 1].off = next_on;
+            }
+        }
+        list.retain(|s| s.on < s.off);
+    }
+    let hp = prior.hand(hand);
+    let anchors = anchors(&spans, hp, hand, keyboard, fps, n_frames);
+    let ramp = ((TRANSITION_S * fps.fps()).round() as usize).max(1);
+    let mut out = vec![[Vec3::ZERO; 5]; n_frames];
+    for f in 0..5 {
+        let list = &spans[f];
+        let mut next = 0; // first span with off > t
+        for t in 0..n_frames {
+            while next < list.len() && list[next].off <= t {
+                next += 1;
+            }
+            let anchor = anchors[f][t];
+            let free = |near: Option<&Span>, distance: usize| -> Vec3 {
+                let Some(near) = near else {
+                    return Vec3::new(anchor.x, anchor.y, hp.hover_z);
+                };
+                let u = smoothstep(distance as f32 / ramp as f32);
+                let top = keyboard.key(near.key).top_z;
+                let hover = if near.key.is_black() {
+                    hp.hover_z.max(top + BLACK_CLEARANCE)
+                } else {
+                    hp.hover_z
+                };
+                let xy = near.target.truncate().lerp(anchor, u);
+                Vec3::new(xy.x, xy.y, top + (hover - top) * u)
+            };
+            out[t][f] = match list.get(next) {
+                Some(s) if s.on <= t => s.target,
+                upcoming => {
+                    let before = next.checked_sub(1).map(|i| &list[i]);
+                    let d_before = before.map(|s| t + 1 - s.off);
+                    let d_after = upcoming.map(|s| s.on - t);
+                    match (d_before, d_after) {
+                        (Some(a), Some(b)) if b < a => free(upcoming, b),
+                        (Some(a), _) => free(before, a),
+                        (None, Some(b)) => free(upcoming, b),
+                        (None, None) => free(None, 0),
+                    }
+                }
+            };
+        }
+    }
+    out
+}
+
+/// Where the hand puts each finger when it is free: per frame, the mean over the hand's
+/// pressing fingers of their target plus the prior's lateral offset to this finger; filled in
+/// linearly between frames with no press, and smoothed.
+fn anchors(
+    spans: &[Vec<Span>; 5],
+    hp: &prior::HandPrior,
+    hand: Hand,
+    keyboard: &Keyboard,
+    fps: FrameRate,
+    n_frames: usize,
+) -> [Vec<Vec2>; 5] {
+    let mut sum = vec![[Vec2::ZERO; 5]; n_frames];
+    let mut count = vec![[0u32; 5]; n_frames];
+    for (g, list) in spans.iter().enumerate() {
+        for s in list {
+            for t in s.on..s.off {
+                for f in 0..5 {
+                    let offset = if f == g {
+                        Vec2::ZERO
+                    } else {
+                        prior::vec3(hp.lateral[g][f]).truncate()
+                    };
+                    sum[t][f] += s.target.truncate() + offset;
+                    count[t][f] += 1;
+                }
+            }
+        }
+    }
+    let radius = (ANCHOR_SMOOTHING_S * fps.fps()).round() as usize;
+    std::array::from_fn(|f| {
+        let known: Vec<Option<Vec2>> = (0..n_frames)
+            .map(|t| (count[t][f] > 0).then(|| sum[t][f] / count[t][f] as f32))
+            .collect();
+        let filled = fill_gaps(&known, rest(hand, f, keyboard));
+        moving_average(&filled, radius)
+    })
+}
+
+/// Where a hand that plays nothing in the piece waits: around C3 (left) or C5 (right), its
+/// fingers a white key apart.
+fn rest(hand: Hand, f: usize, keyboard: &Keyboard) -> Vec2 {
+    let (c, step) = match hand {
+        Hand::Left => (Key::new(27).expect("C3"), -1.0),
+        Hand::Right => (Key::new(51).expect("C5"), 1.0),
+    };
+    let shape = keyboard.key(c);
+    Vec2::new(
+        0.12,
+        shape.centre_y() + step * f as f32 * data_schema::keyboard::layout::WHITE_PITCH,
+    )
+}
+
+/// `known` with gaps filled linearly between known neighbours (held at the ends; `rest`
+/// when nothing is known).
+fn fill_gaps(known: &[Option<Vec2>], rest: Vec2) -> Vec<Vec2> {
+    let mut out = vec![rest; known.len()];
+    let mut last: Option<(usize, Vec2)> = None;
+    for (t, k) in known.iter().enumerate() {
+        if let Some(v) = k {
+            match last {
+                Some((lt, lv)) => {
+                    for (i, slot) in out.iter_mut().enumerate().take(t).skip(lt + 1) {
+                        let u = (i - lt) as f32 / (t - lt) as f32;
+                        *slot = lv.lerp(*v, u);
+                    }
+                }
+                None => out[..t].fill(*v),
+            }
+            out[t] = *v;
+            last = Some((t, *v));
+        }
+    }
+    if let Some((lt, lv)) = last {
+        out[lt + 1..].fill(lv);
+    }
+    out
+}
+
+/// Centred moving average over `2 · radius + 1` frames (shorter at the ends).
+fn moving_average(values: &[Vec2], radius: usize) -> Vec<Vec2> {
+    let mut prefix = vec![Vec2::ZERO; values.len() + 1];
+    for (i, v) in values.iter().enumerate() {
+        prefix[i + 1] = prefix[i] + *v;
+    }
+    (0..values.len())
+        .map(|t| {
+            let (a, b) = (t.saturating_sub(radius), (t + radius + 1).min(values.len()));
+            (prefix[b] - prefix[a]) / (b - a) as f32
+        })
+        .collect()
+}
+
+fn smoothstep(u: f32) -> f32 {
+    let u = u.clamp(0.0, 1.0);
+    u * u * (3.0 - 2.0 * u)
+}
+
+/// The fingers in motion-file order for Stage 1 output.
+pub fn tip_joints() -> [data_schema::Joint; 5] {
+    Finger::ALL.map(data_schema::Joint::tip)
+}

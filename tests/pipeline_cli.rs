@@ -1,0 +1,241 @@
+//! The first end-to-end loop: `split`, `prior build` / `show`, `synth --stage 1`, `demo`.
+
+mod common;
+
+use common::{stderr, stdout, tipiano};
+use data_schema::dataset::Dataset;
+use data_schema::tables::motion;
+use data_schema::tables::prior::{self, Basis};
+use data_schema::tables::splits::{self, Split};
+use std::path::{Path, PathBuf};
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", stderr(out));
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+/// An 8-piece corpus, extracted and split.
+fn prepared(dir: &Path) -> PathBuf {
+    let root = dir.join("sim");
+    let r = root.to_str().unwrap();
+    for args in [
+        vec![
+            "corpus", "generate", "--out", r, "--pieces", "8", "--seed", "5",
+        ],
+        vec!["annot", "extract", "--dataset", r],
+        vec!["split", "--dataset", r],
+    ] {
+        let out = tipiano(&args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    }
+    root
+}
+
+#[test]
+fn split_is_deterministic_and_never_replaced_silently() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let r = root.to_str().unwrap();
+    let dataset = Dataset::open(&root).unwrap();
+    let first = std::fs::read(dataset.splits_path()).unwrap();
+    let again = tipiano(&["split", "--dataset", r]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(
+        stderr(&again).contains("already exists"),
+        "{}",
+        stderr(&again)
+    );
+    let forced = json(&tipiano(&["split", "--dataset", r, "--force", "--json"]));
+    assert_eq!(
+        std::fs::read(dataset.splits_path()).unwrap(),
+        first,
+        "same seed, same file"
+    );
+    // 96/28/27 as proportions of 8 pieces.
+    assert_eq!(forced["split"]["counts"], serde_json::json!([5, 2, 1]));
+    let other = json(&tipiano(&[
+        "split",
+        "--dataset",
+        r,
+        "--force",
+        "--seed",
+        "9",
+        "--ratios",
+        "0.5/0.25/0.25",
+        "--json",
+    ]));
+    assert_eq!(other["split"]["counts"], serde_json::json!([4, 2, 2]));
+    // An 8-piece corpus has one piece of most levels: which split lacks what is said.
+    let gaps = other["split"]["gaps"].as_array().unwrap();
+    assert!(!gaps.is_empty());
+    assert!(
+        gaps.iter()
+            .all(|g| g["why"].as_str().unwrap().starts_with("only ")),
+        "{gaps:?}"
+    );
+    let bad = tipiano(&["split", "--dataset", r, "--force", "--ratios", "1/2"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn the_prior_reads_training_pieces_only_and_stage_1_beats_the_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let r = root.to_str().unwrap();
+    let dataset = Dataset::open(&root).unwrap();
+    let assignment = splits::read(&dataset.splits_path()).unwrap();
+    let train: Vec<String> = assignment
+        .iter()
+        .filter(|(_, s)| *s == Split::Train)
+        .map(|(p, _)| p.to_string())
+        .collect();
+
+    let built = json(&tipiano(&["prior", "build", "--dataset", r, "--json"]));
+    assert_eq!(built["info"]["pieces"], serde_json::json!(train));
+    assert_eq!(built["info"]["leakage"], false);
+    let entries = prior::read(&dataset.prior_path()).unwrap();
+    assert_eq!(entries.len(), 880);
+    let measured = entries
+        .iter()
+        .filter(|e| e.basis == Basis::Measured)
+        .count();
+    assert_eq!(built["measured"].as_u64().unwrap() as usize, measured);
+    assert!(measured > 100 && measured < 880, "{measured}");
+    assert!(
+        entries
+            .iter()
+            .filter(|e| e.basis == Basis::Measured)
+            .all(|e| e.n >= 10)
+    );
+    // Medians of well-measured white-key entries lie on their key, pressed below the top
+    // (all but a few: the rule-based fingering behind them is ~97 % right).
+    let keyboard = data_schema::keyboard::Keyboard::standard();
+    let white: Vec<_> = entries
+        .iter()
+        .filter(|e| e.basis == Basis::Measured && !e.key.is_black() && e.n >= 100)
+        .collect();
+    let on_key = white
+        .iter()
+        .filter(|e| {
+            (e.median().y - keyboard.key(e.key).centre_y()).abs() < 0.012 && e.median().z < 0.0
+        })
+        .count();
+    assert!(
+        white.len() > 50 && on_key * 10 >= white.len() * 9,
+        "{on_key} of {}",
+        white.len()
+    );
+    let leaky = json(&tipiano(&[
+        "prior",
+        "build",
+        "--dataset",
+        r,
+        "--allow-leakage",
+        "--json",
+    ]));
+    assert_eq!(leaky["info"]["pieces"].as_array().unwrap().len(), 8);
+    json(&tipiano(&["prior", "build", "--dataset", r, "--json"]));
+    let shown = json(&tipiano(&["prior", "show", "--dataset", r, "--json"]));
+    let svg = std::fs::read_to_string(shown["svg"].as_str().unwrap()).unwrap();
+    assert!(svg.starts_with("<svg") && svg.matches("<rect").count() == 4 * 5 * 88);
+
+    let out_dir = dir.path().join("stage1");
+    let synth = json(&tipiano(&[
+        "synth",
+        "--dataset",
+        r,
+        "--stage",
+        "1",
+        "--split",
+        "test",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]));
+    let rows = synth["rows"].as_array().unwrap();
+    let (captured, stage1) = (&rows[0]["f1"], &rows[1]["f1"]);
+    assert!(
+        stage1["f1"].as_f64().unwrap() > captured["f1"].as_f64().unwrap(),
+        "{rows:?}"
+    );
+    assert!(stage1["recall"].as_f64().unwrap() >= 0.99, "{rows:?}");
+    // Fingertips only, and human-paced: speeds bounded as the truth's are.
+    let test_piece = &assignment
+        .iter()
+        .find(|(_, s)| *s == Split::Test)
+        .unwrap()
+        .0;
+    let m = motion::read(&out_dir.join(format!("{test_piece}.parquet"))).unwrap();
+    assert_eq!(m.joints().len(), 5);
+    let fps = dataset.info().fps.fps() as f32;
+    let mut speeds: Vec<f32> = Vec::new();
+    for hand in data_schema::Hand::BOTH {
+        for slot in 0..5 {
+            for f in 1..m.n_frames() {
+                speeds.push(m.frame(hand, f)[slot].distance(m.frame(hand, f - 1)[slot]) * fps);
+            }
+        }
+    }
+    speeds.sort_by(f32::total_cmp);
+    let p999 = speeds[speeds.len() * 999 / 1000];
+    assert!(
+        p999 < 4.0 && speeds[speeds.len() - 1] < 15.0,
+        "p99.9 {p999} m/s, max {}",
+        speeds[speeds.len() - 1]
+    );
+    // `metrics pose` reads it; joints it lacks are reported as absent, not zero.
+    let pose = json(&tipiano(&[
+        "metrics",
+        "pose",
+        "--dataset",
+        r,
+        "--split",
+        "test",
+        "--motion",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(pose["tip_mm"]["both"].as_f64().unwrap() > 0.0);
+    assert!(pose["wrist_mm"]["both"].is_null(), "{pose}");
+}
+
+#[test]
+fn the_prior_refuses_to_build_without_a_split() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("sim");
+    let r = root.to_str().unwrap();
+    assert!(
+        tipiano(&["corpus", "generate", "--out", r, "--pieces", "3"])
+            .status
+            .success()
+    );
+    let out = tipiano(&["prior", "build", "--dataset", r]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        stderr(&out).contains("splits.csv") && stderr(&out).contains("tipiano split"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
+fn the_demo_runs_the_whole_loop_and_prints_computed_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("demo");
+    let out = tipiano(&["demo", "--out", out_dir.to_str().unwrap(), "--pieces", "6"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    for expected in [
+        "[6/6] scoring",
+        "captured motion",
+        "Stage 1",
+        "entries n ≥ 10",
+        "735 / 880",
+    ] {
+        assert!(text.contains(expected), "missing `{expected}`:\n{text}");
+    }
+    let check = tipiano(&["dataset", "check", out_dir.to_str().unwrap()]);
+    assert!(check.status.success(), "{}", stderr(&check));
+    let again = tipiano(&["demo", "--out", out_dir.to_str().unwrap(), "--pieces", "6"]);
+    assert_eq!(again.status.code(), Some(1));
+}
