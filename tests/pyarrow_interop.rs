@@ -10,22 +10,9 @@ use std::process::Command;
 
 #[test]
 fn pyarrow_reads_every_table_with_plain_arrow_types() {
-    let python = std::env::var("TIPIANO_PYTHON").unwrap_or_else(|_| "python3".into());
-    let required = std::env::var("TIPIANO_REQUIRE_PYARROW").is_ok_and(|v| v == "1");
-    let has_pyarrow = Command::new(&python)
-        .args(["-c", "import pyarrow"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !has_pyarrow {
-        assert!(
-            !required,
-            "TIPIANO_REQUIRE_PYARROW=1 but `{python}` cannot import pyarrow"
-        );
-        eprintln!(
-            "skipped: `{python}` cannot import pyarrow (pip install pyarrow, or set TIPIANO_PYTHON)"
-        );
+    let Some(python) = common::python_with(&["pyarrow"]) else {
         return;
-    }
+    };
     let dir = tempfile::tempdir().unwrap();
     common::write_tiny_dataset(dir.path());
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_with_pyarrow.py");

@@ -30,8 +30,8 @@ const CENTRE_SD: f32 = 0.008;
 const DROP_FULL: f32 = 0.008;
 /// The bonus for moving down into the key, in cost units.
 const DROP_BONUS: f32 = 1.0;
-/// Tips further than this outside the key's bounding box are not looked at (cost
-/// [`FAR_COST`]): no capture error puts a pressing tip there.
+/// Tips further than this outside the key's bounding box, or above its top, are not looked at
+/// (cost [`FAR_COST`]): no capture error puts a pressing tip there.
 const FAR: f32 = 0.030;
 /// Cost of a tip nowhere near the key.
 pub const FAR_COST: f32 = 60.0;
@@ -148,7 +148,7 @@ impl<'a> Scorer<'a> {
                 let first = *first_z.get_or_insert(p.z);
                 lowest_z = lowest_z.min(p.z);
                 let box_gap = (min - xy).max(xy - max).max(glam::Vec2::ZERO).length();
-                if box_gap > FAR {
+                if box_gap > FAR || p.z - shape.top_z > FAR {
                     continue;
                 }
                 let inside = self

@@ -254,3 +254,127 @@ fn smoothstep(u: f32) -> f32 {
 pub fn tip_joints() -> [data_schema::Joint; 5] {
     Finger::ALL.map(data_schema::Joint::tip)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use data_schema::tables::prior::{Basis, PriorEntry};
+    use prior::{HandPrior, PriorExtras, PriorInfo, WristRegion};
+
+    /// A prior whose every median is the key's centre, pressed 6 mm (white) or 4 mm (black)
+    /// down; fingers a white key apart; hovering at 14 mm.
+    fn prior(keyboard: &Keyboard) -> Prior {
+        let mut entries = Vec::new();
+        for hand in Hand::BOTH {
+            for finger in Finger::ALL {
+                for key in Key::all() {
+                    let s = keyboard.key(key);
+                    let (min, max) = s.outline.bounds();
+                    let down = if key.is_black() { 0.004 } else { 0.006 };
+                    let p = Vec3::new((min.x + max.x) / 2.0 + 0.02, s.centre_y(), s.top_z - down);
+                    entries.push(PriorEntry {
+                        hand,
+                        finger,
+                        key,
+                        n: 100,
+                        basis: Basis::Measured,
+                        stats: [p, Vec3::splat(0.005), p, p, p],
+                    });
+                }
+            }
+        }
+        let lateral = std::array::from_fn(|g| {
+            std::array::from_fn(|f| [0.0, (f as f32 - g as f32) * 0.0235, 0.0])
+        });
+        let hand = HandPrior {
+            hover_z: 0.014,
+            lateral,
+            wrist: [WristRegion {
+                n: 0,
+                offset: [0.0; 3],
+            }; 8],
+        };
+        Prior {
+            entries,
+            extras: PriorExtras {
+                info: PriorInfo {
+                    fingering: "truth".into(),
+                    min_count: 10,
+                    pieces: Vec::new(),
+                    leakage: false,
+                },
+                hands: [hand.clone(), hand],
+            },
+        }
+    }
+
+    #[test]
+    fn a_finger_presses_exactly_while_its_note_sounds_and_hovers_otherwise() {
+        let keyboard = Keyboard::standard();
+        let prior = prior(&keyboard);
+        let fps = FrameRate::FURELISE;
+        let c4 = Key::new(39).unwrap();
+        let e4 = Key::new(43).unwrap();
+        let index = FingeringCode::new(7).unwrap();
+        let presses = [
+            Press {
+                key: c4,
+                onset_s: 0.5,
+                offset_s: 0.8,
+                code: index,
+            },
+            Press {
+                key: e4,
+                onset_s: 1.5,
+                offset_s: 1.7,
+                code: index,
+            },
+        ];
+        let n = 150;
+        let tips = hand_tips(&prior, &keyboard, Hand::Right, &presses, fps, n);
+        let at = |t: f64| fps.frame_at_or_after(t) as usize;
+        let f = 1; // index finger
+        for (t, frame) in tips.iter().enumerate() {
+            let p = frame[f];
+            let sounding = (at(0.5)..at(0.8)).contains(&t) || (at(1.5)..at(1.7)).contains(&t);
+            let on = keyboard.key_at(p.truncate());
+            if sounding {
+                assert!(on == Some(c4) || on == Some(e4), "frame {t}: {p}");
+                assert!(p.z < -0.00119, "frame {t}: {p}");
+            } else {
+                assert!(
+                    p.z >= 0.0,
+                    "frame {t}: a free finger never goes below the key tops: {p}"
+                );
+            }
+        }
+        // Between the presses it rises to the hover height and travels C4 → E4 without jumps.
+        let mid = tips[at(1.15)][f];
+        assert!((mid.z - 0.014).abs() < 1e-4, "{mid}");
+        let fastest = tips
+            .windows(2)
+            .map(|w| w[1][f].distance(w[0][f]))
+            .fold(0.0, f32::max)
+            * fps.fps() as f32;
+        assert!(fastest < 1.0, "{fastest} m/s");
+        // The thumb, which plays nothing, hovers a white key below the index.
+        let thumb = tips[at(0.6)][0];
+        assert!(
+            (thumb.y - (keyboard.key(c4).centre_y() - 0.0235)).abs() < 0.003,
+            "{thumb}"
+        );
+        assert!((thumb.z - 0.014).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_median_off_its_key_is_moved_onto_it() {
+        let keyboard = Keyboard::standard();
+        let c4 = Key::new(39).unwrap();
+        let off = Vec3::new(0.12, keyboard.key(c4).centre_y() + 0.015, 0.004);
+        let p = on_key(off, c4, &keyboard);
+        assert_eq!(keyboard.key_at(p.truncate()), Some(c4));
+        assert!(p.z <= -0.004 + 1e-6, "{p}");
+        let fine = Vec3::new(0.12, keyboard.key(c4).centre_y() + 0.003, -0.007);
+        assert_eq!(on_key(fine, c4, &keyboard), fine);
+    }
+}
