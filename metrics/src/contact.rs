@@ -91,6 +91,9 @@ pub struct ContactGeometry {
     bvh: Bvh2,
     /// Triangles in BVH primitive order, with their key.
     triangles: Vec<([Vec3; 3], Key)>,
+    /// The same triangles grouped by key: `by_key[k]` indexes `key_triangles`.
+    by_key: Vec<std::ops::Range<usize>>,
+    key_triangles: Vec<[Vec3; 3]>,
     ray_origin_z: f32,
 }
 
@@ -144,11 +147,38 @@ impl ContactGeometry {
             .flat_map(|(v, _)| v.map(|p| p.z))
             .fold(0.0f32, f32::max)
             + 1.0;
+        let mut sorted = tops.clone();
+        sorted.sort_by_key(|(_, key)| *key);
+        let by_key = Key::all()
+            .map(|k| {
+                let start = sorted.partition_point(|(_, x)| *x < k);
+                start..sorted.partition_point(|(_, x)| *x <= k)
+            })
+            .collect();
         ContactGeometry {
             bvh,
             triangles,
+            by_key,
+            key_triangles: sorted.into_iter().map(|(v, _)| v).collect(),
             ray_origin_z,
         }
+    }
+
+    /// [`ContactGeometry::key_below`], trying `hint`'s top first. Key tops never overlap seen
+    /// from above (outlines keep a gap), so a point over one of `hint`'s top triangles is over
+    /// `hint` and nothing else: the answer is the BVH's, found without traversing it. A
+    /// fingertip is mostly over the key it was over a frame ago.
+    pub fn key_below_near(&self, p: Vec2, hint: Option<Key>) -> Option<KeyHit> {
+        if let Some(key) = hint {
+            let on_top = self.key_triangles[self.by_key[key.index()].clone()]
+                .iter()
+                .filter_map(|t| surface_z(t, p))
+                .reduce(f32::max);
+            if let Some(surface_z) = on_top {
+                return Some(KeyHit { key, surface_z });
+            }
+        }
+        self.key_below(p)
     }
 
     /// The key under `p` (an XY point) and its surface height, found by casting a ray straight
@@ -176,11 +206,23 @@ impl ContactGeometry {
 
     /// The key a fingertip at `tip` presses under `thresholds`, if any.
     pub fn pressed_key(&self, tip: Vec3, thresholds: &Thresholds) -> Option<Key> {
+        self.pressed_key_near(tip, thresholds, &mut None)
+    }
+
+    /// [`ContactGeometry::pressed_key`] for a fingertip followed frame by frame: `last` holds
+    /// the key it was last over (updated here) and is tried first.
+    pub fn pressed_key_near(
+        &self,
+        tip: Vec3,
+        thresholds: &Thresholds,
+        last: &mut Option<Key>,
+    ) -> Option<Key> {
         // Most fingertips hover: skip the ray for any that could press no key at all.
         if tip.z >= thresholds.highest() {
             return None;
         }
-        let hit = self.key_below(tip.truncate())?;
+        let hit = self.key_below_near(tip.truncate(), *last)?;
+        *last = Some(hit.key);
         (tip.z < thresholds.for_key(hit.key)).then_some(hit.key)
     }
 }
@@ -211,6 +253,39 @@ mod tests {
             ContactGeometry::new(&PianoMesh::standard()),
             Keyboard::standard(),
         )
+    }
+
+    #[test]
+    fn a_hint_never_changes_the_answer() {
+        // Points across C4..E4 (white, black, notches, gaps, off the keys) with every hint:
+        // the same key and surface as the BVH alone.
+        let (geometry, keyboard) = setup();
+        let hints = [
+            None,
+            Some(key("C4")),
+            Some(key("C#4")),
+            Some(key("D4")),
+            Some(key("A0")),
+        ];
+        let (y0, y1) = (
+            keyboard.key(key("C4")).outline.bounds().0.y - 0.002,
+            keyboard.key(key("E4")).outline.bounds().1.y,
+        );
+        let mut checked = 0;
+        for i in 0..=80 {
+            for j in 0..=40 {
+                let p = Vec2::new(
+                    -0.005 + 0.165 * j as f32 / 40.0,
+                    y0 + (y1 - y0) * i as f32 / 80.0,
+                );
+                let plain = geometry.key_below(p);
+                for hint in hints {
+                    assert_eq!(geometry.key_below_near(p, hint), plain, "{p} hint {hint:?}");
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 81 * 41 * 5);
     }
 
     /// A point over the front part of a white key, on its centre line.

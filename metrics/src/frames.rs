@@ -87,8 +87,10 @@ pub fn detected(
                 continue;
             };
             let code = FingeringCode::of(hand, finger);
+            let mut last = None;
             for (f, keys) in frames.iter_mut().enumerate() {
-                if let Some(key) = geometry.pressed_key(motion.frame(hand, f)[slot], thresholds) {
+                let tip = motion.frame(hand, f)[slot];
+                if let Some(key) = geometry.pressed_key_near(tip, thresholds, &mut last) {
                     keys.add(key, Some(hand), Some(code));
                 }
             }
