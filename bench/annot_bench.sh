@@ -10,7 +10,7 @@ dataset=${1:?usage: bench/annot_bench.sh DATASET [RUNS]}
 runs=${2:-5}
 here=$(cd "$(dirname "$0")" && pwd)
 tipiano="$here/../target/release/tipiano"
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
+. "$here/lib.sh"
 times=()
 for _ in $(seq "$runs"); do
   times+=("$("$tipiano" annot extract --dataset "$dataset" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["seconds"])')")

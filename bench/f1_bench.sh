@@ -14,8 +14,8 @@ runs=${2:-5}
 here=$(cd "$(dirname "$0")" && pwd)
 tipiano="$here/../target/release/tipiano"
 python=${TIPIANO_PYTHON:-python3}
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
-seconds() { local s=$EPOCHREALTIME; "$@" >/tmp/tipiano-bench-out.$$; "$python" -c "print($EPOCHREALTIME - $s)"; }
+bench_out=/tmp/tipiano-bench-out.$$
+. "$here/lib.sh"
 rust_times=() numpy_times=()
 for _ in $(seq "$runs"); do
   rust_times+=("$(seconds "$tipiano" metrics f1 --dataset "$dataset" --thresholds disklavier --json)")

@@ -227,6 +227,46 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     let rows = fingering::read(&dataset.fingering_path()).unwrap();
     let human = rows.iter().filter(|r| r.source == Source::Human).count();
     assert_eq!(human, 20);
+
+    // The second pass puts the disputed note first; a decision there settles it.
+    let r2 = dir.path().join("r2.csv");
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        r,
+        "--out",
+        r2.to_str().unwrap(),
+        "--pass",
+        "r2",
+        "--max",
+        "3",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&r2).unwrap();
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let first = reader.records().next().unwrap().unwrap();
+    assert_eq!(&first[col("note_id")], &records[0][col("note_id")]);
+    assert_eq!(&first[col("reason")], "reviewers-disagree");
+    let mut args = vec![
+        "annot",
+        "apply",
+        r2.to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "cleo",
+        "--pass",
+        "r2",
+        "--json",
+    ];
+    args.extend(at);
+    let c = json(&tipiano(&args));
+    assert_eq!(c["rows"], 3);
+    let s = json(&tipiano(&["annot", "status", "--dataset", r, "--json"]));
+    assert_eq!(s["total"]["conflicts"], 0);
+    assert!(s["conflicts"].as_array().unwrap().is_empty());
+    assert_eq!(s["total"]["reviewed"][1], 3);
     assert!(
         rows.iter()
             .filter(|r| r.source == Source::Human)

@@ -38,8 +38,10 @@ pub struct QueuedNote {
     pub neighbours: [Option<FingeringCode>; 2],
 }
 
-/// The notes to queue, highest expected error (1 − confidence) first; ties by piece, note.
-/// `decided` holds the notes with a decision in the pass already (from the audit log).
+/// The notes to queue: automatic proposals below the confidence threshold and, in passes
+/// r2 and r3, notes whose reviewers disagree; conflicts first, then highest expected error
+/// (1 − confidence); ties by piece, note. `decided` holds the notes with a decision in the pass
+/// already (from the audit log).
 pub fn select(
     dataset: &Dataset,
     options: &QueueOptions,
@@ -78,10 +80,9 @@ pub fn select(
         for (i, note) in list.iter().enumerate() {
             let Some(f) = codes[i] else { continue };
             let automatic = matches!(f.source, Source::Rule | Source::Model);
-            if !automatic
-                || f64::from(f.confidence) >= options.below
-                || decided.contains(&(piece.clone(), note.note_id))
-            {
+            let doubtful = automatic && f64::from(f.confidence) < options.below;
+            let disputed = options.pass != ReviewPass::R1 && f.review == ReviewState::Conflict;
+            if !(doubtful || disputed) || decided.contains(&(piece.clone(), note.note_id)) {
                 continue;
             }
             let hand = f.code.hand();
@@ -104,10 +105,14 @@ pub fn select(
             });
         }
     }
+    // Conflicts first (reviewers already disagree), then the least confident proposals.
+    let priority = |q: &QueuedNote| match q.fingering.review {
+        ReviewState::Conflict => -1.0,
+        _ => q.fingering.confidence,
+    };
     queued.sort_by(|a, b| {
-        a.fingering
-            .confidence
-            .total_cmp(&b.fingering.confidence)
+        priority(a)
+            .total_cmp(&priority(b))
             .then_with(|| a.note.piece_id.cmp(&b.note.piece_id))
             .then(a.note.note_id.cmp(&b.note.note_id))
     });
@@ -197,7 +202,11 @@ pub fn write(
                 finger.number().to_string(),
                 f.runner_up.map(short).unwrap_or_default(),
                 format!("{:.3}", f.confidence),
-                f.reason.clone().unwrap_or_default(),
+                if f.review == ReviewState::Conflict {
+                    "reviewers-disagree".to_string()
+                } else {
+                    f.reason.clone().unwrap_or_default()
+                },
                 q.neighbours[0].map(short).unwrap_or_default(),
                 q.neighbours[1].map(short).unwrap_or_default(),
                 format!("{picture_dir_name}/{}", picture_name(q)),

@@ -9,7 +9,7 @@ use std::collections::{BTreeMap, HashMap};
 pub struct Counts {
     /// Notes with a fingering row.
     pub notes: usize,
-    /// Automatic proposals never queued: accepted as they are.
+    /// Automatic proposals (rule, model) never queued: accepted as they are.
     pub automatic: usize,
     /// Waiting in a queue.
     pub queued: usize,
@@ -39,7 +39,7 @@ pub struct Status {
     pub pieces: BTreeMap<String, Counts>,
     /// All pieces.
     pub total: Counts,
-    /// Every conflict.
+    /// Every conflict not yet settled (a decision in a later pass settles one).
     pub conflicts: Vec<Conflict>,
     /// Notes decided by two reviewers in one pass.
     pub doubly_reviewed: usize,
@@ -50,13 +50,20 @@ pub struct Status {
 /// The status of `rows` given the committed `decisions`.
 pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
     let mut pieces: BTreeMap<String, Counts> = BTreeMap::new();
+    let open: std::collections::HashSet<(&str, u32)> = rows
+        .iter()
+        .filter(|r| r.review == ReviewState::Conflict)
+        .map(|r| (r.piece_id.as_str(), r.note_id))
+        .collect();
     for r in rows {
         let c = pieces.entry(r.piece_id.to_string()).or_default();
         c.notes += 1;
         match r.review {
             ReviewState::Queued => c.queued += 1,
             ReviewState::Conflict => c.conflicts += 1,
-            ReviewState::Unreviewed if r.source != Source::Human => c.automatic += 1,
+            ReviewState::Unreviewed if matches!(r.source, Source::Rule | Source::Model) => {
+                c.automatic += 1
+            }
             _ => {}
         }
     }
@@ -83,7 +90,7 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         }
         if list.len() >= 2 {
             pairs.push((list[0].1, list[1].1));
-            if list.iter().any(|d| d.1 != list[0].1) {
+            if list.iter().any(|d| d.1 != list[0].1) && open.contains(&(piece.as_str(), *note)) {
                 conflicts.push(Conflict {
                     piece_id: piece.clone(),
                     note_id: *note,

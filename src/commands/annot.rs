@@ -1,7 +1,7 @@
 //! `tipiano annot …`: fingering extraction, review queues, applying reviews, review status,
 //! gesture boundaries and the per-frame fingering matrix.
 
-use super::{CommandResult, pieces_bar, print_json};
+use super::{CommandResult, parse_choice, parse_pass, pieces_bar, print_json};
 use annot::accuracy::{self, Accuracy};
 use annot::apply::{self, ApplyOptions};
 use annot::extract::{self, ExtractOptions};
@@ -110,14 +110,6 @@ pub enum AnnotCommand {
         #[arg(long, default_value = "best", value_parser = parse_choice)]
         source: Choice,
     },
-}
-
-fn parse_pass(text: &str) -> Result<ReviewPass, String> {
-    ReviewPass::parse(text).ok_or_else(|| format!("`{text}` is not r1, r2 or r3"))
-}
-
-fn parse_choice(text: &str) -> Result<Choice, String> {
-    Choice::parse(text).ok_or_else(|| format!("`{text}` is not best, human, rule or truth"))
 }
 
 pub fn run(command: AnnotCommand) -> CommandResult {

@@ -1,6 +1,6 @@
 //! `tipiano metrics …`: key-contact F1, pose errors, threshold calibration, paired comparison.
 
-use super::{CommandResult, print_json};
+use super::{CommandResult, parse_split, print_json};
 use clap::{Args, Subcommand, ValueEnum};
 use data_schema::dataset::Dataset;
 use data_schema::tables::splits::Split;
@@ -112,10 +112,6 @@ enum LevelArg {
 enum ByArg {
     Difficulty,
     Period,
-}
-
-fn parse_split(text: &str) -> Result<Split, String> {
-    Split::parse(text).ok_or_else(|| format!("`{text}` is not train, val or test"))
 }
 
 impl Scoring {

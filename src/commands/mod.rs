@@ -34,3 +34,21 @@ pub fn pieces_bar(prefix: &'static str, total: usize) -> indicatif::ProgressBar 
     bar.set_prefix(prefix);
     bar
 }
+
+/// `--split`: train, val or test.
+pub fn parse_split(text: &str) -> Result<data_schema::tables::splits::Split, String> {
+    data_schema::tables::splits::Split::parse(text)
+        .ok_or_else(|| format!("`{text}` is not train, val or test"))
+}
+
+/// `--fingering` / `--source`: best, human, rule or truth.
+pub fn parse_choice(text: &str) -> Result<data_schema::tables::fingering::Choice, String> {
+    data_schema::tables::fingering::Choice::parse(text)
+        .ok_or_else(|| format!("`{text}` is not best, human, rule or truth"))
+}
+
+/// `--pass`: r1, r2 or r3.
+pub fn parse_pass(text: &str) -> Result<data_schema::tables::fingering::ReviewPass, String> {
+    data_schema::tables::fingering::ReviewPass::parse(text)
+        .ok_or_else(|| format!("`{text}` is not r1, r2 or r3"))
+}

@@ -1,6 +1,6 @@
 //! `tipiano prior …`: build the fingertip position prior from the training split; show it.
 
-use super::{CommandResult, pieces_bar, print_json};
+use super::{CommandResult, parse_choice, pieces_bar, print_json};
 use clap::Subcommand;
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::Choice;
@@ -48,10 +48,6 @@ pub enum PriorCommand {
         #[arg(long)]
         json: bool,
     },
-}
-
-fn parse_choice(text: &str) -> Result<Choice, String> {
-    Choice::parse(text).ok_or_else(|| format!("`{text}` is not best, human, rule or truth"))
 }
 
 pub fn run(command: PriorCommand) -> CommandResult {

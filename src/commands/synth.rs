@@ -1,6 +1,6 @@
 //! `tipiano synth`: Stage-1 fingertip synthesis, scored beside the captured motion.
 
-use super::{CommandResult, pieces_bar, print_json};
+use super::{CommandResult, parse_choice, parse_split, pieces_bar, print_json};
 use clap::Args;
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::Choice;
@@ -34,14 +34,6 @@ pub struct SynthArgs {
     /// Print as JSON.
     #[arg(long)]
     json: bool,
-}
-
-fn parse_split(text: &str) -> Result<Split, String> {
-    Split::parse(text).ok_or_else(|| format!("`{text}` is not train, val or test"))
-}
-
-fn parse_choice(text: &str) -> Result<Choice, String> {
-    Choice::parse(text).ok_or_else(|| format!("`{text}` is not best, human, rule or truth"))
 }
 
 pub fn run(args: SynthArgs) -> CommandResult {
