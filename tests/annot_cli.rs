@@ -178,6 +178,17 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
             finger_other(cells)
         }
     });
+    // Ben's spreadsheet saves with semicolons (a European locale): read the same.
+    let comma = std::fs::read_to_string(&ben).unwrap();
+    let mut semicolons = csv::WriterBuilder::new()
+        .delimiter(b';')
+        .from_writer(Vec::new());
+    for rec in csv::Reader::from_reader(comma.as_bytes()).records() {
+        semicolons.write_record(&rec.unwrap()).unwrap();
+    }
+    let body = String::from_utf8(semicolons.into_inner().unwrap()).unwrap();
+    let header_line = header.iter().collect::<Vec<_>>().join(";");
+    std::fs::write(&ben, format!("{header_line}\n{body}")).unwrap();
     let at = ["--at", "2026-12-13T09:00:00Z"];
     let applied = |file: &Path, who: &str| {
         let mut args = vec![

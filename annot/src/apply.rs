@@ -209,8 +209,21 @@ pub fn apply(
 /// Reads and validates every row of `file`.
 fn read_rows(dataset: &Dataset, file: &Path) -> Result<Vec<Row>, ApplyError> {
     let data = |e: csv::Error| DataError::invalid(file, format!("not a readable CSV file: {e}"));
+    // A spreadsheet set to a European locale saves with semicolons.
+    let first_line = std::fs::read_to_string(file)
+        .map_err(|e| DataError::file(file, e))?
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .to_string();
+    let delimiter = if !first_line.contains(',') && first_line.contains(';') {
+        b';'
+    } else {
+        b','
+    };
     let mut reader = csv::ReaderBuilder::new()
         .flexible(true)
+        .delimiter(delimiter)
         .from_path(file)
         .map_err(|e| match e.into_kind() {
             csv::ErrorKind::Io(io) => DataError::file(file, io),

@@ -42,6 +42,15 @@ pub fn write_all(
     tick: impl Fn() + Sync,
 ) -> Result<usize, DataError> {
     let codes = fingering::chosen(dataset, choice)?;
+    if codes.is_empty() {
+        return Err(DataError::invalid(
+            dataset.fingering_path(),
+            format!(
+                "no `{}` fingering in this dataset (run `tipiano annot extract`, or choose another --source)",
+                choice.as_str()
+            ),
+        ));
+    }
     let all = notes::read(&dataset.notes_path())?;
     let mut by_piece: HashMap<&PieceId, Vec<&Note>> = HashMap::new();
     for n in &all {

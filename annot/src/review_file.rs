@@ -60,7 +60,8 @@ pub struct Identity {
 }
 
 impl Identity {
-    /// FNV-1a (64 bit) over the normalised identity values, as 16 hex digits. Not a security
+    /// FNV-1a (64 bit) over the normalised identity values, as `x` and 16 hex digits (the
+    /// letter keeps spreadsheets from reading e.g. `0001234e5…` as a number). Not a security
     /// measure: it catches accidents (an edited proposal, a row pasted into the wrong place).
     pub fn checksum(&self) -> String {
         let (hand, finger) = self.proposed.assignment().expect("a proposal is a finger");
@@ -78,7 +79,7 @@ impl Identity {
             h ^= u64::from(b);
             h = h.wrapping_mul(0x0100_0000_01b3);
         }
-        format!("{h:016x}")
+        format!("x{h:016x}")
     }
 }
 

@@ -73,8 +73,8 @@ pub enum AnnotCommand {
         /// The review pass.
         #[arg(long, default_value = "r1", value_parser = parse_pass)]
         pass: ReviewPass,
-        /// The review time to record (ISO 8601 UTC); default now.
-        #[arg(long)]
+        /// The review time to record, ISO 8601 UTC (2026-12-13T09:30:00Z); default now.
+        #[arg(long, value_parser = parse_at)]
         at: Option<String>,
         /// Print as JSON.
         #[arg(long)]
@@ -317,6 +317,38 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             );
             Ok(())
         }
+    }
+}
+
+/// Accepts `YYYY-MM-DDTHH:MM:SSZ` with plausible fields, as `reviewed_at` stores it.
+fn parse_at(text: &str) -> Result<String, String> {
+    let b = text.as_bytes();
+    let digits = |r: std::ops::Range<usize>| -> Option<u32> {
+        let part = text.get(r)?;
+        part.bytes()
+            .all(|c| c.is_ascii_digit())
+            .then(|| part.parse().ok())?
+    };
+    let shape = b.len() == 20
+        && b[4] == b'-'
+        && b[7] == b'-'
+        && b[10] == b'T'
+        && b[13] == b':'
+        && b[16] == b':'
+        && b[19] == b'Z';
+    let ok = shape
+        && digits(0..4).is_some()
+        && digits(5..7).is_some_and(|m| (1..=12).contains(&m))
+        && digits(8..10).is_some_and(|d| (1..=31).contains(&d))
+        && digits(11..13).is_some_and(|h| h < 24)
+        && digits(14..16).is_some_and(|m| m < 60)
+        && digits(17..19).is_some_and(|s| s < 61);
+    if ok {
+        Ok(text.to_string())
+    } else {
+        Err(format!(
+            "`{text}` is not an ISO 8601 UTC time like 2026-12-13T09:30:00Z"
+        ))
     }
 }
 
