@@ -10,7 +10,7 @@
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::motion::Motion;
 use data_schema::units::FrameRate;
-use data_schema::{Finger, FingeringCode, Hand, Joint, Key};
+use data_schema::{Finger, FingeringCode, Joint, Key};
 use metrics::contact::ContactGeometry;
 
 /// The window looked at around an onset, seconds: capture is often early by a few frames and
@@ -181,7 +181,60 @@ impl<'a> Scorer<'a> {
     }
 }
 
-/// The hand of a tip code.
-pub fn hand_of(code: FingeringCode) -> Hand {
-    code.hand().expect("a tip code")
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use data_schema::mesh::PianoMesh;
+    use glam::Vec3;
+
+    /// 30 frames; every tip of both hands hovers 14 mm up, a key apart, the right hand over
+    /// C4..G4 and the left over C3..G3; from frame 12 the right index goes down into D4.
+    fn motion(keyboard: &Keyboard) -> Motion {
+        let white = |k: i64| keyboard.key(Key::new(k).unwrap()).centre_y();
+        let frames = |base: [i64; 5], press: Option<usize>| -> Vec<Vec3> {
+            (0..30)
+                .flat_map(|t| {
+                    (0..5).map(move |f| {
+                        let down = press == Some(f) && t >= 12;
+                        Vec3::new(0.12, white(base[f]), if down { -0.007 } else { 0.014 })
+                    })
+                })
+                .collect()
+        };
+        Motion::new(
+            Finger::ALL.map(Joint::tip).to_vec(),
+            frames([34, 32, 30, 29, 27], None),
+            frames([39, 41, 43, 44, 46], Some(1)),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_tip_that_goes_down_into_the_key_explains_the_note() {
+        let keyboard = Keyboard::standard();
+        let geometry = ContactGeometry::new(&PianoMesh::standard());
+        let motion = motion(&keyboard);
+        let scorer = Scorer::new(&keyboard, &geometry, &motion, FrameRate::FURELISE).unwrap();
+        // D4 (key 41) sounds from frame 13: the window reaches back to frame 11, before the
+        // index went down, so it also earns the bonus for moving down.
+        let onset = FrameRate::FURELISE.time_of(13);
+        let e = scorer.evidence(Key::new(41).unwrap(), onset);
+        let p = e.probabilities();
+        assert!(p[6] > 0.99, "right index: {p:?}");
+        let index = e.tips[6];
+        assert_eq!(index.outside, 0.0);
+        assert!(index.height < 0.0 && index.cost < 0.0, "{index:?}");
+        // Its neighbours are a key away, outside D4's outline by the 1 mm gap and more.
+        assert!(
+            e.tips[5].outside > 0.01 && e.tips[7].outside > 0.01,
+            "{:?}",
+            e.tips
+        );
+        // The left hand is nowhere near.
+        assert!(e.tips[..5].iter().all(|t| t.cost == FAR_COST));
+        // A key nobody comes near: every tip far, no tip preferred.
+        let far = scorer.evidence(Key::new(80).unwrap(), onset);
+        assert!(far.tips.iter().all(|t| t.cost == FAR_COST));
+        assert!((far.probabilities()[0] - 0.1).abs() < 1e-9);
+    }
 }
