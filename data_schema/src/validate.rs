@@ -41,6 +41,10 @@ pub struct DatasetReport {
     pub truth_pieces: usize,
     /// Pieces with a MIDI file.
     pub midi_pieces: usize,
+    /// Entries of `prior.parquet` (always 880 when present).
+    pub prior_entries: Option<usize>,
+    /// Pieces with a per-frame fingering matrix in `frames/`.
+    pub frame_fingering_pieces: usize,
     /// The key meshes, when the dataset has them.
     pub piano: Option<MeshReport>,
 }
@@ -143,6 +147,12 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         None
     };
 
+    let prior_entries = if dataset.prior_path().exists() {
+        Some(crate::tables::prior::read(&dataset.prior_path())?.len())
+    } else {
+        None
+    };
+    let frame_fingering_pieces = check_frames_dir(dataset, &frames_of)?;
     let (motion_pieces, motion_frames) = check_motion_dir(dataset, files::MOTION_DIR, &frames_of)?;
     let (truth_pieces, _) = check_motion_dir(dataset, files::TRUTH_DIR, &frames_of)?;
     let midi_pieces = pieces
@@ -183,6 +193,8 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         motion_frames,
         truth_pieces,
         midi_pieces,
+        prior_entries,
+        frame_fingering_pieces,
         piano,
     })
 }
@@ -248,6 +260,53 @@ fn unknown_piece(path: &Path, row: usize, piece: &PieceId) -> DataError {
     DataError::invalid(path, format!("piece {piece} is not in metadata.csv"))
         .at(Location::Row(row))
         .in_field("piece_id")
+}
+
+/// Checks `frames/`, if present: each file names a known piece and has its frame count.
+fn check_frames_dir(
+    dataset: &Dataset,
+    frames_of: &HashMap<&PieceId, u32>,
+) -> Result<usize, DataError> {
+    let dir = dataset.root().join(files::FRAMES_DIR);
+    if !dir.exists() {
+        return Ok(0);
+    }
+    let mut count = 0;
+    let mut entries: Vec<_> = std::fs::read_dir(&dir)
+        .map_err(|e| DataError::file(&dir, e))?
+        .collect::<Result<_, _>>()
+        .map_err(|e| DataError::file(&dir, e))?;
+    entries.sort_by_key(|e| e.path());
+    for entry in entries {
+        let path = entry.path();
+        if path.extension().is_none_or(|e| e != "parquet") {
+            continue;
+        }
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default();
+        let Some(&n) = PieceId::new(stem)
+            .ok()
+            .and_then(|p| frames_of.get(&p).copied())
+            .as_ref()
+        else {
+            return Err(DataError::invalid(
+                &path,
+                "fingering frames of a piece that is not in metadata.csv",
+            ));
+        };
+        let rows = crate::tables::frame_fingering::read(&path)?.rows.len();
+        if rows != n as usize {
+            return Err(DataError::invalid(
+                &path,
+                format!("{rows} frames, but metadata.csv says {n}"),
+            )
+            .in_field("frame"));
+        }
+        count += 1;
+    }
+    Ok(count)
 }
 
 /// Checks a `motion/` or `truth/` folder, if present: one readable file per piece of

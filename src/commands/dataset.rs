@@ -58,6 +58,8 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
     println!("  truth fingering {}", count(report.truth_fingered_notes));
     println!("  gestures        {}", count(report.gestures));
     println!("  truth gestures  {}", count(report.truth_gestures));
+    println!("  prior entries   {}", count(report.prior_entries));
+    println!("  frame matrices  {} pieces", report.frame_fingering_pieces);
     println!("  pedal events    {}", count(report.pedal_events));
     match report.splits {
         Some([train, val, test]) => {
