@@ -146,10 +146,33 @@ fn reflects(row: Option<&NoteFingering>, d: &Decision) -> bool {
     }
 }
 
-/// Settles a batch left pending by a killed `apply`, then returns the committed decisions in
-/// log order.
+/// Cuts a last line that a crash left half-written (no newline at the end of the file). Such a
+/// line can only belong to a batch whose `fingering.parquet` was never replaced (decisions are
+/// appended before the table is), so nothing it said ever took effect.
+fn cut_torn_tail(path: &Path) -> Result<(), DataError> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(DataError::file(path, e)),
+    };
+    if bytes.is_empty() || bytes.ends_with(b"\n") {
+        return Ok(());
+    }
+    let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(|e| DataError::file(path, e))?;
+    file.set_len(keep as u64)
+        .and_then(|()| file.sync_all())
+        .map_err(|e| DataError::file(path, e))
+}
+
+/// Settles a batch left pending by a killed `apply` (cutting a half-written last line first),
+/// then returns the committed decisions in log order.
 pub fn recover(dataset: &Dataset) -> Result<Vec<Decision>, DataError> {
     let path = dataset.audit_path();
+    cut_torn_tail(&path)?;
     let entries = read(&path)?;
     let mut settled: HashMap<u64, bool> = HashMap::new();
     for e in &entries {
@@ -205,4 +228,29 @@ pub fn recover(dataset: &Dataset) -> Result<Vec<Decision>, DataError> {
 /// The code of a decision, as a fingering code.
 pub fn code(d: &Decision) -> FingeringCode {
     FingeringCode::new(i64::from(d.new_code)).unwrap_or(FingeringCode::NONE)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_half_written_last_line_is_cut_and_the_rest_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("audit.jsonl");
+        append(&path, &[Entry::Commit { batch: 1 }]).unwrap();
+        let whole = std::fs::read(&path).unwrap();
+        std::fs::write(
+            &path,
+            [whole.as_slice(), b"{\"kind\":\"decision\",\"bat"].concat(),
+        )
+        .unwrap();
+        assert!(read(&path).is_err(), "a torn line is not an entry");
+        cut_torn_tail(&path).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), whole);
+        assert_eq!(read(&path).unwrap(), vec![Entry::Commit { batch: 1 }]);
+        // A complete log is left alone.
+        cut_torn_tail(&path).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), whole);
+    }
 }
