@@ -161,9 +161,20 @@ impl Table {
     /// A float column with no nulls and only finite values, as f32.
     pub fn finite_f32s(&self, name: &str) -> Result<Vec<f32>, DataError> {
         let series = self.cast(name, &DataType::Float32, "a float column", |t| t.is_float())?;
-        series
-            .f32()
-            .expect("cast to f32")
+        let values = series.f32().expect("cast to f32");
+        // The common case — no nulls, all finite — checked and copied chunk by chunk as plain
+        // slices (a motion file holds millions of these); the row-by-row walk below only runs
+        // to find and name the bad row.
+        if values.null_count() == 0 {
+            let mut out = Vec::with_capacity(values.len());
+            for chunk in values.downcast_iter() {
+                out.extend_from_slice(chunk.values().as_slice());
+            }
+            if out.iter().all(|v| v.is_finite()) {
+                return Ok(out);
+            }
+        }
+        values
             .iter()
             .enumerate()
             .map(|(row, v)| match v {

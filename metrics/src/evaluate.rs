@@ -79,9 +79,19 @@ pub fn select_pieces(dataset: &Dataset, split: Option<Split>) -> Result<Vec<Piec
 /// The notes of every piece, with the dataset's best fingering where it has one (see
 /// [`fingering::Choice::Best`]).
 pub fn load_notes(dataset: &Dataset) -> Result<HashMap<PieceId, Vec<ScoredNote>>, DataError> {
-    let codes = fingering::chosen(dataset, fingering::Choice::Best)?;
+    // The two tables are independent and each takes a few tenths of a second: read them side
+    // by side.
+    let (codes, all) = std::thread::scope(|scope| {
+        let codes = scope.spawn(|| fingering::chosen(dataset, fingering::Choice::Best));
+        let all = notes::read(&dataset.notes_path());
+        (
+            codes.join().expect("reading the fingering does not panic"),
+            all,
+        )
+    });
+    let (codes, all) = (codes?, all?);
     let mut by_piece: HashMap<PieceId, Vec<ScoredNote>> = HashMap::new();
-    for n in notes::read(&dataset.notes_path())? {
+    for n in all {
         let code = codes
             .get(&(n.piece_id.clone(), n.note_id))
             .copied()

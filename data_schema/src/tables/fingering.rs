@@ -2,7 +2,7 @@
 
 use super::{ColumnSpec, check_unique_notes, col};
 use crate::dataset::PieceId;
-use crate::parquet_io::{frame, read_table, write_table};
+use crate::parquet_io::{Table, frame, read_table, read_table_columns, write_table};
 use crate::{DataError, FingeringCode};
 use polars::prelude::*;
 use std::path::Path;
@@ -219,17 +219,8 @@ pub fn write(path: &Path, rows: &[NoteFingering]) -> Result<(), DataError> {
 /// passes, human rows carrying reviewer, pass and time, unique `(piece_id, note_id)`.
 pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
     let t = read_table(path, TABLE)?;
-    let pieces = t.piece_ids("piece_id")?;
-    let ids = t.required("note_id", t.ints("note_id")?)?;
-    let codes = t.required("code", t.ints("code")?)?;
+    let core = read_core(&t)?;
     let confidences = t.required("confidence", t.floats("confidence")?)?;
-    let sources = t.parse_strings("source", |s| {
-        Source::parse(s).ok_or_else(|| format!("`{s}` is not truth, rule, model or human"))
-    })?;
-    let reviews = t.parse_strings("review", |s| {
-        ReviewState::parse(s)
-            .ok_or_else(|| format!("`{s}` is not unreviewed, queued, reviewed or conflict"))
-    })?;
     let runner_ups = t.ints("runner_up")?;
     let reasons = t.strings("reason")?;
     let reviewers = t.strings("reviewer")?;
@@ -240,16 +231,18 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
             .ok_or_else(|| t.error(row, field, format!("{v} is not a fingering code 0..=10")))
     };
     let mut rows = Vec::with_capacity(t.height());
-    for row in 0..t.height() {
-        let piece_id = pieces[row].clone();
-        let note_id = u32::try_from(ids[row])
-            .map_err(|_| t.error(row, "note_id", format!("{} is not a note id", ids[row])))?;
-        let code = code_at(row, "code", codes[row])?;
+    for (row, c) in core.into_iter().enumerate() {
+        let CoreRow {
+            piece_id,
+            note_id,
+            code,
+            source,
+            review,
+        } = c;
         let confidence = confidences[row];
         if !(0.0..=1.0).contains(&confidence) {
             return Err(t.error(row, "confidence", format!("{confidence} is outside 0..=1")));
         }
-        let (source, review) = (sources[row], reviews[row]);
         let runner_up = runner_ups[row]
             .map(|v| code_at(row, "runner_up", v))
             .transpose()?;
@@ -290,11 +283,65 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
             reviewed_at,
         });
     }
+    Ok(rows)
+}
+
+/// The columns every consumer of a fingering needs.
+struct CoreRow {
+    piece_id: PieceId,
+    note_id: u32,
+    code: FingeringCode,
+    source: Source,
+    review: ReviewState,
+}
+
+/// The columns of [`CoreRow`], validated: note ids, codes 0..=10, known sources and states,
+/// unique `(piece_id, note_id)`.
+fn read_core(t: &Table) -> Result<Vec<CoreRow>, DataError> {
+    let pieces = t.piece_ids("piece_id")?;
+    let ids = t.required("note_id", t.ints("note_id")?)?;
+    let codes = t.required("code", t.ints("code")?)?;
+    let sources = t.parse_strings("source", |s| {
+        Source::parse(s).ok_or_else(|| format!("`{s}` is not truth, rule, model or human"))
+    })?;
+    let reviews = t.parse_strings("review", |s| {
+        ReviewState::parse(s)
+            .ok_or_else(|| format!("`{s}` is not unreviewed, queued, reviewed or conflict"))
+    })?;
+    let rows = (0..t.height())
+        .map(|row| {
+            let note_id = u32::try_from(ids[row])
+                .map_err(|_| t.error(row, "note_id", format!("{} is not a note id", ids[row])))?;
+            let code = FingeringCode::new(codes[row]).ok_or_else(|| {
+                t.error(
+                    row,
+                    "code",
+                    format!("{} is not a fingering code 0..=10", codes[row]),
+                )
+            })?;
+            Ok(CoreRow {
+                piece_id: pieces[row].clone(),
+                note_id,
+                code,
+                source: sources[row],
+                review: reviews[row],
+            })
+        })
+        .collect::<Result<Vec<_>, DataError>>()?;
     check_unique_notes(
         rows.iter().map(|r| (r.piece_id.clone(), r.note_id)),
         |row, m| t.error(row, "note_id", m),
     )?;
     Ok(rows)
+}
+
+/// Only the columns [`chosen`] needs (a consumer pays for decoding 5 of 11 columns; `dataset
+/// check` and [`read`] validate the rest).
+fn read_choice_columns(path: &Path) -> Result<Vec<CoreRow>, DataError> {
+    let wanted = ["piece_id", "note_id", "code", "source", "review"];
+    read_core(&read_table_columns(path, TABLE, &|name| {
+        wanted.contains(&name)
+    })?)
 }
 
 text_enum! {
@@ -315,15 +362,15 @@ pub fn chosen(
     dataset: &crate::dataset::Dataset,
     choice: Choice,
 ) -> Result<std::collections::HashMap<(PieceId, u32), FingeringCode>, DataError> {
-    let read_if = |path: &Path| -> Result<Vec<NoteFingering>, DataError> {
+    let read_if = |path: &Path| -> Result<Vec<CoreRow>, DataError> {
         if path.exists() {
-            read(path)
+            read_choice_columns(path)
         } else {
             Ok(Vec::new())
         }
     };
     let annotated = read_if(&dataset.fingering_path())?;
-    let rank = |r: &NoteFingering| -> Option<u8> {
+    let rank = |r: &CoreRow| -> Option<u8> {
         let reviewed = r.source == Source::Human && r.review == ReviewState::Reviewed;
         let automatic = matches!(r.source, Source::Rule | Source::Model);
         match choice {
@@ -338,7 +385,7 @@ pub fn chosen(
     };
     let mut best: std::collections::HashMap<(PieceId, u32), (u8, FingeringCode)> =
         std::collections::HashMap::new();
-    let mut offer = |r: &NoteFingering, rank: u8| {
+    let mut offer = |r: &CoreRow, rank: u8| {
         let slot = best
             .entry((r.piece_id.clone(), r.note_id))
             .or_insert((rank, r.code));
