@@ -131,7 +131,17 @@ pub fn apply(
     };
     let mut decisions = Vec::new();
     for row in &rows {
-        let i = index[&(row.piece.clone(), row.note_id)];
+        let i = *index
+            .get(&(row.piece.clone(), row.note_id))
+            .ok_or_else(|| {
+                DataError::invalid(
+                    &fingering_path,
+                    format!(
+                        "note {} of piece {} vanished while applying",
+                        row.note_id, row.piece
+                    ),
+                )
+            })?;
         let old = table[i].clone();
         let before = earlier
             .get(&(row.piece.to_string(), row.note_id))

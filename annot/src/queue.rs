@@ -80,8 +80,11 @@ pub fn select(
         for (i, note) in list.iter().enumerate() {
             let Some(f) = codes[i] else { continue };
             let automatic = matches!(f.source, Source::Rule | Source::Model);
-            let doubtful = automatic && f64::from(f.confidence) < options.below;
-            let disputed = options.pass != ReviewPass::R1 && f.review == ReviewState::Conflict;
+            // A proposal of no finger (code 0) has nothing for a reviewer to check against.
+            let doubtful = automatic && f.code.get() > 0 && f64::from(f.confidence) < options.below;
+            let disputed = options.pass != ReviewPass::R1
+                && f.review == ReviewState::Conflict
+                && f.code.get() > 0;
             if !(doubtful || disputed) || decided.contains(&(piece.clone(), note.note_id)) {
                 continue;
             }

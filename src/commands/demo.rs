@@ -38,8 +38,9 @@ pub fn run(args: DemoArgs) -> CommandResult {
         )
         .into());
     }
-    if args.pieces < 3 {
-        return Err("--pieces: the demo needs at least 3 pieces (one per split)".into());
+    // 96/28/27 of 4 pieces is 2/1/1; of 3 it leaves the test split empty.
+    if args.pieces < 4 {
+        return Err("--pieces: the demo needs at least 4 pieces (a test split of one)".into());
     }
     let started = Instant::now();
     let step = |n: usize, what: &str| println!("[{n}/6] {what}");
