@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{stderr, stdout, tipiano};
+use common::{files_under, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::boundaries;
@@ -29,23 +29,6 @@ fn generate(out: &Path, extra: &[&str]) -> std::process::Output {
     args.extend_from_slice(&seed);
     args.extend_from_slice(extra);
     tipiano(&args)
-}
-
-fn files_under(root: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path)
-            } else {
-                out.push(path.strip_prefix(root).unwrap().to_path_buf())
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{stderr, stdout, tipiano};
+use common::{files_under, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::motion;
 use data_schema::tables::prior::{self, Basis};
@@ -238,4 +238,21 @@ fn the_demo_runs_the_whole_loop_and_prints_computed_rows() {
     assert!(check.status.success(), "{}", stderr(&check));
     let again = tipiano(&["demo", "--out", out_dir.to_str().unwrap(), "--pieces", "6"]);
     assert_eq!(again.status.code(), Some(1));
+    // Same inputs, same bytes: every file of a second run into another folder.
+    let second = dir.path().join("demo2");
+    assert!(
+        tipiano(&["demo", "--out", second.to_str().unwrap(), "--pieces", "6"])
+            .status
+            .success()
+    );
+    let files = files_under(&out_dir);
+    assert_eq!(files, files_under(&second));
+    assert!(files.iter().any(|f| f.starts_with("stage1")) && files.len() > 100);
+    for f in &files {
+        assert!(
+            std::fs::read(out_dir.join(f)).unwrap() == std::fs::read(second.join(f)).unwrap(),
+            "{} differs between two runs",
+            f.display()
+        );
+    }
 }

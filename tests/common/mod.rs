@@ -155,3 +155,21 @@ pub fn write_tiny_dataset(dir: &Path) -> Dataset {
         .unwrap();
     dataset
 }
+
+/// Every file below `root`, as paths relative to it, sorted.
+pub fn files_under(root: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path)
+            } else {
+                out.push(path.strip_prefix(root).unwrap().to_path_buf())
+            }
+        }
+    }
+    out.sort();
+    out
+}
