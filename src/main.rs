@@ -15,7 +15,7 @@ use std::process::ExitCode;
 #[command(
     name = "tipiano",
     version,
-    after_help = "Examples:\n  tipiano corpus generate --out sim --pieces 10   a small simulated corpus\n  tipiano piano mesh --out piano/        write the 88 standard key meshes\n  tipiano piano info --mesh piano_meshes/ key geometry of a real piano's meshes\n  tipiano dataset check data/furelise     validate every table of a dataset\n  tipiano dataset schema                  the columns of every table\n  tipiano metrics f1 --dataset D --split test --thresholds disklavier\n                                          key-contact precision / recall / F1"
+    after_help = "Examples:\n  tipiano demo                            the whole loop on the simulated corpus\n  tipiano corpus generate --out sim --pieces 10   a small simulated corpus\n  tipiano annot extract --dataset sim     propose every note's finger\n  tipiano annot queue --dataset sim --out r1.csv --max 200\n                                          a review file for a pianist\n  tipiano annot apply r1.csv --dataset sim --reviewer NAME\n  tipiano split --dataset sim && tipiano prior build --dataset sim\n  tipiano synth --dataset sim --stage 1 --out stage1/\n  tipiano metrics f1 --dataset D --split test --thresholds disklavier\n                                          key-contact precision / recall / F1\n  tipiano dataset check data/furelise     validate every table of a dataset"
 )]
 struct Cli {
     #[command(subcommand)]
