@@ -1,0 +1,214 @@
+//! Bad input to the annotation, prior and synthesis commands: a clear error naming the file
+//! and field, a non-zero exit, and nothing written.
+
+mod common;
+
+use common::{stderr, tipiano};
+use data_schema::dataset::Dataset;
+use data_schema::tables::frame_fingering::{self, FrameFingering};
+use data_schema::tables::prior;
+use data_schema::{FingeringCode, Key};
+
+fn fails(args: &[&str], code: i32, expected: &[&str]) {
+    let out = tipiano(args);
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {}", stderr(&out));
+    let err = stderr(&out);
+    for e in expected {
+        assert!(err.contains(e), "{args:?}: `{e}` not in:\n{err}");
+    }
+}
+
+#[test]
+fn commands_refuse_missing_tables_and_malformed_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("sim");
+    let r = root.to_str().unwrap();
+    assert!(
+        tipiano(&["corpus", "generate", "--out", r, "--pieces", "3"])
+            .status
+            .success()
+    );
+    let dataset = Dataset::open(&root).unwrap();
+
+    // Nothing extracted yet: the queue, the matrix and Stage 1 say what to run first.
+    let csv = dir.path().join("q.csv");
+    fails(
+        &[
+            "annot",
+            "queue",
+            "--dataset",
+            r,
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        1,
+        &["fingering.parquet", "tipiano annot extract"],
+    );
+    assert!(!csv.exists());
+    fails(
+        &["annot", "frames", "--dataset", r, "--source", "rule"],
+        1,
+        &["no `rule` fingering"],
+    );
+    fails(
+        &[
+            "synth",
+            "--dataset",
+            r,
+            "--split",
+            "train",
+            "--out",
+            dir.path().join("s1").to_str().unwrap(),
+        ],
+        1,
+        &["splits.csv"],
+    );
+    assert!(tipiano(&["split", "--dataset", r]).status.success());
+    fails(
+        &[
+            "synth",
+            "--dataset",
+            r,
+            "--split",
+            "train",
+            "--out",
+            dir.path().join("s1").to_str().unwrap(),
+        ],
+        1,
+        &["prior.parquet", "tipiano prior build"],
+    );
+    fails(
+        &[
+            "demo",
+            "--out",
+            dir.path().join("d").to_str().unwrap(),
+            "--pieces",
+            "3",
+        ],
+        1,
+        &["at least 4 pieces"],
+    );
+
+    // A review file without its checksum column, a review time that is not one, a file that
+    // is not there.
+    assert!(
+        tipiano(&["annot", "extract", "--dataset", r])
+            .status
+            .success()
+    );
+    assert!(
+        tipiano(&[
+            "annot",
+            "queue",
+            "--dataset",
+            r,
+            "--out",
+            csv.to_str().unwrap(),
+            "--max",
+            "5"
+        ])
+        .status
+        .success()
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let cut: String = text
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n")
+        .collect();
+    let no_checksum = dir.path().join("no_checksum.csv");
+    std::fs::write(&no_checksum, cut).unwrap();
+    let before = std::fs::read(dataset.fingering_path()).unwrap();
+    fails(
+        &[
+            "annot",
+            "apply",
+            no_checksum.to_str().unwrap(),
+            "--dataset",
+            r,
+            "--reviewer",
+            "x",
+        ],
+        1,
+        &["no_checksum.csv", "line 1", "lacks column(s) checksum"],
+    );
+    fails(
+        &[
+            "annot",
+            "apply",
+            csv.to_str().unwrap(),
+            "--dataset",
+            r,
+            "--reviewer",
+            "x",
+            "--at",
+            "yesterday",
+        ],
+        2,
+        &["not an ISO 8601 UTC time"],
+    );
+    fails(
+        &[
+            "annot",
+            "apply",
+            "/nonexistent/r1.csv",
+            "--dataset",
+            r,
+            "--reviewer",
+            "x",
+        ],
+        1,
+        &["/nonexistent/r1.csv"],
+    );
+    fails(
+        &[
+            "annot",
+            "apply",
+            csv.to_str().unwrap(),
+            "--dataset",
+            r,
+            "--reviewer",
+            " ",
+        ],
+        1,
+        &["--reviewer"],
+    );
+    assert_eq!(std::fs::read(dataset.fingering_path()).unwrap(), before);
+
+    // A prior with an entry missing, a frame matrix with finger 11: `dataset check` names them.
+    assert!(
+        tipiano(&["prior", "build", "--dataset", r])
+            .status
+            .success()
+    );
+    let mut entries = prior::read(&dataset.prior_path()).unwrap();
+    entries.remove(17);
+    prior::write(&dataset.prior_path(), &entries).unwrap();
+    fails(
+        &["dataset", "check", r],
+        1,
+        &["prior.parquet", "entry 17 of 880"],
+    );
+    fails(
+        &["prior", "show", "--dataset", r],
+        1,
+        &["prior.parquet", "is missing"],
+    );
+    std::fs::remove_file(dataset.prior_path()).unwrap();
+    let piece = data_schema::tables::metadata::read(&dataset.metadata_path(), dataset.info().fps)
+        .unwrap()[0]
+        .clone();
+    let mut rows = vec![[FingeringCode::NONE; Key::COUNT]; piece.n_frames as usize - 1];
+    rows[3][40] = FingeringCode::new(7).unwrap();
+    let path = dataset.frames_path(&piece.piece_id);
+    frame_fingering::write(&path, &FrameFingering { rows }).unwrap();
+    let expected = format!(
+        "{} frames, but metadata.csv says {}",
+        piece.n_frames - 1,
+        piece.n_frames
+    );
+    fails(
+        &["dataset", "check", r],
+        1,
+        &[path.to_str().unwrap(), &expected],
+    );
+}
