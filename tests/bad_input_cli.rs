@@ -174,7 +174,7 @@ fn commands_refuse_missing_tables_and_malformed_files() {
     );
     assert_eq!(std::fs::read(dataset.fingering_path()).unwrap(), before);
 
-    // A prior with an entry missing, a frame matrix with finger 11: `dataset check` names them.
+    // A prior with an entry missing, a frame matrix of the wrong length: `dataset check` names them.
     assert!(
         tipiano(&["prior", "build", "--dataset", r])
             .status
