@@ -106,10 +106,10 @@ pub fn apply(
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    let committed = audit::recover(dataset)?;
-    let rows = read_rows(dataset, file)?;
+    let log = audit::recover(dataset)?;
     let fingering_path = dataset.fingering_path();
     let mut table = fingering::read(&fingering_path)?;
+    let rows = read_rows(dataset, &table, file)?;
     let index: HashMap<(PieceId, u32), usize> = table
         .iter()
         .enumerate()
@@ -117,14 +117,13 @@ pub fn apply(
         .collect();
     let pass = options.pass.as_str();
     let mut earlier: HashMap<(String, u32), Vec<&Decision>> = HashMap::new();
-    for d in committed.iter().filter(|d| d.pass == pass) {
+    for d in log.decisions.iter().filter(|d| d.pass == pass) {
         earlier
             .entry((d.piece_id.clone(), d.note_id))
             .or_default()
             .push(d);
     }
-    let entries = audit::read(&dataset.audit_path())?;
-    let batch = audit::next_batch(&entries);
+    let batch = log.next_batch;
     let mut report = ApplyReport {
         rows: rows.len(),
         ..ApplyReport::default()
@@ -216,8 +215,12 @@ pub fn apply(
     Ok(report)
 }
 
-/// Reads and validates every row of `file`.
-fn read_rows(dataset: &Dataset, file: &Path) -> Result<Vec<Row>, ApplyError> {
+/// Reads and validates every row of `file` against the notes and the fingering `table`.
+fn read_rows(
+    dataset: &Dataset,
+    table: &[NoteFingering],
+    file: &Path,
+) -> Result<Vec<Row>, ApplyError> {
     let data = |e: csv::Error| DataError::invalid(file, format!("not a readable CSV file: {e}"));
     // A spreadsheet set to a European locale saves with semicolons.
     let first_line = std::fs::read_to_string(file)
@@ -259,11 +262,8 @@ fn read_rows(dataset: &Dataset, file: &Path) -> Result<Vec<Row>, ApplyError> {
         .at(data_schema::Location::Line(1))
         .into());
     }
-    let fingering_rows = fingering::read(&dataset.fingering_path())?;
-    let has_fingering: HashSet<(PieceId, u32)> = fingering_rows
-        .into_iter()
-        .map(|r| (r.piece_id, r.note_id))
-        .collect();
+    let has_fingering: HashSet<(&PieceId, u32)> =
+        table.iter().map(|r| (&r.piece_id, r.note_id)).collect();
     let known_notes: HashSet<(PieceId, u32)> = notes::read(&dataset.notes_path())?
         .into_iter()
         .map(|n| (n.piece_id, n.note_id))
@@ -318,7 +318,7 @@ fn read_rows(dataset: &Dataset, file: &Path) -> Result<Vec<Row>, ApplyError> {
             );
             continue;
         }
-        if !has_fingering.contains(&(piece.clone(), note_id)) {
+        if !has_fingering.contains(&(&piece, note_id)) {
             problem(
                 "note_id",
                 format!("note {note_id} of piece {piece} has no fingering to review"),

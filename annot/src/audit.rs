@@ -10,7 +10,7 @@
 
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
-use data_schema::{DataError, FingeringCode, Location};
+use data_schema::{DataError, Location};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::io::{BufRead, Write};
@@ -119,7 +119,7 @@ pub fn append(path: &Path, entries: &[Entry]) -> Result<(), DataError> {
 }
 
 /// The number the next batch gets.
-pub fn next_batch(entries: &[Entry]) -> u64 {
+fn next_batch(entries: &[Entry]) -> u64 {
     entries
         .iter()
         .map(|e| match e {
@@ -168,9 +168,18 @@ fn cut_torn_tail(path: &Path) -> Result<(), DataError> {
         .map_err(|e| DataError::file(path, e))
 }
 
+/// The log as recovery leaves it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Log {
+    /// The committed decisions, in log order.
+    pub decisions: Vec<Decision>,
+    /// The number the next batch gets.
+    pub next_batch: u64,
+}
+
 /// Settles a batch left pending by a killed `apply` (cutting a half-written last line first),
-/// then returns the committed decisions in log order.
-pub fn recover(dataset: &Dataset) -> Result<Vec<Decision>, DataError> {
+/// then returns the committed decisions.
+pub fn recover(dataset: &Dataset) -> Result<Log, DataError> {
     let path = dataset.audit_path();
     cut_torn_tail(&path)?;
     let entries = read(&path)?;
@@ -216,18 +225,18 @@ pub fn recover(dataset: &Dataset) -> Result<Vec<Decision>, DataError> {
         append(&path, &[entry])?;
         settled.insert(batch, applied);
     }
-    Ok(entries
+    let next_batch = next_batch(&entries);
+    let decisions = entries
         .into_iter()
         .filter_map(|e| match e {
             Entry::Decision(d) if settled.get(&d.batch) == Some(&true) => Some(d),
             _ => None,
         })
-        .collect())
-}
-
-/// The code of a decision, as a fingering code.
-pub fn code(d: &Decision) -> FingeringCode {
-    FingeringCode::new(i64::from(d.new_code)).unwrap_or(FingeringCode::NONE)
+        .collect();
+    Ok(Log {
+        decisions,
+        next_batch,
+    })
 }
 
 #[cfg(test)]

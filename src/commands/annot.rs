@@ -139,6 +139,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 pieces,
             };
             let decided: HashSet<(PieceId, u32)> = audit::recover(&dataset)?
+                .decisions
                 .into_iter()
                 .filter(|d| d.pass == pass.as_str())
                 .filter_map(|d| PieceId::new(&d.piece_id).ok().map(|p| (p, d.note_id)))
@@ -190,7 +191,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
         }
         AnnotCommand::Status { dataset, json } => {
             let dataset = Dataset::open(&dataset)?;
-            let decisions = audit::recover(&dataset)?;
+            let decisions = audit::recover(&dataset)?.decisions;
             let path = dataset.fingering_path();
             if !path.exists() {
                 return Err(format!(
