@@ -385,7 +385,7 @@ fn boundaries_and_frames_come_from_the_dataset() {
         if frame < f.rows.len() && fps.time_of(frame as u32) < n.offset_s && !later_same_key {
             assert_eq!(
                 f.rows[frame][n.key.index()],
-                truth[&(piece.clone(), n.note_id)]
+                truth.get(&piece, n.note_id).unwrap()
             );
             checked += 1;
         }

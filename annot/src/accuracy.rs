@@ -3,9 +3,10 @@
 //! the review threshold from).
 
 use crate::extract::Proposal;
+use data_schema::Hand;
 use data_schema::dataset::PieceId;
+use data_schema::tables::fingering::Fingerings;
 use data_schema::tables::metadata::PieceMeta;
-use data_schema::{FingeringCode, Hand};
 use std::collections::{BTreeMap, HashMap};
 
 /// Confidence bins of the reliability table: `[low, high)`, the last closed.
@@ -76,7 +77,7 @@ pub struct Accuracy {
 /// Scores `proposals` against `truth` (notes it lacks are left out).
 pub fn score(
     proposals: &[(PieceId, Vec<Proposal>)],
-    truth: &HashMap<(PieceId, u32), FingeringCode>,
+    truth: &Fingerings,
     pieces: &[PieceMeta],
 ) -> Accuracy {
     let level: HashMap<&PieceId, u8> = pieces
@@ -91,7 +92,7 @@ pub fn score(
     let mut ranked: Vec<(f64, bool)> = Vec::new();
     for (piece, list) in proposals {
         for p in list {
-            let Some(&answer) = truth.get(&(piece.clone(), p.note_id)) else {
+            let Some(answer) = truth.get(piece, p.note_id) else {
                 continue;
             };
             let Some(true_hand) = answer.hand() else {

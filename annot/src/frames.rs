@@ -1,7 +1,7 @@
 //! The per-frame fingering matrix of each piece, from notes and a chosen fingering.
 
 use data_schema::dataset::{Dataset, PieceId};
-use data_schema::tables::fingering::{self, Choice};
+use data_schema::tables::fingering::{self, Choice, Fingerings};
 use data_schema::tables::frame_fingering::{self, FrameFingering};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
@@ -14,7 +14,7 @@ use std::collections::HashMap;
 /// finger from its onset on; notes without a fingering leave their key at 0.
 pub fn matrix(
     notes: &[&Note],
-    codes: &HashMap<(PieceId, u32), FingeringCode>,
+    codes: &Fingerings,
     fps: FrameRate,
     n_frames: usize,
 ) -> FrameFingering {
@@ -22,7 +22,7 @@ pub fn matrix(
     let mut sorted: Vec<&&Note> = notes.iter().collect();
     sorted.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s));
     for n in sorted {
-        let Some(&code) = codes.get(&(n.piece_id.clone(), n.note_id)) else {
+        let Some(code) = codes.get(&n.piece_id, n.note_id) else {
             continue;
         };
         let at = |t: f64| (fps.frame_at_or_after(t) as usize).min(n_frames);
@@ -66,6 +66,6 @@ pub fn write_all(
     })?;
     Ok(all
         .iter()
-        .filter(|n| codes.contains_key(&(n.piece_id.clone(), n.note_id)))
+        .filter(|n| codes.get(&n.piece_id, n.note_id).is_some())
         .count())
 }

@@ -91,18 +91,23 @@ pub fn load_notes(dataset: &Dataset) -> Result<HashMap<PieceId, Vec<ScoredNote>>
     });
     let (codes, all) = (codes?, all?);
     let mut by_piece: HashMap<PieceId, Vec<ScoredNote>> = HashMap::new();
-    for n in all {
-        let code = codes
-            .get(&(n.piece_id.clone(), n.note_id))
-            .copied()
-            .filter(|c| c.get() > 0);
-        by_piece.entry(n.piece_id).or_default().push(ScoredNote {
-            key: n.key,
-            onset_s: n.onset_s,
-            offset_s: n.offset_s,
-            hand: n.hand,
-            code,
-        });
+    // Notes are stored piece by piece: one lookup per run.
+    for run in all.chunk_by(|a, b| a.piece_id == b.piece_id) {
+        let piece = &run[0].piece_id;
+        let fingers = codes.piece(piece);
+        let list = by_piece.entry(piece.clone()).or_default();
+        list.extend(run.iter().map(|n| {
+            ScoredNote {
+                key: n.key,
+                onset_s: n.onset_s,
+                offset_s: n.offset_s,
+                hand: n.hand,
+                code: fingers
+                    .and_then(|f| f.get(&n.note_id))
+                    .copied()
+                    .filter(|c| c.get() > 0),
+            }
+        }));
     }
     Ok(by_piece)
 }

@@ -115,7 +115,7 @@ pub fn build(
     let all_notes = notes::read(&dataset.notes_path())?;
     let mut by_piece: HashMap<&PieceId, Vec<(&Note, FingeringCode)>> = HashMap::new();
     for n in &all_notes {
-        if let Some(&code) = codes.get(&(n.piece_id.clone(), n.note_id)) {
+        if let Some(code) = codes.get(&n.piece_id, n.note_id) {
             by_piece.entry(&n.piece_id).or_default().push((n, code));
         }
     }

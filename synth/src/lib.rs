@@ -32,7 +32,7 @@ pub fn stage1_dataset(
     let codes = fingering::chosen(dataset, choice)?;
     let mut by_piece: HashMap<PieceId, Vec<Press>> = HashMap::new();
     for n in notes::read(&dataset.notes_path())? {
-        if let Some(&code) = codes.get(&(n.piece_id.clone(), n.note_id)) {
+        if let Some(code) = codes.get(&n.piece_id, n.note_id) {
             by_piece.entry(n.piece_id.clone()).or_default().push(Press {
                 key: n.key,
                 onset_s: n.onset_s,

@@ -355,13 +355,38 @@ text_enum! {
         Truth = "truth" }
 }
 
+/// Fingers by piece and note: what [`chosen`] returns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Fingerings {
+    by_piece: std::collections::HashMap<PieceId, std::collections::HashMap<u32, FingeringCode>>,
+}
+
+impl Fingerings {
+    /// The finger of `note` of `piece`, if known.
+    pub fn get(&self, piece: &PieceId, note: u32) -> Option<FingeringCode> {
+        self.by_piece.get(piece)?.get(&note).copied()
+    }
+
+    /// The fingers of one piece by note, if it has any.
+    pub fn piece(&self, piece: &PieceId) -> Option<&std::collections::HashMap<u32, FingeringCode>> {
+        self.by_piece.get(piece)
+    }
+
+    /// Notes with a finger.
+    pub fn len(&self) -> usize {
+        self.by_piece.values().map(|m| m.len()).sum()
+    }
+
+    /// Whether no note has a finger.
+    pub fn is_empty(&self) -> bool {
+        self.by_piece.values().all(|m| m.is_empty())
+    }
+}
+
 /// `(piece, note)` → finger, as `choice` reads the dataset's fingering tables. Notes no row
 /// speaks for are absent; conflicting human rows count as not reviewed (their reviewers have
 /// not agreed yet).
-pub fn chosen(
-    dataset: &crate::dataset::Dataset,
-    choice: Choice,
-) -> Result<std::collections::HashMap<(PieceId, u32), FingeringCode>, DataError> {
+pub fn chosen(dataset: &crate::dataset::Dataset, choice: Choice) -> Result<Fingerings, DataError> {
     let read_if = |path: &Path| -> Result<Vec<CoreRow>, DataError> {
         if path.exists() {
             read_choice_columns(path)
@@ -383,25 +408,34 @@ pub fn chosen(
             Choice::Best => None,
         }
     };
-    let mut best: std::collections::HashMap<(PieceId, u32), (u8, FingeringCode)> =
-        std::collections::HashMap::new();
-    let mut offer = |r: &CoreRow, rank: u8| {
-        let slot = best
-            .entry((r.piece_id.clone(), r.note_id))
-            .or_insert((rank, r.code));
-        if rank < slot.0 {
-            *slot = (rank, r.code);
+    type Ranked = std::collections::HashMap<u32, (u8, FingeringCode)>;
+    let mut best: std::collections::HashMap<PieceId, Ranked> = std::collections::HashMap::new();
+    // Tables keep a piece's rows together: look the piece up once per run of its rows.
+    let mut offer_all = |rows: &[CoreRow], rank: &dyn Fn(&CoreRow) -> Option<u8>| {
+        for run in rows.chunk_by(|a, b| a.piece_id == b.piece_id) {
+            let notes = best.entry(run[0].piece_id.clone()).or_default();
+            for r in run {
+                let Some(k) = rank(r) else { continue };
+                let slot = notes.entry(r.note_id).or_insert((k, r.code));
+                if k < slot.0 {
+                    *slot = (k, r.code);
+                }
+            }
         }
     };
-    for r in &annotated {
-        if let Some(k) = rank(r) {
-            offer(r, k);
-        }
-    }
+    offer_all(&annotated, &rank);
     if matches!(choice, Choice::Best | Choice::Truth) {
-        for r in read_if(&dataset.truth_fingering_path())? {
-            offer(&r, 3);
-        }
+        offer_all(&read_if(&dataset.truth_fingering_path())?, &|_| Some(3));
     }
-    Ok(best.into_iter().map(|(k, (_, code))| (k, code)).collect())
+    Ok(Fingerings {
+        by_piece: best
+            .into_iter()
+            .map(|(piece, notes)| (piece, notes.into_iter().map(|(n, (_, c))| (n, c)).collect()))
+            .filter(
+                |(_, notes): &(PieceId, std::collections::HashMap<u32, FingeringCode>)| {
+                    !notes.is_empty()
+                },
+            )
+            .collect(),
+    })
 }
