@@ -12,7 +12,15 @@ fn help_lists_the_working_subcommands_with_examples() {
     let out = tipiano(&["--help"]);
     assert!(out.status.success());
     let text = stdout(&out);
-    for expected in ["piano", "dataset", "Examples:", "tipiano piano mesh --out"] {
+    for expected in [
+        "piano",
+        "dataset",
+        "annot",
+        "demo",
+        "Examples:",
+        "tipiano demo",
+        "tipiano annot queue --dataset",
+    ] {
         assert!(text.contains(expected), "help lacks `{expected}`:\n{text}");
     }
 }
