@@ -2,7 +2,7 @@
 //! Pieces are scored in parallel and one at a time in memory.
 
 use crate::contact::{ContactGeometry, Thresholds};
-use crate::f1::{Level, Match, Scope, Tally, frame_tally, note_tally};
+use crate::f1::{Level, Match, SCOPES, Tally, frame_tallies, note_tally};
 use crate::frames::{ScoredNote, detected, sounding};
 use crate::pose::{self, PoseTally};
 use data_schema::dataset::{Dataset, PieceId, files};
@@ -12,7 +12,7 @@ use data_schema::tables::metadata::{self, PieceMeta};
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::{self, Split};
 use data_schema::tables::{fingering, notes};
-use data_schema::{DataError, Hand, Joint};
+use data_schema::{DataError, Joint};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -165,18 +165,13 @@ pub fn f1(
             .map(Vec::as_slice)
             .unwrap_or_default();
         let pressed = detected(&motion, &geometry, &options.thresholds);
-        let scopes = [
-            Scope::Both,
-            Scope::Hand(Hand::Left),
-            Scope::Hand(Hand::Right),
-        ];
         let tallies = match options.level {
             Level::Note => {
-                scopes.map(|s| note_tally(&pressed, piece_notes, fps, s, options.matching))
+                SCOPES.map(|s| note_tally(&pressed, piece_notes, fps, s, options.matching))
             }
             Level::Frame | Level::FrameMean => {
                 let down = sounding(piece_notes, fps, motion.n_frames());
-                scopes.map(|s| frame_tally(&pressed, &down, s, options.matching))
+                frame_tallies(&pressed, &down, options.matching)
             }
         };
         Ok(PieceF1 {

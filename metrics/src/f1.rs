@@ -146,44 +146,54 @@ fn mask_pairs(
         .chain(code_pairs.map(|c| (d.code[c], s.code[c])))
 }
 
-/// Scores the frame and frame-mean levels: `detected` against `sounding`, frame by frame.
-pub fn frame_tally(
+/// The three scopes every score is reported for, in the order of the tallies returned by
+/// [`frame_tallies`]: both hands, left, right.
+pub const SCOPES: [Scope; 3] = [
+    Scope::Both,
+    Scope::Hand(Hand::Left),
+    Scope::Hand(Hand::Right),
+];
+
+/// Scores the frame and frame-mean levels: `detected` against `sounding`, frame by frame, for
+/// each of [`SCOPES`] in one pass over the frames (the masks are read once, not three times).
+pub fn frame_tallies(
     detected: &[FrameKeys],
     sounding: &[FrameKeys],
-    scope: Scope,
     matching: Match,
-) -> Tally {
-    let mut tally = Tally::default();
+) -> [Tally; 3] {
+    let mut tallies = [Tally::default(); 3];
     for (d, s) in detected.iter().zip(sounding) {
-        let (mut tp, mut fp, mut fn_) = (0u64, 0u64, 0u64);
-        for (dm, sm) in mask_pairs(d, s, scope, matching) {
-            tp += u64::from((dm & sm).count_ones());
-            fp += u64::from((dm & !sm).count_ones());
-            fn_ += u64::from((sm & !dm).count_ones());
-        }
-        tally.tp_detected += tp;
-        tally.tp_truth += tp;
-        tally.fp += fp;
-        tally.fn_ += fn_;
-        tally.frames += 1;
-        // scikit-learn's binary scores with zero_division = 1.
-        let ratio = |a: u64, b: u64| {
-            if a + b == 0 {
+        for (tally, scope) in tallies.iter_mut().zip(SCOPES) {
+            let (mut tp, mut fp, mut fn_) = (0u64, 0u64, 0u64);
+            for (dm, sm) in mask_pairs(d, s, scope, matching) {
+                tp += u64::from((dm & sm).count_ones());
+                fp += u64::from((dm & !sm).count_ones());
+                fn_ += u64::from((sm & !dm).count_ones());
+            }
+            tally.tp_detected += tp;
+            tally.tp_truth += tp;
+            tally.fp += fp;
+            tally.fn_ += fn_;
+            tally.frames += 1;
+            // scikit-learn's binary scores with zero_division = 1.
+            let ratio = |a: u64, b: u64| {
+                if a + b == 0 {
+                    1.0
+                } else {
+                    a as f64 / (a + b) as f64
+                }
+            };
+            let f1 = if 2 * tp + fp + fn_ == 0 {
                 1.0
             } else {
-                a as f64 / (a + b) as f64
-            }
-        };
-        let f1 = if 2 * tp + fp + fn_ == 0 {
-            1.0
-        } else {
-            2.0 * tp as f64 / (2 * tp + fp + fn_) as f64
-        };
-        tally.frame_sums[0] += ratio(tp, fp);
-        tally.frame_sums[1] += ratio(tp, fn_);
-        tally.frame_sums[2] += f1;
+                2.0 * tp as f64 / (2 * tp + fp + fn_) as f64
+            };
+            tally.frame_sums[0] += ratio(tp, fp);
+            tally.frame_sums[1] += ratio(tp, fn_);
+            tally.frame_sums[2] += f1;
+        }
     }
-    tally
+    tallies
 }
 
 /// Which detection channel a note is looked for in, for `scope` and `matching`; `None` when the
@@ -333,20 +343,18 @@ mod tests {
             keys(&[("C4", Right, Index), ("D2", Left, Ring)]),
             keys(&[]),
         ];
-        let t = frame_tally(&detected, &sounding, Scope::Both, Match::Key);
+        let [t, left, right] = frame_tallies(&detected, &sounding, Match::Key);
         assert_eq!((t.tp_detected, t.fp, t.fn_), (2, 1, 2));
         let prf = t.prf(Level::Frame);
         assert!((prf.precision - 2.0 / 3.0).abs() < 1e-12 && (prf.recall - 0.5).abs() < 1e-12);
         assert!((prf.f1 - 4.0 / 7.0).abs() < 1e-12);
-        let t = frame_tally(&detected, &sounding, Scope::Both, Match::KeyFinger);
+        let [t, _, _] = frame_tallies(&detected, &sounding, Match::KeyFinger);
         assert_eq!((t.tp_detected, t.fp, t.fn_), (1, 2, 3));
-        let right = frame_tally(&detected, &sounding, Scope::Hand(Right), Match::Key);
         assert_eq!((right.tp_detected, right.fp, right.fn_), (2, 0, 0));
-        let left = frame_tally(&detected, &sounding, Scope::Hand(Left), Match::Key);
         assert_eq!((left.tp_detected, left.fp, left.fn_), (0, 1, 2));
         // Frame-mean: frame 0 is a "free" 1.0; frame 1 is 1.0; frame 2: P 1/2, R 1/2, F1 1/2;
         // frame 3: P 1 (nothing detected), R 0, F1 0.
-        let mean = frame_tally(&detected, &sounding, Scope::Both, Match::Key).prf(Level::FrameMean);
+        let mean = frame_tallies(&detected, &sounding, Match::Key)[0].prf(Level::FrameMean);
         assert!((mean.precision - 3.5 / 4.0).abs() < 1e-12);
         assert!((mean.recall - 2.5 / 4.0).abs() < 1e-12);
         assert!((mean.f1 - 2.5 / 4.0).abs() < 1e-12);
