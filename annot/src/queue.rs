@@ -38,6 +38,16 @@ pub struct QueuedNote {
     pub neighbours: [Option<FingeringCode>; 2],
 }
 
+/// A queue and the fingering table it was chosen from (written back, with the queued notes
+/// marked, by [`write`]).
+#[derive(Clone, Debug)]
+pub struct Queue {
+    /// The notes, in queue order.
+    pub notes: Vec<QueuedNote>,
+    /// All of `fingering.parquet` as read.
+    rows: Vec<NoteFingering>,
+}
+
 /// The notes to queue: automatic proposals below the confidence threshold and, in passes
 /// r2 and r3, notes whose reviewers disagree; conflicts first, then highest expected error
 /// (1 − confidence); ties by piece, note. `decided` holds the notes with a decision in the pass
@@ -46,7 +56,7 @@ pub fn select(
     dataset: &Dataset,
     options: &QueueOptions,
     decided: &HashSet<(PieceId, u32)>,
-) -> Result<Vec<QueuedNote>, DataError> {
+) -> Result<Queue, DataError> {
     let path = dataset.fingering_path();
     if !path.exists() {
         return Err(DataError::invalid(
@@ -122,7 +132,10 @@ pub fn select(
     if let Some(max) = options.max {
         queued.truncate(max);
     }
-    Ok(queued)
+    Ok(Queue {
+        notes: queued,
+        rows,
+    })
 }
 
 /// Where the pictures of a review file go: `<file stem>_pictures/` beside it.
@@ -140,9 +153,10 @@ pub fn pictures_dir(csv: &Path) -> PathBuf {
 pub fn write(
     dataset: &Dataset,
     pieces: &[PieceMeta],
-    queued: &[QueuedNote],
+    queue: &Queue,
     out: &Path,
 ) -> Result<(), DataError> {
+    let queued = &queue.notes;
     if out.exists() {
         return Err(DataError::invalid(
             out,
@@ -221,25 +235,25 @@ pub fn write(
         }
         csv.flush()
     })?;
-    mark_queued(dataset, queued)
+    mark_queued(dataset, queue)
 }
 
 fn picture_name(q: &QueuedNote) -> String {
     format!("{}_{}.svg", q.note.piece_id, q.note.note_id)
 }
 
-/// Sets `review = queued` on the automatic rows of `queued`.
-fn mark_queued(dataset: &Dataset, queued: &[QueuedNote]) -> Result<(), DataError> {
-    let ids: HashSet<(&PieceId, u32)> = queued
+/// Writes the queue's table back with `review = queued` on its unreviewed rows.
+fn mark_queued(dataset: &Dataset, queue: &Queue) -> Result<(), DataError> {
+    let ids: HashSet<(&PieceId, u32)> = queue
+        .notes
         .iter()
         .map(|q| (&q.note.piece_id, q.note.note_id))
         .collect();
-    let path = dataset.fingering_path();
-    let mut rows = fingering::read(&path)?;
+    let mut rows = queue.rows.clone();
     for r in &mut rows {
         if r.review == ReviewState::Unreviewed && ids.contains(&(&r.piece_id, r.note_id)) {
             r.review = ReviewState::Queued;
         }
     }
-    fingering::write(&path, &rows)
+    fingering::write(&dataset.fingering_path(), &rows)
 }

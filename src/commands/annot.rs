@@ -144,12 +144,12 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 .filter(|d| d.pass == pass.as_str())
                 .filter_map(|d| PieceId::new(&d.piece_id).ok().map(|p| (p, d.note_id)))
                 .collect();
-            let notes = queue::select(&dataset, &options, &decided)?;
+            let queue = queue::select(&dataset, &options, &decided)?;
             let metas = select_pieces(&dataset, None)?;
-            queue::write(&dataset, &metas, &notes, &out)?;
+            queue::write(&dataset, &metas, &queue, &out)?;
             println!(
                 "wrote {} notes to {} (pictures in {})",
-                notes.len(),
+                queue.notes.len(),
                 out.display(),
                 queue::pictures_dir(&out).display()
             );
