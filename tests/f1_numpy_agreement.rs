@@ -14,7 +14,6 @@ use data_schema::tables::notes::{self, Note};
 use data_schema::units::FrameRate;
 use data_schema::{Joint, Key};
 use glam::Vec3;
-use std::process::Command;
 
 /// A small deterministic generator (64-bit LCG), so the fixture is the same on every machine.
 struct Lcg(u64);
@@ -111,19 +110,8 @@ fn numpy_baseline_and_tipiano_count_the_same() {
     assert!(out.status.success(), "{}", stderr(&out));
     let ours: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
     let t = &ours["summary"]["both"]["tally"];
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/bench/f1_numpy.py");
-    let out = Command::new(python)
-        .arg(script)
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let numpy: serde_json::Value =
-        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
+    let numpy_out = common::run_python(&python, "bench/f1_numpy.py", &[dir.path().as_os_str()]);
+    let numpy: serde_json::Value = serde_json::from_str(numpy_out.trim()).unwrap();
     assert!(
         t["tp_detected"].as_u64().unwrap() > 100 && t["fp"].as_u64().unwrap() > 100,
         "a fixture that exercises both: {t}"

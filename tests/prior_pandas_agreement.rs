@@ -4,7 +4,6 @@
 mod common;
 
 use common::{stderr, tipiano};
-use std::process::Command;
 
 #[test]
 fn the_prior_matches_pandas_groupby_quantiles() {
@@ -25,29 +24,13 @@ fn the_prior_matches_pandas_groupby_quantiles() {
         let out = tipiano(&args);
         assert!(out.status.success(), "{args:?}: {}", stderr(&out));
     }
-    let bench = concat!(env!("CARGO_MANIFEST_DIR"), "/bench");
-    let out = Command::new(&python)
-        .arg(format!("{bench}/prior_pandas.py"))
-        .arg(&root)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let pandas = common::run_python(&python, "bench/prior_pandas.py", &[root.as_os_str()]);
     let json = dir.path().join("pandas.json");
-    std::fs::write(&json, &out.stdout).unwrap();
-    let compare = Command::new(&python)
-        .arg(format!("{bench}/prior_compare.py"))
-        .arg(root.join("prior.parquet"))
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert!(
-        compare.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&compare.stdout),
-        String::from_utf8_lossy(&compare.stderr)
+    std::fs::write(&json, pandas).unwrap();
+    let prior = root.join("prior.parquet");
+    common::run_python(
+        &python,
+        "bench/prior_compare.py",
+        &[prior.as_os_str(), json.as_os_str()],
     );
 }

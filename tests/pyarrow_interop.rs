@@ -6,8 +6,6 @@
 
 mod common;
 
-use std::process::Command;
-
 #[test]
 fn pyarrow_reads_every_table_with_plain_arrow_types() {
     let Some(python) = common::python_with(&["pyarrow"]) else {
@@ -15,17 +13,10 @@ fn pyarrow_reads_every_table_with_plain_arrow_types() {
     };
     let dir = tempfile::tempdir().unwrap();
     common::write_tiny_dataset(dir.path());
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_with_pyarrow.py");
-    let out = Command::new(&python)
-        .arg(script)
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
+    let out = common::run_python(
+        &python,
+        "tests/read_with_pyarrow.py",
+        &[dir.path().as_os_str()],
     );
-    eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+    eprintln!("{out}");
 }

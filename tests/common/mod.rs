@@ -173,3 +173,21 @@ pub fn files_under(root: &Path) -> Vec<std::path::PathBuf> {
     out.sort();
     out
 }
+
+/// Runs the repository's Python script `script` (a path relative to the repository root) with
+/// `args` under `python`; panics with its output unless it succeeds; returns its stdout.
+pub fn run_python(python: &str, script: &str, args: &[&std::ffi::OsStr]) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(script);
+    let out = Command::new(python)
+        .arg(&path)
+        .args(args)
+        .output()
+        .expect("the Python interpreter runs");
+    assert!(
+        out.status.success(),
+        "{script} failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
