@@ -133,41 +133,27 @@ fn f1_json(dir: &Path, extra: &[&str]) -> serde_json::Value {
     serde_json::from_str(&stdout(&out)).unwrap()
 }
 
+/// TP (detected), FP, FN of a JSON tally; a missing count panics.
+fn counts(tally: &serde_json::Value) -> (u64, u64, u64) {
+    let n = |k: &str| {
+        tally[k]
+            .as_u64()
+            .unwrap_or_else(|| panic!("no `{k}` in {tally}"))
+    };
+    (n("tp_detected"), n("fp"), n("fn_"))
+}
+
 #[test]
 fn frame_level_counts_match_the_hand_placed_fingertips() {
     let dir = tempfile::tempdir().unwrap();
     write_dataset(dir.path(), fixture_motion);
     let v = f1_json(dir.path(), &[]);
     let both = &v["summary"]["both"];
-    assert_eq!(
-        (
-            both["tally"]["tp_detected"].as_u64(),
-            both["tally"]["fp"].as_u64(),
-            both["tally"]["fn_"].as_u64()
-        ),
-        (Some(21), Some(12), Some(15)),
-        "{v}"
-    );
+    assert_eq!(counts(&both["tally"]), (21, 12, 15), "{v}");
     assert!((both["precision"].as_f64().unwrap() - 21.0 / 33.0).abs() < 1e-9);
     assert!((both["recall"].as_f64().unwrap() - 21.0 / 36.0).abs() < 1e-9);
-    let right = &v["summary"]["right"]["tally"];
-    assert_eq!(
-        (
-            right["tp_detected"].as_u64(),
-            right["fp"].as_u64(),
-            right["fn_"].as_u64()
-        ),
-        (Some(21), Some(0), Some(3))
-    );
-    let left = &v["summary"]["left"]["tally"];
-    assert_eq!(
-        (
-            left["tp_detected"].as_u64(),
-            left["fp"].as_u64(),
-            left["fn_"].as_u64()
-        ),
-        (Some(0), Some(12), Some(12))
-    );
+    assert_eq!(counts(&v["summary"]["right"]["tally"]), (21, 0, 3));
+    assert_eq!(counts(&v["summary"]["left"]["tally"]), (0, 12, 12));
 }
 
 #[test]
@@ -200,14 +186,9 @@ fn note_level_and_key_finger_matching() {
         "any finger counts for key matching"
     );
     let with_finger = f1_json(dir2.path(), &["--match", "key-finger"]);
-    let t = &with_finger["summary"]["both"]["tally"];
     assert_eq!(
-        (
-            t["tp_detected"].as_u64(),
-            t["fp"].as_u64(),
-            t["fn_"].as_u64()
-        ),
-        (Some(0), Some(33), Some(36)),
+        counts(&with_finger["summary"]["both"]["tally"]),
+        (0, 33, 36),
         "{with_finger}"
     );
 }
