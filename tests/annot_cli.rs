@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{stderr, stdout, tipiano};
+use common::{assert_fails, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::{self, Source};
 use data_schema::tables::frame_fingering;
@@ -91,12 +91,7 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     assert!(out.status.success(), "{}", stderr(&out));
     // Never replaces a file that may hold a reviewer's work.
     let again = tipiano(&["annot", "queue", "--dataset", r, "--out", q]);
-    assert_eq!(again.status.code(), Some(1));
-    assert!(
-        stderr(&again).contains("already exists"),
-        "{}",
-        stderr(&again)
-    );
+    assert_fails(&again, 1, &["already exists"]);
 
     let text = std::fs::read_to_string(&queue).unwrap();
     let mut reader = csv::Reader::from_reader(text.as_bytes());

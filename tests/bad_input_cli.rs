@@ -3,19 +3,14 @@
 
 mod common;
 
-use common::{stderr, tipiano};
+use common::tipiano;
 use data_schema::dataset::Dataset;
 use data_schema::tables::frame_fingering::{self, FrameFingering};
 use data_schema::tables::prior;
 use data_schema::{FingeringCode, Key};
 
 fn fails(args: &[&str], code: i32, expected: &[&str]) {
-    let out = tipiano(args);
-    assert_eq!(out.status.code(), Some(code), "{args:?}: {}", stderr(&out));
-    let err = stderr(&out);
-    for e in expected {
-        assert!(err.contains(e), "{args:?}: `{e}` not in:\n{err}");
-    }
+    common::assert_fails(&tipiano(args), code, expected);
 }
 
 #[test]

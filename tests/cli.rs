@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{stderr, stdout, tipiano, write_tiny_dataset};
+use common::{assert_fails, stderr, stdout, tipiano, write_tiny_dataset};
 use data_schema::Key;
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
@@ -96,8 +96,7 @@ fn piano_info_reports_a_mesh_folder_and_names_a_missing_file() {
 
     std::fs::remove_file(dir.path().join("87.obj")).unwrap();
     let out = tipiano(&["piano", "info", "--mesh", dir.path().to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("87.obj"), "{}", stderr(&out));
+    assert_fails(&out, 1, &["87.obj"]);
 }
 
 #[test]
@@ -156,11 +155,10 @@ fn dataset_check_refuses_motion_of_the_wrong_length() {
     .unwrap();
     data_schema::tables::motion::write(&dataset.motion_path(&p1), &short).unwrap();
     let out = tipiano(&["dataset", "check", dir.path().to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        stderr(&out).contains("p1.parquet, field `frame`: 100 frames, but metadata.csv says 120"),
-        "{}",
-        stderr(&out)
+    assert_fails(
+        &out,
+        1,
+        &["p1.parquet, field `frame`: 100 frames, but metadata.csv says 120"],
     );
 }
 

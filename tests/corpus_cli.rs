@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{files_under, stderr, stdout, tipiano};
+use common::{assert_fails, files_under, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::boundaries;
@@ -166,8 +166,7 @@ fn refuses_a_non_empty_folder_and_a_bad_noise_file() {
     std::fs::create_dir(&busy).unwrap();
     std::fs::write(busy.join("reviewed.csv"), "precious").unwrap();
     let out = generate(&busy, &[]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("not empty"), "{}", stderr(&out));
+    assert_fails(&out, 1, &["not empty"]);
     assert_eq!(files_under(&busy), vec![PathBuf::from("reviewed.csv")]);
 
     let noise = dir.path().join("noise.json");
@@ -180,8 +179,7 @@ fn refuses_a_non_empty_folder_and_a_bad_noise_file() {
         &dir.path().join("new"),
         &["--noise", noise.to_str().unwrap()],
     );
-    assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("noise.json"), "{}", stderr(&out));
+    assert_fails(&out, 1, &["noise.json"]);
     assert!(
         !dir.path().join("new").exists(),
         "nothing written after a bad noise file"

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{stderr, tipiano};
+use common::{assert_fails, stderr, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::{fingering, notes, pedal};
 use data_schema::{Finger, FingeringCode, Hand};
@@ -112,8 +112,7 @@ fn a_truncated_midi_file_stops_the_import_before_anything_is_written() {
         &[fixture("performances/mozart_k265_var1_raw.mid"), cut],
         &out,
     );
-    assert_eq!(run.status.code(), Some(1));
-    assert!(stderr(&run).contains("cut.mid"), "{}", stderr(&run));
+    assert_fails(&run, 1, &["cut.mid"]);
     assert!(!out.exists());
     assert_eq!(
         std::fs::read_dir(dir.path()).unwrap().count(),
@@ -158,12 +157,7 @@ fn pig_files_import_with_their_fingering_and_substitutions() {
     let bad = dir.path().join("bad.txt");
     std::fs::write(&bad, "0\t0.0\t1.0\tC4\t64\t80\t0\t7\n").unwrap();
     let run = import("pig", &[bad], &dir.path().join("never"));
-    assert_eq!(run.status.code(), Some(1));
-    assert!(
-        stderr(&run).contains("bad.txt") && stderr(&run).contains("line 1"),
-        "{}",
-        stderr(&run)
-    );
+    assert_fails(&run, 1, &["bad.txt", "line 1"]);
     assert!(!dir.path().join("never").exists());
 }
 
@@ -266,14 +260,7 @@ fn a_furelise_release_imports_joints_in_the_piano_frame_without_python() {
 fn a_pickle_without_joints_or_cut_short_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let run = import_furelise(&fixture("furelise/no_joints"), &dir.path().join("a"));
-    assert_eq!(run.status.code(), Some(1));
-    let message = stderr(&run);
-    assert!(
-        message.contains("motion.pkl")
-            && message.contains("left.joints")
-            && message.contains("no `joints`"),
-        "{message}"
-    );
+    assert_fails(&run, 1, &["motion.pkl", "left.joints", "no `joints`"]);
     assert!(!dir.path().join("a").exists());
 
     // A release whose second pickle is cut short.
@@ -293,12 +280,7 @@ fn a_pickle_without_joints_or_cut_short_is_a_clear_error() {
     let bytes = std::fs::read(&pkl).unwrap();
     std::fs::write(&pkl, &bytes[..bytes.len() / 3]).unwrap();
     let run = import_furelise(&src, &dir.path().join("b"));
-    assert_eq!(run.status.code(), Some(1));
-    assert!(
-        stderr(&run).contains("002/motion.pkl") && stderr(&run).contains("ends early"),
-        "{}",
-        stderr(&run)
-    );
+    assert_fails(&run, 1, &["002/motion.pkl", "ends early"]);
     assert!(!dir.path().join("b").exists());
 }
 
@@ -362,6 +344,5 @@ fn pig_export_gives_back_what_was_imported() {
         "--out",
         dir.path().join("x.txt").to_str().unwrap(),
     ]);
-    assert_eq!(run.status.code(), Some(1));
-    assert!(stderr(&run).contains("nope"), "{}", stderr(&run));
+    assert_fails(&run, 1, &["nope"]);
 }

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{stderr, stdout, tipiano};
+use common::{assert_fails, stderr, stdout, tipiano};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::fingering::{self, NoteFingering};
@@ -293,8 +293,7 @@ fn bad_arguments_and_missing_files_are_clear_errors() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("give both thresholds"));
     let out = tipiano(&["metrics", "f1", "--dataset", d, "--split", "test"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(stderr(&out).contains("no splits.csv"), "{}", stderr(&out));
+    assert_fails(&out, 1, &["no splits.csv"]);
     let out = tipiano(&[
         "metrics",
         "f1",
@@ -303,12 +302,7 @@ fn bad_arguments_and_missing_files_are_clear_errors() {
         "--motion",
         "/nonexistent/pred",
     ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        stderr(&out).contains("/nonexistent/pred/p1.parquet"),
-        "{}",
-        stderr(&out)
-    );
+    assert_fails(&out, 1, &["/nonexistent/pred/p1.parquet"]);
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{files_under, stderr, stdout, tipiano};
+use common::{assert_fails, files_under, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::motion;
 use data_schema::tables::prior::{self, Basis};
@@ -39,12 +39,7 @@ fn split_is_deterministic_and_never_replaced_silently() {
     let dataset = Dataset::open(&root).unwrap();
     let first = std::fs::read(dataset.splits_path()).unwrap();
     let again = tipiano(&["split", "--dataset", r]);
-    assert_eq!(again.status.code(), Some(1));
-    assert!(
-        stderr(&again).contains("already exists"),
-        "{}",
-        stderr(&again)
-    );
+    assert_fails(&again, 1, &["already exists"]);
     let forced = json(&tipiano(&["split", "--dataset", r, "--force", "--json"]));
     assert_eq!(
         std::fs::read(dataset.splits_path()).unwrap(),

@@ -191,3 +191,13 @@ pub fn run_python(python: &str, script: &str, args: &[&std::ffi::OsStr]) -> Stri
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
+
+/// Asserts that a run exited with `code` and that its standard error holds every one of
+/// `expected`, showing the whole message when not.
+pub fn assert_fails(out: &Output, code: i32, expected: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    for e in expected {
+        assert!(err.contains(e), "`{e}` not in:\n{err}");
+    }
+}
