@@ -87,7 +87,14 @@ pub(crate) fn read_table_columns(
     if kept.len() < names.len() {
         reader = reader.with_columns(Some(kept));
     }
-    let df = reader.finish().map_err(unreadable)?;
+    // Decoded on the calling thread, not fanned out over polars' pool: commands already read
+    // one piece per core (`parallel::map_pieces`), and handing each file's columns to a second
+    // pool only left those threads waiting on it (`metrics f1` on the full corpus: median 1.00
+    // s decoding here against 1.23 s through the pool, 11 runs each, interleaved).
+    let df = reader
+        .read_parallel(ParallelStrategy::None)
+        .finish()
+        .map_err(unreadable)?;
     Ok(Table {
         path: path.to_path_buf(),
         df,
