@@ -164,13 +164,14 @@ pub fn f1(
             .get(&piece.piece_id)
             .map(Vec::as_slice)
             .unwrap_or_default();
-        let pressed = detected(&motion, &geometry, &options.thresholds);
+        let detail = options.matching.detail();
+        let pressed = detected(&motion, &geometry, &options.thresholds, detail);
         let tallies = match options.level {
             Level::Note => {
                 SCOPES.map(|s| note_tally(&pressed, piece_notes, fps, s, options.matching))
             }
             Level::Frame | Level::FrameMean => {
-                let down = sounding(piece_notes, fps, motion.n_frames());
+                let down = sounding(piece_notes, fps, motion.n_frames(), detail);
                 frame_tallies(&pressed, &down, options.matching)
             }
         };

@@ -1,7 +1,7 @@
 //! Precision, recall and F1 of detected key presses against the sounding notes, at three
 //! levels: summed over frames, averaged over frames (RoboPianist's), and per note.
 
-use crate::frames::{FrameKeys, ScoredNote};
+use crate::frames::{Channel, ChannelMasks, Detail, KeyFrames, ScoredNote};
 use data_schema::units::FrameRate;
 use data_schema::{FingeringCode, Hand};
 
@@ -120,30 +120,31 @@ impl Tally {
     }
 }
 
-/// The masks compared in a frame for `scope` and `matching`: one pair for key matching, one
-/// per finger for key-and-finger matching.
-fn mask_pairs(
-    d: &FrameKeys,
-    s: &FrameKeys,
-    scope: Scope,
-    matching: Match,
-) -> impl Iterator<Item = (u128, u128)> {
-    let codes = match scope {
-        Scope::Both => 0..10,
-        Scope::Hand(Hand::Left) => 0..5,
-        Scope::Hand(Hand::Right) => 5..10,
-    };
-    let key_pair = match scope {
-        Scope::Both => (d.any, s.any),
-        Scope::Hand(h) => (d.hand[h.index()], s.hand[h.index()]),
-    };
-    let (key_pairs, code_pairs) = match matching {
-        Match::Key => (Some(key_pair), 0..0),
-        Match::KeyFinger => (None, codes),
-    };
-    key_pairs
-        .into_iter()
-        .chain(code_pairs.map(|c| (d.code[c], s.code[c])))
+impl Match {
+    /// What the key frames must record for this matching.
+    pub fn detail(self) -> Detail {
+        match self {
+            Match::Key => Detail::Hands,
+            Match::KeyFinger => Detail::Fingers,
+        }
+    }
+}
+
+impl Scope {
+    /// The channels compared for this scope under `matching`: one for key matching, one per
+    /// finger for key-and-finger matching.
+    fn channels(self, matching: Match) -> Vec<Channel> {
+        let codes = match (matching, self) {
+            (Match::Key, Scope::Both) => return vec![Channel::Any],
+            (Match::Key, Scope::Hand(h)) => return vec![Channel::Hand(h)],
+            (Match::KeyFinger, Scope::Both) => 1..=10,
+            (Match::KeyFinger, Scope::Hand(Hand::Left)) => 1..=5,
+            (Match::KeyFinger, Scope::Hand(Hand::Right)) => 6..=10,
+        };
+        codes
+            .filter_map(|c| FingeringCode::new(c).map(Channel::Code))
+            .collect()
+    }
 }
 
 /// The three scopes every score is reported for, in the order of the tallies returned by
@@ -154,27 +155,36 @@ pub const SCOPES: [Scope; 3] = [
     Scope::Hand(Hand::Right),
 ];
 
+/// `frames`' masks of `channel`. Evaluations build their frames with [`Match::detail`], which
+/// records every channel that matching reads.
+fn masks(frames: &KeyFrames, channel: Channel) -> ChannelMasks<'_> {
+    frames
+        .masks(channel)
+        .expect("key frames are built with the detail their matching needs")
+}
+
 /// Scores the frame and frame-mean levels: `detected` against `sounding`, frame by frame, for
-/// each of [`SCOPES`] in one pass over the frames (the masks are read once, not three times).
-pub fn frame_tallies(
-    detected: &[FrameKeys],
-    sounding: &[FrameKeys],
-    matching: Match,
-) -> [Tally; 3] {
-    let mut tallies = [Tally::default(); 3];
-    for (d, s) in detected.iter().zip(sounding) {
-        for (tally, scope) in tallies.iter_mut().zip(SCOPES) {
+/// each of [`SCOPES`].
+pub fn frame_tallies(detected: &KeyFrames, sounding: &KeyFrames, matching: Match) -> [Tally; 3] {
+    SCOPES.map(|scope| {
+        let pairs: Vec<_> = scope
+            .channels(matching)
+            .into_iter()
+            .map(|c| (masks(detected, c), masks(sounding, c)))
+            .collect();
+        let mut tally = Tally::default();
+        let n = detected.len().min(sounding.len());
+        for f in 0..n {
             let (mut tp, mut fp, mut fn_) = (0u64, 0u64, 0u64);
-            for (dm, sm) in mask_pairs(d, s, scope, matching) {
+            for (d, s) in &pairs {
+                let (dm, sm) = (d.get(f), s.get(f));
                 tp += u64::from((dm & sm).count_ones());
                 fp += u64::from((dm & !sm).count_ones());
                 fn_ += u64::from((sm & !dm).count_ones());
             }
             tally.tp_detected += tp;
-            tally.tp_truth += tp;
             tally.fp += fp;
             tally.fn_ += fn_;
-            tally.frames += 1;
             // scikit-learn's binary scores with zero_division = 1.
             let ratio = |a: u64, b: u64| {
                 if a + b == 0 {
@@ -192,8 +202,10 @@ pub fn frame_tallies(
             tally.frame_sums[1] += ratio(tp, fn_);
             tally.frame_sums[2] += f1;
         }
-    }
-    tallies
+        tally.tp_truth = tally.tp_detected;
+        tally.frames = n as u64;
+        tally
+    })
 }
 
 /// Which detection channel a note is looked for in, for `scope` and `matching`; `None` when the
@@ -213,42 +225,9 @@ fn note_channel(note: &ScoredNote, scope: Scope, matching: Match) -> Option<Chan
     }
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Channel {
-    Any,
-    Hand(Hand),
-    Code(FingeringCode),
-}
-
-impl Channel {
-    fn mask(self, keys: &FrameKeys) -> u128 {
-        match self {
-            Channel::Any => keys.any,
-            Channel::Hand(h) => keys.hand[h.index()],
-            Channel::Code(c) => keys.code[usize::from(c.get()) - 1],
-        }
-    }
-
-    fn all(scope: Scope, matching: Match) -> Vec<Channel> {
-        match (matching, scope) {
-            (Match::Key, Scope::Both) => vec![Channel::Any],
-            (Match::Key, Scope::Hand(h)) => vec![Channel::Hand(h)],
-            (Match::KeyFinger, Scope::Both) => (1..=10)
-                .filter_map(|c| FingeringCode::new(c).map(Channel::Code))
-                .collect(),
-            (Match::KeyFinger, Scope::Hand(h)) => {
-                let codes = if h == Hand::Left { 1..=5 } else { 6..=10 };
-                codes
-                    .filter_map(|c| FingeringCode::new(c).map(Channel::Code))
-                    .collect()
-            }
-        }
-    }
-}
-
 /// Scores the note level.
 pub fn note_tally(
-    detected: &[FrameKeys],
+    detected: &KeyFrames,
     notes: &[ScoredNote],
     fps: FrameRate,
     scope: Scope,
@@ -256,7 +235,8 @@ pub fn note_tally(
 ) -> Tally {
     let n = detected.len();
     let mut tally = Tally::default();
-    for channel in Channel::all(scope, matching) {
+    for channel in scope.channels(matching) {
+        let pressed = masks(detected, channel);
         // Frames inside the window of some note of each key, for judging presses.
         let mut windows = vec![0u128; n];
         for note in notes
@@ -271,7 +251,7 @@ pub fn note_tally(
             let range = lead.frames(fps, n);
             // A window always holds at least the onset frame, however short the note.
             let range = range.start..range.end.max((range.start + 1).min(n));
-            let recalled = range.clone().any(|f| channel.mask(&detected[f]) & bit != 0);
+            let recalled = range.clone().any(|f| pressed.get(f) & bit != 0);
             if recalled {
                 tally.tp_truth += 1;
             } else {
@@ -284,16 +264,18 @@ pub fn note_tally(
         // Presses: maximal runs of a key's bit; each is right if any of its frames is in a window.
         let mut open = 0u128; // keys in a run
         let mut hit = 0u128; // runs (by key) that touched a window so far
-        for f in 0..=n {
-            let now = if f < n { channel.mask(&detected[f]) } else { 0 };
+        // A frame with nothing pressed after the last one ends the runs still open.
+        let frames = windows
+            .iter()
+            .enumerate()
+            .map(|(f, &w)| (pressed.get(f), w));
+        for (now, window) in frames.chain([(0, 0)]) {
             let ended = open & !now;
             tally.tp_detected += u64::from((ended & hit).count_ones());
             tally.fp += u64::from((ended & !hit).count_ones());
             hit &= !ended;
             open = now;
-            if f < n {
-                hit |= now & windows[f];
-            }
+            hit |= now & window;
         }
     }
     tally
@@ -304,16 +286,20 @@ mod tests {
     use super::*;
     use data_schema::{Finger, Key};
 
-    fn keys(list: &[(&str, Hand, Finger)]) -> FrameKeys {
-        let mut k = FrameKeys::default();
-        for &(name, hand, finger) in list {
-            k.add(
-                name.parse::<Key>().unwrap(),
-                Some(hand),
-                Some(FingeringCode::of(hand, finger)),
-            );
+    /// Frames holding the listed keys, each with its hand and finger.
+    fn frames(list: &[&[(&str, Hand, Finger)]]) -> KeyFrames {
+        let mut frames = KeyFrames::new(list.len(), Detail::Fingers);
+        for (f, keys) in list.iter().enumerate() {
+            for &(name, hand, finger) in *keys {
+                frames.add(
+                    f..f + 1,
+                    name.parse::<Key>().unwrap(),
+                    Some(hand),
+                    Some(FingeringCode::of(hand, finger)),
+                );
+            }
         }
-        k
+        frames
     }
 
     /// Four frames worked by hand.
@@ -331,18 +317,18 @@ mod tests {
     fn frame_counts_match_a_worked_example() {
         use Finger::*;
         use Hand::*;
-        let sounding = vec![
-            keys(&[]),
-            keys(&[("C4", Right, Thumb)]),
-            keys(&[("C4", Right, Thumb), ("E2", Left, Pinky)]),
-            keys(&[("E2", Left, Pinky)]),
-        ];
-        let detected = vec![
-            keys(&[]),
-            keys(&[("C4", Right, Thumb)]),
-            keys(&[("C4", Right, Index), ("D2", Left, Ring)]),
-            keys(&[]),
-        ];
+        let sounding = frames(&[
+            &[],
+            &[("C4", Right, Thumb)],
+            &[("C4", Right, Thumb), ("E2", Left, Pinky)],
+            &[("E2", Left, Pinky)],
+        ]);
+        let detected = frames(&[
+            &[],
+            &[("C4", Right, Thumb)],
+            &[("C4", Right, Index), ("D2", Left, Ring)],
+            &[],
+        ]);
         let [t, left, right] = frame_tallies(&detected, &sounding, Match::Key);
         assert_eq!((t.tp_detected, t.fp, t.fn_), (2, 1, 2));
         let prf = t.prf(Level::Frame);
@@ -373,14 +359,9 @@ mod tests {
         };
         // Notes at 0.5–0.8 s (frames 5..8, window from 0.45 s = frame 5) and 1.5–1.6 s (frame 15).
         let notes = [note(0.5, 0.8), note(1.5, 1.6)];
-        let mut detected = vec![FrameKeys::default(); 20];
-        let mut press = |frames: std::ops::Range<usize>| {
-            for f in frames {
-                detected[f].add(c4, Some(Hand::Right), None);
-            }
-        };
-        press(6..9); // overlaps the first note: a right press, recalls it
-        press(11..13); // touches no note: a wrong press
+        let mut detected = KeyFrames::new(20, Detail::Hands);
+        detected.add(6..9, c4, Some(Hand::Right), None); // overlaps the first note: a right press, recalls it
+        detected.add(11..13, c4, Some(Hand::Right), None); // touches no note: a wrong press
         let t = note_tally(&detected, &notes, fps, Scope::Both, Match::Key);
         assert_eq!((t.tp_detected, t.fp, t.tp_truth, t.fn_), (1, 1, 1, 1));
         let prf = t.prf(Level::Note);

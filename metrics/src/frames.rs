@@ -1,34 +1,116 @@
 //! Per-frame key states: which keys sound (from the notes) and which the fingertips press
-//! (from the motion), each as 128-bit masks by hand and by finger.
+//! (from the motion), as 128-bit masks by hand and, when finger matching asks, by finger.
 
 use crate::contact::{ContactGeometry, Thresholds};
 use data_schema::tables::motion::Motion;
 use data_schema::units::FrameRate;
 use data_schema::{Finger, FingeringCode, Hand, Joint, Key};
 
-/// The keys down in one frame. Bit `k` of a mask is key `k`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct FrameKeys {
-    /// Down, by anyone.
-    pub any: u128,
-    /// Down, by each hand (`Hand::index`); keys whose hand is unknown are only in `any`.
-    pub hand: [u128; 2],
-    /// Down, by each fingering code 1..=10 (index `code − 1`); keys whose finger is unknown
-    /// are only in `any` and `hand`.
-    pub code: [u128; 10],
+/// How finely a [`KeyFrames`] records who holds a key. The per-finger masks are ten times the
+/// memory and the work of the rest, and only key-and-finger matching reads them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Detail {
+    /// By key, and by hand where known.
+    Hands,
+    /// Also by fingering code.
+    Fingers,
 }
 
-impl FrameKeys {
-    /// Marks `key` down, held by `hand` with `code` where known.
-    pub fn add(&mut self, key: Key, hand: Option<Hand>, code: Option<FingeringCode>) {
-        let bit = 1u128 << key.index();
-        self.any |= bit;
-        let hand = code.and_then(FingeringCode::hand).or(hand);
-        if let Some(h) = hand {
-            self.hand[h.index()] |= bit;
+/// One of the masks a frame has. Bit `k` of a mask is key `k`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Channel {
+    /// Keys down, by anyone.
+    Any,
+    /// Keys down by this hand; keys whose hand is unknown are only in [`Channel::Any`].
+    Hand(Hand),
+    /// Keys down by this finger (code 1..=10); keys whose finger is unknown are only in
+    /// [`Channel::Any`] and [`Channel::Hand`]. Recorded only with [`Detail::Fingers`].
+    Code(FingeringCode),
+}
+
+/// The keys down in each frame of a piece, one mask per [`Channel`] and frame, stored channel
+/// by channel so that scoring one channel reads one contiguous slice.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct KeyFrames {
+    any: Vec<u128>,
+    hand: [Vec<u128>; 2],
+    /// `[frame][code − 1]`, with [`Detail::Fingers`] only.
+    code: Option<Vec<[u128; 10]>>,
+}
+
+impl KeyFrames {
+    /// `n_frames` frames with no key down.
+    pub fn new(n_frames: usize, detail: Detail) -> KeyFrames {
+        KeyFrames {
+            any: vec![0; n_frames],
+            hand: [vec![0; n_frames], vec![0; n_frames]],
+            code: (detail == Detail::Fingers).then(|| vec![[0; 10]; n_frames]),
         }
-        if let Some(c) = code.filter(|c| c.get() > 0) {
-            self.code[usize::from(c.get()) - 1] |= bit;
+    }
+
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.any.len()
+    }
+
+    /// Whether there are no frames.
+    pub fn is_empty(&self) -> bool {
+        self.any.is_empty()
+    }
+
+    /// Marks `key` down in `frames`, held by `hand` with `code` where known (a code's own hand
+    /// wins over `hand`).
+    pub fn add(
+        &mut self,
+        frames: std::ops::Range<usize>,
+        key: Key,
+        hand: Option<Hand>,
+        code: Option<FingeringCode>,
+    ) {
+        let bit = 1u128 << key.index();
+        for m in &mut self.any[frames.clone()] {
+            *m |= bit;
+        }
+        if let Some(h) = code.and_then(FingeringCode::hand).or(hand) {
+            for m in &mut self.hand[h.index()][frames.clone()] {
+                *m |= bit;
+            }
+        }
+        if let (Some(codes), Some(c)) = (&mut self.code, code.filter(|c| c.get() > 0)) {
+            for m in &mut codes[frames] {
+                m[usize::from(c.get()) - 1] |= bit;
+            }
+        }
+    }
+
+    /// The `channel` masks of every frame, or `None` for a finger's channel when fingers were
+    /// not recorded.
+    pub fn masks(&self, channel: Channel) -> Option<ChannelMasks<'_>> {
+        Some(match channel {
+            Channel::Any => ChannelMasks::Plain(&self.any),
+            Channel::Hand(h) => ChannelMasks::Plain(&self.hand[h.index()]),
+            Channel::Code(c) => {
+                ChannelMasks::Code(self.code.as_deref()?, usize::from(c.get()).checked_sub(1)?)
+            }
+        })
+    }
+}
+
+/// One channel's masks over a piece's frames.
+#[derive(Clone, Copy, Debug)]
+pub enum ChannelMasks<'a> {
+    /// Stored as one slice.
+    Plain(&'a [u128]),
+    /// One code of the per-finger masks.
+    Code(&'a [[u128; 10]], usize),
+}
+
+impl ChannelMasks<'_> {
+    /// The mask of `frame`.
+    pub fn get(&self, frame: usize) -> u128 {
+        match *self {
+            ChannelMasks::Plain(m) => m[frame],
+            ChannelMasks::Code(m, c) => m[frame][c],
         }
     }
 }
@@ -63,12 +145,15 @@ impl ScoredNote {
 }
 
 /// The keys sounding in each of `n_frames` frames.
-pub fn sounding(notes: &[ScoredNote], fps: FrameRate, n_frames: usize) -> Vec<FrameKeys> {
-    let mut frames = vec![FrameKeys::default(); n_frames];
+pub fn sounding(
+    notes: &[ScoredNote],
+    fps: FrameRate,
+    n_frames: usize,
+    detail: Detail,
+) -> KeyFrames {
+    let mut frames = KeyFrames::new(n_frames, detail);
     for note in notes {
-        for f in note.frames(fps, n_frames) {
-            frames[f].add(note.key, note.hand, note.code);
-        }
+        frames.add(note.frames(fps, n_frames), note.key, note.hand, note.code);
     }
     frames
 }
@@ -79,22 +164,37 @@ pub fn detected(
     motion: &Motion,
     geometry: &ContactGeometry,
     thresholds: &Thresholds,
-) -> Vec<FrameKeys> {
-    let mut frames = vec![FrameKeys::default(); motion.n_frames()];
+    detail: Detail,
+) -> KeyFrames {
+    let n = motion.n_frames();
+    let mut frames = KeyFrames::new(n, detail);
+    let tips: Vec<(usize, Finger)> = Finger::ALL
+        .into_iter()
+        .filter_map(|finger| Some((motion.slot(Joint::tip(finger))?, finger)))
+        .collect();
+    let stride = motion.joints().len();
     for hand in Hand::BOTH {
-        for finger in Finger::ALL {
-            let Some(slot) = motion.slot(Joint::tip(finger)) else {
-                continue;
-            };
-            let code = FingeringCode::of(hand, finger);
-            let mut last = None;
-            for (f, keys) in frames.iter_mut().enumerate() {
-                let tip = motion.frame(hand, f)[slot];
-                if let Some(key) = geometry.pressed_key_near(tip, thresholds, &mut last) {
-                    keys.add(key, Some(hand), Some(code));
+        let positions = motion.positions(hand);
+        let held = &mut frames.hand[hand.index()];
+        // The key each tip was last over: tried first, since a tip stays over one key for
+        // many frames.
+        let mut last = [None; 5];
+        for (f, keys) in held.iter_mut().enumerate() {
+            let frame = &positions[f * stride..(f + 1) * stride];
+            for (&(slot, finger), last) in tips.iter().zip(&mut last) {
+                if let Some(key) = geometry.pressed_key_near(frame[slot], thresholds, last) {
+                    let bit = 1u128 << key.index();
+                    *keys |= bit;
+                    if let Some(codes) = &mut frames.code {
+                        codes[f][usize::from(FingeringCode::of(hand, finger).get()) - 1] |= bit;
+                    }
                 }
             }
         }
+    }
+    let [left, right] = &frames.hand;
+    for ((any, l), r) in frames.any.iter_mut().zip(left).zip(right) {
+        *any = l | r;
     }
     frames
 }
