@@ -151,10 +151,7 @@ impl<'a> Scorer<'a> {
                 if box_gap > FAR || p.z - shape.top_z > FAR {
                     continue;
                 }
-                let inside = self
-                    .geometry
-                    .key_below(xy)
-                    .is_some_and(|hit| hit.key == key);
+                let inside = self.geometry.key_at(xy) == Some(key);
                 let outside = if inside {
                     0.0
                 } else {

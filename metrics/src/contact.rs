@@ -1,5 +1,6 @@
 //! Contact geometry: the key under a fingertip, from the key meshes, and the press rule.
 
+use crate::key_grid::{Cell, KeyGrid};
 use data_schema::Key;
 use data_schema::mesh::PianoMesh;
 use data_schema::units::mm_to_m;
@@ -95,6 +96,8 @@ pub struct ContactGeometry {
     by_key: Vec<std::ops::Range<usize>>,
     key_triangles: Vec<[Vec3; 3]>,
     ray_origin_z: f32,
+    /// Answers "which key" without a triangle test away from edges.
+    grid: KeyGrid,
 }
 
 /// Slack for points exactly on a triangle edge (square metres of the edge function: nanometres
@@ -147,6 +150,7 @@ impl ContactGeometry {
             .flat_map(|(v, _)| v.map(|p| p.z))
             .fold(0.0f32, f32::max)
             + 1.0;
+        let grid = KeyGrid::new(&tops);
         let mut sorted = tops.clone();
         sorted.sort_by_key(|(_, key)| *key);
         let by_key = Key::all()
@@ -161,6 +165,7 @@ impl ContactGeometry {
             by_key,
             key_triangles: sorted.into_iter().map(|(v, _)| v).collect(),
             ray_origin_z,
+            grid,
         }
     }
 
@@ -204,6 +209,21 @@ impl ContactGeometry {
         })
     }
 
+    /// The key under `p`, as [`ContactGeometry::key_below`] finds it, looked up in the cell
+    /// grid first: only points near an edge need the exact test.
+    pub fn key_at(&self, p: Vec2) -> Option<Key> {
+        self.key_at_near(p, None)
+    }
+
+    /// [`ContactGeometry::key_at`], with the exact test trying `hint` first.
+    pub fn key_at_near(&self, p: Vec2, hint: Option<Key>) -> Option<Key> {
+        match self.grid.at(p) {
+            Cell::NoKey => None,
+            Cell::Key(key) => Some(key),
+            Cell::Unsettled => self.key_below_near(p, hint).map(|hit| hit.key),
+        }
+    }
+
     /// The key a fingertip at `tip` presses under `thresholds`, if any.
     pub fn pressed_key(&self, tip: Vec3, thresholds: &Thresholds) -> Option<Key> {
         self.pressed_key_near(tip, thresholds, &mut None)
@@ -221,9 +241,9 @@ impl ContactGeometry {
         if tip.z >= thresholds.highest() {
             return None;
         }
-        let hit = self.key_below_near(tip.truncate(), *last)?;
-        *last = Some(hit.key);
-        (tip.z < thresholds.for_key(hit.key)).then_some(hit.key)
+        let key = self.key_at_near(tip.truncate(), *last)?;
+        *last = Some(key);
+        (tip.z < thresholds.for_key(key)).then_some(key)
     }
 }
 
@@ -286,6 +306,95 @@ mod tests {
             }
         }
         assert_eq!(checked, 81 * 41 * 5);
+    }
+
+    /// `key_at` (the cell grid, then the exact test) gives `key_below`'s key at every point
+    /// of `points`; returns how many of them the grid settled on its own.
+    fn grid_agrees(
+        geometry: &ContactGeometry,
+        points: impl Iterator<Item = Vec2>,
+    ) -> (usize, usize) {
+        let (mut settled, mut checked) = (0, 0);
+        for p in points {
+            let exact = geometry.key_below(p).map(|hit| hit.key);
+            assert_eq!(geometry.key_at(p), exact, "at {p}");
+            for hint in [None, exact, Some(key("A0"))] {
+                assert_eq!(
+                    geometry.key_at_near(p, hint),
+                    exact,
+                    "at {p} with hint {hint:?}"
+                );
+            }
+            settled += usize::from(geometry.grid.at(p) != Cell::Unsettled);
+            checked += 1;
+        }
+        (settled, checked)
+    }
+
+    /// An irregular lattice over the whole keyboard and a margin around it (off the 0.5 mm
+    /// lattice the standard key edges and the grid's cells sit on).
+    fn lattice() -> impl Iterator<Item = Vec2> {
+        (0..170).flat_map(|ix| {
+            (0..1320).map(move |iy| {
+                Vec2::new(
+                    -0.005 + ix as f32 * 0.000_997,
+                    -0.008 + iy as f32 * 0.000_943,
+                )
+            })
+        })
+    }
+
+    /// Points at 0.1 µm to 20 µm on either side of every outline edge, at its ends and middle.
+    fn around_edges(keyboard: &Keyboard) -> Vec<Vec2> {
+        let mut points = Vec::new();
+        for shape in keyboard.keys() {
+            for (a, b) in shape.outline.edges() {
+                let normal = (b - a).perp().normalize();
+                for t in [0.0f32, 0.001, 0.5, 0.999, 1.0] {
+                    for d in [1e-7f32, 1e-6, 5e-6, 2e-5] {
+                        let on = a.lerp(b, t);
+                        points.extend([on + normal * d, on - normal * d]);
+                    }
+                }
+            }
+        }
+        points
+    }
+
+    #[test]
+    fn the_cell_grid_gives_the_exact_answer_and_settles_most_of_the_keyboard() {
+        let (geometry, keyboard) = setup();
+        let (settled, checked) = grid_agrees(&geometry, lattice());
+        // What makes the grid worth having: most lookups need no triangle test.
+        assert!(settled * 10 > checked * 8, "{settled} of {checked} settled");
+        grid_agrees(&geometry, around_edges(&keyboard).into_iter());
+    }
+
+    #[test]
+    fn the_cell_grid_is_exact_for_a_piano_at_an_angle() {
+        // Real meshes are not axis-aligned: turn the standard one by 7° about Z (through
+        // OBJ files, as a real piano's would be read).
+        let dir = tempfile::tempdir().unwrap();
+        let turn = glam::Quat::from_rotation_z(7f32.to_radians());
+        for mesh in PianoMesh::standard().keys() {
+            let turned = data_schema::mesh::KeyMesh {
+                vertices: mesh.vertices.iter().map(|&v| turn * v).collect(),
+                ..mesh.clone()
+            };
+            let path = dir.path().join(PianoMesh::file_name(mesh.key));
+            std::fs::write(path, turned.to_obj()).unwrap();
+        }
+        let piano = PianoMesh::read_dir(dir.path()).unwrap();
+        let geometry = ContactGeometry::new(&piano);
+        let keyboard = piano.keyboard().unwrap();
+        let points = (0..400).flat_map(|ix| {
+            (0..700).map(move |iy| {
+                Vec2::new(-0.2 + ix as f32 * 0.000_997, -0.01 + iy as f32 * 0.001_871)
+            })
+        });
+        let (settled, checked) = grid_agrees(&geometry, points);
+        assert!(settled * 2 > checked, "{settled} of {checked} settled");
+        grid_agrees(&geometry, around_edges(&keyboard).into_iter());
     }
 
     /// A point over the front part of a white key, on its centre line.

@@ -15,6 +15,7 @@ pub mod contact;
 pub mod evaluate;
 pub mod f1;
 pub mod frames;
+pub mod key_grid;
 pub mod pose;
 pub mod report;
 pub mod stats;
