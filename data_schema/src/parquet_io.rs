@@ -159,37 +159,48 @@ impl Table {
         Ok(series.i64().expect("cast to i64").iter().collect())
     }
 
-    /// Any float column, widened to f64.
-    pub fn floats(&self, name: &str) -> Result<Vec<Option<f64>>, DataError> {
-        let series = self.cast(name, &DataType::Float64, "a float column", |t| t.is_float())?;
-        Ok(series.f64().expect("cast to f64").iter().collect())
-    }
-
     /// A float column with no nulls and only finite values, as f32.
     pub fn finite_f32s(&self, name: &str) -> Result<Vec<f32>, DataError> {
-        let series = self.cast(name, &DataType::Float32, "a float column", |t| t.is_float())?;
-        let values = series.f32().expect("cast to f32");
-        // The common case — no nulls, all finite — checked and copied chunk by chunk as plain
-        // slices (a motion file holds millions of these); the row-by-row walk below only runs
-        // to find and name the bad row.
-        if values.null_count() == 0 {
-            let mut out = Vec::with_capacity(values.len());
-            for chunk in values.downcast_iter() {
-                out.extend_from_slice(chunk.values().as_slice());
-            }
-            if out.iter().all(|v| v.is_finite()) {
-                return Ok(out);
+        let values =
+            self.required_values::<Float32Type>(name, "a float column", DataType::is_float)?;
+        match values.iter().position(|v| !v.is_finite()) {
+            None => Ok(values),
+            Some(row) => {
+                Err(self.error(row, name, format!("{} is not a finite number", values[row])))
             }
         }
-        values
-            .iter()
-            .enumerate()
-            .map(|(row, v)| match v {
-                Some(v) if v.is_finite() => Ok(v),
-                Some(v) => Err(self.error(row, name, format!("{v} is not a finite number"))),
-                None => Err(self.error(row, name, "missing value")),
-            })
-            .collect()
+    }
+
+    /// An integer column with no nulls, widened to i64.
+    pub fn required_ints(&self, name: &str) -> Result<Vec<i64>, DataError> {
+        self.required_values::<Int64Type>(name, "an integer column", DataType::is_integer)
+    }
+
+    /// A float column with no nulls, widened to f64.
+    pub fn required_floats(&self, name: &str) -> Result<Vec<f64>, DataError> {
+        self.required_values::<Float64Type>(name, "a float column", DataType::is_float)
+    }
+
+    /// Column `name` of a type `accept` allows, cast to `T`, refusing a missing value. Values
+    /// are copied chunk by chunk as plain slices (a motion file holds millions); the row-by-row
+    /// walk only runs to find and name a missing one.
+    fn required_values<T: PolarsNumericType>(
+        &self,
+        name: &str,
+        expected: &str,
+        accept: fn(&DataType) -> bool,
+    ) -> Result<Vec<T::Native>, DataError> {
+        let series = self.cast(name, &T::get_static_dtype(), expected, accept)?;
+        let values: &ChunkedArray<T> = series.unpack::<T>().expect("cast to T");
+        if values.null_count() > 0 {
+            let row = values.iter().position(|v| v.is_none()).unwrap_or(0);
+            return Err(self.error(row, name, "missing value"));
+        }
+        let mut out = Vec::with_capacity(values.len());
+        for chunk in values.downcast_iter() {
+            out.extend_from_slice(chunk.values().as_slice());
+        }
+        Ok(out)
     }
 
     /// A string column.

@@ -410,6 +410,26 @@ fn bad_motion_files_are_refused_with_row_and_field() {
         "unexpected column",
     );
 
+    let mut columns = raw_motion(vec![0, 1, 0, 1], vec!["L", "L", "R", "R"], vec![0.0; 4]);
+    columns[0] = Column::new("frame".into(), [Some(0u32), Some(1), None, Some(1)]);
+    write_raw(&path, columns);
+    assert_error(
+        motion::read(&path).unwrap_err(),
+        Some(Location::Row(2)),
+        "frame",
+        "missing value",
+    );
+
+    let mut columns = raw_motion(vec![0, 1, 0, 1], vec!["L", "L", "R", "R"], vec![0.0; 4]);
+    columns[3] = Column::new("wrist_y".into(), [Some(0.0f32), None, Some(0.0), Some(0.0)]);
+    write_raw(&path, columns);
+    assert_error(
+        motion::read(&path).unwrap_err(),
+        Some(Location::Row(1)),
+        "wrist_y",
+        "missing value",
+    );
+
     // Rows in another order (frame-major, as pandas might write them) read the same.
     write_raw(
         &path,

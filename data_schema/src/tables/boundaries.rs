@@ -107,9 +107,9 @@ pub fn read(path: &Path) -> Result<Vec<Gesture>, DataError> {
     let t = read_table(path, TABLE)?;
     let pieces = t.piece_ids("piece_id")?;
     let hands = t.required("hand", t.strings("hand")?)?;
-    let numbers = t.required("gesture", t.ints("gesture")?)?;
-    let placed = t.required("placed_s", t.floats("placed_s")?)?;
-    let lifted = t.required("lifted_s", t.floats("lifted_s")?)?;
+    let numbers = t.required_ints("gesture")?;
+    let placed = t.required_floats("placed_s")?;
+    let lifted = t.required_floats("lifted_s")?;
     let sources = t.required("source", t.strings("source")?)?;
     let mut gestures = Vec::with_capacity(t.height());
     // (piece, hand) -> (row, gesture number, lifted_s) of the latest gesture seen.

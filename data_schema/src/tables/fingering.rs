@@ -220,7 +220,7 @@ pub fn write(path: &Path, rows: &[NoteFingering]) -> Result<(), DataError> {
 pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
     let t = read_table(path, TABLE)?;
     let core = read_core(&t)?;
-    let confidences = t.required("confidence", t.floats("confidence")?)?;
+    let confidences = t.required_floats("confidence")?;
     let runner_ups = t.ints("runner_up")?;
     let reasons = t.strings("reason")?;
     let reviewers = t.strings("reviewer")?;
@@ -299,8 +299,8 @@ struct CoreRow {
 /// unique `(piece_id, note_id)`.
 fn read_core(t: &Table) -> Result<Vec<CoreRow>, DataError> {
     let pieces = t.piece_ids("piece_id")?;
-    let ids = t.required("note_id", t.ints("note_id")?)?;
-    let codes = t.required("code", t.ints("code")?)?;
+    let ids = t.required_ints("note_id")?;
+    let codes = t.required_ints("code")?;
     let sources = t.parse_strings("source", |s| {
         Source::parse(s).ok_or_else(|| format!("`{s}` is not truth, rule, model or human"))
     })?;

@@ -57,14 +57,14 @@ pub fn write(path: &Path, f: &FrameFingering) -> Result<(), DataError> {
 /// Reads and validates `path`: frames 0..T in order, every key column, codes 0..=10.
 pub fn read(path: &Path) -> Result<FrameFingering, DataError> {
     let t = read_table(path, TABLE)?;
-    let frames = t.required("frame", t.ints("frame")?)?;
+    let frames = t.required_ints("frame")?;
     if let Some(row) = frames.iter().enumerate().position(|(i, &f)| f != i as i64) {
         return Err(t.error(row, "frame", "frames must run 0, 1, 2, … in order"));
     }
     let mut rows = vec![[FingeringCode::NONE; Key::COUNT]; t.height()];
     for key in Key::all() {
         let name = key.name();
-        let values = t.required(&name, t.ints(&name)?)?;
+        let values = t.required_ints(&name)?;
         for (row, v) in values.into_iter().enumerate() {
             rows[row][key.index()] = FingeringCode::new(v).ok_or_else(|| {
                 t.error(row, &name, format!("{v} is not a fingering code 0..=10"))

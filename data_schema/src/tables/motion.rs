@@ -147,10 +147,53 @@ pub fn read_joints(path: &Path, wanted: &[Joint]) -> Result<Motion, DataError> {
     read_checked(read_table_columns(path, TABLE, &keep)?)
 }
 
+/// Where each row goes among `2 n` (hand, frame) places, left hand first: `None` when the rows
+/// are in that order already (as this module writes them), else the place of each row.
+/// Refuses a frame outside `0..n` or a (hand, frame) given twice.
+fn row_targets(
+    t: &Table,
+    row_hand: &[Hand],
+    frames: &[i64],
+    n: usize,
+) -> Result<Option<Vec<usize>>, DataError> {
+    let in_order = row_hand[..n].iter().all(|&h| h == Hand::Left)
+        && frames
+            .iter()
+            .enumerate()
+            .all(|(row, &frame)| usize::try_from(frame) == Ok(row % n));
+    if in_order {
+        return Ok(None);
+    }
+    let mut target = vec![usize::MAX; t.height()];
+    let mut filled = vec![false; t.height()];
+    for (row, (&hand, &frame)) in row_hand.iter().zip(frames).enumerate() {
+        let f = usize::try_from(frame)
+            .ok()
+            .filter(|&f| f < n)
+            .ok_or_else(|| {
+                t.error(
+                    row,
+                    "frame",
+                    format!("frame {frame} is outside 0..{n}: frames must run 0..n without gaps"),
+                )
+            })?;
+        let index = hand.index() * n + f;
+        if std::mem::replace(&mut filled[index], true) {
+            return Err(t.error(
+                row,
+                "frame",
+                format!("frame {frame} of the {hand} hand appears twice"),
+            ));
+        }
+        target[row] = index;
+    }
+    Ok(Some(target))
+}
+
 fn read_checked(t: Table) -> Result<Motion, DataError> {
     let path = t.path.clone();
     let path = path.as_path();
-    let frames = t.required("frame", t.ints("frame")?)?;
+    let frames = t.required_ints("frame")?;
     let row_hand = t.parse_strings("hand", |text| {
         Hand::from_letter(text).ok_or_else(|| format!("`{text}` is not L or R"))
     })?;
@@ -205,36 +248,28 @@ fn read_checked(t: Table) -> Result<Motion, DataError> {
         .in_field("hand"));
     }
     let n = counts[0];
-    let mut target = vec![usize::MAX; t.height()];
-    let mut filled = vec![false; t.height()];
-    for (row, (&hand, &frame)) in row_hand.iter().zip(&frames).enumerate() {
-        let f = usize::try_from(frame)
-            .ok()
-            .filter(|&f| f < n)
-            .ok_or_else(|| {
-                t.error(
-                    row,
-                    "frame",
-                    format!("frame {frame} is outside 0..{n}: frames must run 0..n without gaps"),
-                )
-            })?;
-        let index = hand.index() * n + f;
-        if std::mem::replace(&mut filled[index], true) {
-            return Err(t.error(
-                row,
-                "frame",
-                format!("frame {frame} of the {hand} hand appears twice"),
-            ));
-        }
-        target[row] = index;
-    }
+    let target = row_targets(&t, &row_hand, &frames, n)?;
     let mut positions = vec![Vec3::ZERO; 2 * n * joints.len()];
     let stride = joints.len();
     for (slot, &joint) in joints.iter().enumerate() {
         let [x, y, z] = [0, 1, 2].map(|axis| t.finite_f32s(&column_name(joint, axis)));
         let (x, y, z) = (x?, y?, z?);
-        for (row, &to) in target.iter().enumerate() {
-            positions[to * stride + slot] = Vec3::new(x[row], y[row], z[row]);
+        let rows = x
+            .iter()
+            .zip(&y)
+            .zip(&z)
+            .map(|((&x, &y), &z)| Vec3::new(x, y, z));
+        match &target {
+            None => {
+                for (frame, p) in positions.chunks_exact_mut(stride).zip(rows) {
+                    frame[slot] = p;
+                }
+            }
+            Some(target) => {
+                for (&to, p) in target.iter().zip(rows) {
+                    positions[to * stride + slot] = p;
+                }
+            }
         }
     }
     let right = positions.split_off(n * stride);

@@ -100,11 +100,11 @@ pub fn write(path: &Path, notes: &[Note]) -> Result<(), DataError> {
 pub fn read(path: &Path) -> Result<Vec<Note>, DataError> {
     let t = read_table(path, TABLE)?;
     let pieces = t.piece_ids("piece_id")?;
-    let ids = t.required("note_id", t.ints("note_id")?)?;
-    let onsets = t.required("onset_s", t.floats("onset_s")?)?;
-    let offsets = t.required("offset_s", t.floats("offset_s")?)?;
-    let pitches = t.required("pitch", t.ints("pitch")?)?;
-    let velocities = t.required("velocity", t.ints("velocity")?)?;
+    let ids = t.required_ints("note_id")?;
+    let onsets = t.required_floats("onset_s")?;
+    let offsets = t.required_floats("offset_s")?;
+    let pitches = t.required_ints("pitch")?;
+    let velocities = t.required_ints("velocity")?;
     let hands = t.strings("hand")?;
     let mut notes = Vec::with_capacity(t.height());
     for row in 0..t.height() {

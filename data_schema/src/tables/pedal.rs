@@ -63,8 +63,8 @@ pub fn write(path: &Path, events: &[PedalEvent]) -> Result<(), DataError> {
 pub fn read(path: &Path) -> Result<Vec<PedalEvent>, DataError> {
     let t = read_table(path, TABLE)?;
     let pieces = t.piece_ids("piece_id")?;
-    let times = t.required("time_s", t.floats("time_s")?)?;
-    let values = t.required("value", t.ints("value")?)?;
+    let times = t.required_floats("time_s")?;
+    let values = t.required_ints("value")?;
     let mut events: Vec<PedalEvent> = Vec::with_capacity(t.height());
     for row in 0..t.height() {
         let piece_id = pieces[row].clone();

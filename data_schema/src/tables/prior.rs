@@ -149,9 +149,9 @@ pub fn read(path: &Path) -> Result<Vec<PriorEntry>, DataError> {
     let hands = t.parse_strings("hand", |s| {
         Hand::from_letter(s).ok_or_else(|| format!("`{s}` is not L or R"))
     })?;
-    let fingers = t.required("finger", t.ints("finger")?)?;
-    let keys = t.required("key", t.ints("key")?)?;
-    let ns = t.required("n", t.ints("n")?)?;
+    let fingers = t.required_ints("finger")?;
+    let keys = t.required_ints("key")?;
+    let ns = t.required_ints("n")?;
     let bases = t.parse_strings("basis", |s| {
         Basis::parse(s).ok_or_else(|| format!("`{s}` is not measured, interpolated or geometric"))
     })?;
