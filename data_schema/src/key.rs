@@ -49,6 +49,7 @@ impl Key {
     pub const HIGHEST_MIDI: u8 = 108;
 
     /// The key with this index (0..=87).
+    #[inline]
     pub fn new(index: i64) -> Result<Key, KeyError> {
         u8::try_from(index)
             .ok()
@@ -72,16 +73,19 @@ impl Key {
     }
 
     /// Index 0..=87.
+    #[inline]
     pub fn index(self) -> usize {
         usize::from(self.0)
     }
 
     /// MIDI pitch 21..=108.
+    #[inline]
     pub fn midi(self) -> u8 {
         self.0 + Key::LOWEST_MIDI
     }
 
     /// Whether this is a black key (C#, D#, F#, G#, A#).
+    #[inline]
     pub fn is_black(self) -> bool {
         BLACK_PITCH_CLASSES.contains(&(self.midi() % 12))
     }
