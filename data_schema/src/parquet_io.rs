@@ -13,13 +13,24 @@ pub(crate) const TABLE_KEY: &str = "tipiano.table";
 pub(crate) const VERSION_KEY: &str = "tipiano.schema_version";
 
 /// Writes `df` to `path` atomically, tagged with the table name and schema version.
-pub(crate) fn write_table(path: &Path, table: &str, mut df: DataFrame) -> Result<(), DataError> {
+pub(crate) fn write_table(path: &Path, table: &str, df: DataFrame) -> Result<(), DataError> {
+    write_table_with(path, table, df, ParquetCompression::default())
+}
+
+/// [`write_table`] with the pages compressed by `compression`.
+pub(crate) fn write_table_with(
+    path: &Path,
+    table: &str,
+    mut df: DataFrame,
+    compression: ParquetCompression,
+) -> Result<(), DataError> {
     let metadata = KeyValueMetadata::from_static(vec![
         (TABLE_KEY.to_string(), table.to_string()),
         (VERSION_KEY.to_string(), SCHEMA_VERSION.to_string()),
     ]);
     write_atomic(path, |w| {
         ParquetWriter::new(w)
+            .with_compression(compression)
             .with_key_value_metadata(Some(metadata))
             .finish(&mut df)
             .map(|_| ())
