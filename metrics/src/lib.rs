@@ -8,7 +8,9 @@
 //! The design decision: every frame's key state is a 128-bit mask (88 keys fit), so set
 //! operations on "keys detected" and "keys sounding" are a few instructions, and the only
 //! expensive step left — which key lies under a fingertip — is asked only for fingertips low
-//! enough to press anything.
+//! enough to press anything. That question is answered by the key meshes through a BVH
+//! ([`contact`]); a cell grid over the keyboard ([`key_grid`]) caches the answer wherever it is
+//! the same for a whole 0.5 mm cell, so only points near an edge reach the triangles.
 #![deny(missing_docs)]
 
 pub mod contact;
