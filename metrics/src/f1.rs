@@ -165,6 +165,10 @@ fn masks(frames: &KeyFrames, channel: Channel) -> ChannelMasks<'_> {
 
 /// Scores the frame and frame-mean levels: `detected` against `sounding`, frame by frame, for
 /// each of [`SCOPES`].
+///
+/// # Panics
+/// With key-and-finger matching, if either was built without [`Detail::Fingers`] (build both
+/// with [`Match::detail`]).
 pub fn frame_tallies(detected: &KeyFrames, sounding: &KeyFrames, matching: Match) -> [Tally; 3] {
     SCOPES.map(|scope| {
         let pairs: Vec<_> = scope
@@ -226,6 +230,9 @@ fn note_channel(note: &ScoredNote, scope: Scope, matching: Match) -> Option<Chan
 }
 
 /// Scores the note level.
+///
+/// # Panics
+/// With key-and-finger matching, if `detected` was built without [`Detail::Fingers`].
 pub fn note_tally(
     detected: &KeyFrames,
     notes: &[ScoredNote],

@@ -9,9 +9,9 @@
 //!
 //! Pages are stored uncompressed: measured on the simulated corpus, zstd shrinks noisy float32
 //! positions by only 13 % (946 MB against 1.09 GB for the 153 pieces), while decoding it took
-//! 40 % of a motion read and `metrics f1` took 0.54 s on uncompressed files against 0.78 s on
-//! zstd ones (median of 7, same counts). Every command reads these files whole, many times.
-//! Files compressed by other writers read the same.
+//! 40 % of a motion read, and `metrics f1` took 0.56 s on uncompressed files against 0.77 s on
+//! zstd ones (median of 7, same counts). Annotation, the prior and every metric read these
+//! files on each run; they are written once. Files compressed by other writers read the same.
 //!
 //! A joint the motion does not contain (Stage-1 synthesis has fingertips only) is *absent*:
 //! its three columns are left out. Present joints are finite in every row.
