@@ -6,6 +6,7 @@ mod common;
 
 use common::{assert_fails, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
+use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, Source};
 use data_schema::tables::frame_fingering;
 use data_schema::tables::notes;
@@ -352,6 +353,70 @@ fn a_killed_apply_leaves_the_old_or_the_new_state() {
         saw[0] > 0 && saw[1] > 0,
         "kills hit both before and after the commit: {saw:?}"
     );
+}
+
+#[test]
+fn a_second_writer_is_refused_while_one_changes_the_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = extracted_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let queue = dir.path().join("q.csv");
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        r,
+        "--out",
+        queue.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let dataset = Dataset::open(&root).unwrap();
+    let before = std::fs::read(dataset.fingering_path()).unwrap();
+    let apply = [
+        "annot",
+        "apply",
+        queue.to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "kim",
+    ];
+    {
+        // As a running `apply` would hold it.
+        let _held = WriteLock::acquire(&dataset, "tipiano annot apply").unwrap();
+        for (args, command) in [
+            (&apply[..], "tipiano annot apply"),
+            (
+                &["annot", "status", "--dataset", r][..],
+                "tipiano annot status",
+            ),
+            (
+                &["annot", "extract", "--dataset", r][..],
+                "tipiano annot extract",
+            ),
+            (
+                &["annot", "boundaries", "--dataset", r][..],
+                "tipiano annot boundaries",
+            ),
+        ] {
+            assert_fails(
+                &tipiano(args),
+                1,
+                &[
+                    ".tipiano.lock",
+                    "`tipiano annot apply` (process",
+                    "is changing this dataset",
+                    &format!("run `{command}` again when it has finished"),
+                ],
+            );
+        }
+        assert_eq!(std::fs::read(dataset.fingering_path()).unwrap(), before);
+        assert!(!dataset.audit_path().exists(), "nothing was logged");
+    }
+    // Released: the same apply goes through.
+    let out = tipiano(&apply);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_ne!(std::fs::read(dataset.fingering_path()).unwrap(), before);
 }
 
 #[test]

@@ -4,6 +4,7 @@
 use crate::audit::{self, Decision, Entry, Outcome};
 use crate::review_file::{Identity, REQUIRED, parse_finger, parse_hand};
 use data_schema::dataset::{Dataset, PieceId};
+use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::tables::notes;
 use data_schema::{DataError, FingeringCode};
@@ -99,14 +100,15 @@ struct Row {
     comment: Option<String>,
 }
 
-/// Validates `file` against the dataset, then applies it. Any invalid row: every problem
-/// listed, nothing changed.
+/// Validates `file` against the dataset, then applies it, holding `lock` throughout. Any
+/// invalid row: every problem listed, nothing changed.
 pub fn apply(
     dataset: &Dataset,
+    lock: &WriteLock,
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    let log = audit::recover(dataset)?;
+    let log = audit::recover(dataset, lock)?;
     let fingering_path = dataset.fingering_path();
     let mut table = fingering::read(&fingering_path)?;
     let rows = read_rows(dataset, &table, file)?;

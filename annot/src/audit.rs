@@ -9,6 +9,7 @@
 //! log says which.
 
 use data_schema::dataset::{Dataset, PieceId};
+use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::{DataError, Location};
 use serde::{Deserialize, Serialize};
@@ -178,8 +179,9 @@ pub struct Log {
 }
 
 /// Settles a batch left pending by a killed `apply` (cutting a half-written last line first),
-/// then returns the committed decisions.
-pub fn recover(dataset: &Dataset) -> Result<Log, DataError> {
+/// then returns the committed decisions. Under the dataset's lock: settling a batch that a
+/// running `apply` is still writing would abort it.
+pub fn recover(dataset: &Dataset, _lock: &WriteLock) -> Result<Log, DataError> {
     let path = dataset.audit_path();
     cut_torn_tail(&path)?;
     let entries = read(&path)?;

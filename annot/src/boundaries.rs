@@ -209,6 +209,7 @@ pub fn score(detected: &[Gesture], truth: &[Gesture], fps: FrameRate) -> [EventT
 /// reviewer has decided (`source = human`) exactly as it is.
 pub fn merge(
     dataset: &data_schema::dataset::Dataset,
+    _lock: &data_schema::lock::WriteLock,
     detected: Vec<Gesture>,
 ) -> Result<usize, data_schema::DataError> {
     use data_schema::tables::boundaries;

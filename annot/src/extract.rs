@@ -10,6 +10,7 @@ use crate::evidence::{Evidence, Scorer};
 use crate::sequence::{self, SequenceNote};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::keyboard::Keyboard;
+use data_schema::lock::WriteLock;
 use data_schema::parallel::map_pieces;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
 use data_schema::tables::metadata::PieceMeta;
@@ -260,6 +261,7 @@ pub struct MergeSummary {
 /// while the proposal it was queued with stands.
 pub fn merge(
     dataset: &Dataset,
+    _lock: &WriteLock,
     proposals: &[(PieceId, Vec<Proposal>)],
 ) -> Result<MergeSummary, DataError> {
     let path = dataset.fingering_path();

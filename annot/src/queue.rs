@@ -6,6 +6,7 @@ use crate::review_file::{COLUMNS, Identity, clock, short};
 use data_schema::atomic::write_atomic;
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::keyboard::Keyboard;
+use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
@@ -152,6 +153,7 @@ pub fn pictures_dir(csv: &Path) -> PathBuf {
 /// `fingering.parquet`.
 pub fn write(
     dataset: &Dataset,
+    _lock: &WriteLock,
     pieces: &[PieceMeta],
     queue: &Queue,
     out: &Path,

@@ -139,6 +139,8 @@ pub mod files {
     pub const FRAMES_DIR: &str = "frames";
     /// MIDI, one file per piece.
     pub const MIDI_DIR: &str = "midi";
+    /// Held by the command changing the annotation tables (see [`crate::lock`]).
+    pub const LOCK: &str = ".tipiano.lock";
 }
 
 /// An open dataset directory.

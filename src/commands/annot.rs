@@ -11,6 +11,7 @@ use annot::{audit, boundaries, status};
 use clap::Subcommand;
 use data_schema::FingeringCode;
 use data_schema::dataset::{Dataset, PieceId};
+use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, Choice, ReviewPass};
 use metrics::evaluate::{MotionSource, select_pieces};
 use std::collections::HashSet;
@@ -138,7 +139,8 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 max,
                 pieces,
             };
-            let decided: HashSet<(PieceId, u32)> = audit::recover(&dataset)?
+            let lock = WriteLock::acquire(&dataset, "tipiano annot queue")?;
+            let decided: HashSet<(PieceId, u32)> = audit::recover(&dataset, &lock)?
                 .decisions
                 .into_iter()
                 .filter(|d| d.pass == pass.as_str())
@@ -146,7 +148,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 .collect();
             let queue = queue::select(&dataset, &options, &decided)?;
             let metas = select_pieces(&dataset, None)?;
-            queue::write(&dataset, &metas, &queue, &out)?;
+            queue::write(&dataset, &lock, &metas, &queue, &out)?;
             println!(
                 "wrote {} notes to {} (pictures in {})",
                 queue.notes.len(),
@@ -173,7 +175,8 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 None => now_utc(),
             };
             let options = ApplyOptions { reviewer, pass, at };
-            let report = apply::apply(&dataset, &file, &options)?;
+            let lock = WriteLock::acquire(&dataset, "tipiano annot apply")?;
+            let report = apply::apply(&dataset, &lock, &file, &options)?;
             if json {
                 return print_json(&report);
             }
@@ -191,7 +194,8 @@ pub fn run(command: AnnotCommand) -> CommandResult {
         }
         AnnotCommand::Status { dataset, json } => {
             let dataset = Dataset::open(&dataset)?;
-            let decisions = audit::recover(&dataset)?.decisions;
+            let lock = WriteLock::acquire(&dataset, "tipiano annot status")?;
+            let decisions = audit::recover(&dataset, &lock)?.decisions;
             let path = dataset.fingering_path();
             if !path.exists() {
                 return Err(format!(
@@ -268,7 +272,8 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 None
             };
             let n = detected.len();
-            let kept = boundaries::merge(&dataset, detected)?;
+            let lock = WriteLock::acquire(&dataset, "tipiano annot boundaries")?;
+            let kept = boundaries::merge(&dataset, &lock, detected)?;
             if json {
                 return print_json(&serde_json::json!({
                     "gestures": n, "kept_human": kept, "placed": scores.map(|s| s[0]), "lifted": scores.map(|s| s[1]),
@@ -386,7 +391,8 @@ fn extract_command(root: &std::path::Path, motion: &str, json: bool) -> CommandR
     let bar = pieces_bar("extracting", pieces.len());
     let started = Instant::now();
     let proposals = extract::extract(&dataset, &pieces, &options, || bar.inc(1))?;
-    let merged = extract::merge(&dataset, &proposals)?;
+    let lock = WriteLock::acquire(&dataset, "tipiano annot extract")?;
+    let merged = extract::merge(&dataset, &lock, &proposals)?;
     bar.finish_and_clear();
     let seconds = started.elapsed().as_secs_f64();
     let truth = fingering::chosen(&dataset, Choice::Truth)?;

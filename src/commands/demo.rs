@@ -9,6 +9,7 @@ use clap::Args;
 use corpus::generate::{CorpusOptions, generate};
 use corpus::noise::NoiseModel;
 use data_schema::dataset::Dataset;
+use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, Choice};
 use data_schema::tables::splits::{self, Split};
 use metrics::evaluate::{MotionSource, select_pieces};
@@ -75,7 +76,9 @@ pub fn run(args: DemoArgs) -> CommandResult {
         },
         || bar.inc(1),
     )?;
-    extract::merge(&dataset, &proposals)?;
+    let lock = WriteLock::acquire(&dataset, "tipiano demo")?;
+    extract::merge(&dataset, &lock, &proposals)?;
+    drop(lock);
     bar.finish_and_clear();
     let truth = fingering::chosen(&dataset, Choice::Truth)?;
     let accuracy = annot::accuracy::score(&proposals, &truth, &pieces);
