@@ -38,6 +38,24 @@ fn extracted_corpus(dir: &Path) -> std::path::PathBuf {
     root
 }
 
+/// [`extracted_corpus`] with a review file `q.csv` of its `max` most doubtful notes.
+fn queued_corpus(dir: &Path, max: usize) -> (std::path::PathBuf, std::path::PathBuf) {
+    let root = extracted_corpus(dir);
+    let queue = dir.join("q.csv");
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--out",
+        queue.to_str().unwrap(),
+        "--max",
+        &max.to_string(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    (root, queue)
+}
+
 fn json(out: &std::process::Output) -> serde_json::Value {
     assert!(out.status.success(), "{}", stderr(out));
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
@@ -285,20 +303,8 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
 #[test]
 fn a_killed_apply_leaves_the_old_or_the_new_state() {
     let dir = tempfile::tempdir().unwrap();
-    let root = extracted_corpus(dir.path());
+    let (root, queue) = queued_corpus(dir.path(), 200);
     let r = root.to_str().unwrap();
-    let queue = dir.path().join("q.csv");
-    let out = tipiano(&[
-        "annot",
-        "queue",
-        "--dataset",
-        r,
-        "--out",
-        queue.to_str().unwrap(),
-        "--max",
-        "200",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
     let dataset = Dataset::open(&root).unwrap();
     let pristine = dir.path().join("pristine.parquet");
     std::fs::copy(dataset.fingering_path(), &pristine).unwrap();
@@ -358,18 +364,8 @@ fn a_killed_apply_leaves_the_old_or_the_new_state() {
 #[test]
 fn a_second_writer_is_refused_while_one_changes_the_dataset() {
     let dir = tempfile::tempdir().unwrap();
-    let root = extracted_corpus(dir.path());
+    let (root, queue) = queued_corpus(dir.path(), 200);
     let r = root.to_str().unwrap();
-    let queue = dir.path().join("q.csv");
-    let out = tipiano(&[
-        "annot",
-        "queue",
-        "--dataset",
-        r,
-        "--out",
-        queue.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
     let dataset = Dataset::open(&root).unwrap();
     let before = std::fs::read(dataset.fingering_path()).unwrap();
     let apply = [
