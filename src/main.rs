@@ -81,6 +81,9 @@ fn main() -> ExitCode {
                 eprintln!("  caused by: {cause}");
                 source = cause.source();
             }
+            if let Some(hint) = commands::hint(error.as_ref()) {
+                eprintln!("  hint: {hint}");
+            }
             ExitCode::from(1)
         }
     }

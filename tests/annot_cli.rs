@@ -2,9 +2,7 @@
 //! re-import (validation, audit log, conflicts, kappa, a process killed mid-apply), gesture
 //! boundaries, the per-frame matrix.
 
-mod common;
-
-use common::{assert_fails, stderr, stdout, tipiano};
+use crate::common::{assert_fails, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, Source};
@@ -86,7 +84,7 @@ fn extraction_meets_its_accuracy_goal_and_keeps_reviewed_notes() {
     rows[target].source = Source::Human;
     rows[target].reviewer = Some("clara".into());
     rows[target].pass = Some(fingering::ReviewPass::R1);
-    rows[target].reviewed_at = Some("2026-12-13T10:00:00Z".into());
+    rows[target].reviewed_at = Some(data_schema::Timestamp::parse("2026-12-13T10:00:00Z").unwrap());
     rows[target].confidence = 1.0;
     fingering::write(&dataset.fingering_path(), &rows).unwrap();
     let report = json(&tipiano(&["annot", "extract", "--dataset", r, "--json"]));
@@ -232,7 +230,7 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     assert_eq!(applied(&ann, "ann")["repeated"].as_u64(), Some(20));
 
     let s = json(&tipiano(&["annot", "status", "--dataset", r, "--json"]));
-    assert_eq!(s["total"]["reviewed"][0], 20);
+    assert_eq!(s["total"]["reviewed"]["r1"], 20);
     assert_eq!(s["total"]["conflicts"], 1);
     assert_eq!(s["doubly_reviewed"], 20);
     // 19 of 20 agree; kappa from the categories actually used, recomputed here.
@@ -291,12 +289,12 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     let s = json(&tipiano(&["annot", "status", "--dataset", r, "--json"]));
     assert_eq!(s["total"]["conflicts"], 0);
     assert!(s["conflicts"].as_array().unwrap().is_empty());
-    assert_eq!(s["total"]["reviewed"][1], 3);
+    assert_eq!(s["total"]["reviewed"]["r2"], 3);
     assert!(
         rows.iter()
             .filter(|r| r.source == Source::Human)
             .all(|r| r.reviewer.as_deref() == Some("ann")
-                && r.reviewed_at.as_deref() == Some("2026-12-13T09:00:00Z"))
+                && r.reviewed_at.as_ref().map(|t| t.as_str()) == Some("2026-12-13T09:00:00Z"))
     );
 }
 
@@ -337,7 +335,7 @@ fn a_killed_apply_leaves_the_old_or_the_new_state() {
         let s: serde_json::Value = serde_json::from_slice(&s.stdout).unwrap();
         let rows = fingering::read(&dataset.fingering_path()).unwrap();
         let human = rows.iter().filter(|r| r.source == Source::Human).count();
-        let reviewed = s["total"]["reviewed"][0].as_u64().unwrap() as usize;
+        let reviewed = s["total"]["reviewed"]["r1"].as_u64().unwrap() as usize;
         if human == 0 {
             assert_eq!(
                 std::fs::read(dataset.fingering_path()).unwrap(),

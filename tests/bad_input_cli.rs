@@ -1,16 +1,14 @@
 //! Bad input to the annotation, prior and synthesis commands: a clear error naming the file
 //! and field, a non-zero exit, and nothing written.
 
-mod common;
-
-use common::tipiano;
+use crate::common::tipiano;
 use data_schema::dataset::Dataset;
 use data_schema::tables::frame_fingering::{self, FrameFingering};
 use data_schema::tables::prior;
 use data_schema::{FingeringCode, Key};
 
 fn fails(args: &[&str], code: i32, expected: &[&str]) {
-    common::assert_fails(&tipiano(args), code, expected);
+    crate::common::assert_fails(&tipiano(args), code, expected);
 }
 
 #[test]

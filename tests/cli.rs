@@ -1,8 +1,6 @@
 //! End-to-end tests of the `tipiano` binary: what a user types, what they see, exit codes.
 
-mod common;
-
-use common::{assert_fails, stderr, stdout, tipiano, write_tiny_dataset};
+use crate::common::{assert_fails, stderr, stdout, tipiano, write_tiny_dataset};
 use data_schema::Key;
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;

@@ -1,9 +1,7 @@
 //! `tipiano corpus generate`: a complete, valid, reproducible dataset whose truth is physically
 //! plausible and whose captured motion is degraded the way markerless capture is.
 
-mod common;
-
-use common::{assert_fails, files_under, stderr, stdout, tipiano};
+use crate::common::{assert_fails, files_under, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::boundaries;

@@ -3,9 +3,7 @@
 //! keyboard (key centres, edges, gaps, notches, black keys, heights either side of both
 //! thresholds) and notes at random times.
 
-mod common;
-
-use common::{stderr, stdout, tipiano};
+use crate::common::{stderr, stdout, tipiano};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::mesh::PianoMesh;
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
@@ -95,7 +93,7 @@ fn write_fixture(dir: &std::path::Path) {
 
 #[test]
 fn numpy_baseline_and_tipiano_count_the_same() {
-    let Some(python) = common::python_with(&["pyarrow", "numpy"]) else {
+    let Some(python) = crate::common::python_with(&["pyarrow", "numpy"]) else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -110,7 +108,8 @@ fn numpy_baseline_and_tipiano_count_the_same() {
     assert!(out.status.success(), "{}", stderr(&out));
     let ours: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
     let t = &ours["summary"]["both"]["tally"];
-    let numpy_out = common::run_python(&python, "bench/f1_numpy.py", &[dir.path().as_os_str()]);
+    let numpy_out =
+        crate::common::run_python(&python, "bench/f1_numpy.py", &[dir.path().as_os_str()]);
     let numpy: serde_json::Value = serde_json::from_str(numpy_out.trim()).unwrap();
     assert!(
         t["tp_detected"].as_u64().unwrap() > 100 && t["fp"].as_u64().unwrap() > 100,

@@ -1,9 +1,7 @@
 //! `tipiano import midi|pig` and `corpus generate --midi` on real files
 //! (`tests/fixtures/`, see `tests/fixtures/NOTICE.md`).
 
-mod common;
-
-use common::{assert_fails, stderr, tipiano};
+use crate::common::{assert_fails, stderr, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::{fingering, notes, pedal};
 use data_schema::{Finger, FingeringCode, Hand};
@@ -307,10 +305,10 @@ fn pig_export_gives_back_what_was_imported() {
             exported.to_str().unwrap(),
         ]);
         assert!(run.status.success(), "{}", stderr(&run));
-        let key = |n: &corpus::import::pig::PigNote| (n.onset_s.to_bits(), n.key);
-        let mut before = corpus::import::pig::read(original).unwrap();
+        let key = |n: &import::pig::PigNote| (n.onset_s.to_bits(), n.key);
+        let mut before = import::pig::read(original).unwrap();
         before.sort_by_key(key);
-        let after = corpus::import::pig::read(&exported).unwrap();
+        let after = import::pig::read(&exported).unwrap();
         assert_eq!(before.len(), after.len());
         for (b, a) in before.iter().zip(&after) {
             assert_eq!(

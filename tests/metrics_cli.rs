@@ -1,9 +1,7 @@
 //! `tipiano metrics` end to end, on a one-piece dataset whose fingertips are placed by hand so
 //! that every count is known.
 
-mod common;
-
-use common::{assert_fails, stderr, stdout, tipiano};
+use crate::common::{assert_fails, stderr, stdout, tipiano};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::fingering::{self, NoteFingering};
@@ -319,14 +317,10 @@ fn calibrate_reports_onset_heights_per_colour() {
     assert!(out.status.success(), "{}", stderr(&out));
     let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
     // At C4's onset (frame 12) the thumb hovers at 30 mm; at E2's (frame 18) the pinky is at −6 mm.
+    // Quantiles interpolate between the two as numpy's default does: p05 = −6 + 0.05 · 36.
     assert_eq!(v["white"]["n"], 2);
-    assert!(
-        (v["white"]["p05_mm"].as_f64().unwrap() + 6.0).abs() < 1e-3,
-        "{v}"
-    );
-    assert!(
-        (v["white"]["p95_mm"].as_f64().unwrap() - 30.0).abs() < 1e-3,
-        "{v}"
-    );
+    for (q, mm) in [("p05_mm", -4.2), ("median_mm", 12.0), ("p95_mm", 28.2)] {
+        assert!((v["white"][q].as_f64().unwrap() - mm).abs() < 1e-3, "{q}: {v}");
+    }
     assert_eq!(v["black"]["n"], 0);
 }

@@ -1,8 +1,6 @@
 //! The first end-to-end loop: `split`, `prior build` / `show`, `synth --stage 1`, `demo`.
 
-mod common;
-
-use common::{assert_fails, files_under, stderr, stdout, tipiano};
+use crate::common::{assert_fails, files_under, stderr, stdout, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::motion;
 use data_schema::tables::prior::{self, Basis};

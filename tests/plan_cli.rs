@@ -1,9 +1,7 @@
 //! `tipiano corpus plan`: the fingering planner against expert fingerings (Beringer's studies in
 //! PIG format, `tests/fixtures/beringer/`, see `tests/fixtures/NOTICE.md`).
 
-mod common;
-
-use common::{stderr, stdout, tipiano};
+use crate::common::{stderr, stdout, tipiano};
 use std::path::PathBuf;
 
 fn beringer() -> Vec<PathBuf> {

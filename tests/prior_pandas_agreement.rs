@@ -1,13 +1,11 @@
 //! `tipiano prior build` agrees with the pandas group-by baseline (bench/prior_pandas.py) on
 //! every measured entry: the same entries, n, means, standard deviations and quartiles.
 
-mod common;
-
-use common::{stderr, tipiano};
+use crate::common::{stderr, tipiano};
 
 #[test]
 fn the_prior_matches_pandas_groupby_quantiles() {
-    let Some(python) = common::python_with(&["pandas", "numpy", "pyarrow"]) else {
+    let Some(python) = crate::common::python_with(&["pandas", "numpy", "pyarrow"]) else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -24,11 +22,11 @@ fn the_prior_matches_pandas_groupby_quantiles() {
         let out = tipiano(&args);
         assert!(out.status.success(), "{args:?}: {}", stderr(&out));
     }
-    let pandas = common::run_python(&python, "bench/prior_pandas.py", &[root.as_os_str()]);
+    let pandas = crate::common::run_python(&python, "bench/prior_pandas.py", &[root.as_os_str()]);
     let json = dir.path().join("pandas.json");
     std::fs::write(&json, pandas).unwrap();
     let prior = root.join("prior.parquet");
-    common::run_python(
+    crate::common::run_python(
         &python,
         "bench/prior_compare.py",
         &[prior.as_os_str(), json.as_os_str()],

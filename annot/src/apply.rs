@@ -5,9 +5,10 @@ use crate::audit::{self, Decision, Entry, Outcome};
 use crate::review_file::{Identity, REQUIRED, parse_finger, parse_hand};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::lock::WriteLock;
+use data_schema::tables::csv_io::{self, Leniency};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::tables::notes;
-use data_schema::{DataError, FingeringCode};
+use data_schema::{DataError, FingeringCode, Timestamp};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -19,8 +20,8 @@ pub struct ApplyOptions {
     pub reviewer: String,
     /// The pass.
     pub pass: ReviewPass,
-    /// ISO 8601 UTC time recorded as `reviewed_at`.
-    pub at: String,
+    /// The time recorded as `reviewed_at`.
+    pub at: Timestamp,
 }
 
 /// One problem with one row of a review file.
@@ -117,9 +118,8 @@ pub fn apply(
         .enumerate()
         .map(|(i, r)| ((r.piece_id.clone(), r.note_id), i))
         .collect();
-    let pass = options.pass.as_str();
-    let mut earlier: HashMap<(String, u32), Vec<&Decision>> = HashMap::new();
-    for d in log.decisions.iter().filter(|d| d.pass == pass) {
+    let mut earlier: HashMap<(PieceId, u32), Vec<&Decision>> = HashMap::new();
+    for d in log.decisions.iter().filter(|d| d.pass == options.pass) {
         earlier
             .entry((d.piece_id.clone(), d.note_id))
             .or_default()
@@ -145,12 +145,12 @@ pub fn apply(
             })?;
         let old = table[i].clone();
         let before = earlier
-            .get(&(row.piece.to_string(), row.note_id))
+            .get(&(row.piece.clone(), row.note_id))
             .map(Vec::as_slice)
             .unwrap_or_default();
         if before
             .iter()
-            .any(|d| d.reviewer == options.reviewer && d.new_code == row.code.get())
+            .any(|d| d.reviewer == options.reviewer && d.new_code == row.code)
         {
             report.repeated += 1;
             continue;
@@ -165,7 +165,7 @@ pub fn apply(
             } else {
                 Outcome::Changed
             }
-        } else if others.iter().all(|d| d.new_code == row.code.get()) {
+        } else if others.iter().all(|d| d.new_code == row.code) {
             Outcome::Agreed
         } else {
             Outcome::Conflict
@@ -194,14 +194,14 @@ pub fn apply(
         }
         decisions.push(Entry::Decision(Decision {
             batch,
-            piece_id: row.piece.to_string(),
+            piece_id: row.piece.clone(),
             note_id: row.note_id,
-            pass: pass.to_string(),
+            pass: options.pass,
             reviewer: options.reviewer.clone(),
             at: options.at.clone(),
-            old_code: old.code.get(),
-            old_source: old.source.as_str().to_string(),
-            new_code: row.code.get(),
+            old_code: old.code,
+            old_source: old.source,
+            new_code: row.code,
             outcome,
             comment: row.comment.clone(),
             file: file.display().to_string(),
@@ -223,47 +223,15 @@ fn read_rows(
     table: &[NoteFingering],
     file: &Path,
 ) -> Result<Vec<Row>, ApplyError> {
-    let data = |e: csv::Error| DataError::invalid(file, format!("not a readable CSV file: {e}"));
-    // A spreadsheet set to a European locale saves with semicolons.
-    let first_line = std::fs::read_to_string(file)
-        .map_err(|e| DataError::file(file, e))?
-        .lines()
-        .next()
-        .unwrap_or_default()
-        .to_string();
-    let delimiter = if !first_line.contains(',') && first_line.contains(';') {
-        b';'
-    } else {
-        b','
-    };
-    let mut reader = csv::ReaderBuilder::new()
-        .flexible(true)
-        .delimiter(delimiter)
-        .from_path(file)
-        .map_err(|e| match e.into_kind() {
-            csv::ErrorKind::Io(io) => DataError::file(file, io),
-            other => DataError::invalid(file, format!("{other:?}")),
-        })?;
-    let header: Vec<String> = reader
-        .headers()
-        .map_err(data)?
-        .iter()
-        .map(|h| h.trim_start_matches('\u{feff}').trim().to_string())
-        .collect();
-    let column = |name: &str| header.iter().position(|h| h == name);
-    let missing: Vec<&str> = REQUIRED
-        .iter()
-        .copied()
-        .filter(|c| column(c).is_none())
-        .collect();
-    if !missing.is_empty() {
-        return Err(DataError::invalid(
-            file,
-            format!("the header lacks column(s) {}", missing.join(", ")),
-        )
-        .at(data_schema::Location::Line(1))
-        .into());
-    }
+    let review = csv_io::read_with(
+        file,
+        &REQUIRED,
+        Leniency {
+            extra_columns: true,
+            semicolons: true,
+            ragged_rows: true,
+        },
+    )?;
     let has_fingering: HashSet<(&PieceId, u32)> =
         table.iter().map(|r| (&r.piece_id, r.note_id)).collect();
     let known_notes: HashSet<(PieceId, u32)> = notes::read(&dataset.notes_path())?
@@ -273,25 +241,9 @@ fn read_rows(
     let mut problems = Vec::new();
     let mut rows = Vec::new();
     let mut seen: HashMap<(PieceId, u32), usize> = HashMap::new();
-    for (i, record) in reader.records().enumerate() {
-        let line = i + 2;
-        let record = match record {
-            Ok(r) => r,
-            Err(e) => {
-                problems.push(Problem {
-                    line: e.position().map_or(line, |p| p.line() as usize),
-                    field: "-".into(),
-                    message: format!("unreadable row: {e}"),
-                });
-                continue;
-            }
-        };
-        let cell = |name: &str| {
-            column(name)
-                .and_then(|c| record.get(c))
-                .unwrap_or("")
-                .trim()
-        };
+    for (line, record) in &review.records {
+        let line = *line;
+        let cell = |name: &str| review.field(record, name);
         let mut problem = |field: &str, message: String| {
             problems.push(Problem {
                 line,

@@ -34,13 +34,9 @@ pub struct Decision {
     pub chosen: FingeringCode,
 }
 
-fn code(i: usize) -> FingeringCode {
-    FingeringCode::new(i as i64 + 1).expect("tip index 0..10")
-}
-
 /// Whether two tips of one hand on keys `a` < `b` are out of keyboard order.
 fn crossed(tip_a: usize, key_a: Key, tip_b: usize, key_b: Key) -> bool {
-    let (ca, cb) = (code(tip_a), code(tip_b));
+    let (ca, cb) = (FingeringCode::of_tip(tip_a), FingeringCode::of_tip(tip_b));
     if ca.hand() != cb.hand() || key_a == key_b {
         return false;
     }
@@ -95,7 +91,7 @@ pub fn decide(group: &[GroupNote]) -> Vec<Decision> {
             }
             Decision {
                 marginal: m,
-                chosen: code(chosen),
+                chosen: FingeringCode::of_tip(chosen),
             }
         })
         .collect()

@@ -11,7 +11,7 @@
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
-use data_schema::{DataError, Location};
+use data_schema::{DataError, FingeringCode, Location, Timestamp};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::io::{BufRead, Write};
@@ -32,28 +32,30 @@ pub enum Outcome {
     Conflict,
 }
 
-/// One reviewer's decision on one note.
+/// One reviewer's decision on one note. Every field is checked when the log is read: a line
+/// with an impossible piece id, pass, source, code or time is an error naming its line, never
+/// a decision quietly left out.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Decision {
     /// The batch (one applied review file).
     pub batch: u64,
     /// The note.
-    pub piece_id: String,
+    pub piece_id: PieceId,
     /// See `piece_id`.
     pub note_id: u32,
-    /// `r1` / `r2` / `r3`.
-    pub pass: String,
+    /// The review pass.
+    pub pass: ReviewPass,
     /// Who decided.
     pub reviewer: String,
-    /// When, ISO 8601 UTC.
-    pub at: String,
+    /// When.
+    pub at: Timestamp,
     /// The code before.
-    pub old_code: u8,
+    pub old_code: FingeringCode,
     /// Who had set it.
-    pub old_source: String,
+    pub old_source: Source,
     /// The reviewer's code.
-    pub new_code: u8,
+    pub new_code: FingeringCode,
     /// What it did.
     pub outcome: Outcome,
     /// The reviewer's comment, if any.
@@ -136,13 +138,13 @@ fn reflects(row: Option<&NoteFingering>, d: &Decision) -> bool {
     let Some(row) = row else { return false };
     match d.outcome {
         Outcome::Conflict => row.review == ReviewState::Conflict,
-        Outcome::Agreed => row.code.get() == d.new_code,
+        Outcome::Agreed => row.code == d.new_code,
         Outcome::Accepted | Outcome::Changed => {
             row.source == Source::Human
-                && row.code.get() == d.new_code
+                && row.code == d.new_code
                 && row.reviewer.as_deref() == Some(d.reviewer.as_str())
-                && row.pass.map(ReviewPass::as_str) == Some(d.pass.as_str())
-                && row.reviewed_at.as_deref() == Some(d.at.as_str())
+                && row.pass == Some(d.pass)
+                && row.reviewed_at.as_ref() == Some(&d.at)
         }
     }
 }
@@ -215,10 +217,9 @@ pub fn recover(dataset: &Dataset, _lock: &WriteLock) -> Result<Log, DataError> {
             .iter()
             .map(|r| ((r.piece_id.clone(), r.note_id), r))
             .collect();
-        let applied = pending.iter().all(|d| {
-            PieceId::new(&d.piece_id)
-                .is_ok_and(|p| reflects(by_note.get(&(p, d.note_id)).copied(), d))
-        });
+        let applied = pending
+            .iter()
+            .all(|d| reflects(by_note.get(&(d.piece_id.clone(), d.note_id)).copied(), d));
         let entry = if applied {
             Entry::Commit { batch }
         } else {

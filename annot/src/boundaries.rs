@@ -6,12 +6,12 @@
 //! of them does not chop a gesture up, and minimum durations so that a finger dipping for a
 //! moment is not a gesture. Gestures closer than [`MIN_GAP_S`] are merged.
 
-use data_schema::dataset::PieceId;
+use data_schema::dataset::{MotionSource, PieceId};
 use data_schema::tables::boundaries::Gesture;
 use data_schema::tables::fingering::Source;
 use data_schema::tables::motion::Motion;
 use data_schema::units::{FrameRate, mm_to_m};
-use data_schema::{Finger, Hand, Joint};
+use data_schema::{Finger, Hand, Joint, PerHand};
 
 /// Below this the hand is on the keys (a resting fingertip hovers ~14 mm up), metres.
 pub const ON_Z: f32 = mm_to_m(25.0);
@@ -157,13 +157,36 @@ pub fn match_events(detected: &[i64], truth: &[i64]) -> EventTally {
     }
 }
 
+/// The two kinds of boundary event: a hand placed on the keys, a hand lifted off them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Events<T> {
+    /// Hand placed on the keys.
+    pub placed: T,
+    /// Hand lifted off them.
+    pub lifted: T,
+}
+
+impl Events<EventTally> {
+    /// Both kinds together.
+    pub fn all(&self) -> EventTally {
+        let mut all = self.placed;
+        all.add(self.lifted);
+        all
+    }
+
+    fn add(&mut self, other: Events<EventTally>) {
+        self.placed.add(other.placed);
+        self.lifted.add(other.lifted);
+    }
+}
+
 /// Placed and lifted events of `gestures` (of one piece and hand) in frames.
-pub fn events(gestures: &[&Gesture], fps: FrameRate) -> [Vec<i64>; 2] {
+pub fn events(gestures: &[&Gesture], fps: FrameRate) -> Events<Vec<i64>> {
     let at = |s: f64| (s * fps.fps()).round() as i64;
-    [
-        gestures.iter().map(|g| at(g.placed_s)).collect(),
-        gestures.iter().map(|g| at(g.lifted_s)).collect(),
-    ]
+    Events {
+        placed: gestures.iter().map(|g| at(g.placed_s)).collect(),
+        lifted: gestures.iter().map(|g| at(g.lifted_s)).collect(),
+    }
 }
 
 /// Detects the gestures of every piece of `pieces` from its captured motion.
@@ -174,33 +197,42 @@ pub fn detect_dataset(
 ) -> Result<Vec<Gesture>, data_schema::DataError> {
     let fps = dataset.info().fps;
     let per_piece = data_schema::parallel::map_pieces(pieces, |piece| {
-        let motion = metrics::evaluate::read_motion(
-            &dataset.motion_path(&piece.piece_id),
-            piece,
-            &Joint::fingertips(),
-        )?;
+        let motion = dataset.read_motion(&MotionSource::Captured, piece, &Joint::fingertips())?;
         tick();
         Ok(detect(&piece.piece_id, &motion, fps))
     })?;
     Ok(per_piece.into_iter().flatten().collect())
 }
 
-/// Placed and lifted events of `detected` against `truth`, over every piece and hand.
-pub fn score(detected: &[Gesture], truth: &[Gesture], fps: FrameRate) -> [EventTally; 2] {
+/// Placed and lifted events of `detected` against `truth`, per hand and for both, over every
+/// piece.
+pub fn score(
+    detected: &[Gesture],
+    truth: &[Gesture],
+    fps: FrameRate,
+) -> PerHand<Events<EventTally>> {
     use std::collections::BTreeMap;
-    let mut groups: BTreeMap<(&PieceId, usize), [Vec<&Gesture>; 2]> = BTreeMap::new();
+    /// One piece and hand's gestures: detected, true.
+    type Pair<'a> = (Vec<&'a Gesture>, Vec<&'a Gesture>);
+    let mut groups: BTreeMap<(&PieceId, Hand), Pair> = BTreeMap::new();
     for g in detected {
-        groups.entry((&g.piece_id, g.hand.index())).or_default()[0].push(g);
+        groups.entry((&g.piece_id, g.hand)).or_default().0.push(g);
     }
     for g in truth {
-        groups.entry((&g.piece_id, g.hand.index())).or_default()[1].push(g);
+        groups.entry((&g.piece_id, g.hand)).or_default().1.push(g);
     }
-    let mut tallies = [EventTally::default(); 2];
-    for [d, t] in groups.values() {
+    let mut tallies = PerHand::<Events<EventTally>>::default();
+    for ((_, hand), (d, t)) in &groups {
         let (de, te) = (events(d, fps), events(t, fps));
-        for kind in 0..2 {
-            tallies[kind].add(match_events(&de[kind], &te[kind]));
+        let found = Events {
+            placed: match_events(&de.placed, &te.placed),
+            lifted: match_events(&de.lifted, &te.lifted),
+        };
+        match hand {
+            Hand::Left => tallies.left.add(found),
+            Hand::Right => tallies.right.add(found),
         }
+        tallies.both.add(found);
     }
     tallies
 }
@@ -240,6 +272,55 @@ pub fn merge(
     });
     boundaries::write(&path, &rows)?;
     Ok(kept)
+}
+
+/// What `annot boundaries` did.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BoundaryReport {
+    /// F1 of every boundary event of both hands, where the dataset has the truth.
+    pub f1: Option<f64>,
+    /// Gestures detected.
+    pub gestures: usize,
+    /// Reviewed (`source = human`) gestures kept as they were.
+    pub kept_human: usize,
+    /// Lifted events of both hands against the truth.
+    pub lifted: Option<EventTally>,
+    /// Placed and lifted events per hand against the truth.
+    pub per_hand: Option<PerHand<Events<EventTally>>>,
+    /// Placed events of both hands against the truth.
+    pub placed: Option<EventTally>,
+    /// `boundaries.parquet`.
+    #[serde(skip)]
+    pub wrote: std::path::PathBuf,
+}
+
+/// Detects the gestures of `pieces`, scores them against the truth where the dataset has it,
+/// and merges them into `boundaries.parquet` ([`merge`]).
+pub fn run(
+    dataset: &data_schema::dataset::Dataset,
+    lock: &data_schema::lock::WriteLock,
+    pieces: &[data_schema::tables::metadata::PieceMeta],
+    tick: impl Fn() + Sync,
+) -> Result<BoundaryReport, data_schema::DataError> {
+    let detected = detect_dataset(dataset, pieces, tick)?;
+    let truth_path = dataset.truth_boundaries_path();
+    let per_hand = if truth_path.exists() {
+        let truth = data_schema::tables::boundaries::read(&truth_path)?;
+        Some(score(&detected, &truth, dataset.info().fps))
+    } else {
+        None
+    };
+    let gestures = detected.len();
+    let kept_human = merge(dataset, lock, detected)?;
+    Ok(BoundaryReport {
+        f1: per_hand.and_then(|s| s.both.all().prf().2),
+        gestures,
+        kept_human,
+        lifted: per_hand.map(|s| s.both.lifted),
+        per_hand,
+        placed: per_hand.map(|s| s.both.placed),
+        wrote: dataset.boundaries_path(),
+    })
 }
 
 #[cfg(test)]

@@ -36,15 +36,6 @@ const FAR: f32 = 0.030;
 /// Cost of a tip nowhere near the key.
 pub const FAR_COST: f32 = 60.0;
 
-/// The ten fingertips, in fingering-code order (index `code − 1`).
-pub fn tip_codes() -> [FingeringCode; 10] {
-    let mut codes = [FingeringCode::NONE; 10];
-    for (i, slot) in codes.iter_mut().enumerate() {
-        *slot = FingeringCode::new(i as i64 + 1).expect("1..=10");
-    }
-    codes
-}
-
 /// One tip's evidence for one note.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TipEvidence {
@@ -133,7 +124,8 @@ impl<'a> Scorer<'a> {
         let (min, max) = shape.outline.bounds();
         let centre_y = shape.centre_y();
         let window = self.window(onset_s);
-        let tips = tip_codes().map(|code| {
+        let tips = std::array::from_fn(|tip| {
+            let code = FingeringCode::of_tip(tip);
             let mut best = TipEvidence {
                 cost: FAR_COST,
                 outside: f32::INFINITY,

@@ -5,20 +5,20 @@
 //! ([`crate::sequence`]). Onset times come from `notes.parquet` (the MIDI's own tempo map,
 //! already in seconds) and frames from the dataset's exact frame rate.
 
+use crate::accuracy::{self, Accuracy};
 use crate::assign::{self, CHORD_S, GroupNote};
 use crate::evidence::{Evidence, Scorer};
 use crate::sequence::{self, SequenceNote};
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::lock::WriteLock;
 use data_schema::parallel::map_pieces;
-use data_schema::tables::fingering::{self, NoteFingering, ReviewState, Source};
+use data_schema::tables::fingering::{self, Choice, NoteFingering, ReviewState, Source};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
 use data_schema::units::mm_to_m;
 use data_schema::{DataError, FingeringCode, Hand, Joint};
 use metrics::contact::ContactGeometry;
-use metrics::evaluate::{MotionSource, load_piano, read_motion};
 use std::collections::HashMap;
 
 /// Below this confidence a proposal says why it is unsure.
@@ -128,24 +128,24 @@ pub fn extract_piece(scorer: &Scorer, notes: &[Note]) -> Vec<Proposal> {
                     key: notes[i].key,
                     onset_s: notes[i].onset_s,
                     p,
-                    chosen: usize::from(chosen[i].get()) - 1 - hand.index() * 5,
+                    chosen: chosen[i].tip().expect("every note gets a finger") - hand.index() * 5,
                 }
             })
             .collect();
         for (&i, f) in members.iter().zip(sequence::viterbi(hand, &seq)) {
-            chosen[i] = sequence::code_of(hand, f);
+            chosen[i] = FingeringCode::of_tip(hand.index() * 5 + f);
         }
     }
 
     (0..notes.len())
         .map(|i| {
             let code = chosen[i];
-            let ci = usize::from(code.get()) - 1;
+            let ci = code.tip().expect("every note gets a finger");
             let runner = (0..10)
                 .filter(|&j| j != ci)
                 .max_by(|&a, &b| marginal[i][a].total_cmp(&marginal[i][b]).then(b.cmp(&a)))
                 .expect("nine others");
-            let runner_up = FingeringCode::new(runner as i64 + 1).expect("1..=10");
+            let runner_up = FingeringCode::of_tip(runner);
             let tip = evidence[i].tips[ci];
             let confidence = fit_adjusted(marginal[i][ci], tip.cost);
             let own_best = (0..10)
@@ -225,17 +225,19 @@ pub fn extract(
     tick: impl Fn() + Sync,
 ) -> Result<Vec<(PieceId, Vec<Proposal>)>, DataError> {
     let keyboard = Keyboard::standard();
-    let geometry = ContactGeometry::new(&load_piano(dataset)?);
+    let geometry = ContactGeometry::new(&dataset.piano()?);
     let fps = dataset.info().fps;
     let mut by_piece: HashMap<PieceId, Vec<Note>> = HashMap::new();
     for n in notes::read(&dataset.notes_path())? {
         by_piece.entry(n.piece_id.clone()).or_default().push(n);
     }
     map_pieces(pieces, |piece| {
-        let path = options.motion.path(dataset, &piece.piece_id);
-        let motion = read_motion(&path, piece, &Joint::fingertips())?;
+        let motion = dataset.read_motion(&options.motion, piece, &Joint::fingertips())?;
         let scorer = Scorer::new(&keyboard, &geometry, &motion, fps).ok_or_else(|| {
-            DataError::invalid(&path, "the motion has no fingertip joints to extract from")
+            DataError::invalid(
+                options.motion.path(dataset, &piece.piece_id),
+                "the motion has no fingertip joints to extract from",
+            )
         })?;
         let notes = by_piece
             .get(&piece.piece_id)
@@ -244,6 +246,45 @@ pub fn extract(
         let proposals = extract_piece(&scorer, notes);
         tick();
         Ok((piece.piece_id.clone(), proposals))
+    })
+}
+
+/// What `annot extract` did.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ExtractReport {
+    /// The share of proposals that are right, where the dataset has the truth.
+    pub accuracy: Option<f64>,
+    /// What the merge into `fingering.parquet` did.
+    pub merge: MergeSummary,
+    /// Every accuracy figure, where the dataset has the truth.
+    pub scores: Option<Accuracy>,
+    /// Wall-clock seconds of extraction and merge.
+    pub seconds: f64,
+    /// `fingering.parquet`.
+    pub wrote: std::path::PathBuf,
+}
+
+/// Proposes every note's finger on `pieces` ([`extract`]), merges the proposals into
+/// `fingering.parquet` ([`merge`]) and scores them against the truth where the dataset has it.
+pub fn run(
+    dataset: &Dataset,
+    lock: &WriteLock,
+    pieces: &[PieceMeta],
+    options: &ExtractOptions,
+    tick: impl Fn() + Sync,
+) -> Result<ExtractReport, DataError> {
+    let started = std::time::Instant::now();
+    let proposals = extract(dataset, pieces, options, tick)?;
+    let merge = merge(dataset, lock, &proposals)?;
+    let seconds = started.elapsed().as_secs_f64();
+    let truth = fingering::chosen(dataset, Choice::Truth)?;
+    let scores = (!truth.is_empty()).then(|| accuracy::score(&proposals, &truth, pieces));
+    Ok(ExtractReport {
+        accuracy: scores.as_ref().and_then(|a| a.overall.fraction()),
+        merge,
+        scores,
+        seconds,
+        wrote: dataset.fingering_path(),
     })
 }
 

@@ -43,12 +43,10 @@ pub fn write_all(
 ) -> Result<usize, DataError> {
     let codes = fingering::chosen(dataset, choice)?;
     if codes.is_empty() {
-        return Err(DataError::invalid(
+        return Err(DataError::missing(
             dataset.fingering_path(),
-            format!(
-                "no `{}` fingering in this dataset (run `tipiano annot extract`, or choose another --source)",
-                choice.as_str()
-            ),
+            data_schema::Missing::Fingering,
+            format!("no `{}` fingering in this dataset", choice.as_str()),
         ));
     }
     let all = notes::read(&dataset.notes_path())?;

@@ -7,16 +7,22 @@
 //! annotator's work survives reruns and crashes.
 #![deny(missing_docs)]
 
+//!
+//! Each `annot` command is one call: [`extract::run`], [`queue::queue`], [`apply::apply`],
+//! [`status::of_dataset`], [`boundaries::run`], [`frames::write_all`]. How the extractor weighs
+//! its evidence (`evidence`, `assign`, `sequence`) and draws a queued note (`picture`) is
+//! internal.
+
 pub mod accuracy;
 pub mod apply;
-pub mod assign;
+mod assign;
 pub mod audit;
 pub mod boundaries;
-pub mod evidence;
+mod evidence;
 pub mod extract;
 pub mod frames;
-pub mod picture;
+mod picture;
 pub mod queue;
 pub mod review_file;
-pub mod sequence;
+mod sequence;
 pub mod status;

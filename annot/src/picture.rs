@@ -2,10 +2,11 @@
 //! fingertip of both hands at the onset frame, the proposed finger ringed green and the
 //! runner-up orange. Plain SVG, so it opens in any browser next to the spreadsheet.
 
-use crate::queue::QueuedNote;
 use crate::review_file::short;
 use data_schema::keyboard::Keyboard;
+use data_schema::tables::fingering::NoteFingering;
 use data_schema::tables::motion::Motion;
+use data_schema::tables::notes::Note;
 use data_schema::{Finger, FingeringCode, Hand, Joint};
 use std::fmt::Write;
 
@@ -14,9 +15,15 @@ const SCALE: f32 = 4000.0;
 /// Keys shown either side of the note, metres along the keyboard.
 const HALF_SPAN: f32 = 0.13;
 
-/// The SVG for `q` at `frame` of `motion`.
-pub fn render(keyboard: &Keyboard, motion: &Motion, frame: usize, q: &QueuedNote) -> String {
-    let centre = keyboard.key(q.note.key).centre_y();
+/// The SVG for `note`, proposed as `fingering` says, at `frame` of `motion`.
+pub fn render(
+    keyboard: &Keyboard,
+    motion: &Motion,
+    frame: usize,
+    note: &Note,
+    fingering: &NoteFingering,
+) -> String {
+    let centre = keyboard.key(note.key).centre_y();
     let (y0, y1) = (centre - HALF_SPAN, centre + HALF_SPAN);
     let (x0, x1) = (-0.02f32, 0.19f32);
     let width = (y1 - y0) * SCALE;
@@ -30,16 +37,13 @@ pub fn render(keyboard: &Keyboard, motion: &Motion, frame: usize, q: &QueuedNote
     );
     let title = format!(
         "{} note {} · {} at {:.3} s · proposed {} ({:.0} %), runner-up {}",
-        q.note.piece_id,
-        q.note.note_id,
-        q.note.key.name(),
-        q.note.onset_s,
-        short(q.fingering.code),
-        100.0 * q.fingering.confidence,
-        q.fingering
-            .runner_up
-            .map(short)
-            .unwrap_or_else(|| "–".into())
+        note.piece_id,
+        note.note_id,
+        note.key.name(),
+        note.onset_s,
+        short(fingering.code),
+        100.0 * fingering.confidence,
+        fingering.runner_up.map(short).unwrap_or_else(|| "–".into())
     );
     let _ = writeln!(svg, r#"<text x="6" y="18">{}</text>"#, escape(&title));
     // White keys first, black keys over them; the note's key filled.
@@ -61,7 +65,7 @@ pub fn render(keyboard: &Keyboard, motion: &Motion, frame: usize, q: &QueuedNote
                     format!("{a:.1},{b:.1}")
                 })
                 .collect();
-            let fill = if shape.key == q.note.key {
+            let fill = if shape.key == note.key {
                 "#9fc5e8"
             } else if black {
                 "#333"
@@ -85,9 +89,9 @@ pub fn render(keyboard: &Keyboard, motion: &Motion, frame: usize, q: &QueuedNote
             }
             let code = FingeringCode::of(hand, finger);
             let (a, b) = px(tip.y, tip.x.clamp(x0, x1));
-            let ring = if code == q.fingering.code {
+            let ring = if code == fingering.code {
                 Some("#2e7d32")
-            } else if Some(code) == q.fingering.runner_up {
+            } else if Some(code) == fingering.runner_up {
                 Some("#ef6c00")
             } else {
                 None

@@ -1,17 +1,17 @@
 //! Review queues: the doubtful notes, most likely wrong first, written as a review file with a
 //! picture per note.
 
+use crate::audit;
 use crate::picture;
 use crate::review_file::{COLUMNS, Identity, clock, short};
 use data_schema::atomic::write_atomic;
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
 use data_schema::{DataError, FingeringCode, Joint};
-use metrics::evaluate::{MotionSource, read_motion};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -60,9 +60,10 @@ pub fn select(
 ) -> Result<Queue, DataError> {
     let path = dataset.fingering_path();
     if !path.exists() {
-        return Err(DataError::invalid(
+        return Err(DataError::missing(
             &path,
-            "no fingering.parquet: run `tipiano annot extract` first",
+            data_schema::Missing::Fingering,
+            "no fingering.parquet: nothing has been extracted yet",
         ));
     }
     let rows = fingering::read(&path)?;
@@ -139,6 +140,41 @@ pub fn select(
     })
 }
 
+/// What `annot queue` wrote.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct QueueReport {
+    /// Notes queued.
+    pub notes: usize,
+    /// The review file.
+    pub file: PathBuf,
+    /// Its pictures.
+    pub pictures: PathBuf,
+}
+
+/// Chooses the notes to review in `options.pass` ([`select`], leaving out the notes the audit
+/// log says were decided in that pass) and writes the review file `out` with its pictures
+/// ([`write`]).
+pub fn queue(
+    dataset: &Dataset,
+    lock: &WriteLock,
+    options: &QueueOptions,
+    out: &Path,
+) -> Result<QueueReport, DataError> {
+    let decided: HashSet<(PieceId, u32)> = audit::recover(dataset, lock)?
+        .decisions
+        .into_iter()
+        .filter(|d| d.pass == options.pass)
+        .map(|d| (d.piece_id, d.note_id))
+        .collect();
+    let queue = select(dataset, options, &decided)?;
+    write(dataset, lock, &dataset.pieces(None)?, &queue, out)?;
+    Ok(QueueReport {
+        notes: queue.notes.len(),
+        file: out.to_path_buf(),
+        pictures: pictures_dir(out),
+    })
+}
+
 /// Where the pictures of a review file go: `<file stem>_pictures/` beside it.
 pub fn pictures_dir(csv: &Path) -> PathBuf {
     let stem = csv
@@ -180,14 +216,10 @@ pub fn write(
                 format!("piece {piece} is not in metadata.csv"),
             )
         })?;
-        let motion = read_motion(
-            &MotionSource::Captured.path(dataset, piece),
-            meta,
-            &Joint::fingertips(),
-        )?;
+        let motion = dataset.read_motion(&MotionSource::Captured, meta, &Joint::fingertips())?;
         for q in list {
             let frame = (fps.frame_at_or_after(q.note.onset_s) as usize).min(motion.n_frames() - 1);
-            let svg = picture::render(&keyboard, &motion, frame, q);
+            let svg = picture::render(&keyboard, &motion, frame, &q.note, &q.fingering);
             let path = pictures.join(picture_name(q));
             write_atomic(&path, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
         }

@@ -6,7 +6,7 @@
 //! States are the fingers of the hand with any evidence for the note; the emission is the
 //! note's marginal probability of that finger; transitions add the costs below.
 
-use data_schema::{FingeringCode, Hand, Key};
+use data_schema::{Hand, Key};
 
 /// A finger that pressed one key cannot press another this soon after, seconds.
 const SAME_FINGER_S: f64 = 0.150;
@@ -104,11 +104,6 @@ pub fn viterbi(hand: Hand, notes: &[SequenceNote]) -> Vec<usize> {
         at = back;
     }
     path
-}
-
-/// The fingering code of finger index `f` (thumb = 0) of `hand`.
-pub fn code_of(hand: Hand, f: usize) -> FingeringCode {
-    FingeringCode::new((hand.index() * 5 + f + 1) as i64).expect("1..=10")
 }
 
 #[cfg(test)]

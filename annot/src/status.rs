@@ -1,8 +1,41 @@
 //! Where review stands: per piece and in total, and how far reviewers agree.
 
-use crate::audit::Decision;
-use data_schema::tables::fingering::{NoteFingering, ReviewPass, ReviewState, Source};
-use std::collections::{BTreeMap, HashMap};
+use crate::audit::{self, Decision};
+use data_schema::dataset::{Dataset, PieceId};
+use data_schema::lock::WriteLock;
+use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
+use data_schema::{DataError, FingeringCode, Missing};
+use std::collections::{BTreeMap, HashMap, HashSet};
+
+/// Notes with a committed decision, per review pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct PerPass {
+    /// First pass.
+    pub r1: usize,
+    /// Second pass.
+    pub r2: usize,
+    /// Third pass.
+    pub r3: usize,
+}
+
+impl PerPass {
+    /// The count of `pass`.
+    pub fn get(&self, pass: ReviewPass) -> usize {
+        match pass {
+            ReviewPass::R1 => self.r1,
+            ReviewPass::R2 => self.r2,
+            ReviewPass::R3 => self.r3,
+        }
+    }
+
+    fn get_mut(&mut self, pass: ReviewPass) -> &mut usize {
+        match pass {
+            ReviewPass::R1 => &mut self.r1,
+            ReviewPass::R2 => &mut self.r2,
+            ReviewPass::R3 => &mut self.r3,
+        }
+    }
+}
 
 /// Counts for one piece (or the total).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
@@ -13,8 +46,8 @@ pub struct Counts {
     pub automatic: usize,
     /// Waiting in a queue.
     pub queued: usize,
-    /// Notes with a committed decision in r1, r2, r3.
-    pub reviewed: [usize; 3],
+    /// Notes with a committed decision, per pass.
+    pub reviewed: PerPass,
     /// Notes whose reviewers disagree.
     pub conflicts: usize,
 }
@@ -23,13 +56,13 @@ pub struct Counts {
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Conflict {
     /// The note.
-    pub piece_id: String,
+    pub piece_id: PieceId,
     /// See `piece_id`.
     pub note_id: u32,
     /// The pass.
-    pub pass: String,
+    pub pass: ReviewPass,
     /// Each reviewer's finger (code), in the order they applied.
-    pub decisions: Vec<(String, u8)>,
+    pub decisions: Vec<(String, FingeringCode)>,
 }
 
 /// The whole picture.
@@ -47,13 +80,28 @@ pub struct Status {
     pub kappa: Option<f64>,
 }
 
+/// The status of `dataset`'s review: settles a batch a killed `apply` left (see
+/// [`audit::recover`], hence the lock), then counts.
+pub fn of_dataset(dataset: &Dataset, lock: &WriteLock) -> Result<Status, DataError> {
+    let decisions = audit::recover(dataset, lock)?.decisions;
+    let path = dataset.fingering_path();
+    if !path.exists() {
+        return Err(DataError::missing(
+            &path,
+            Missing::Fingering,
+            "no fingering yet: nothing has been extracted",
+        ));
+    }
+    Ok(status(&fingering::read(&path)?, &decisions))
+}
+
 /// The status of `rows` given the committed `decisions`.
 pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
     let mut pieces: BTreeMap<String, Counts> = BTreeMap::new();
-    let open: std::collections::HashSet<(&str, u32)> = rows
+    let open: HashSet<(&PieceId, u32)> = rows
         .iter()
         .filter(|r| r.review == ReviewState::Conflict)
-        .map(|r| (r.piece_id.as_str(), r.note_id))
+        .map(|r| (&r.piece_id, r.note_id))
         .collect();
     for r in rows {
         let c = pieces.entry(r.piece_id.to_string()).or_default();
@@ -68,10 +116,11 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         }
     }
     // Per (note, pass): each reviewer's latest finger, in first-decision order.
-    let mut by_note: BTreeMap<(String, u32, String), Vec<(String, u8)>> = BTreeMap::new();
+    let mut by_note: BTreeMap<(PieceId, u32, ReviewPass), Vec<(String, FingeringCode)>> =
+        BTreeMap::new();
     for d in decisions {
         let list = by_note
-            .entry((d.piece_id.clone(), d.note_id, d.pass.clone()))
+            .entry((d.piece_id.clone(), d.note_id, d.pass))
             .or_default();
         match list.iter_mut().find(|(who, _)| *who == d.reviewer) {
             Some(slot) => slot.1 = d.new_code,
@@ -81,20 +130,18 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
     let mut conflicts = Vec::new();
     let mut pairs = Vec::new();
     for ((piece, note, pass), list) in &by_note {
-        if let Some(p) = ReviewPass::parse(pass) {
-            let slot = ReviewPass::ALL
-                .iter()
-                .position(|&x| x == p)
-                .expect("listed");
-            pieces.entry(piece.clone()).or_default().reviewed[slot] += 1;
-        }
+        *pieces
+            .entry(piece.to_string())
+            .or_default()
+            .reviewed
+            .get_mut(*pass) += 1;
         if list.len() >= 2 {
-            pairs.push((list[0].1, list[1].1));
-            if list.iter().any(|d| d.1 != list[0].1) && open.contains(&(piece.as_str(), *note)) {
+            pairs.push((list[0].1.get(), list[1].1.get()));
+            if list.iter().any(|d| d.1 != list[0].1) && open.contains(&(piece, *note)) {
                 conflicts.push(Conflict {
                     piece_id: piece.clone(),
                     note_id: *note,
-                    pass: pass.clone(),
+                    pass: *pass,
                     decisions: list.clone(),
                 });
             }
@@ -106,8 +153,8 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         total.automatic += c.automatic;
         total.queued += c.queued;
         total.conflicts += c.conflicts;
-        for i in 0..3 {
-            total.reviewed[i] += c.reviewed[i];
+        for &pass in ReviewPass::ALL {
+            *total.reviewed.get_mut(pass) += c.reviewed.get(pass);
         }
     }
     Status {

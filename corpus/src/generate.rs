@@ -7,18 +7,17 @@
 
 use crate::anthropometry::{Pianist, pianists};
 use crate::gestures::gestures;
-use crate::import::midi;
 use crate::midi_out;
 use crate::music::{PieceSpec, PlayedNote, compose, ms, perform};
 use crate::noise::{NoiseModel, demand_factors};
 use crate::performer::{HandPerformer, Press};
 use crate::planner::{PlanNote, plan};
 use crate::rng::Rng;
-use crate::staging::{build_dataset, piece_id_for};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
 use data_schema::parallel::map_pieces;
+use data_schema::staging::{build_dataset, piece_id_for};
 use data_schema::tables::boundaries::{self, Gesture};
 use data_schema::tables::fingering::{self, NoteFingering, Source};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
@@ -27,6 +26,7 @@ use data_schema::tables::notes::{self, Note};
 use data_schema::units::FrameRate;
 use data_schema::{DataError, Finger, FingeringCode, Hand, Joint};
 use glam::Vec3;
+use import::midi;
 use std::path::{Path, PathBuf};
 
 /// What to generate.

@@ -1,5 +1,6 @@
-//! The simulated performance corpus, Tipiano's embedded default dataset, and (later) the
-//! importers that bring real data into the same layout.
+//! The simulated performance corpus, Tipiano's embedded default dataset. Real data comes in
+//! through the `import` crate; this crate only simulates (it reads real MIDI through `import`
+//! when asked to perform it).
 //!
 //! A simulated piece goes through the same stages a real recording has behind it: music is
 //! composed from textures real repertoire uses ([`music`]), fingered by a planner that
@@ -13,11 +14,9 @@
 pub mod anthropometry;
 pub mod generate;
 pub mod gestures;
-pub mod import;
 pub mod midi_out;
 pub mod music;
 pub mod noise;
 pub mod performer;
 pub mod planner;
 pub mod rng;
-pub mod staging;

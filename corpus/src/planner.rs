@@ -12,7 +12,8 @@
 //!
 //! Intervals are in semitones and mirrored for the left hand, so one table serves both hands.
 
-use data_schema::{Finger, Hand, Key};
+use data_schema::{DataError, Finger, Hand, Key, PerHand};
+use std::path::PathBuf;
 
 /// One note to finger.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -359,9 +360,9 @@ impl Agreement {
 }
 
 /// Plans each hand of `notes` (`(hand, note, reference finger)`) and counts the agreement with
-/// the reference, per hand (left, right).
-pub fn agreement(notes: &[(Hand, PlanNote, Finger)]) -> [Agreement; 2] {
-    Hand::BOTH.map(|hand| {
+/// the reference, per hand and for both.
+pub fn agreement(notes: &[(Hand, PlanNote, Finger)]) -> PerHand<Agreement> {
+    let [left, right] = Hand::BOTH.map(|hand| {
         let mine: Vec<&(Hand, PlanNote, Finger)> = notes.iter().filter(|n| n.0 == hand).collect();
         let planned = plan(hand, &mine.iter().map(|n| n.1).collect::<Vec<_>>());
         Agreement {
@@ -372,5 +373,45 @@ pub fn agreement(notes: &[(Hand, PlanNote, Finger)]) -> [Agreement; 2] {
                 .count(),
             notes: mine.len(),
         }
-    })
+    });
+    let mut both = left;
+    both.add(right);
+    PerHand { left, right, both }
+}
+
+/// The planner against the expert fingering of PIG files: per file, and over all of them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PigAgreement {
+    /// Each file with its agreement.
+    pub files: Vec<(PathBuf, PerHand<Agreement>)>,
+    /// Every file together.
+    pub overall: PerHand<Agreement>,
+}
+
+/// Plans the notes of each PIG file and counts how often the plan is the file's fingering
+/// (the general match rate of the PIG literature).
+pub fn agreement_with_pig(files: &[PathBuf]) -> Result<PigAgreement, DataError> {
+    let mut result = PigAgreement {
+        files: Vec::new(),
+        overall: PerHand::default(),
+    };
+    for path in files {
+        let notes: Vec<_> = import::pig::read(path)?
+            .iter()
+            .map(|n| {
+                let note = PlanNote {
+                    key: n.key,
+                    onset_s: n.onset_s,
+                    offset_s: n.offset_s,
+                };
+                (n.hand, note, n.finger)
+            })
+            .collect();
+        let found = agreement(&notes);
+        result.overall.left.add(found.left);
+        result.overall.right.add(found.right);
+        result.overall.both.add(found.both);
+        result.files.push((path.clone(), found));
+    }
+    Ok(result)
 }

@@ -15,10 +15,15 @@
 //! ```
 
 use crate::atomic::write_bytes_atomic;
+use crate::error::Missing;
+use crate::mesh::PianoMesh;
+use crate::tables::metadata::{self, PieceMeta};
+use crate::tables::motion::{self, Motion};
+use crate::tables::splits::{self, Split};
 use crate::units::FrameRate;
-use crate::{DataError, ErrorKind, Location, SCHEMA_VERSION};
+use crate::{DataError, ErrorKind, Joint, Location, SCHEMA_VERSION};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -31,6 +36,14 @@ pub struct PieceId(std::sync::Arc<str>);
 impl Serialize for PieceId {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         serializer.serialize_str(&self.0)
+    }
+}
+
+/// Checked as [`PieceId::new`] checks.
+impl<'de> Deserialize<'de> for PieceId {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<PieceId, D::Error> {
+        let text = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+        PieceId::new(&text).map_err(serde::de::Error::custom)
     }
 }
 
@@ -141,6 +154,46 @@ pub mod files {
     pub const MIDI_DIR: &str = "midi";
     /// Held by the command changing the annotation tables (see [`crate::lock`]).
     pub const LOCK: &str = ".tipiano.lock";
+}
+
+/// Which motion of a dataset is read.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum MotionSource {
+    /// `motion/` (the captured motion).
+    Captured,
+    /// `truth/` (simulated ground truth).
+    Truth,
+    /// A folder of `<piece>.parquet` files in the motion layout (a prediction).
+    Dir(PathBuf),
+}
+
+impl MotionSource {
+    /// `captured`, `truth`, or a folder path.
+    pub fn parse(text: &str) -> MotionSource {
+        match text {
+            "captured" => MotionSource::Captured,
+            "truth" => MotionSource::Truth,
+            path => MotionSource::Dir(PathBuf::from(path)),
+        }
+    }
+
+    /// The file holding `piece`'s motion.
+    pub fn path(&self, dataset: &Dataset, piece: &PieceId) -> PathBuf {
+        match self {
+            MotionSource::Captured => dataset.motion_path(piece),
+            MotionSource::Truth => dataset.truth_path(piece),
+            MotionSource::Dir(dir) => dir.join(format!("{piece}.parquet")),
+        }
+    }
+
+    /// A short name for tables.
+    pub fn label(&self) -> String {
+        match self {
+            MotionSource::Captured => "captured motion".into(),
+            MotionSource::Truth => "ground truth".into(),
+            MotionSource::Dir(dir) => dir.display().to_string(),
+        }
+    }
 }
 
 /// An open dataset directory.
@@ -299,6 +352,69 @@ impl Dataset {
     /// `midi/<piece>.mid`.
     pub fn midi_path(&self, piece: &PieceId) -> PathBuf {
         self.root.join(files::MIDI_DIR).join(format!("{piece}.mid"))
+    }
+
+    /// Whether the dataset has ground-truth motion (`truth/`, simulated corpora).
+    pub fn has_truth(&self) -> bool {
+        self.root.join(files::TRUTH_DIR).is_dir()
+    }
+
+    /// The pieces of `split` (all pieces when `None`), in `metadata.csv` order. Asking for a
+    /// split of a dataset without `splits.csv` is a [`Missing::Splits`] error.
+    pub fn pieces(&self, split: Option<Split>) -> Result<Vec<PieceMeta>, DataError> {
+        let pieces = metadata::read(&self.metadata_path(), self.info.fps)?;
+        let Some(split) = split else {
+            return Ok(pieces);
+        };
+        let path = self.splits_path();
+        if !path.exists() {
+            return Err(DataError::missing(
+                &path,
+                Missing::Splits,
+                format!("no splits.csv, so no `{split}` split"),
+            ));
+        }
+        let of: HashMap<PieceId, Split> = splits::read(&path)?.into_iter().collect();
+        Ok(pieces
+            .into_iter()
+            .filter(|p| of.get(&p.piece_id) == Some(&split))
+            .collect())
+    }
+
+    /// Reads `joints` of `piece`'s motion from `source`, refusing a file whose frame count is
+    /// not the one `metadata.csv` gives: every reader of motion agrees on what a piece's
+    /// motion file is.
+    pub fn read_motion(
+        &self,
+        source: &MotionSource,
+        piece: &PieceMeta,
+        joints: &[Joint],
+    ) -> Result<Motion, DataError> {
+        let path = source.path(self, &piece.piece_id);
+        let motion = motion::read_joints(&path, joints)?;
+        if motion.n_frames() != piece.n_frames as usize {
+            return Err(DataError::invalid(
+                &path,
+                format!(
+                    "{} frames, but metadata.csv says {} for piece {}",
+                    motion.n_frames(),
+                    piece.n_frames,
+                    piece.piece_id
+                ),
+            )
+            .in_field("frame"));
+        }
+        Ok(motion)
+    }
+
+    /// The dataset's key meshes (`piano/`), or the standard ones when it has none.
+    pub fn piano(&self) -> Result<PianoMesh, DataError> {
+        let dir = self.piano_dir();
+        if dir.exists() {
+            PianoMesh::read_dir(&dir)
+        } else {
+            Ok(PianoMesh::standard())
+        }
     }
 }
 

@@ -25,9 +25,10 @@ impl fmt::Display for Location {
 /// What went wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum ErrorKind {
-    /// The file could not be read or written.
+    /// The file could not be read or written. Displayed as the I/O error's own message and
+    /// not returned as a `source()` (see [`DataError`]'s `Error` impl).
     #[error("{0}")]
-    Io(#[from] std::io::Error),
+    Io(std::io::Error),
     /// The file is not a readable Parquet / CSV / JSON / OBJ file at all.
     #[error("unreadable: {0}")]
     Format(String),
@@ -45,6 +46,26 @@ pub enum ErrorKind {
     /// A value breaks the contract (out of range, duplicate, inconsistent with another table).
     #[error("{0}")]
     Invalid(String),
+    /// A table that an earlier step writes is not there yet. The message says what is
+    /// missing; `what` lets a caller (the command line) say which step makes it.
+    #[error("{message}")]
+    Missing {
+        /// The table.
+        what: Missing,
+        /// What is missing, in words.
+        message: String,
+    },
+}
+
+/// The tables an earlier step of the workflow writes, which a later step may find missing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Missing {
+    /// `splits.csv`: the dataset has not been split into train / val / test.
+    Splits,
+    /// `fingering.parquet`, or the fingering asked for within it.
+    Fingering,
+    /// `prior.parquet`: no position prior has been built.
+    Prior,
 }
 
 /// A problem with one file of a dataset, with enough context to find and fix it.
@@ -76,6 +97,25 @@ impl DataError {
         DataError::file(path, ErrorKind::Invalid(message.into()))
     }
 
+    /// A table that an earlier step writes is missing (see [`ErrorKind::Missing`]).
+    pub fn missing(path: impl AsRef<Path>, what: Missing, message: impl Into<String>) -> DataError {
+        DataError::file(
+            path,
+            ErrorKind::Missing {
+                what,
+                message: message.into(),
+            },
+        )
+    }
+
+    /// Which earlier step's table is missing, when that is the problem.
+    pub fn missing_table(&self) -> Option<Missing> {
+        match self.kind {
+            ErrorKind::Missing { what, .. } => Some(what),
+            _ => None,
+        }
+    }
+
     /// The same error, placed at a row or line.
     pub fn at(mut self, location: Location) -> DataError {
         self.location = Some(location);
@@ -102,12 +142,14 @@ impl fmt::Display for DataError {
     }
 }
 
-impl std::error::Error for DataError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match &self.kind {
-            ErrorKind::Io(e) => Some(e),
-            _ => None,
-        }
+/// A leaf of an error chain: its message already ends with the I/O error behind it (`… : No
+/// such file or directory (os error 2)`), so it returns no `source()` — an error chain
+/// printed cause by cause shows that reason once, not twice.
+impl std::error::Error for DataError {}
+
+impl From<std::io::Error> for ErrorKind {
+    fn from(error: std::io::Error) -> ErrorKind {
+        ErrorKind::Io(error)
     }
 }
 

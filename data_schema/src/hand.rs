@@ -119,8 +119,34 @@ impl Finger {
 /// assert_eq!(FingeringCode::new(3).unwrap().assignment(), Some((Hand::Left, Finger::Middle)));
 /// assert!(FingeringCode::new(11).is_none());
 /// ```
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(try_from = "i64", into = "u8")]
 pub struct FingeringCode(u8);
+
+impl TryFrom<i64> for FingeringCode {
+    type Error = String;
+    fn try_from(value: i64) -> Result<FingeringCode, String> {
+        FingeringCode::new(value).ok_or_else(|| format!("{value} is not a fingering code 0..=10"))
+    }
+}
+
+impl From<FingeringCode> for u8 {
+    fn from(code: FingeringCode) -> u8 {
+        code.0
+    }
+}
 
 impl FingeringCode {
     /// No finger (0).
@@ -139,6 +165,21 @@ impl FingeringCode {
     /// The code of `finger` of `hand`.
     pub fn of(hand: Hand, finger: Finger) -> FingeringCode {
         FingeringCode(finger.number() + 5 * hand.index() as u8)
+    }
+
+    /// The code of fingertip `tip` when the ten tips are counted 0..10 in code order (left
+    /// thumb … left pinky, right thumb … right pinky), as arrays over the tips are indexed.
+    ///
+    /// # Panics
+    /// If `tip` is 10 or more.
+    pub fn of_tip(tip: usize) -> FingeringCode {
+        assert!(tip < 10, "fingertip index {tip} is not 0..10");
+        FingeringCode(tip as u8 + 1)
+    }
+
+    /// The inverse of [`FingeringCode::of_tip`]; `None` for code 0.
+    pub fn tip(self) -> Option<usize> {
+        (self.0 > 0).then(|| usize::from(self.0) - 1)
     }
 
     /// The stored value, 0..=10.

@@ -35,14 +35,20 @@ pub mod lock;
 pub mod mesh;
 pub mod parallel;
 mod parquet_io;
+pub mod per_hand;
+pub mod quantile;
+pub mod staging;
 pub mod tables;
+pub mod timestamp;
 pub mod units;
 pub mod validate;
 
-pub use error::{DataError, ErrorKind, Location};
+pub use error::{DataError, ErrorKind, Location, Missing};
 pub use hand::{Finger, FingeringCode, Hand};
 pub use joint::{Joint, Segment};
 pub use key::Key;
+pub use per_hand::PerHand;
+pub use timestamp::Timestamp;
 
 /// Version of the on-disk contract described in `data_schema/README.md`. Stored in
 /// `dataset.json` and in every Parquet file's key-value metadata; bumped whenever a table

@@ -13,6 +13,12 @@ pub fn m_to_mm(m: f32) -> f32 {
     m * MM_PER_M
 }
 
+/// Rounds a time to whole milliseconds, the precision note times are written with (MIDI
+/// files and PIG files carry no more).
+pub fn round_to_ms(seconds: f64) -> f64 {
+    (seconds * 1000.0).round() / 1000.0
+}
+
 /// A frame rate as an exact fraction, so that frame times never drift over a ten-minute piece
 /// (59.94 written as a float is off by one frame every ~17 minutes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

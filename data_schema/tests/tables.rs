@@ -224,7 +224,7 @@ fn sample_fingering() -> Vec<NoteFingering> {
         reason: None,
         reviewer: Some("Clara".into()),
         pass: Some(ReviewPass::R2),
-        reviewed_at: Some("2026-12-12T09:30:00Z".into()),
+        reviewed_at: Some(data_schema::Timestamp::parse("2026-12-12T09:30:00Z").unwrap()),
         ..base.clone()
     };
     vec![base, human]
@@ -539,7 +539,7 @@ fn bad_csv_rows_name_their_line_and_field() {
         metadata::read(&path, FrameRate::FURELISE).unwrap_err(),
         Some(Location::Line(1)),
         "pianist_id",
-        "missing column",
+        "the header lacks column(s) pianist_id",
     );
 
     let splits_path = dir.path().join("splits.csv");

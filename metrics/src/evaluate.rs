@@ -1,84 +1,22 @@
-//! Scoring a whole dataset: piece selection, loading, and the per-piece scores the CLI prints.
+//! Scoring a whole dataset: loading notes and motion, and the per-piece scores reports pool.
 //! Pieces are scored in parallel and one at a time in memory.
 
 use crate::contact::{ContactGeometry, Thresholds};
-use crate::f1::{Level, Match, SCOPES, Tally, frame_tallies, note_tally};
+use crate::f1::{Level, Match, Scope, Tally, frame_tallies, note_tally};
 use crate::frames::{ScoredNote, detected, sounding};
 use crate::pose::{self, PoseTally};
-use data_schema::dataset::{Dataset, PieceId, files};
-use data_schema::mesh::PianoMesh;
+use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::parallel::map_pieces;
-use data_schema::tables::metadata::{self, PieceMeta};
-use data_schema::tables::motion::{self, Motion};
-use data_schema::tables::splits::{self, Split};
+use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::{fingering, notes};
-use data_schema::{DataError, Joint};
+use data_schema::{DataError, Joint, PerHand};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-
-/// Which motion is scored.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum MotionSource {
-    /// `motion/` (the captured motion).
-    Captured,
-    /// `truth/` (simulated ground truth).
-    Truth,
-    /// A folder of `<piece>.parquet` files in the motion layout (a prediction).
-    Dir(PathBuf),
-}
-
-impl MotionSource {
-    /// `captured`, `truth`, or a folder path.
-    pub fn parse(text: &str) -> MotionSource {
-        match text {
-            "captured" => MotionSource::Captured,
-            "truth" => MotionSource::Truth,
-            path => MotionSource::Dir(PathBuf::from(path)),
-        }
-    }
-
-    /// The file holding `piece`'s motion.
-    pub fn path(&self, dataset: &Dataset, piece: &PieceId) -> PathBuf {
-        match self {
-            MotionSource::Captured => dataset.motion_path(piece),
-            MotionSource::Truth => dataset.truth_path(piece),
-            MotionSource::Dir(dir) => dir.join(format!("{piece}.parquet")),
-        }
-    }
-
-    /// A short name for tables.
-    pub fn label(&self) -> String {
-        match self {
-            MotionSource::Captured => "captured motion".into(),
-            MotionSource::Truth => "ground truth".into(),
-            MotionSource::Dir(dir) => dir.display().to_string(),
-        }
-    }
-}
-
-/// The pieces of `split` (all pieces when `None`), in `metadata.csv` order.
-pub fn select_pieces(dataset: &Dataset, split: Option<Split>) -> Result<Vec<PieceMeta>, DataError> {
-    let pieces = metadata::read(&dataset.metadata_path(), dataset.info().fps)?;
-    let Some(split) = split else {
-        return Ok(pieces);
-    };
-    let path = dataset.splits_path();
-    if !path.exists() {
-        return Err(DataError::invalid(
-            &path,
-            format!("no splits.csv, so no `{split}` split: run `tipiano split` first"),
-        ));
-    }
-    let of: HashMap<PieceId, Split> = splits::read(&path)?.into_iter().collect();
-    Ok(pieces
-        .into_iter()
-        .filter(|p| of.get(&p.piece_id) == Some(&split))
-        .collect())
-}
 
 /// The notes of every piece, with the dataset's best fingering where it has one (see
 /// [`fingering::Choice::Best`]).
-pub fn load_notes(dataset: &Dataset) -> Result<HashMap<PieceId, Vec<ScoredNote>>, DataError> {
+pub(crate) fn load_notes(
+    dataset: &Dataset,
+) -> Result<HashMap<PieceId, Vec<ScoredNote>>, DataError> {
     // The two tables are independent and each takes a few tenths of a second: read them side
     // by side.
     let (codes, all) = std::thread::scope(|scope| {
@@ -112,16 +50,6 @@ pub fn load_notes(dataset: &Dataset) -> Result<HashMap<PieceId, Vec<ScoredNote>>
     Ok(by_piece)
 }
 
-/// The dataset's key meshes (`piano/`), or the standard ones when it has none.
-pub fn load_piano(dataset: &Dataset) -> Result<PianoMesh, DataError> {
-    let dir = dataset.root().join(files::PIANO_DIR);
-    if dir.exists() {
-        PianoMesh::read_dir(&dir)
-    } else {
-        Ok(PianoMesh::standard())
-    }
-}
-
 /// Options of a key-contact evaluation.
 #[derive(Clone, Copy, Debug)]
 pub struct F1Options {
@@ -133,13 +61,13 @@ pub struct F1Options {
     pub matching: Match,
 }
 
-/// Key-contact scores of one piece: both hands, left, right.
+/// Key-contact scores of one piece.
 #[derive(Clone, Debug)]
 pub struct PieceF1 {
     /// The piece.
     pub piece: PieceMeta,
-    /// Both hands, left, right.
-    pub tallies: [Tally; 3],
+    /// Per hand and for both.
+    pub tallies: PerHand<Tally>,
     /// Whether every note of the piece has a known hand (else the per-hand tallies mean nothing).
     pub hands_known: bool,
 }
@@ -152,14 +80,10 @@ pub fn f1(
     options: F1Options,
 ) -> Result<Vec<PieceF1>, DataError> {
     let notes = load_notes(dataset)?;
-    let geometry = ContactGeometry::new(&load_piano(dataset)?);
+    let geometry = ContactGeometry::new(&dataset.piano()?);
     let fps = dataset.info().fps;
     map_pieces(pieces, |piece| {
-        let motion = read_motion(
-            &source.path(dataset, &piece.piece_id),
-            piece,
-            &Joint::fingertips(),
-        )?;
+        let motion = dataset.read_motion(source, piece, &Joint::fingertips())?;
         let piece_notes = notes
             .get(&piece.piece_id)
             .map(Vec::as_slice)
@@ -167,9 +91,15 @@ pub fn f1(
         let detail = options.matching.detail();
         let pressed = detected(&motion, &geometry, &options.thresholds, detail);
         let tallies = match options.level {
-            Level::Note => {
-                SCOPES.map(|s| note_tally(&pressed, piece_notes, fps, s, options.matching))
-            }
+            Level::Note => PerHand::from_fn(|hand| {
+                note_tally(
+                    &pressed,
+                    piece_notes,
+                    fps,
+                    Scope::of(hand),
+                    options.matching,
+                )
+            }),
             Level::Frame | Level::FrameMean => {
                 let down = sounding(piece_notes, fps, motion.n_frames(), detail);
                 frame_tallies(&pressed, &down, options.matching)
@@ -199,42 +129,21 @@ pub fn pose(
     pieces: &[PieceMeta],
     pred: &MotionSource,
 ) -> Result<(MotionSource, Vec<PiecePose>), DataError> {
-    let has_truth = dataset.root().join(files::TRUTH_DIR).is_dir();
-    let reference = if has_truth {
+    let reference = if dataset.has_truth() {
         MotionSource::Truth
     } else {
         MotionSource::Captured
     };
     let all: Vec<Joint> = Joint::all().collect();
     let scored = map_pieces(pieces, |piece| {
-        let p = read_motion(&pred.path(dataset, &piece.piece_id), piece, &all)?;
-        let r = read_motion(&reference.path(dataset, &piece.piece_id), piece, &all)?;
+        let p = dataset.read_motion(pred, piece, &all)?;
+        let r = dataset.read_motion(&reference, piece, &all)?;
         Ok(PiecePose {
             piece: piece.clone(),
             tally: pose::tally(&p, &r),
         })
     })?;
     Ok((reference, scored))
-}
-
-/// Reads `joints` of a piece's motion, which must have the piece's frame count.
-/// Reads `joints` of a piece's motion file, refusing one whose frame count is not the one
-/// `metadata.csv` gives.
-pub fn read_motion(path: &Path, piece: &PieceMeta, joints: &[Joint]) -> Result<Motion, DataError> {
-    let motion = motion::read_joints(path, joints)?;
-    if motion.n_frames() != piece.n_frames as usize {
-        return Err(DataError::invalid(
-            path,
-            format!(
-                "{} frames, but metadata.csv says {} for piece {}",
-                motion.n_frames(),
-                piece.n_frames,
-                piece.piece_id
-            ),
-        )
-        .in_field("frame"));
-    }
-    Ok(motion)
 }
 
 /// Heights of the annotated finger's tip at note onsets, per key colour: what the press
@@ -257,11 +166,7 @@ pub fn onset_heights(
     let notes = load_notes(dataset)?;
     let fps = dataset.info().fps;
     let per_piece = map_pieces(pieces, |piece| {
-        let motion = read_motion(
-            &source.path(dataset, &piece.piece_id),
-            piece,
-            &Joint::fingertips(),
-        )?;
+        let motion = dataset.read_motion(source, piece, &Joint::fingertips())?;
         let mut h = OnsetHeights::default();
         for note in notes.get(&piece.piece_id).into_iter().flatten() {
             let Some((hand, finger)) = note.code.and_then(|c| c.assignment()) else {

@@ -3,7 +3,7 @@
 
 use crate::frames::{Channel, ChannelMasks, Detail, KeyFrames, ScoredNote};
 use data_schema::units::FrameRate;
-use data_schema::{FingeringCode, Hand};
+use data_schema::{FingeringCode, Hand, PerHand};
 
 /// How detections are compared with notes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -131,6 +131,11 @@ impl Match {
 }
 
 impl Scope {
+    /// One hand's scope, or both hands' for `None` (as [`PerHand::from_fn`] asks).
+    pub fn of(hand: Option<Hand>) -> Scope {
+        hand.map_or(Scope::Both, Scope::Hand)
+    }
+
     /// The channels compared for this scope under `matching`: one for key matching, one per
     /// finger for key-and-finger matching.
     fn channels(self, matching: Match) -> Vec<Channel> {
@@ -147,14 +152,6 @@ impl Scope {
     }
 }
 
-/// The three scopes every score is reported for, in the order of the tallies returned by
-/// [`frame_tallies`]: both hands, left, right.
-pub const SCOPES: [Scope; 3] = [
-    Scope::Both,
-    Scope::Hand(Hand::Left),
-    Scope::Hand(Hand::Right),
-];
-
 /// `frames`' masks of `channel`. Evaluations build their frames with [`Match::detail`], which
 /// records every channel that matching reads.
 fn masks(frames: &KeyFrames, channel: Channel) -> ChannelMasks<'_> {
@@ -164,13 +161,18 @@ fn masks(frames: &KeyFrames, channel: Channel) -> ChannelMasks<'_> {
 }
 
 /// Scores the frame and frame-mean levels: `detected` against `sounding`, frame by frame, for
-/// each of [`SCOPES`].
+/// each hand and both.
 ///
 /// # Panics
 /// With key-and-finger matching, if either was built without [`Detail::Fingers`] (build both
 /// with [`Match::detail`]).
-pub fn frame_tallies(detected: &KeyFrames, sounding: &KeyFrames, matching: Match) -> [Tally; 3] {
-    SCOPES.map(|scope| {
+pub fn frame_tallies(
+    detected: &KeyFrames,
+    sounding: &KeyFrames,
+    matching: Match,
+) -> PerHand<Tally> {
+    PerHand::from_fn(|hand| {
+        let scope = Scope::of(hand);
         let pairs: Vec<_> = scope
             .channels(matching)
             .into_iter()
@@ -336,18 +338,24 @@ mod tests {
             &[("C4", Right, Index), ("D2", Left, Ring)],
             &[],
         ]);
-        let [t, left, right] = frame_tallies(&detected, &sounding, Match::Key);
+        let PerHand {
+            both: t,
+            left,
+            right,
+        } = frame_tallies(&detected, &sounding, Match::Key);
         assert_eq!((t.tp_detected, t.fp, t.fn_), (2, 1, 2));
         let prf = t.prf(Level::Frame);
         assert!((prf.precision - 2.0 / 3.0).abs() < 1e-12 && (prf.recall - 0.5).abs() < 1e-12);
         assert!((prf.f1 - 4.0 / 7.0).abs() < 1e-12);
-        let [t, _, _] = frame_tallies(&detected, &sounding, Match::KeyFinger);
+        let t = frame_tallies(&detected, &sounding, Match::KeyFinger).both;
         assert_eq!((t.tp_detected, t.fp, t.fn_), (1, 2, 3));
         assert_eq!((right.tp_detected, right.fp, right.fn_), (2, 0, 0));
         assert_eq!((left.tp_detected, left.fp, left.fn_), (0, 1, 2));
         // Frame-mean: frame 0 is a "free" 1.0; frame 1 is 1.0; frame 2: P 1/2, R 1/2, F1 1/2;
         // frame 3: P 1 (nothing detected), R 0, F1 0.
-        let mean = frame_tallies(&detected, &sounding, Match::Key)[0].prf(Level::FrameMean);
+        let mean = frame_tallies(&detected, &sounding, Match::Key)
+            .both
+            .prf(Level::FrameMean);
         assert!((mean.precision - 3.5 / 4.0).abs() < 1e-12);
         assert!((mean.recall - 2.5 / 4.0).abs() < 1e-12);
         assert!((mean.f1 - 2.5 / 4.0).abs() < 1e-12);

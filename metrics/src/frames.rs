@@ -53,11 +53,6 @@ impl KeyFrames {
         self.any.len()
     }
 
-    /// Whether there are no frames.
-    pub fn is_empty(&self) -> bool {
-        self.any.is_empty()
-    }
-
     /// Marks `key` down in `frames`, held by `hand` with `code` where known (a code's own hand
     /// wins over `hand`).
     pub fn add(

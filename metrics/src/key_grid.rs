@@ -166,13 +166,6 @@ impl KeyGrid {
             k => Cell::Key(Key::new(i64::from(k)).expect("cells hold key indices")),
         }
     }
-
-    /// The fraction of cells that are settled (for tests and tuning).
-    #[cfg(test)]
-    pub fn settled_fraction(&self) -> f64 {
-        let settled = self.cells.iter().filter(|&&c| c != UNSETTLED).count();
-        settled as f64 / self.cells.len().max(1) as f64
-    }
 }
 
 /// A triangle as the classification needs it: its bounding box and, per edge, the inward unit

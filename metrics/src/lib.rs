@@ -9,15 +9,20 @@
 //! operations on "keys detected" and "keys sounding" are a few instructions, and the only
 //! expensive step left — which key lies under a fingertip — is asked only for fingertips low
 //! enough to press anything. That question is answered by the key meshes through a BVH
-//! ([`contact`]); a cell grid over the keyboard ([`key_grid`]) caches the answer wherever it is
+//! ([`contact`]); a cell grid over the keyboard (`key_grid`) caches the answer wherever it is
 //! the same for a whole 0.5 mm cell, so only points near an edge reach the triangles.
+//!
+//! Each `metrics` command is one call into [`report`]; the per-frame key masks (`frames`), the
+//! grid and the tallies (`f1`) are internal.
 #![deny(missing_docs)]
 
 pub mod contact;
 pub mod evaluate;
-pub mod f1;
-pub mod frames;
-pub mod key_grid;
+mod f1;
+mod frames;
+mod key_grid;
 pub mod pose;
 pub mod report;
 pub mod stats;
+
+pub use f1::{Level, Match, Prf, Scope, Tally};

@@ -2,7 +2,7 @@
 //! against a reference motion.
 
 use data_schema::tables::motion::Motion;
-use data_schema::{Hand, Joint};
+use data_schema::{Hand, Joint, PerHand};
 
 /// Joint groups the paper reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -34,6 +34,37 @@ impl Group {
             Group::Fingertips => "tip",
             Group::Wrist => "wrist",
             Group::Full => "mpjpe",
+        }
+    }
+}
+
+/// One value per joint group.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ByGroup<T> {
+    /// The five fingertips.
+    pub fingertips: T,
+    /// The wrist.
+    pub wrist: T,
+    /// All 21 joints.
+    pub full: T,
+}
+
+impl<T> ByGroup<T> {
+    /// `value(group)` for each group.
+    pub fn from_fn(mut value: impl FnMut(Group) -> T) -> ByGroup<T> {
+        ByGroup {
+            fingertips: value(Group::Fingertips),
+            wrist: value(Group::Wrist),
+            full: value(Group::Full),
+        }
+    }
+
+    /// The value of `group`.
+    pub fn get(&self, group: Group) -> &T {
+        match group {
+            Group::Fingertips => &self.fingertips,
+            Group::Wrist => &self.wrist,
+            Group::Full => &self.full,
         }
     }
 }
@@ -76,21 +107,30 @@ impl PoseSums {
 }
 
 /// Sums per group and hand, or `None` for a group the prediction (or reference) lacks joints of.
-pub type PoseTally = [[Option<PoseSums>; 2]; 3];
+pub type PoseTally = ByGroup<PerHand<Option<PoseSums>>>;
 
 /// Compares `pred` with `reference` (same frame count, checked by the caller).
 pub fn tally(pred: &Motion, reference: &Motion) -> PoseTally {
-    Group::ALL.map(|group| {
+    ByGroup::from_fn(|group| {
         let joints = group.joints();
         let slots: Option<Vec<(usize, usize)>> = joints
             .iter()
             .map(|&j| Some((pred.slot(j)?, reference.slot(j)?)))
             .collect();
-        Hand::BOTH.map(|hand| {
+        let hand = |hand: Hand| {
             slots
                 .as_ref()
                 .map(|slots| sums(pred, reference, hand, slots))
-        })
+        };
+        let (left, right) = (hand(Hand::Left), hand(Hand::Right));
+        PerHand {
+            left,
+            right,
+            both: left.zip(right).map(|(mut both, right)| {
+                both.add(&right);
+                both
+            }),
+        }
     })
 }
 
@@ -147,7 +187,7 @@ mod tests {
             10,
         );
         let t = tally(&pred, &reference);
-        let wrist = t[1][0].unwrap();
+        let wrist = t.wrist.left.unwrap();
         // Error at frame f: sqrt((f²)² + 3²) mm.
         let expected: f64 = (0..10)
             .map(|f| (((f * f) as f64).powi(2) + 9.0).sqrt())
@@ -171,11 +211,11 @@ mod tests {
         let tips = motion(Joint::fingertips().to_vec(), |_, _| Vec3::ZERO, 5);
         let t = tally(&tips, &reference);
         assert!(
-            t[0][0].is_some() && t[0][1].is_some(),
+            t.fingertips.left.is_some() && t.fingertips.right.is_some(),
             "fingertips are there"
         );
         assert!(
-            t[1][0].is_none() && t[2][1].is_none(),
+            t.wrist.left.is_none() && t.full.right.is_none() && t.full.both.is_none(),
             "wrist and full hand are not"
         );
     }

@@ -1,11 +1,19 @@
-//! Reports of scores: pooled and per-piece figures, stratified by difficulty or period, and the
-//! per-piece CSV file.
+//! Reports of scores, one per `metrics` command: key contact pooled and per piece, stratified by
+//! difficulty or period, with the per-piece CSV file; pose errors; threshold calibration; the
+//! paired comparison of two motions. Each is a `Serialize` value that prints as a table or as
+//! JSON.
 
-use crate::evaluate::PieceF1;
-use crate::f1::{Level, Prf, Tally};
-use crate::stats::{Summary, summarize};
-use data_schema::DataError;
+use crate::contact::Thresholds;
+use crate::evaluate::{self, F1Options, PieceF1, PiecePose};
+use crate::f1::{Level, Match, Prf, Tally};
+use crate::pose::{ByGroup, Group, PoseSums};
+use crate::stats::{PairedTest, Summary, paired_t_test, summarize};
 use data_schema::atomic::write_atomic;
+use data_schema::dataset::{Dataset, MotionSource};
+use data_schema::quantile::quantile;
+use data_schema::tables::metadata::PieceMeta;
+use data_schema::units::m_to_mm;
+use data_schema::{DataError, Hand, PerHand};
 use std::path::Path;
 
 /// Scores pooled over pieces, for both hands, left and right, with the spread of per-piece F1.
@@ -36,23 +44,26 @@ pub struct HandScore {
 
 /// Pools `pieces` at `level`.
 pub fn summarize_f1(pieces: &[&PieceF1], level: Level) -> F1Summary {
-    let pooled = |i: usize| {
+    let pooled = |hand: &dyn Fn(&PerHand<Tally>) -> &Tally| {
         let mut t = Tally::default();
         for p in pieces {
-            t.add(&p.tallies[i]);
+            t.add(hand(&p.tallies));
         }
         HandScore {
             prf: t.prf(level),
             tally: t,
         }
     };
-    let f1s: Vec<f64> = pieces.iter().map(|p| p.tallies[0].prf(level).f1).collect();
+    let f1s: Vec<f64> = pieces
+        .iter()
+        .map(|p| p.tallies.both.prf(level).f1)
+        .collect();
     let hands_known = pieces.iter().all(|p| p.hands_known);
     F1Summary {
         pieces: pieces.len(),
-        both: pooled(0),
-        left: hands_known.then(|| pooled(1)),
-        right: hands_known.then(|| pooled(2)),
+        both: pooled(&|t| &t.both),
+        left: hands_known.then(|| pooled(&|t| &t.left)),
+        right: hands_known.then(|| pooled(&|t| &t.right)),
         per_piece_f1: summarize(&f1s),
     }
 }
@@ -92,7 +103,8 @@ pub fn write_per_piece_csv(path: &Path, pieces: &[PieceF1], level: Level) -> Res
             "right_f1",
         ])?;
         for p in pieces {
-            let both = p.tallies[0].prf(level);
+            let t = &p.tallies;
+            let both = t.both.prf(level);
             out.write_record([
                 p.piece.piece_id.to_string(),
                 p.piece.difficulty.level().to_string(),
@@ -100,36 +112,313 @@ pub fn write_per_piece_csv(path: &Path, pieces: &[PieceF1], level: Level) -> Res
                 format!("{:.6}", both.precision),
                 format!("{:.6}", both.recall),
                 format!("{:.6}", both.f1),
-                p.tallies[0].tp_detected.to_string(),
-                p.tallies[0].fp.to_string(),
-                p.tallies[0].fn_.to_string(),
-                format!("{:.6}", p.tallies[1].prf(level).f1),
-                format!("{:.6}", p.tallies[2].prf(level).f1),
+                t.both.tp_detected.to_string(),
+                t.both.fp.to_string(),
+                t.both.fn_.to_string(),
+                format!("{:.6}", t.left.prf(level).f1),
+                format!("{:.6}", t.right.prf(level).f1),
             ])?;
         }
         out.flush()
     })
 }
 
-/// Pose sums pooled over pieces, per group of [`crate::pose::Group::ALL`] and left / right /
-/// both; `None` where a piece lacks the group's joints.
-pub fn pool_pose(scored: &[crate::evaluate::PiecePose]) -> Vec<[Option<crate::pose::PoseSums>; 3]> {
-    (0..crate::pose::Group::ALL.len())
-        .map(|g| {
-            let hand = |h: usize| {
-                scored
-                    .iter()
-                    .try_fold(crate::pose::PoseSums::default(), |mut acc, p| {
-                        acc.add(p.tally[g][h].as_ref()?);
-                        Some(acc)
-                    })
-            };
-            let (l, r) = (hand(0), hand(1));
-            let both = l.zip(r).map(|(mut a, b)| {
-                a.add(&b);
-                a
-            });
-            [l, r, both]
+/// Pose sums pooled over pieces, per group and hand; `None` where a piece lacks the group's
+/// joints. Both hands are the pooled left plus the pooled right.
+pub fn pool_pose(scored: &[PiecePose]) -> ByGroup<PerHand<Option<PoseSums>>> {
+    ByGroup::from_fn(|group| {
+        let hand = |hand: Hand| {
+            scored.iter().try_fold(PoseSums::default(), |mut acc, p| {
+                acc.add(p.tally.get(group).hand(hand).as_ref()?);
+                Some(acc)
+            })
+        };
+        let (left, right) = (hand(Hand::Left), hand(Hand::Right));
+        PerHand {
+            left,
+            right,
+            both: left.zip(right).map(|(mut both, right)| {
+                both.add(&right);
+                both
+            }),
+        }
+    })
+}
+
+/// How a key-contact report groups pieces beside the pooled figures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum By {
+    /// Henle difficulty level.
+    Difficulty,
+    /// Musical period.
+    Period,
+}
+
+/// One group of a stratified report.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Stratum {
+    /// `difficulty 4`, `Romantic`.
+    pub group: String,
+    /// Its scores.
+    pub summary: F1Summary,
+}
+
+/// The press thresholds of a report, millimetres from the white-key top plane.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct ThresholdsMm {
+    /// For black keys.
+    pub black: f32,
+    /// For white keys.
+    pub white: f32,
+}
+
+impl From<Thresholds> for ThresholdsMm {
+    fn from(t: Thresholds) -> ThresholdsMm {
+        ThresholdsMm {
+            black: m_to_mm(t.black),
+            white: m_to_mm(t.white),
+        }
+    }
+}
+
+/// What `metrics f1` reports.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct F1Report {
+    /// Per group, when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub by: Option<Vec<Stratum>>,
+    /// The level scored at.
+    pub level: Level,
+    /// Key or key-and-finger matching.
+    #[serde(rename = "match")]
+    pub matching: Match,
+    /// The motion scored.
+    pub motion: String,
+    /// Pooled over the pieces.
+    pub summary: F1Summary,
+    /// The press thresholds.
+    pub thresholds_mm: ThresholdsMm,
+    /// Each piece's scores (for [`write_per_piece_csv`]; not part of the JSON).
+    #[serde(skip)]
+    pub pieces: Vec<PieceF1>,
+}
+
+/// Key contact of `source` on `pieces`, pooled, and stratified `by` when asked.
+pub fn f1_report(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    source: &MotionSource,
+    options: F1Options,
+    by: Option<By>,
+) -> Result<F1Report, DataError> {
+    let scored = evaluate::f1(dataset, pieces, source, options)?;
+    let all: Vec<&PieceF1> = scored.iter().collect();
+    let summary = summarize_f1(&all, options.level);
+    let by = by.map(|by| match by {
+        By::Difficulty => stratify(&scored, options.level, |p| p.piece.difficulty.level())
+            .into_iter()
+            .map(|(k, summary)| Stratum {
+                group: format!("difficulty {k}"),
+                summary,
+            })
+            .collect(),
+        By::Period => stratify(&scored, options.level, |p| p.piece.period)
+            .into_iter()
+            .map(|(k, summary)| Stratum {
+                group: k.to_string(),
+                summary,
+            })
+            .collect(),
+    });
+    Ok(F1Report {
+        by,
+        level: options.level,
+        matching: options.matching,
+        motion: source.label(),
+        summary,
+        thresholds_mm: options.thresholds.into(),
+        pieces: scored,
+    })
+}
+
+/// Error (mm) and acceleration ratio of one joint group, per hand; `None` where the prediction
+/// lacks the group's joints.
+pub type GroupFigures = PerHand<Option<f64>>;
+
+/// What `metrics pose` reports.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PoseReport {
+    /// Acceleration ratio of all 21 joints.
+    pub accel_ratio_mpjpe: GroupFigures,
+    /// Acceleration ratio of the fingertips.
+    pub accel_ratio_tip: GroupFigures,
+    /// Acceleration ratio of the wrist.
+    pub accel_ratio_wrist: GroupFigures,
+    /// The motion scored.
+    pub motion: String,
+    /// MPJPE over 21 joints, mm.
+    pub mpjpe_mm: GroupFigures,
+    /// Pieces scored.
+    pub pieces: usize,
+    /// What it was compared with.
+    pub reference: String,
+    /// Fingertip error, mm.
+    pub tip_mm: GroupFigures,
+    /// Wrist error, mm.
+    pub wrist_mm: GroupFigures,
+}
+
+impl PoseReport {
+    /// Error in mm of `group`, per hand.
+    pub fn error_mm(&self, group: Group) -> &GroupFigures {
+        match group {
+            Group::Fingertips => &self.tip_mm,
+            Group::Wrist => &self.wrist_mm,
+            Group::Full => &self.mpjpe_mm,
+        }
+    }
+
+    /// Acceleration ratio of `group`, per hand.
+    pub fn accel_ratio(&self, group: Group) -> &GroupFigures {
+        match group {
+            Group::Fingertips => &self.accel_ratio_tip,
+            Group::Wrist => &self.accel_ratio_wrist,
+            Group::Full => &self.accel_ratio_mpjpe,
+        }
+    }
+}
+
+/// Pose errors of `pred` on `pieces` against the dataset's reference motion (see
+/// [`evaluate::pose`]).
+pub fn pose_report(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    pred: &MotionSource,
+) -> Result<PoseReport, DataError> {
+    let (reference, scored) = evaluate::pose(dataset, pieces, pred)?;
+    let pooled = pool_pose(&scored);
+    let error = |g: Group| pooled.get(g).map(|s| s.map(|s| s.error_mm()));
+    let accel = |g: Group| pooled.get(g).map(|s| s.map(|s| s.accel_ratio()));
+    Ok(PoseReport {
+        accel_ratio_mpjpe: accel(Group::Full),
+        accel_ratio_tip: accel(Group::Fingertips),
+        accel_ratio_wrist: accel(Group::Wrist),
+        motion: pred.label(),
+        mpjpe_mm: error(Group::Full),
+        pieces: scored.len(),
+        reference: reference.label(),
+        tip_mm: error(Group::Fingertips),
+        wrist_mm: error(Group::Wrist),
+    })
+}
+
+/// Quantiles of the tip heights at onsets on one key colour, mm ([`data_schema::quantile`]).
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct HeightQuantiles {
+    /// The median: the calibrated threshold.
+    pub median_mm: Option<f64>,
+    /// Onsets measured.
+    pub n: usize,
+    /// 5th percentile.
+    pub p05_mm: Option<f64>,
+    /// 25th percentile.
+    pub p25_mm: Option<f64>,
+    /// 75th percentile.
+    pub p75_mm: Option<f64>,
+    /// 95th percentile.
+    pub p95_mm: Option<f64>,
+}
+
+impl HeightQuantiles {
+    fn of(sorted_m: &[f32]) -> HeightQuantiles {
+        let mm: Vec<f64> = sorted_m.iter().map(|&v| f64::from(m_to_mm(v))).collect();
+        let q = |q: f64| quantile(&mm, q);
+        HeightQuantiles {
+            median_mm: q(0.5),
+            n: mm.len(),
+            p05_mm: q(0.05),
+            p25_mm: q(0.25),
+            p75_mm: q(0.75),
+            p95_mm: q(0.95),
+        }
+    }
+}
+
+/// What `metrics calibrate` reports: press thresholds from the annotated finger's tip height
+/// at note onsets.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Calibration {
+    /// Black-key onsets.
+    pub black: HeightQuantiles,
+    /// The motion measured.
+    pub motion: String,
+    /// How a threshold follows from the heights.
+    pub rule: &'static str,
+    /// White-key onsets.
+    pub white: HeightQuantiles,
+}
+
+impl Calibration {
+    /// The thresholds the rule gives, where both colours have onsets.
+    pub fn thresholds_mm(&self) -> Option<ThresholdsMm> {
+        Some(ThresholdsMm {
+            black: self.black.median_mm? as f32,
+            white: self.white.median_mm? as f32,
         })
-        .collect()
+    }
+}
+
+/// Calibrates press thresholds from `source` on `pieces`: the threshold of each key colour is
+/// the median tip height of the annotated finger at that colour's note onsets.
+pub fn calibrate(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    source: &MotionSource,
+) -> Result<Calibration, DataError> {
+    let heights = evaluate::onset_heights(dataset, pieces, source)?;
+    Ok(Calibration {
+        black: HeightQuantiles::of(&heights.black),
+        motion: source.label(),
+        rule: "threshold = median tip height at onset",
+        white: HeightQuantiles::of(&heights.white),
+    })
+}
+
+/// What `metrics compare` reports: per-piece F1 of two motions and the paired t-test.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Comparison {
+    /// The first motion.
+    pub a: String,
+    /// Its per-piece F1.
+    pub a_f1: Option<Summary>,
+    /// The second motion.
+    pub b: String,
+    /// Its per-piece F1.
+    pub b_f1: Option<Summary>,
+    /// `a` against `b`; `None` where undefined (fewer than two pieces, identical differences).
+    pub paired_t_test: Option<PairedTest>,
+}
+
+/// Compares the per-piece F1 (both hands) of `a` and `b` on `pieces`.
+pub fn compare(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    a: &MotionSource,
+    b: &MotionSource,
+    options: F1Options,
+) -> Result<Comparison, DataError> {
+    let f1_of = |s: &MotionSource| -> Result<Vec<f64>, DataError> {
+        Ok(evaluate::f1(dataset, pieces, s, options)?
+            .iter()
+            .map(|p| p.tallies.both.prf(options.level).f1)
+            .collect())
+    };
+    let (fa, fb) = (f1_of(a)?, f1_of(b)?);
+    Ok(Comparison {
+        a: a.label(),
+        a_f1: summarize(&fa),
+        b: b.label(),
+        b_f1: summarize(&fb),
+        paired_t_test: paired_t_test(&fa, &fb),
+    })
 }

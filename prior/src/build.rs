@@ -1,15 +1,16 @@
 //! Building the prior from a dataset's training split.
 
 use crate::{HandPrior, Prior, PriorExtras, PriorInfo, WristRegion, region_of};
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::parallel::map_pieces;
+use data_schema::quantile::quantile;
 use data_schema::tables::fingering::{self, Choice};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
 use data_schema::tables::prior::{self, Basis, ENTRIES, PriorEntry};
-use data_schema::tables::splits::{self, Split};
-use data_schema::{DataError, Finger, FingeringCode, Hand, Joint, Key};
+use data_schema::tables::splits::Split;
+use data_schema::{DataError, Finger, FingeringCode, Hand, Joint, Key, Missing};
 use glam::Vec3;
 use std::collections::HashMap;
 
@@ -77,22 +78,44 @@ pub fn training_pieces(
     dataset: &Dataset,
     allow_leakage: bool,
 ) -> Result<Vec<PieceMeta>, DataError> {
-    let pieces = data_schema::tables::metadata::read(&dataset.metadata_path(), dataset.info().fps)?;
     if allow_leakage {
-        return Ok(pieces);
+        return dataset.pieces(None);
     }
     let path = dataset.splits_path();
     if !path.exists() {
-        return Err(DataError::invalid(
+        return Err(DataError::missing(
             &path,
-            "no splits.csv: the prior reads the training split only; run `tipiano split` first",
+            Missing::Splits,
+            "no splits.csv: the prior reads the training split only",
         ));
     }
-    let of: HashMap<PieceId, Split> = splits::read(&path)?.into_iter().collect();
-    Ok(pieces
-        .into_iter()
-        .filter(|p| of.get(&p.piece_id) == Some(&Split::Train))
-        .collect())
+    dataset.pieces(Some(Split::Train))
+}
+
+/// A prior built and written into its dataset.
+#[derive(Clone, Debug)]
+pub struct Built {
+    /// The prior.
+    pub prior: Prior,
+    /// Wall-clock seconds of building and writing it.
+    pub seconds: f64,
+}
+
+/// Builds the prior of `pieces` ([`build`]) and writes it as the dataset's `prior.parquet` and
+/// `prior.json`.
+pub fn build_into(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    options: &BuildOptions,
+    tick: impl Fn() + Sync,
+) -> Result<Built, DataError> {
+    let started = std::time::Instant::now();
+    let prior = build(dataset, pieces, options, tick)?;
+    prior.write(&dataset.prior_path())?;
+    Ok(Built {
+        prior,
+        seconds: started.elapsed().as_secs_f64(),
+    })
 }
 
 /// Builds the prior of `pieces` (see [`training_pieces`]).
@@ -104,8 +127,9 @@ pub fn build(
 ) -> Result<Prior, DataError> {
     let codes = fingering::chosen(dataset, options.fingering)?;
     if codes.is_empty() {
-        return Err(DataError::invalid(
+        return Err(DataError::missing(
             dataset.fingering_path(),
+            Missing::Fingering,
             format!(
                 "no `{}` fingering in this dataset",
                 options.fingering.as_str()
@@ -123,8 +147,7 @@ pub fn build(
     let mut joints = vec![Joint::WRIST];
     joints.extend(Joint::fingertips());
     let per_piece = map_pieces(pieces, |piece| {
-        let motion =
-            metrics::evaluate::read_motion(&dataset.motion_path(&piece.piece_id), piece, &joints)?;
+        let motion = dataset.read_motion(&MotionSource::Captured, piece, &joints)?;
         let n_frames = motion.n_frames();
         let mut sums = Sums::new();
         // Per hand and frame: the pressing (finger, key) pairs.
@@ -241,8 +264,8 @@ fn unindex(i: usize) -> (Hand, Finger, Key) {
     (Hand::BOTH[hf / 5], Finger::ALL[hf % 5], key)
 }
 
-/// Mean, sample standard deviation (n − 1, as pandas) and quartiles (linear interpolation,
-/// as numpy and pandas) per axis. Sorts `samples` per axis in passing.
+/// Mean, sample standard deviation (n − 1, as pandas) and quartiles
+/// ([`data_schema::quantile`], as numpy and pandas) per axis. Sorts `samples` per axis in passing.
 fn statistics(samples: &mut [Vec3]) -> [Vec3; 5] {
     let n = samples.len();
     let mut out = [Vec3::ZERO; 5];
@@ -258,12 +281,7 @@ fn statistics(samples: &mut [Vec3]) -> [Vec3; 5] {
             0.0
         };
         axis_values.sort_by(f64::total_cmp);
-        let quantile = |q: f64| {
-            let pos = q * (n - 1) as f64;
-            let (lo, frac) = (pos.floor() as usize, pos - pos.floor());
-            let hi = (lo + 1).min(n - 1);
-            axis_values[lo] + (axis_values[hi] - axis_values[lo]) * frac
-        };
+        let quantile = |q: f64| quantile(&axis_values, q).expect("statistics of samples");
         let values = [
             mean,
             var.sqrt(),

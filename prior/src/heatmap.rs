@@ -9,6 +9,11 @@ const CELL_W: f32 = 9.0;
 const CELL_H: f32 = 14.0;
 const LEFT: f32 = 60.0;
 
+/// Writes [`render`]'s SVG to `path` atomically.
+pub fn write(prior: &Prior, path: &std::path::Path) -> Result<(), data_schema::DataError> {
+    data_schema::atomic::write_bytes_atomic(path, render(prior).as_bytes())
+}
+
 /// An SVG with four panels (left n, left σ, right n, right σ); interpolated entries hatched
 /// grey-blue, geometric ones grey.
 pub fn render(prior: &Prior) -> String {

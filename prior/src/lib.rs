@@ -119,9 +119,10 @@ impl Prior {
     /// Reads both files.
     pub fn read(parquet: &Path) -> Result<Prior, DataError> {
         if !parquet.exists() {
-            return Err(DataError::invalid(
+            return Err(DataError::missing(
                 parquet,
-                "no prior: run `tipiano prior build` first",
+                data_schema::Missing::Prior,
+                "no prior has been built for this dataset",
             ));
         }
         let entries = data_schema::tables::prior::read(parquet)?;
@@ -148,4 +149,67 @@ impl Prior {
 /// `v` as a glam vector.
 pub fn vec3(v: [f32; 3]) -> Vec3 {
     Vec3::from_array(v)
+}
+
+/// The paper's figures for the FürElise prior, printed beside ours: entries measured from at
+/// least 10 frames, and the mean σ per axis (mm).
+pub const PAPER: PaperFigures = PaperFigures {
+    measured: 735,
+    sigma_mm: [16.3, 11.4, 7.7],
+};
+
+/// Coverage and spread figures of a prior.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct PaperFigures {
+    /// Entries measured from enough frames (of 880).
+    pub measured: usize,
+    /// Mean σ of those entries per axis, mm.
+    pub sigma_mm: [f32; 3],
+}
+
+/// What `prior build` and `prior show` report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Entries (880).
+    pub entries: usize,
+    /// Hover height of each hand (left, right), mm.
+    pub hover_mm: Vec<f32>,
+    /// Provenance.
+    pub info: PriorInfo,
+    /// Entries interpolated from neighbouring keys.
+    pub interpolated: usize,
+    /// Entries measured from enough frames.
+    pub measured: usize,
+    /// The paper's figures.
+    pub paper: PaperFigures,
+    /// How long the build took, when this is a build.
+    pub seconds: Option<f64>,
+    /// Mean σ of the measured entries per axis, mm.
+    pub sigma_mm: [f32; 3],
+}
+
+impl Prior {
+    /// Coverage, spread and provenance; `seconds` of the build when there was one.
+    pub fn summary(&self, seconds: Option<f64>) -> Summary {
+        let (measured, sigma) = self.coverage();
+        Summary {
+            entries: self.entries.len(),
+            hover_mm: self
+                .extras
+                .hands
+                .iter()
+                .map(|h| data_schema::units::m_to_mm(h.hover_z))
+                .collect(),
+            info: self.extras.info.clone(),
+            interpolated: self
+                .entries
+                .iter()
+                .filter(|e| e.basis == data_schema::tables::prior::Basis::Interpolated)
+                .count(),
+            measured,
+            paper: PAPER,
+            seconds,
+            sigma_mm: sigma.to_array().map(data_schema::units::m_to_mm),
+        }
+    }
 }

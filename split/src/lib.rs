@@ -9,10 +9,12 @@
 //! period present (when the split is large enough to), and reports what it could not cover.
 #![deny(missing_docs)]
 
-use data_schema::dataset::PieceId;
+use data_schema::DataError;
+use data_schema::dataset::{Dataset, PieceId};
 use data_schema::tables::metadata::PieceMeta;
-use data_schema::tables::splits::Split;
+use data_schema::tables::splits::{self, Split};
 use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
 
 /// How the pieces are shared out.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,6 +118,28 @@ pub struct SplitResult {
     pub by_period: BTreeMap<String, [usize; 3]>,
     /// Strata a split lacks; empty when every split has every level and period.
     pub gaps: Vec<Gap>,
+}
+
+/// What a split of a dataset wrote.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SplitReport {
+    /// The split.
+    pub split: SplitResult,
+    /// `splits.csv`.
+    pub wrote: PathBuf,
+}
+
+/// Splits every piece of `dataset` and writes `splits.csv`, replacing any earlier one (the
+/// caller decides whether that is wanted: models trained on the old split no longer match).
+pub fn split_dataset(dataset: &Dataset, options: &SplitOptions) -> Result<SplitReport, DataError> {
+    let pieces = dataset.pieces(None)?;
+    let result = split(&pieces, options);
+    let path = dataset.splits_path();
+    splits::write(&path, &result.assignment)?;
+    Ok(SplitReport {
+        split: result,
+        wrote: path,
+    })
 }
 
 /// SplitMix64 of the seed and the piece id: a stable, seeded order within a stratum.

@@ -4,19 +4,17 @@
 use super::{CommandResult, parse_choice, parse_pass, pieces_bar, print_json};
 use annot::accuracy::{self, Accuracy};
 use annot::apply::{self, ApplyOptions};
-use annot::extract::{self, ExtractOptions};
+use annot::boundaries::{self, BoundaryReport};
+use annot::extract::{self, ExtractOptions, ExtractReport};
 use annot::queue::{self, QueueOptions};
 use annot::review_file::short;
-use annot::{audit, boundaries, status};
+use annot::status;
 use clap::Subcommand;
-use data_schema::FingeringCode;
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::Timestamp;
+use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::lock::WriteLock;
-use data_schema::tables::fingering::{self, Choice, ReviewPass};
-use metrics::evaluate::{MotionSource, select_pieces};
-use std::collections::HashSet;
+use data_schema::tables::fingering::{Choice, ReviewPass};
 use std::path::PathBuf;
-use std::time::Instant;
 
 #[derive(Subcommand)]
 pub enum AnnotCommand {
@@ -75,8 +73,8 @@ pub enum AnnotCommand {
         #[arg(long, default_value = "r1", value_parser = parse_pass)]
         pass: ReviewPass,
         /// The review time to record, ISO 8601 UTC (2026-12-13T09:30:00Z); default now.
-        #[arg(long, value_parser = parse_at)]
-        at: Option<String>,
+        #[arg(long, value_parser = Timestamp::parse)]
+        at: Option<Timestamp>,
         /// Print as JSON.
         #[arg(long)]
         json: bool,
@@ -119,7 +117,22 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             dataset,
             motion,
             json,
-        } => extract_command(&dataset, &motion, json),
+        } => {
+            let dataset = Dataset::open(&dataset)?;
+            let pieces = dataset.pieces(None)?;
+            let options = ExtractOptions {
+                motion: MotionSource::parse(&motion),
+            };
+            let lock = WriteLock::acquire(&dataset, "tipiano annot extract")?;
+            let bar = pieces_bar("extracting", pieces.len());
+            let report = extract::run(&dataset, &lock, &pieces, &options, || bar.inc(1))?;
+            bar.finish_and_clear();
+            if json {
+                return print_json(&report);
+            }
+            print_extract(&report);
+            Ok(())
+        }
         AnnotCommand::Queue {
             dataset,
             out,
@@ -140,20 +153,12 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 pieces,
             };
             let lock = WriteLock::acquire(&dataset, "tipiano annot queue")?;
-            let decided: HashSet<(PieceId, u32)> = audit::recover(&dataset, &lock)?
-                .decisions
-                .into_iter()
-                .filter(|d| d.pass == pass.as_str())
-                .filter_map(|d| PieceId::new(&d.piece_id).ok().map(|p| (p, d.note_id)))
-                .collect();
-            let queue = queue::select(&dataset, &options, &decided)?;
-            let metas = select_pieces(&dataset, None)?;
-            queue::write(&dataset, &lock, &metas, &queue, &out)?;
+            let report = queue::queue(&dataset, &lock, &options, &out)?;
             println!(
                 "wrote {} notes to {} (pictures in {})",
-                queue.notes.len(),
-                out.display(),
-                queue::pictures_dir(&out).display()
+                report.notes,
+                report.file.display(),
+                report.pictures.display()
             );
             Ok(())
         }
@@ -170,11 +175,11 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             if reviewer.is_empty() {
                 return Err("--reviewer: give the reviewer's name".into());
             }
-            let at = match at {
-                Some(at) => at,
-                None => now_utc(),
+            let options = ApplyOptions {
+                reviewer,
+                pass,
+                at: at.unwrap_or_else(Timestamp::now),
             };
-            let options = ApplyOptions { reviewer, pass, at };
             let lock = WriteLock::acquire(&dataset, "tipiano annot apply")?;
             let report = apply::apply(&dataset, &lock, &file, &options)?;
             if json {
@@ -195,120 +200,29 @@ pub fn run(command: AnnotCommand) -> CommandResult {
         AnnotCommand::Status { dataset, json } => {
             let dataset = Dataset::open(&dataset)?;
             let lock = WriteLock::acquire(&dataset, "tipiano annot status")?;
-            let decisions = audit::recover(&dataset, &lock)?.decisions;
-            let path = dataset.fingering_path();
-            if !path.exists() {
-                return Err(format!(
-                    "{}: no fingering yet: run `tipiano annot extract`",
-                    path.display()
-                )
-                .into());
-            }
-            let s = status::status(&fingering::read(&path)?, &decisions);
+            let status = status::of_dataset(&dataset, &lock)?;
             if json {
-                return print_json(&s);
+                return print_json(&status);
             }
-            println!(
-                "{:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
-                "piece", "notes", "automatic", "queued", "R1", "R2", "R3", "conflicts"
-            );
-            let line = |name: &str, c: &status::Counts| {
-                println!(
-                    "{name:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
-                    c.notes,
-                    c.automatic,
-                    c.queued,
-                    c.reviewed[0],
-                    c.reviewed[1],
-                    c.reviewed[2],
-                    c.conflicts
-                )
-            };
-            for (piece, c) in &s.pieces {
-                line(piece, c);
-            }
-            line("total", &s.total);
-            match s.kappa {
-                Some(k) => println!(
-                    "\nCohen's kappa over {} doubly reviewed notes: {k:.3}",
-                    s.doubly_reviewed
-                ),
-                None => println!("\nno doubly reviewed notes: kappa undefined"),
-            }
-            for c in &s.conflicts {
-                let who: Vec<String> = c
-                    .decisions
-                    .iter()
-                    .map(|(r, code)| {
-                        format!(
-                            "{r}: {}",
-                            FingeringCode::new(i64::from(*code))
-                                .map(short)
-                                .unwrap_or_default()
-                        )
-                    })
-                    .collect();
-                println!(
-                    "conflict {} note {} ({}): {}",
-                    c.piece_id,
-                    c.note_id,
-                    c.pass,
-                    who.join(", ")
-                );
-            }
+            print_status(&status);
             Ok(())
         }
         AnnotCommand::Boundaries { dataset, json } => {
             let dataset = Dataset::open(&dataset)?;
-            let pieces = select_pieces(&dataset, None)?;
-            let bar = pieces_bar("boundaries", pieces.len());
-            let detected = boundaries::detect_dataset(&dataset, &pieces, || bar.inc(1))?;
-            bar.finish_and_clear();
-            let truth_path = dataset.truth_boundaries_path();
-            let scores = if truth_path.exists() {
-                let truth = data_schema::tables::boundaries::read(&truth_path)?;
-                Some(boundaries::score(&detected, &truth, dataset.info().fps))
-            } else {
-                None
-            };
-            let n = detected.len();
+            let pieces = dataset.pieces(None)?;
             let lock = WriteLock::acquire(&dataset, "tipiano annot boundaries")?;
-            let kept = boundaries::merge(&dataset, &lock, detected)?;
+            let bar = pieces_bar("boundaries", pieces.len());
+            let report = boundaries::run(&dataset, &lock, &pieces, || bar.inc(1))?;
+            bar.finish_and_clear();
             if json {
-                return print_json(&serde_json::json!({
-                    "gestures": n, "kept_human": kept, "placed": scores.map(|s| s[0]), "lifted": scores.map(|s| s[1]),
-                    "f1": scores.map(|s| { let mut all = s[0]; all.add(s[1]); all.prf().2 }),
-                }));
+                return print_json(&report);
             }
-            println!(
-                "wrote {}: {n} detected gestures, {kept} reviewed ones kept",
-                dataset.boundaries_path().display()
-            );
-            if let Some(s) = scores {
-                let mut all = s[0];
-                all.add(s[1]);
-                println!(
-                    "boundary events within ±{} frames of the truth:",
-                    boundaries::TOLERANCE_FRAMES
-                );
-                for (name, t) in [("placed", s[0]), ("lifted", s[1]), ("both", all)] {
-                    let (p, r, f) = t.prf();
-                    let show = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.3}"));
-                    println!(
-                        "  {name:<7} P {}  R {}  F1 {}  ({} detected, {} true)",
-                        show(p),
-                        show(r),
-                        show(f),
-                        t.detected,
-                        t.truth
-                    );
-                }
-            }
+            print_boundaries(&report);
             Ok(())
         }
         AnnotCommand::Frames { dataset, source } => {
             let dataset = Dataset::open(&dataset)?;
-            let pieces = select_pieces(&dataset, None)?;
+            let pieces = dataset.pieces(None)?;
             let bar = pieces_bar("frames", pieces.len());
             let fingered = annot::frames::write_all(&dataset, &pieces, source, || bar.inc(1))?;
             bar.finish_and_clear();
@@ -326,97 +240,101 @@ pub fn run(command: AnnotCommand) -> CommandResult {
     }
 }
 
-/// Accepts `YYYY-MM-DDTHH:MM:SSZ` with plausible fields, as `reviewed_at` stores it.
-fn parse_at(text: &str) -> Result<String, String> {
-    let b = text.as_bytes();
-    let digits = |r: std::ops::Range<usize>| -> Option<u32> {
-        let part = text.get(r)?;
-        part.bytes()
-            .all(|c| c.is_ascii_digit())
-            .then(|| part.parse().ok())?
-    };
-    let shape = b.len() == 20
-        && b[4] == b'-'
-        && b[7] == b'-'
-        && b[10] == b'T'
-        && b[13] == b':'
-        && b[16] == b':'
-        && b[19] == b'Z';
-    let ok = shape
-        && digits(0..4).is_some()
-        && digits(5..7).is_some_and(|m| (1..=12).contains(&m))
-        && digits(8..10).is_some_and(|d| (1..=31).contains(&d))
-        && digits(11..13).is_some_and(|h| h < 24)
-        && digits(14..16).is_some_and(|m| m < 60)
-        && digits(17..19).is_some_and(|s| s < 61);
-    if ok {
-        Ok(text.to_string())
-    } else {
-        Err(format!(
-            "`{text}` is not an ISO 8601 UTC time like 2026-12-13T09:30:00Z"
-        ))
-    }
-}
-
-/// The current time as ISO 8601 UTC to the second (days-from-civil, Howard Hinnant's
-/// algorithm, so no date library is needed for one timestamp).
-fn now_utc() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs() as i64);
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        (rem / 60) % 60,
-        rem % 60
-    )
-}
-
-fn extract_command(root: &std::path::Path, motion: &str, json: bool) -> CommandResult {
-    let dataset = Dataset::open(root)?;
-    let pieces = select_pieces(&dataset, None)?;
-    let options = ExtractOptions {
-        motion: MotionSource::parse(motion),
-    };
-    let bar = pieces_bar("extracting", pieces.len());
-    let started = Instant::now();
-    let proposals = extract::extract(&dataset, &pieces, &options, || bar.inc(1))?;
-    let lock = WriteLock::acquire(&dataset, "tipiano annot extract")?;
-    let merged = extract::merge(&dataset, &lock, &proposals)?;
-    bar.finish_and_clear();
-    let seconds = started.elapsed().as_secs_f64();
-    let truth = fingering::chosen(&dataset, Choice::Truth)?;
-    let scored = (!truth.is_empty()).then(|| accuracy::score(&proposals, &truth, &pieces));
-    if json {
-        return print_json(&serde_json::json!({
-            "accuracy": scored.as_ref().and_then(|a| a.overall.fraction()),
-            "scores": scored,
-            "merge": merged,
-            "seconds": seconds,
-            "wrote": dataset.fingering_path(),
-        }));
-    }
+fn print_extract(report: &ExtractReport) {
     println!(
-        "wrote {} in {seconds:.1} s: {} proposals, {} reviewed notes kept as they were",
-        dataset.fingering_path().display(),
-        merged.proposed,
-        merged.kept_human
+        "wrote {} in {:.1} s: {} proposals, {} reviewed notes kept as they were",
+        report.wrote.display(),
+        report.seconds,
+        report.merge.proposed,
+        report.merge.kept_human
     );
-    match &scored {
+    match &report.scores {
         Some(a) => print_accuracy(a),
         None => println!("no ground truth in this dataset: accuracy not scored"),
     }
-    Ok(())
+}
+
+fn print_status(s: &status::Status) {
+    println!(
+        "{:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
+        "piece", "notes", "automatic", "queued", "R1", "R2", "R3", "conflicts"
+    );
+    let line = |name: &str, c: &status::Counts| {
+        println!(
+            "{name:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
+            c.notes,
+            c.automatic,
+            c.queued,
+            c.reviewed.r1,
+            c.reviewed.r2,
+            c.reviewed.r3,
+            c.conflicts
+        )
+    };
+    for (piece, c) in &s.pieces {
+        line(piece, c);
+    }
+    line("total", &s.total);
+    match s.kappa {
+        Some(k) => println!(
+            "\nCohen's kappa over {} doubly reviewed notes: {k:.3}",
+            s.doubly_reviewed
+        ),
+        None => println!("\nno doubly reviewed notes: kappa undefined"),
+    }
+    for c in &s.conflicts {
+        let who: Vec<String> = c
+            .decisions
+            .iter()
+            .map(|(r, code)| format!("{r}: {}", short(*code)))
+            .collect();
+        println!(
+            "conflict {} note {} ({}): {}",
+            c.piece_id,
+            c.note_id,
+            c.pass.as_str(),
+            who.join(", ")
+        );
+    }
+}
+
+fn print_boundaries(report: &BoundaryReport) {
+    println!(
+        "wrote {}: {} detected gestures, {} reviewed ones kept",
+        report.wrote.display(),
+        report.gestures,
+        report.kept_human
+    );
+    let Some(hands) = &report.per_hand else {
+        return;
+    };
+    println!(
+        "boundary events within ±{} frames of the truth:",
+        boundaries::TOLERANCE_FRAMES
+    );
+    let show = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.3}"));
+    for (name, t) in [
+        ("placed", hands.both.placed),
+        ("lifted", hands.both.lifted),
+        ("both", hands.both.all()),
+    ] {
+        let (p, r, f) = t.prf();
+        println!(
+            "  {name:<7} P {}  R {}  F1 {}  ({} detected, {} true)",
+            show(p),
+            show(r),
+            show(f),
+            t.detected,
+            t.truth
+        );
+    }
+    for (hand, events) in [("left", hands.left), ("right", hands.right)] {
+        println!(
+            "  {hand:<7} F1 placed {}, lifted {}",
+            show(events.placed.prf().2),
+            show(events.lifted.prf().2)
+        );
+    }
 }
 
 fn percent(c: &accuracy::Count) -> String {

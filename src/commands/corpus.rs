@@ -3,9 +3,8 @@
 use super::{CommandResult, pieces_bar, print_json};
 use clap::Subcommand;
 use corpus::generate::{CorpusOptions, generate};
-use corpus::import::pig;
 use corpus::noise::NoiseModel;
-use corpus::planner::{Agreement, PlanNote, agreement};
+use corpus::planner::{Agreement, agreement_with_pig};
 use data_schema::tables::metadata::Period;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -84,9 +83,11 @@ pub fn run(command: CorpusCommand) -> CommandResult {
             bar.finish_and_clear();
             let seconds = started.elapsed().as_secs_f64();
             if json {
-                return print_json(
-                    &serde_json::json!({ "out": out, "summary": summary, "seconds": seconds }),
-                );
+                return print_json(&Generated {
+                    out: &out,
+                    seconds,
+                    summary,
+                });
             }
             println!("wrote {} in {seconds:.1} s", out.display());
             println!("  pieces    {}", summary.pieces);
@@ -99,6 +100,31 @@ pub fn run(command: CorpusCommand) -> CommandResult {
     }
 }
 
+/// `corpus generate --json`.
+#[derive(serde::Serialize)]
+struct Generated<'a> {
+    out: &'a std::path::Path,
+    seconds: f64,
+    summary: corpus::generate::Summary,
+}
+
+/// `corpus plan --json`.
+#[derive(serde::Serialize)]
+struct Plan {
+    files: Vec<FileAgreement>,
+    overall: Overall,
+}
+
+/// The planner against every file together.
+#[derive(serde::Serialize)]
+struct Overall {
+    left: Agreement,
+    matched: usize,
+    notes: usize,
+    rate: Option<f64>,
+    right: Agreement,
+}
+
 #[derive(serde::Serialize)]
 struct FileAgreement {
     file: String,
@@ -108,43 +134,30 @@ struct FileAgreement {
 }
 
 fn plan(files: &[PathBuf], json: bool) -> CommandResult {
-    let mut rows = Vec::new();
-    let mut total = [Agreement::default(); 2];
-    for path in files {
-        let notes = pig::read(path)?;
-        let input: Vec<_> = notes
-            .iter()
-            .map(|n| {
-                (
-                    n.hand,
-                    PlanNote {
-                        key: n.key,
-                        onset_s: n.onset_s,
-                        offset_s: n.offset_s,
-                    },
-                    n.finger,
-                )
-            })
-            .collect();
-        let [left, right] = agreement(&input);
-        total[0].add(left);
-        total[1].add(right);
-        let mut both = left;
-        both.add(right);
-        rows.push(FileAgreement {
+    let result = agreement_with_pig(files)?;
+    let rows: Vec<FileAgreement> = result
+        .files
+        .iter()
+        .map(|(path, a)| FileAgreement {
             file: path.display().to_string(),
-            left,
-            right,
-            rate: both.rate(),
-        });
-    }
-    let mut overall = total[0];
-    overall.add(total[1]);
+            left: a.left,
+            right: a.right,
+            rate: a.both.rate(),
+        })
+        .collect();
+    let total = result.overall;
+    let overall = total.both;
     if json {
-        return print_json(&serde_json::json!({
-            "files": rows,
-            "overall": { "left": total[0], "right": total[1], "matched": overall.matched, "notes": overall.notes, "rate": overall.rate() },
-        }));
+        return print_json(&Plan {
+            files: rows,
+            overall: Overall {
+                left: total.left,
+                matched: overall.matched,
+                notes: overall.notes,
+                rate: overall.rate(),
+                right: total.right,
+            },
+        });
     }
     let pct = |a: &Agreement| {
         a.rate()
@@ -155,24 +168,22 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
         "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
         "file", "notes", "left", "right", "both"
     );
-    for r in &rows {
-        let mut both = r.left;
-        both.add(r.right);
+    for (r, (_, a)) in rows.iter().zip(&result.files) {
         println!(
             "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
             r.file,
-            both.notes,
-            pct(&r.left),
-            pct(&r.right),
-            pct(&both)
+            a.both.notes,
+            pct(&a.left),
+            pct(&a.right),
+            pct(&a.both)
         );
     }
     println!(
         "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
         "overall",
         overall.notes,
-        pct(&total[0]),
-        pct(&total[1]),
+        pct(&total.left),
+        pct(&total.right),
         pct(&overall)
     );
     println!(

@@ -1,22 +1,25 @@
 //! `tipiano demo`: the paper's first loop end to end on the embedded simulated corpus —
 //! generate, extract fingering, split, build the prior, synthesize Stage 1 for the test
 //! split, and score it beside the captured motion. Every number printed is computed here.
+//!
+//! Each step is the one library call its own command makes (`corpus generate`, `annot
+//! extract`, `split`, `prior build`, `synth`), so the demo runs exactly what a user would type.
 
-use super::synth::{print_rows, score};
+use super::synth::print_rows;
 use super::{CommandResult, pieces_bar};
 use annot::extract::{self, ExtractOptions};
 use clap::Args;
 use corpus::generate::{CorpusOptions, generate};
 use corpus::noise::NoiseModel;
-use data_schema::dataset::Dataset;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::lock::WriteLock;
-use data_schema::tables::fingering::{self, Choice};
-use data_schema::tables::splits::{self, Split};
-use metrics::evaluate::{MotionSource, select_pieces};
-use prior::build::{BuildOptions, build, training_pieces};
+use data_schema::tables::fingering::Choice;
+use data_schema::tables::splits::Split;
+use prior::build::{BuildOptions, build_into, training_pieces};
 use split::{Ratios, SplitOptions};
 use std::path::PathBuf;
 use std::time::Instant;
+use synth::{Stage, SynthOptions};
 
 #[derive(Args)]
 pub struct DemoArgs {
@@ -66,22 +69,24 @@ pub fn run(args: DemoArgs) -> CommandResult {
     let dataset = Dataset::open(&args.out)?;
 
     step(2, "extracting fingering from the captured motion");
-    let pieces = select_pieces(&dataset, None)?;
+    let pieces = dataset.pieces(None)?;
+    let lock = WriteLock::acquire(&dataset, "tipiano demo")?;
     let bar = pieces_bar("extracting", pieces.len());
-    let proposals = extract::extract(
+    let extracted = extract::run(
         &dataset,
+        &lock,
         &pieces,
         &ExtractOptions {
             motion: MotionSource::Captured,
         },
         || bar.inc(1),
     )?;
-    let lock = WriteLock::acquire(&dataset, "tipiano demo")?;
-    extract::merge(&dataset, &lock, &proposals)?;
-    drop(lock);
     bar.finish_and_clear();
-    let truth = fingering::chosen(&dataset, Choice::Truth)?;
-    let accuracy = annot::accuracy::score(&proposals, &truth, &pieces);
+    drop(lock);
+    let accuracy = extracted
+        .scores
+        .as_ref()
+        .ok_or("the simulated corpus has no true fingering to score against")?;
     println!(
         "      accuracy against the truth {:.1} % ({} notes); the 10 % least confident hold {:.1} % of the errors",
         100.0 * accuracy.overall.fraction().unwrap_or(0.0),
@@ -90,31 +95,31 @@ pub fn run(args: DemoArgs) -> CommandResult {
     );
 
     step(3, "splitting by difficulty and period");
-    let result = split::split(
-        &pieces,
+    let split = split::split_dataset(
+        &dataset,
         &SplitOptions {
             ratios: Ratios::parse("96/28/27")?,
             seed: args.seed,
             group_by_pianist: false,
         },
-    );
-    splits::write(&dataset.splits_path(), &result.assignment)?;
+    )?
+    .split;
     println!(
         "      train {} / val {} / test {}{}",
-        result.counts[0],
-        result.counts[1],
-        result.counts[2],
-        if result.gaps.is_empty() {
+        split.counts[0],
+        split.counts[1],
+        split.counts[2],
+        if split.gaps.is_empty() {
             ", every difficulty level and period in every split".to_string()
         } else {
-            format!(", {} stratum gaps (see `tipiano split`)", result.gaps.len())
+            format!(", {} stratum gaps (see `tipiano split`)", split.gaps.len())
         }
     );
 
     step(4, "building the position prior from the training split");
     let train = training_pieces(&dataset, false)?;
     let bar = pieces_bar("prior", train.len());
-    let prior = build(
+    let built = build_into(
         &dataset,
         &train,
         &BuildOptions {
@@ -124,29 +129,27 @@ pub fn run(args: DemoArgs) -> CommandResult {
         },
         || bar.inc(1),
     )?;
-    prior.write(&dataset.prior_path())?;
     bar.finish_and_clear();
-    super::prior::print_summary(&prior);
+    super::prior::print_summary(&built.prior.summary(None));
 
     step(5, "synthesizing Stage-1 fingertips for the test split");
-    let test = select_pieces(&dataset, Some(Split::Test))?;
+    let test = dataset.pieces(Some(Split::Test))?;
     let stage1_dir = args.out.join("stage1");
     let bar = pieces_bar("stage 1", test.len());
-    synth::stage1_dataset(&dataset, &test, &prior, Choice::Best, &stage1_dir, || {
-        bar.inc(1)
-    })?;
+    let synthesised = synth::run(
+        &dataset,
+        &test,
+        &SynthOptions {
+            stage: Stage::One,
+            fingering: Choice::Best,
+            out: stage1_dir.clone(),
+        },
+        || bar.inc(1),
+    )?;
     bar.finish_and_clear();
 
     step(6, "scoring");
-    let rows = score(
-        &dataset,
-        &test,
-        &[
-            ("captured motion".into(), MotionSource::Captured),
-            ("Stage 1".into(), MotionSource::Dir(stage1_dir.clone())),
-        ],
-    )?;
-    print_rows(&rows, test.len(), Split::Test);
+    print_rows(&synthesised.rows, test.len(), Split::Test);
     println!();
     println!("done in {:.0} s. Written:", started.elapsed().as_secs_f64());
     for (what, path) in [

@@ -3,10 +3,9 @@
 use super::corpus::parse_period;
 use super::{CommandResult, print_json};
 use clap::Subcommand;
-use corpus::import::dataset::{ImportMeta, ImportSummary, import_midi, import_pig};
-use corpus::import::furelise::import_furelise;
 use data_schema::tables::metadata::{Difficulty, Period};
-use std::path::PathBuf;
+use import::{ImportMeta, ImportSummary, Input};
+use std::path::{Path, PathBuf};
 
 /// What every import asks for: where to write, and what the files do not say.
 #[derive(clap::Args)]
@@ -64,47 +63,31 @@ fn parse_difficulty(text: &str) -> Result<Difficulty, String> {
 }
 
 pub fn run(command: ImportCommand) -> CommandResult {
-    let (what, summary, target) = match command {
-        ImportCommand::Midi { files, target } => {
-            let meta = ImportMeta {
-                period: target.period,
-                difficulty: target.difficulty,
-            };
-            ("MIDI", import_midi(&files, &target.out, &meta)?, target)
-        }
-        ImportCommand::Furelise { src, target } => {
-            let meta = ImportMeta {
-                period: target.period,
-                difficulty: target.difficulty,
-            };
-            (
-                "FürElise",
-                import_furelise(&src, &target.out, &meta)?,
-                target,
-            )
-        }
-        ImportCommand::Pig { files, target } => {
-            let meta = ImportMeta {
-                period: target.period,
-                difficulty: target.difficulty,
-            };
-            ("PIG", import_pig(&files, &target.out, &meta)?, target)
-        }
+    let (input, target) = match &command {
+        ImportCommand::Midi { files, target } => (Input::Midi(files), target),
+        ImportCommand::Furelise { src, target } => (Input::Furelise(src), target),
+        ImportCommand::Pig { files, target } => (Input::Pig(files), target),
     };
-    report(what, &summary, &target)
-}
-
-fn report(what: &str, summary: &ImportSummary, target: &ImportTarget) -> CommandResult {
+    let meta = ImportMeta {
+        period: target.period,
+        difficulty: target.difficulty,
+    };
+    let summary = import::import(input, &target.out, &meta)?;
     if target.json {
-        return print_json(&serde_json::json!({ "out": target.out, "summary": summary }));
+        return print_json(&Imported {
+            out: &target.out,
+            summary,
+        });
     }
+    let format = input.format();
     println!(
-        "imported {} {what} files into {}",
+        "imported {} {} files into {}",
         summary.pieces,
+        format.name(),
         target.out.display()
     );
     println!("  notes          {}", summary.notes);
-    if what != "PIG" {
+    if format.is_performance() {
         println!("  pedal events   {}", summary.pedal_events);
         println!(
             "  skipped notes  {} (outside the 88 keys or of zero length)",
@@ -112,6 +95,13 @@ fn report(what: &str, summary: &ImportSummary, target: &ImportTarget) -> Command
         );
     }
     Ok(())
+}
+
+/// `import … --json`: where the dataset went and what it holds.
+#[derive(serde::Serialize)]
+struct Imported<'a> {
+    out: &'a Path,
+    summary: ImportSummary,
 }
 
 #[derive(Subcommand)]
@@ -140,7 +130,7 @@ pub fn export(command: ExportCommand) -> CommandResult {
     let dataset = data_schema::dataset::Dataset::open(&dataset)?;
     let piece =
         data_schema::dataset::PieceId::new(&piece).map_err(|m| format!("--piece {piece}: {m}"))?;
-    let n = corpus::import::dataset::export_pig(&dataset, &piece, &out)?;
+    let n = import::export_pig(&dataset, &piece, &out)?;
     println!("wrote {n} notes of {piece} to {}", out.display());
     Ok(())
 }

@@ -2,16 +2,18 @@
 
 use super::{CommandResult, parse_split, print_json};
 use clap::{Args, Subcommand, ValueEnum};
-use data_schema::dataset::Dataset;
+use data_schema::dataset::{Dataset, MotionSource};
+use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::splits::Split;
 use data_schema::units::m_to_mm;
 use metrics::contact::Thresholds;
-use metrics::evaluate::{self, F1Options, MotionSource, PieceF1};
-use metrics::f1::{Level, Match};
+use metrics::evaluate::F1Options;
 use metrics::pose::Group;
-use metrics::report::{self, F1Summary};
-use metrics::stats::{paired_t_test, summarize};
-use std::path::PathBuf;
+use metrics::report::{
+    self, By, Calibration, Comparison, F1Report, F1Summary, PoseReport, Stratum,
+};
+use metrics::{Level, Match};
+use std::path::{Path, PathBuf};
 
 #[derive(Subcommand)]
 pub enum MetricsCommand {
@@ -133,18 +135,64 @@ impl Scoring {
 
 pub fn run(command: MetricsCommand) -> CommandResult {
     match command {
-        MetricsCommand::F1(args) => f1(args),
-        MetricsCommand::Pose { common, motion } => pose(common, motion),
-        MetricsCommand::Calibrate { common, motion } => calibrate(common, motion),
-        MetricsCommand::Compare { a, b, scoring } => compare(a, b, scoring),
+        MetricsCommand::F1(args) => {
+            let common = &args.scoring.common;
+            let (dataset, pieces) = open(common)?;
+            let options = args.scoring.options();
+            let by = args.by.map(|by| match by {
+                ByArg::Difficulty => By::Difficulty,
+                ByArg::Period => By::Period,
+            });
+            let source = MotionSource::parse(&args.motion);
+            let result = report::f1_report(&dataset, &pieces, &source, options, by)?;
+            if let Some(path) = &args.per_piece {
+                report::write_per_piece_csv(path, &result.pieces, options.level)?;
+            }
+            if common.json {
+                return print_json(&result);
+            }
+            print_f1(&result, options, common.split, args.per_piece.as_deref());
+            Ok(())
+        }
+        MetricsCommand::Pose { common, motion } => {
+            let (dataset, pieces) = open(&common)?;
+            let result = report::pose_report(&dataset, &pieces, &MotionSource::parse(&motion))?;
+            if common.json {
+                return print_json(&result);
+            }
+            print_pose(&result);
+            Ok(())
+        }
+        MetricsCommand::Calibrate { common, motion } => {
+            let (dataset, pieces) = open(&common)?;
+            let result = report::calibrate(&dataset, &pieces, &MotionSource::parse(&motion))?;
+            if common.json {
+                return print_json(&result);
+            }
+            print_calibration(&result, pieces.len());
+            Ok(())
+        }
+        MetricsCommand::Compare { a, b, scoring } => {
+            let (dataset, pieces) = open(&scoring.common)?;
+            let options = scoring.options();
+            let (a, b) = (MotionSource::parse(&a), MotionSource::parse(&b));
+            let result = report::compare(&dataset, &pieces, &a, &b, options)?;
+            if scoring.common.json {
+                return print_json(&result);
+            }
+            println!(
+                "per-piece F1 ({})",
+                describe(&options, pieces.len(), scoring.common.split)
+            );
+            print_comparison(&result);
+            Ok(())
+        }
     }
 }
 
-fn open(
-    common: &Common,
-) -> Result<(Dataset, Vec<data_schema::tables::metadata::PieceMeta>), Box<dyn std::error::Error>> {
+fn open(common: &Common) -> Result<(Dataset, Vec<PieceMeta>), Box<dyn std::error::Error>> {
     let dataset = Dataset::open(&common.dataset)?;
-    let pieces = evaluate::select_pieces(&dataset, common.split)?;
+    let pieces = dataset.pieces(common.split)?;
     if pieces.is_empty() {
         return Err("no pieces to score (is the split empty?)".into());
     }
@@ -170,81 +218,38 @@ fn describe(options: &F1Options, pieces: usize, split: Option<Split>) -> String 
     )
 }
 
-fn f1(args: F1Args) -> CommandResult {
-    let common = &args.scoring.common;
-    let (dataset, pieces) = open(common)?;
-    let options = args.scoring.options();
-    let source = MotionSource::parse(&args.motion);
-    let scored = evaluate::f1(&dataset, &pieces, &source, options)?;
-    if let Some(path) = &args.per_piece {
-        report::write_per_piece_csv(path, &scored, options.level)?;
-    }
-    let all: Vec<&PieceF1> = scored.iter().collect();
-    let summary = report::summarize_f1(&all, options.level);
-    let strata: Option<Vec<(String, F1Summary)>> = args.by.map(|by| match by {
-        ByArg::Difficulty => {
-            report::stratify(&scored, options.level, |p| p.piece.difficulty.level())
-                .into_iter()
-                .map(|(k, s)| (format!("difficulty {k}"), s))
-                .collect()
-        }
-        ByArg::Period => report::stratify(&scored, options.level, |p| p.piece.period)
-            .into_iter()
-            .map(|(k, s)| (k.to_string(), s))
-            .collect(),
-    });
-    if common.json {
-        let mut value = serde_json::json!({
-            "motion": source.label(),
-            "level": options.level,
-            "match": options.matching,
-            "thresholds_mm": { "white": m_to_mm(options.thresholds.white), "black": m_to_mm(options.thresholds.black) },
-            "summary": summary,
-        });
-        if let Some(strata) = &strata {
-            value["by"] = serde_json::to_value(
-                strata
-                    .iter()
-                    .map(|(k, s)| serde_json::json!({ "group": k, "summary": s }))
-                    .collect::<Vec<_>>(),
-            )?;
-        }
-        return print_json(&value);
-    }
-    println!(
-        "key contact: {}",
-        describe(&options, summary.pieces, common.split)
-    );
+fn print_f1(result: &F1Report, options: F1Options, split: Option<Split>, per_piece: Option<&Path>) {
+    let summary = &result.summary;
+    println!("key contact: {}", describe(&options, summary.pieces, split));
     println!(
         "{:<28} {:<6} {:>6} {:>6} {:>6}   {:>10} {:>10} {:>10}",
         "method", "hand", "Prec.", "Rec.", "F1", "TP", "FP", "FN"
     );
-    print_rows(&source.label(), &summary);
+    print_rows(&result.motion, summary);
     if let Some(s) = summary.per_piece_f1 {
         println!(
             "per-piece F1: mean {:.3} ± {:.3} (95% CI {:.3}–{:.3}, n = {})",
             s.mean, s.sd, s.ci_low, s.ci_high, s.n
         );
     }
-    if let Some(strata) = strata {
+    if let Some(strata) = &result.by {
         println!(
             "\n{:<16} {:>6} {:>6} {:>6} {:>6}   {:>18}",
             "group", "pieces", "Prec.", "Rec.", "F1", "per-piece F1"
         );
-        for (name, s) in strata {
+        for Stratum { group, summary: s } in strata {
             let spread = s
                 .per_piece_f1
                 .map_or("–".into(), |p| format!("{:.3} ± {:.3}", p.mean, p.sd));
             println!(
                 "{:<16} {:>6} {:>6.3} {:>6.3} {:>6.3}   {:>18}",
-                name, s.pieces, s.both.prf.precision, s.both.prf.recall, s.both.prf.f1, spread
+                group, s.pieces, s.both.prf.precision, s.both.prf.recall, s.both.prf.f1, spread
             );
         }
     }
-    if let Some(path) = &args.per_piece {
+    if let Some(path) = per_piece {
         println!("per-piece scores written to {}", path.display());
     }
-    Ok(())
 }
 
 fn print_rows(label: &str, s: &F1Summary) {
@@ -278,29 +283,10 @@ fn print_rows(label: &str, s: &F1Summary) {
     }
 }
 
-fn pose(common: Common, motion: String) -> CommandResult {
-    let (dataset, pieces) = open(&common)?;
-    let pred = MotionSource::parse(&motion);
-    let (reference, scored) = evaluate::pose(&dataset, &pieces, &pred)?;
-    let pooled = report::pool_pose(&scored);
-    if common.json {
-        let mut value = serde_json::json!({ "motion": pred.label(), "reference": reference.label(), "pieces": scored.len() });
-        for (g, group) in Group::ALL.iter().enumerate() {
-            for (h, hand) in ["left", "right", "both"].iter().enumerate() {
-                let sums = pooled[g][h];
-                value[format!("{}_mm", group.key())][hand] =
-                    sums.map_or(serde_json::Value::Null, |s| s.error_mm().into());
-                value[format!("accel_ratio_{}", group.key())][hand] =
-                    sums.map_or(serde_json::Value::Null, |s| s.accel_ratio().into());
-            }
-        }
-        return print_json(&value);
-    }
+fn print_pose(result: &PoseReport) {
     println!(
         "pose of {} against {} over {} pieces (– : the prediction has no such joints)",
-        pred.label(),
-        reference.label(),
-        scored.len()
+        result.motion, result.reference, result.pieces
     );
     println!(
         "{:<12} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}",
@@ -312,108 +298,66 @@ fn pose(common: Common, motion: String) -> CommandResult {
     );
     let cell =
         |v: Option<f64>, digits: usize| v.map_or("–".to_string(), |v| format!("{v:.digits$}"));
-    for (g, group) in Group::ALL.iter().enumerate() {
+    for group in Group::ALL {
         let name = match group {
             Group::Fingertips => "fingertip",
             Group::Wrist => "wrist",
             Group::Full => "full (MPJPE)",
         };
-        let e: Vec<String> = (0..3)
-            .map(|h| cell(pooled[g][h].map(|s| s.error_mm()), 1))
-            .collect();
-        let a: Vec<String> = (0..3)
-            .map(|h| cell(pooled[g][h].map(|s| s.accel_ratio()), 2))
-            .collect();
+        let (e, a) = (result.error_mm(group), result.accel_ratio(group));
         println!(
             "{:<12} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}",
-            name, e[0], e[1], e[2], a[0], a[1], a[2]
+            name,
+            cell(e.left, 1),
+            cell(e.right, 1),
+            cell(e.both, 1),
+            cell(a.left, 2),
+            cell(a.right, 2),
+            cell(a.both, 2)
         );
     }
-    Ok(())
 }
 
-fn calibrate(common: Common, motion: String) -> CommandResult {
-    let (dataset, pieces) = open(&common)?;
-    let source = MotionSource::parse(&motion);
-    let heights = evaluate::onset_heights(&dataset, &pieces, &source)?;
-    let quantile = |v: &[f32], q: f64| -> Option<f32> {
-        (!v.is_empty()).then(|| v[((v.len() - 1) as f64 * q).round() as usize])
-    };
-    let describe = |v: &[f32]| {
-        let qs = [0.05, 0.25, 0.5, 0.75, 0.95].map(|q| quantile(v, q).map(m_to_mm));
-        serde_json::json!({ "n": v.len(), "p05_mm": qs[0], "p25_mm": qs[1], "median_mm": qs[2], "p75_mm": qs[3], "p95_mm": qs[4] })
-    };
-    let (white, black) = (describe(&heights.white), describe(&heights.black));
-    if common.json {
-        return print_json(
-            &serde_json::json!({ "motion": source.label(), "rule": "threshold = median tip height at onset", "white": white, "black": black }),
-        );
-    }
+fn print_calibration(result: &Calibration, pieces: usize) {
     println!(
-        "tip height of the annotated finger at note onsets, {} ({} pieces)",
-        source.label(),
-        pieces.len()
+        "tip height of the annotated finger at note onsets, {} ({pieces} pieces)",
+        result.motion
     );
     println!(
         "{:<6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8}",
         "keys", "n", "p5", "p25", "median", "p75", "p95"
     );
-    for (name, d) in [("white", &white), ("black", &black)] {
-        let f = |k: &str| d[k].as_f64().map_or("–".into(), |v| format!("{v:+.2}"));
+    let f = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:+.2}"));
+    for (name, q) in [("white", &result.white), ("black", &result.black)] {
         println!(
             "{:<6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8}",
             name,
-            d["n"],
-            f("p05_mm"),
-            f("p25_mm"),
-            f("median_mm"),
-            f("p75_mm"),
-            f("p95_mm")
+            q.n,
+            f(q.p05_mm),
+            f(q.p25_mm),
+            f(q.median_mm),
+            f(q.p75_mm),
+            f(q.p95_mm)
         );
     }
-    let m = |d: &serde_json::Value| {
-        d["median_mm"]
-            .as_f64()
-            .map_or("–".into(), |v| format!("{v:.2}"))
-    };
+    let m = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2}"));
     println!(
         "thresholds (median at onset): --thresholds white={},black={}   (paper, FürElise: -1.19 / 10.38)",
-        m(&white),
-        m(&black)
+        m(result.white.median_mm),
+        m(result.black.median_mm)
     );
-    Ok(())
 }
 
-fn compare(a: String, b: String, scoring: Scoring) -> CommandResult {
-    let (dataset, pieces) = open(&scoring.common)?;
-    let options = scoring.options();
-    let (sa, sb) = (MotionSource::parse(&a), MotionSource::parse(&b));
-    let f1_of = |s: &MotionSource| -> Result<Vec<f64>, Box<dyn std::error::Error>> {
-        Ok(evaluate::f1(&dataset, &pieces, s, options)?
-            .iter()
-            .map(|p| p.tallies[0].prf(options.level).f1)
-            .collect())
-    };
-    let (fa, fb) = (f1_of(&sa)?, f1_of(&sb)?);
-    let test = paired_t_test(&fa, &fb);
-    if scoring.common.json {
-        return print_json(
-            &serde_json::json!({ "a": sa.label(), "b": sb.label(), "a_f1": summarize(&fa), "b_f1": summarize(&fb), "paired_t_test": test }),
-        );
-    }
-    println!(
-        "per-piece F1 ({})",
-        describe(&options, pieces.len(), scoring.common.split)
-    );
-    for (label, v) in [(sa.label(), &fa), (sb.label(), &fb)] {
-        if let Some(s) = summarize(v) {
+fn print_comparison(result: &Comparison) {
+    for (label, summary) in [(&result.a, result.a_f1), (&result.b, result.b_f1)] {
+        if let Some(s) = summary {
             println!(
                 "  {:<28} {:.3} ± {:.3} (95% CI {:.3}–{:.3})",
                 label, s.mean, s.sd, s.ci_low, s.ci_high
             );
         }
     }
-    match test {
+    match result.paired_t_test {
         Some(t) => println!(
             "paired t-test: mean difference {:+.4} (95% CI {:+.4} to {:+.4}), t({}) = {:.3}, p = {}",
             t.mean_difference,
@@ -427,7 +371,6 @@ fn compare(a: String, b: String, scoring: Scoring) -> CommandResult {
             println!("paired t-test: not defined (fewer than two pieces, or identical differences)")
         }
     }
-    Ok(())
 }
 
 /// p-values as journals print them: three decimals, or "< 0.001".

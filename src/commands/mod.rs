@@ -11,12 +11,39 @@ pub mod prior;
 pub mod split;
 pub mod synth;
 
+use data_schema::Missing;
+
 /// What a command returns: any error is printed and turns into exit code 1.
 pub type CommandResult = Result<(), Box<dyn std::error::Error>>;
 
-/// Prints `value` as pretty JSON on standard output.
+/// What to run to make the table an error says is missing, when that is the problem: library
+/// errors say what is wrong, the command line says which command mends it.
+pub fn hint(error: &(dyn std::error::Error + 'static)) -> Option<&'static str> {
+    let mut cause = Some(error);
+    while let Some(e) = cause {
+        if let Some(missing) = e
+            .downcast_ref::<data_schema::DataError>()
+            .and_then(data_schema::DataError::missing_table)
+        {
+            return Some(match missing {
+                Missing::Splits => "run `tipiano split` first",
+                Missing::Fingering => {
+                    "run `tipiano annot extract` first, or choose a fingering the dataset has"
+                }
+                Missing::Prior => "run `tipiano prior build` first",
+            });
+        }
+        cause = e.source();
+    }
+    None
+}
+
+/// Prints `value` as pretty JSON on standard output, every object's keys in alphabetical order
+/// (through `serde_json::Value`, whose maps are sorted): one rule for every command, so that a
+/// field added to a report never reorders the others.
 pub fn print_json(value: &impl serde::Serialize) -> CommandResult {
-    println!("{}", serde_json::to_string_pretty(value)?);
+    let value = serde_json::to_value(value)?;
+    println!("{}", serde_json::to_string_pretty(&value)?);
     Ok(())
 }
 

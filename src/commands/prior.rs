@@ -2,17 +2,12 @@
 
 use super::{CommandResult, parse_choice, pieces_bar, print_json};
 use clap::Subcommand;
+use data_schema::Hand;
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::Choice;
-use data_schema::units::m_to_mm;
 use prior::Prior;
-use prior::build::{BuildOptions, build, training_pieces};
+use prior::build::{BuildOptions, build_into, training_pieces};
 use std::path::PathBuf;
-use std::time::Instant;
-
-/// The paper's figures for the FürElise prior, printed beside ours.
-const PAPER_COVERAGE: usize = 735;
-const PAPER_SIGMA_MM: [f32; 3] = [16.3, 11.4, 7.7];
 
 #[derive(Subcommand)]
 pub enum PriorCommand {
@@ -61,85 +56,69 @@ pub fn run(command: PriorCommand) -> CommandResult {
         } => {
             let dataset = Dataset::open(&dataset)?;
             let pieces = training_pieces(&dataset, allow_leakage)?;
-            let bar = pieces_bar("prior", pieces.len());
-            let started = Instant::now();
             let options = BuildOptions {
                 fingering,
                 min_count,
                 allow_leakage,
             };
-            let prior = build(&dataset, &pieces, &options, || bar.inc(1))?;
-            prior.write(&dataset.prior_path())?;
+            let bar = pieces_bar("prior", pieces.len());
+            let built = build_into(&dataset, &pieces, &options, || bar.inc(1))?;
             bar.finish_and_clear();
-            let seconds = started.elapsed().as_secs_f64();
+            let summary = built.prior.summary(Some(built.seconds));
             if json {
-                return print_json(&summary(&prior, Some(seconds)));
+                return print_json(&summary);
             }
             println!(
-                "wrote {} from {} training pieces in {seconds:.1} s ({} fingering)",
+                "wrote {} from {} training pieces in {:.1} s ({} fingering)",
                 dataset.prior_path().display(),
                 pieces.len(),
+                built.seconds,
                 fingering.as_str()
             );
-            print_summary(&prior);
+            print_summary(&summary);
             Ok(())
         }
         PriorCommand::Show { dataset, svg, json } => {
             let dataset = Dataset::open(&dataset)?;
             let prior = Prior::read(&dataset.prior_path())?;
             let svg = svg.unwrap_or_else(|| dataset.root().join("prior.svg"));
-            data_schema::atomic::write_bytes_atomic(
-                &svg,
-                prior::heatmap::render(&prior).as_bytes(),
-            )?;
+            prior::heatmap::write(&prior, &svg)?;
+            let summary = prior.summary(None);
             if json {
-                let mut s = summary(&prior, None);
-                s["svg"] = serde_json::json!(svg);
-                return print_json(&s);
+                return print_json(&Shown { summary, svg });
             }
-            print_summary(&prior);
+            print_summary(&summary);
             println!("heatmap: {}", svg.display());
             Ok(())
         }
     }
 }
 
-fn summary(prior: &Prior, seconds: Option<f64>) -> serde_json::Value {
-    let (covered, sigma) = prior.coverage();
-    serde_json::json!({
-        "entries": prior.entries.len(),
-        "measured": covered,
-        "interpolated": prior.entries.iter().filter(|e| e.basis == data_schema::tables::prior::Basis::Interpolated).count(),
-        "sigma_mm": sigma.to_array().map(m_to_mm),
-        "paper": { "measured": PAPER_COVERAGE, "sigma_mm": PAPER_SIGMA_MM },
-        "hover_mm": prior.extras.hands.iter().map(|h| m_to_mm(h.hover_z)).collect::<Vec<_>>(),
-        "info": prior.extras.info,
-        "seconds": seconds,
-    })
+/// `prior show --json`: the summary and where the heatmap went.
+#[derive(serde::Serialize)]
+struct Shown {
+    #[serde(flatten)]
+    summary: prior::Summary,
+    svg: PathBuf,
 }
 
 /// Coverage and σ beside the paper's figures.
-pub fn print_summary(prior: &Prior) {
-    let (covered, sigma) = prior.coverage();
-    let total = prior.entries.len();
+pub fn print_summary(summary: &prior::Summary) {
+    let paper = summary.paper;
     println!("                      this prior       paper (FürElise)");
     println!(
-        "  entries n ≥ {:<3}     {covered:>4} / {total}       {PAPER_COVERAGE} / 880",
-        prior.extras.info.min_count
+        "  entries n ≥ {:<3}     {:>4} / {}       {} / 880",
+        summary.info.min_count, summary.measured, summary.entries, paper.measured
     );
-    for (axis, ours, theirs) in [
-        ("x", sigma.x, PAPER_SIGMA_MM[0]),
-        ("y", sigma.y, PAPER_SIGMA_MM[1]),
-        ("z", sigma.z, PAPER_SIGMA_MM[2]),
-    ] {
+    for (i, axis) in ["x", "y", "z"].into_iter().enumerate() {
         println!(
-            "  mean σ{axis}              {:>6.1} mm        {theirs:.1} mm",
-            m_to_mm(ours)
+            "  mean σ{axis}              {:>6.1} mm        {:.1} mm",
+            summary.sigma_mm[i], paper.sigma_mm[i]
         );
     }
     println!(
         "  hover height        L {:.1} mm, R {:.1} mm",
-        m_to_mm(prior.hand(data_schema::Hand::Left).hover_z),
-        m_to_mm(prior.hand(data_schema::Hand::Right).hover_z)
+        summary.hover_mm[Hand::Left.index()],
+        summary.hover_mm[Hand::Right.index()]
     );
 }

@@ -3,8 +3,7 @@
 use super::{CommandResult, print_json};
 use clap::Args;
 use data_schema::dataset::Dataset;
-use data_schema::tables::metadata;
-use data_schema::tables::splits::{self, Split};
+use data_schema::tables::splits::Split;
 use split::{Ratios, SplitOptions, SplitResult};
 use std::path::PathBuf;
 
@@ -41,19 +40,17 @@ pub fn run(args: SplitArgs) -> CommandResult {
         )
         .into());
     }
-    let pieces = metadata::read(&dataset.metadata_path(), dataset.info().fps)?;
     let options = SplitOptions {
         ratios: args.ratios,
         seed: args.seed,
         group_by_pianist: args.group_by.is_some(),
     };
-    let result = split::split(&pieces, &options);
-    splits::write(&path, &result.assignment)?;
+    let report = split::split_dataset(&dataset, &options)?;
     if args.json {
-        return print_json(&serde_json::json!({ "wrote": path, "split": result }));
+        return print_json(&report);
     }
-    println!("wrote {}", path.display());
-    print_tables(&result);
+    println!("wrote {}", report.wrote.display());
+    print_tables(&report.split);
     Ok(())
 }
 

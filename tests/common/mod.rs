@@ -1,8 +1,6 @@
 //! A small but complete dataset, built through the library the way importers will build one,
 //! and a runner for the `tipiano` binary.
 
-#![allow(dead_code)] // each test file uses its own part of this module
-
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::mesh::PianoMesh;
 use data_schema::tables::fingering::{self, NoteFingering};

@@ -10,6 +10,9 @@ use data_schema::{Hand, Key};
 use harmony::{Tonality, progression};
 use texture::{Bar, Demand, ScoreNote, Texture};
 
+/// Rounds to whole milliseconds, as every written note time is.
+pub use data_schema::units::round_to_ms as ms;
+
 /// A performed note: what MIDI records, plus the hand that played it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlayedNote {
@@ -218,11 +221,6 @@ pub fn perform(rng: &mut Rng, spec: &PieceSpec, score: &[ScoreNote]) -> Vec<Play
     played.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
     untangle(&mut played);
     played
-}
-
-/// Rounds to whole milliseconds.
-pub fn ms(seconds: f64) -> f64 {
-    (seconds * 1000.0).round() / 1000.0
 }
 
 /// One key can sound once at a time: a note struck again before its release (by either hand)

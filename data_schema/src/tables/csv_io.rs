@@ -1,21 +1,45 @@
-//! CSV reading and writing for the small per-piece tables: header checks, line numbers in
-//! every error, atomic writes.
+//! CSV reading and writing: header checks, line numbers in every error, atomic writes. The
+//! dataset's own tables are read strictly ([`read`]); files that pass through people's
+//! spreadsheets (review files) with the [`Leniency`] a spreadsheet needs ([`read_with`]).
 
 use crate::atomic::write_atomic;
 use crate::{DataError, ErrorKind, Location};
 use std::path::{Path, PathBuf};
 
 /// A CSV file read whole, with its header mapped to column positions.
-pub(crate) struct CsvTable {
+pub struct CsvTable {
     path: PathBuf,
     columns: Vec<String>,
     /// Each record with its 1-based line number.
     pub records: Vec<(usize, csv::StringRecord)>,
 }
 
+/// What a reader accepts beyond a strict file: each is what a spreadsheet does to a CSV file
+/// a person edits.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Leniency {
+    /// Columns besides the required ones are read past (a reviewer added one), not refused.
+    pub extra_columns: bool,
+    /// A header with semicolons and no commas means `;` separates fields (a spreadsheet set
+    /// to a European locale saves that way).
+    pub semicolons: bool,
+    /// Rows may have fewer or more fields than the header; a missing field reads as empty.
+    pub ragged_rows: bool,
+}
+
 /// Reads `path`, requiring every column of `required` in its header (in any order; extra
 /// columns are refused, so that a typo in a header is not silently ignored).
-pub(crate) fn read(path: &Path, required: &[&str]) -> Result<CsvTable, DataError> {
+pub fn read(path: &Path, required: &[&str]) -> Result<CsvTable, DataError> {
+    read_with(path, required, Leniency::default())
+}
+
+/// Reads `path` as [`read`] does, accepting what `leniency` allows. A header that lacks
+/// required columns is one error naming all of them.
+pub fn read_with(
+    path: &Path,
+    required: &[&str],
+    leniency: Leniency,
+) -> Result<CsvTable, DataError> {
     let unreadable = |e: csv::Error| {
         let line = e.position().map(|p| p.line() as usize);
         let err = match e.into_kind() {
@@ -27,8 +51,18 @@ pub(crate) fn read(path: &Path, required: &[&str]) -> Result<CsvTable, DataError
             None => err,
         }
     };
+    let mut delimiter = b',';
+    if leniency.semicolons {
+        let text = std::fs::read_to_string(path).map_err(|e| DataError::file(path, e))?;
+        let header = text.lines().next().unwrap_or_default();
+        if !header.contains(',') && header.contains(';') {
+            delimiter = b';';
+        }
+    }
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
+        .delimiter(delimiter)
+        .flexible(leniency.ragged_rows)
         .from_path(path)
         .map_err(unreadable)?;
     let columns: Vec<String> = reader
@@ -37,14 +71,22 @@ pub(crate) fn read(path: &Path, required: &[&str]) -> Result<CsvTable, DataError
         .iter()
         .map(|h| h.trim_start_matches('\u{feff}').trim().to_string())
         .collect();
-    for name in required {
-        if !columns.iter().any(|c| c == name) {
-            return Err(DataError::file(path, ErrorKind::MissingColumn)
-                .at(Location::Line(1))
-                .in_field(*name));
-        }
+    let missing: Vec<&str> = required
+        .iter()
+        .copied()
+        .filter(|name| !columns.iter().any(|c| c == name))
+        .collect();
+    if let Some(first) = missing.first() {
+        return Err(DataError::invalid(
+            path,
+            format!("the header lacks column(s) {}", missing.join(", ")),
+        )
+        .at(Location::Line(1))
+        .in_field(*first));
     }
-    if let Some(extra) = columns.iter().find(|c| !required.contains(&c.as_str())) {
+    if !leniency.extra_columns
+        && let Some(extra) = columns.iter().find(|c| !required.contains(&c.as_str()))
+    {
         return Err(DataError::invalid(path, "unexpected column")
             .at(Location::Line(1))
             .in_field(extra.clone()));
@@ -65,14 +107,20 @@ pub(crate) fn read(path: &Path, required: &[&str]) -> Result<CsvTable, DataError
 }
 
 impl CsvTable {
-    /// The trimmed text of column `name` in `record`.
+    /// The file read.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The trimmed text of column `name` in `record`: empty where the header has no such
+    /// (optional) column or a ragged row stops short of it.
     pub fn field<'r>(&self, record: &'r csv::StringRecord, name: &str) -> &'r str {
-        let i = self
-            .columns
+        self.columns
             .iter()
             .position(|c| c == name)
-            .expect("column checked when reading");
-        record.get(i).unwrap_or("").trim()
+            .and_then(|i| record.get(i))
+            .unwrap_or("")
+            .trim()
     }
 
     /// An error at `line`, in column `name`.

@@ -3,7 +3,7 @@
 use super::{ColumnSpec, check_unique_notes, col};
 use crate::dataset::PieceId;
 use crate::parquet_io::{Table, frame, read_table, read_table_columns, write_table};
-use crate::{DataError, FingeringCode};
+use crate::{DataError, FingeringCode, Timestamp};
 use polars::prelude::*;
 use std::path::Path;
 
@@ -68,7 +68,7 @@ pub const COLUMNS: [ColumnSpec; 11] = [
 macro_rules! text_enum {
     ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
         $(#[$doc])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
         pub enum $name { $($(#[$vdoc])* $variant),+ }
 
         impl $name {
@@ -83,6 +83,27 @@ macro_rules! text_enum {
             /// Parses the stored text.
             pub fn parse(text: &str) -> Option<$name> {
                 match text { $($text => Some($name::$variant),)+ _ => None }
+            }
+        }
+
+        /// As its stored text.
+        impl serde::Serialize for $name {
+            fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                serializer.serialize_str(self.as_str())
+            }
+        }
+
+        /// From its stored text; anything else is an error naming the values allowed.
+        impl<'de> serde::Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<$name, D::Error> {
+                let text = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+                $name::parse(&text).ok_or_else(|| {
+                    let allowed: Vec<&str> = $name::ALL.iter().map(|v| v.as_str()).collect();
+                    serde::de::Error::custom(format!(
+                        "`{text}` is not one of {}",
+                        allowed.join(", ")
+                    ))
+                })
             }
         }
     };
@@ -138,7 +159,7 @@ pub struct NoteFingering {
     /// The pass, for `source = human`.
     pub pass: Option<ReviewPass>,
     /// When, for `source = human`.
-    pub reviewed_at: Option<String>,
+    pub reviewed_at: Option<Timestamp>,
 }
 
 impl NoteFingering {
@@ -207,7 +228,7 @@ pub fn write(path: &Path, rows: &[NoteFingering]) -> Result<(), DataError> {
             Column::new(
                 c(10),
                 rows.iter()
-                    .map(|r| r.reviewed_at.as_deref())
+                    .map(|r| r.reviewed_at.as_ref().map(Timestamp::as_str))
                     .collect::<Vec<_>>(),
             ),
         ],
@@ -253,7 +274,11 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
                     .ok_or_else(|| t.error(row, "pass", format!("`{p}` is not r1, r2 or r3")))?,
             ),
         };
-        let (reviewer, reviewed_at) = (reviewers[row].clone(), times[row].clone());
+        let reviewer = reviewers[row].clone();
+        let reviewed_at = match &times[row] {
+            None => None,
+            Some(text) => Some(Timestamp::parse(text).map_err(|m| t.error(row, "reviewed_at", m))?),
+        };
         if source == Source::Human {
             for (field, missing) in [
                 ("reviewer", reviewer.is_none()),

@@ -3,7 +3,7 @@
 //! contract for people; [`ColumnSpec`] lists describe it for programs (`tipiano dataset schema`).
 
 pub mod boundaries;
-mod csv_io;
+pub mod csv_io;
 pub mod fingering;
 pub mod frame_fingering;
 pub mod metadata;

@@ -1,8 +1,8 @@
 //! Building a dataset so that an interrupted run leaves nothing half-written: everything goes
 //! into a hidden folder beside the destination, renamed into place only once complete.
 
-use data_schema::DataError;
-use data_schema::dataset::{Dataset, DatasetInfo};
+use crate::DataError;
+use crate::dataset::{Dataset, DatasetInfo};
 use std::path::{Path, PathBuf};
 
 /// Creates the dataset `out` (a new folder, or an empty one) with `info`, filled by `build`.
@@ -47,7 +47,7 @@ pub fn build_dataset<T>(
 pub fn piece_id_for(
     path: &Path,
     taken: &mut std::collections::HashSet<String>,
-) -> data_schema::dataset::PieceId {
+) -> crate::dataset::PieceId {
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -73,5 +73,5 @@ pub fn piece_id_for(
         id = format!("{base}-{n}");
         n += 1;
     }
-    data_schema::dataset::PieceId::new(&id).expect("sanitised ids are valid")
+    crate::dataset::PieceId::new(&id).expect("sanitised ids are valid")
 }

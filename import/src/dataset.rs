@@ -1,10 +1,10 @@
 //! Importers: real files into the dataset layout, all or nothing.
 
-use super::{midi, pig};
-use crate::staging::{build_dataset, piece_id_for};
+use crate::{midi, pig};
 use data_schema::DataError;
 use data_schema::FingeringCode;
 use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
+use data_schema::staging::{build_dataset, piece_id_for};
 use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::notes::{self, Note};
@@ -57,7 +57,7 @@ fn info(source: DataSource, files: &[PathBuf]) -> DatasetInfo {
 }
 
 fn piece_meta(id: &PieceId, path: &Path, meta: &ImportMeta, end_s: f64) -> PieceMeta {
-    let duration_s = crate::music::ms(end_s + 1.0);
+    let duration_s = data_schema::units::round_to_ms(end_s + 1.0);
     PieceMeta {
         piece_id: id.clone(),
         title: path

@@ -7,11 +7,11 @@
 //! `(x, −z, y)`) and the same vertical shift that puts the white key tops at `z = 0`, so that
 //! motion and keys stay where the capture put them relative to each other.
 
-use super::dataset::{ImportMeta, ImportSummary, write_performances};
-use super::{midi, pickle};
-use crate::staging::build_dataset;
+use crate::dataset::{ImportMeta, ImportSummary, write_performances};
+use crate::{midi, pickle};
 use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
 use data_schema::mesh::{PianoMesh, from_y_up};
+use data_schema::staging::build_dataset;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::units::FrameRate;

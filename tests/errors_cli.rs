@@ -1,0 +1,91 @@
+//! How errors reach a user: printed once with their causes, library errors saying what is
+//! wrong and the command line saying which command mends it.
+
+use crate::common::{assert_fails, stderr, tipiano, write_tiny_dataset};
+
+#[test]
+fn an_io_error_is_printed_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("tiny");
+    write_tiny_dataset(&root);
+    let r = root.to_str().unwrap();
+    let nowhere = dir.path().join("no-such-motion");
+    let out = tipiano(&[
+        "metrics",
+        "f1",
+        "--dataset",
+        r,
+        "--motion",
+        nowhere.to_str().unwrap(),
+    ]);
+    assert_fails(&out, 1, &["no-such-motion", "p1.parquet"]);
+    let err = stderr(&out);
+    let reason = "No such file or directory";
+    assert_eq!(err.matches(reason).count(), 1, "{err}");
+}
+
+#[test]
+fn a_missing_step_is_named_by_the_command_line_not_the_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("tiny");
+    write_tiny_dataset(&root);
+    std::fs::remove_file(root.join("splits.csv")).unwrap();
+    let r = root.to_str().unwrap();
+    let out = tipiano(&["metrics", "f1", "--dataset", r, "--split", "test"]);
+    assert_fails(
+        &out,
+        1,
+        &[
+            "no splits.csv, so no `test` split",
+            "hint: run `tipiano split` first",
+        ],
+    );
+    let first = stderr(&out).lines().next().unwrap().to_string();
+    assert!(
+        !first.contains("tipiano"),
+        "the library's own words: {first}"
+    );
+
+    let out = tipiano(&["synth", "--dataset", r, "--split", "train", "--out", "x"]);
+    assert_fails(&out, 1, &["splits.csv", "hint: run `tipiano split` first"]);
+    let split = tipiano(&["split", "--dataset", r, "--ratios", "1/0/1"]);
+    assert!(split.status.success(), "{}", stderr(&split));
+    let out_dir = dir.path().join("stage1");
+    let out = tipiano(&["synth", "--dataset", r, "--out", out_dir.to_str().unwrap()]);
+    assert_fails(
+        &out,
+        1,
+        &[
+            "prior.parquet",
+            "no prior has been built",
+            "hint: run `tipiano prior build` first",
+        ],
+    );
+    assert!(!out_dir.exists(), "nothing is written without a prior");
+}
+
+#[test]
+fn an_audit_line_that_does_not_parse_is_an_error_not_left_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("tiny");
+    write_tiny_dataset(&root);
+    let r = root.to_str().unwrap();
+    assert!(
+        tipiano(&["annot", "status", "--dataset", r])
+            .status
+            .success()
+    );
+    // A decision naming a piece id no dataset can have (and a pass that does not exist).
+    let line = r#"{"kind":"decision","batch":1,"piece_id":"../p1","note_id":0,"pass":"r1","reviewer":"ann","at":"2026-12-13T09:00:00Z","old_code":7,"old_source":"rule","new_code":8,"outcome":"changed","file":"q.csv"}"#;
+    std::fs::write(root.join("audit.jsonl"), format!("{line}\n")).unwrap();
+    let out = tipiano(&["annot", "status", "--dataset", r]);
+    assert_fails(&out, 1, &["audit.jsonl, line 1", "not a piece id"]);
+    let line = line.replace("../p1", "p1").replace("\"r1\"", "\"r4\"");
+    std::fs::write(root.join("audit.jsonl"), format!("{line}\n")).unwrap();
+    let out = tipiano(&["annot", "status", "--dataset", r]);
+    assert_fails(
+        &out,
+        1,
+        &["audit.jsonl, line 1", "`r4` is not one of r1, r2, r3"],
+    );
+}
