@@ -320,7 +320,10 @@ fn calibrate_reports_onset_heights_per_colour() {
     // Quantiles interpolate between the two as numpy's default does: p05 = −6 + 0.05 · 36.
     assert_eq!(v["white"]["n"], 2);
     for (q, mm) in [("p05_mm", -4.2), ("median_mm", 12.0), ("p95_mm", 28.2)] {
-        assert!((v["white"][q].as_f64().unwrap() - mm).abs() < 1e-3, "{q}: {v}");
+        assert!(
+            (v["white"][q].as_f64().unwrap() - mm).abs() < 1e-3,
+            "{q}: {v}"
+        );
     }
     assert_eq!(v["black"]["n"], 0);
 }

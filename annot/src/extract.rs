@@ -17,7 +17,7 @@ use data_schema::tables::fingering::{self, Choice, NoteFingering, ReviewState, S
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
 use data_schema::units::mm_to_m;
-use data_schema::{DataError, FingeringCode, Hand, Joint};
+use data_schema::{DataError, Finger, FingeringCode, Hand, Joint};
 use metrics::contact::ContactGeometry;
 use std::collections::HashMap;
 
@@ -133,7 +133,7 @@ pub fn extract_piece(scorer: &Scorer, notes: &[Note]) -> Vec<Proposal> {
             })
             .collect();
         for (&i, f) in members.iter().zip(sequence::viterbi(hand, &seq)) {
-            chosen[i] = FingeringCode::of_tip(hand.index() * 5 + f);
+            chosen[i] = FingeringCode::of(hand, Finger::ALL[f]);
         }
     }
 

@@ -42,22 +42,4 @@ impl<T> PerHand<T> {
             both: f(self.both),
         }
     }
-
-    /// The values by reference.
-    pub fn as_ref(&self) -> PerHand<&T> {
-        PerHand {
-            left: &self.left,
-            right: &self.right,
-            both: &self.both,
-        }
-    }
-
-    /// `(name, value)` in the order tables print them: both, left, right.
-    pub fn rows(&self) -> [(&'static str, &T); 3] {
-        [
-            ("both", &self.both),
-            ("left", &self.left),
-            ("right", &self.right),
-        ]
-    }
 }

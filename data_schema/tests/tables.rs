@@ -278,6 +278,16 @@ fn fingering_round_trips_and_refuses_finger_11() {
         fingering::read(&path).unwrap()[0].reviewer.as_deref(),
         Some("Clara")
     );
+    // A review time is checked on read: a spreadsheet's "12/12/2026 09:30" is not one.
+    let mut local_time = columns(3, "human", Some("Clara"));
+    local_time[10] = Column::new("reviewed_at".into(), [Some("12/12/2026 09:30")]);
+    write_raw(&path, local_time);
+    assert_error(
+        fingering::read(&path).unwrap_err(),
+        Some(Location::Row(0)),
+        "reviewed_at",
+        "is not an ISO 8601 UTC time",
+    );
 }
 
 fn sample_motion(joints: Vec<Joint>, n: usize) -> Motion {

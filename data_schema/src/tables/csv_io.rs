@@ -107,11 +107,6 @@ pub fn read_with(
 }
 
 impl CsvTable {
-    /// The file read.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
     /// The trimmed text of column `name` in `record`: empty where the header has no such
     /// (optional) column or a ragged row stops short of it.
     pub fn field<'r>(&self, record: &'r csv::StringRecord, name: &str) -> &'r str {
