@@ -190,29 +190,59 @@ fn the_corpus_can_perform_real_midi() {
     assert!(f1["summary"]["both"]["f1"].as_f64().unwrap() > 0.95, "{f1}");
 }
 
-fn import_furelise(src: &Path, out: &Path) -> std::process::Output {
-    tipiano(&[
+fn import_furelise(src: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
         "import",
         "furelise",
         src.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-        "--period",
-        "Romantic",
-        "--difficulty",
-        "6",
         "--json",
-    ])
+    ];
+    if !extra.contains(&"--pieces-meta") {
+        args.extend(["--period", "Romantic", "--difficulty", "6"]);
+    }
+    args.extend(extra);
+    tipiano(&args)
+}
+
+/// A copy of `from` at `to`, to change one file of a fixture.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let path = entry.unwrap().path();
+        let target = to.join(path.file_name().unwrap());
+        if path.is_dir() {
+            copy_dir(&path, &target);
+        } else {
+            std::fs::copy(&path, &target).unwrap();
+        }
+    }
+}
+
+fn f1_of(dataset: &Path) -> f64 {
+    let f1 = tipiano(&[
+        "metrics",
+        "f1",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(f1.status.success(), "{}", stderr(&f1));
+    let f1: serde_json::Value = serde_json::from_slice(&f1.stdout).unwrap();
+    f1["summary"]["both"]["f1"].as_f64().unwrap()
 }
 
 #[test]
-fn a_furelise_release_imports_joints_in_the_piano_frame_without_python() {
-    // tests/fixtures/furelise/make_fixtures.py wrote these: float32 under pickle protocol 2 with
-    // `verts`, float64 under protocol 4 with `vertices`; the right thumb presses C4 exactly while
+fn a_furelise_release_as_published_imports_joints_as_stored() {
+    // tests/fixtures/furelise/make_fixtures.py wrote the release as published: the top-level
+    // list, `dataset/000/` with audio and a viewer's files beside the pickle, joints stored
+    // Z-up and meshes Y-up, both 0.74 m above the floor; float32 under pickle protocol 2 with
+    // `verts`, float64 under protocol 4 with `vertices`. The right thumb presses C4 exactly while
     // each MIDI note sounds, so a wrong axis or shift would show at once in the F1.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fe");
-    let run = import_furelise(&fixture("furelise/release"), &out);
+    let run = import_furelise(&fixture("furelise/release"), &out, &[]);
     assert!(run.status.success(), "{}", stderr(&run));
     let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(v["summary"]["pieces"], 2);
@@ -235,10 +265,26 @@ fn a_furelise_release_imports_joints_in_the_piano_frame_without_python() {
             ))
             .collect::<Vec<_>>(),
         vec![
-            ("001", 100, "Fixture piece 1", "4"),
-            ("002", 90, "Fixture piece 2", "5")
+            ("000", 100, "Fixture piece 0", "3"),
+            ("001", 90, "Fixture piece 1", "4")
         ]
     );
+    // Joints as stored, moved down with the meshes: the pressing thumb 4 mm into C4, at the
+    // key's centre line (the fixture's numbers, not the importer's).
+    let motion = data_schema::tables::motion::read(
+        &dataset.motion_path(&data_schema::dataset::PieceId::new("000").unwrap()),
+    )
+    .unwrap();
+    let thumb = motion
+        .position(Hand::Right, 20, data_schema::Joint::tip(Finger::Thumb))
+        .unwrap();
+    let c4_centre = 23.0 * 0.0235 + 0.01125;
+    assert!((thumb.z + 0.004).abs() < 1e-5, "{thumb}");
+    assert!(
+        (thumb.y - c4_centre).abs() < 1e-5 && (thumb.x - 0.12).abs() < 1e-5,
+        "{thumb}"
+    );
+    assert_eq!(f1_of(&out), 1.0);
     let f1 = tipiano(&[
         "metrics",
         "f1",
@@ -247,38 +293,207 @@ fn a_furelise_release_imports_joints_in_the_piano_frame_without_python() {
         "--json",
     ]);
     let f1: serde_json::Value = serde_json::from_slice(&f1.stdout).unwrap();
-    assert_eq!(f1["summary"]["both"]["f1"].as_f64(), Some(1.0), "{f1}");
     assert!(
         f1["summary"]["left"].is_null(),
         "the MIDI has no hand tracks: per-hand scores are undefined"
     );
+
+    // A subset, by the list's ids.
+    let one = dir.path().join("one");
+    let run = import_furelise(&fixture("furelise/release"), &one, &["--pieces", "1"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let dataset = Dataset::open(&one).unwrap();
+    let meta =
+        data_schema::tables::metadata::read(&dataset.metadata_path(), dataset.info().fps).unwrap();
+    assert_eq!(meta.len(), 1);
+    assert_eq!(meta[0].piece_id.as_str(), "001");
+    let run = import_furelise(
+        &fixture("furelise/release"),
+        &dir.path().join("none"),
+        &["--pieces", "0,12"],
+    );
+    assert_fails(&run, 1, &["no piece 012", "--pieces"]);
+}
+
+#[test]
+fn joints_turned_like_the_meshes_are_refused_by_the_plausibility_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("release");
+    copy_dir(&fixture("furelise/release"), &src);
+    for piece in ["000", "001"] {
+        std::fs::copy(
+            fixture(&format!("furelise/turned/dataset/{piece}/motion.pkl")),
+            src.join(format!("dataset/{piece}/motion.pkl")),
+        )
+        .unwrap();
+    }
+    let out = dir.path().join("fe");
+    let run = import_furelise(&src, &out, &[]);
+    assert_fails(
+        &run,
+        1,
+        &[
+            "000/motion.pkl",
+            "from the sounding key on average",
+            "0 % of 2 notes have a fingertip within 30 mm",
+            "are the joints in another frame",
+            "--skip-plausibility",
+        ],
+    );
+    assert!(!out.exists(), "nothing is written");
+    let run = import_furelise(&src, &out, &["--skip-plausibility"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert_eq!(f1_of(&out), 0.0, "imported as asked, and it shows");
+    let info = std::fs::read_to_string(out.join("dataset.json")).unwrap();
+    assert!(info.contains("skipped (--skip-plausibility)"), "{info}");
+}
+
+#[test]
+fn the_release_list_and_the_piece_folders_must_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("release");
+    copy_dir(&fixture("furelise/release"), &src);
+    copy_dir(&src.join("dataset/001"), &src.join("dataset/002"));
+    let run = import_furelise(&src, &dir.path().join("a"), &[]);
+    assert_fails(
+        &run,
+        1,
+        &[
+            "metadata.json",
+            "lists no piece 002",
+            "dataset/002 is there",
+        ],
+    );
+    std::fs::remove_dir_all(src.join("dataset/002")).unwrap();
+    std::fs::remove_dir_all(src.join("dataset/001")).unwrap();
+    let run = import_furelise(&src, &dir.path().join("b"), &[]);
+    assert_fails(
+        &run,
+        1,
+        &[
+            "metadata.json",
+            "entry 1 lists piece 1",
+            "dataset/001 is not there",
+        ],
+    );
+    assert!(!dir.path().join("a").exists() && !dir.path().join("b").exists());
+}
+
+#[test]
+fn period_and_difficulty_per_piece_from_a_csv_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let meta_csv = dir.path().join("pieces.csv");
+    std::fs::write(
+        &meta_csv,
+        "piece_id,period,difficulty\n000,Baroque,3\n001,Romantic,8\n",
+    )
+    .unwrap();
+    let out = dir.path().join("fe");
+    let run = import_furelise(
+        &fixture("furelise/release"),
+        &out,
+        &["--pieces-meta", meta_csv.to_str().unwrap()],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let dataset = Dataset::open(&out).unwrap();
+    let meta =
+        data_schema::tables::metadata::read(&dataset.metadata_path(), dataset.info().fps).unwrap();
+    assert_eq!(
+        meta.iter()
+            .map(|m| (m.period.to_string(), m.difficulty.level()))
+            .collect::<Vec<_>>(),
+        vec![("Baroque".to_string(), 3), ("Romantic".to_string(), 8)]
+    );
+
+    // Every piece needs a row; every row must be valid.
+    std::fs::write(&meta_csv, "piece_id,period,difficulty\n000,Baroque,3\n").unwrap();
+    let m = meta_csv.to_str().unwrap();
+    let run = import_furelise(
+        &fixture("furelise/release"),
+        &dir.path().join("a"),
+        &["--pieces-meta", m],
+    );
+    assert_fails(&run, 1, &["pieces.csv", "no row for piece 001"]);
+    std::fs::write(
+        &meta_csv,
+        "piece_id,period,difficulty\n000,Baroque,3\n001,Rococo,8\n",
+    )
+    .unwrap();
+    let run = import_furelise(
+        &fixture("furelise/release"),
+        &dir.path().join("a"),
+        &["--pieces-meta", m],
+    );
+    assert_fails(&run, 1, &["pieces.csv, line 3, field `period`", "`Rococo`"]);
+    std::fs::write(
+        &meta_csv,
+        "piece_id,period,difficulty\n000,Baroque,3\n001,Romantic,10\n",
+    )
+    .unwrap();
+    let run = import_furelise(
+        &fixture("furelise/release"),
+        &dir.path().join("a"),
+        &["--pieces-meta", m],
+    );
+    assert_fails(
+        &run,
+        1,
+        &["line 3, field `difficulty`", "10 is not a Henle level"],
+    );
+    assert!(!dir.path().join("a").exists());
+
+    // The same option for MIDI files, whose piece ids are their file names.
+    std::fs::write(
+        &meta_csv,
+        "piece_id,period,difficulty\nfuer_elise_hands,Classical,4\n",
+    )
+    .unwrap();
+    let midi_out = dir.path().join("midi");
+    let run = tipiano(&[
+        "import",
+        "midi",
+        fixture("performances/fuer_elise_hands.mid")
+            .to_str()
+            .unwrap(),
+        "--out",
+        midi_out.to_str().unwrap(),
+        "--pieces-meta",
+        m,
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let dataset = Dataset::open(&midi_out).unwrap();
+    let meta =
+        data_schema::tables::metadata::read(&dataset.metadata_path(), dataset.info().fps).unwrap();
+    assert_eq!(meta[0].difficulty.level(), 4);
+    // Either one value for all, or the file: not both, not neither.
+    let run = tipiano(&[
+        "import",
+        "midi",
+        fixture("performances/fuer_elise_hands.mid")
+            .to_str()
+            .unwrap(),
+        "--out",
+        dir.path().join("b").to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
 }
 
 #[test]
 fn a_pickle_without_joints_or_cut_short_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
-    let run = import_furelise(&fixture("furelise/no_joints"), &dir.path().join("a"));
+    // An old-style release: no top-level list, a `metadata.json` in the piece folder.
+    let run = import_furelise(&fixture("furelise/no_joints"), &dir.path().join("a"), &[]);
     assert_fails(&run, 1, &["motion.pkl", "left.joints", "no `joints`"]);
     assert!(!dir.path().join("a").exists());
 
     // A release whose second pickle is cut short.
     let src = dir.path().join("release");
-    for piece in ["001", "002"] {
-        let to = src.join("dataset").join(piece);
-        std::fs::create_dir_all(&to).unwrap();
-        for f in ["motion.pkl", "midi.mid", "metadata.json"] {
-            std::fs::copy(
-                fixture(&format!("furelise/release/dataset/{piece}/{f}")),
-                to.join(f),
-            )
-            .unwrap();
-        }
-    }
-    let pkl = src.join("dataset/002/motion.pkl");
+    copy_dir(&fixture("furelise/release"), &src);
+    let pkl = src.join("dataset/001/motion.pkl");
     let bytes = std::fs::read(&pkl).unwrap();
     std::fs::write(&pkl, &bytes[..bytes.len() / 3]).unwrap();
-    let run = import_furelise(&src, &dir.path().join("b"));
-    assert_fails(&run, 1, &["002/motion.pkl", "ends early"]);
+    let run = import_furelise(&src, &dir.path().join("b"), &[]);
+    assert_fails(&run, 1, &["001/motion.pkl", "ends early"]);
     assert!(!dir.path().join("b").exists());
 }
 

@@ -370,8 +370,9 @@ fn to_y_up(p: Vec3) -> Vec3 {
     Vec3::new(p.x, p.z, -p.y)
 }
 
-/// A point of a Y-up file (FürElise's meshes and motion) in the piano frame, before the
-/// [`PianoMesh::z_shift`] that puts the white tops at `z = 0`.
+/// A point of a Y-up mesh file (ours, or FürElise's `piano_meshes/`) in the piano frame, before
+/// the [`PianoMesh::z_shift`] that puts the white tops at `z = 0`. Only meshes are Y-up: the
+/// FürElise joints are stored in the piano frame already.
 pub fn from_y_up(p: Vec3) -> Vec3 {
     Vec3::new(p.x, -p.z, p.y)
 }

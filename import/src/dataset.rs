@@ -5,21 +5,98 @@ use data_schema::DataError;
 use data_schema::FingeringCode;
 use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
 use data_schema::staging::{build_dataset, piece_id_for};
+use data_schema::tables::csv_io;
 use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::notes::{self, Note};
 use data_schema::tables::pedal;
 use data_schema::units::FrameRate;
-use std::collections::HashSet;
+use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 
-/// What a file tells nobody: recorded for every imported piece.
+/// What files tell nobody: each imported piece's period and difficulty.
 #[derive(Clone, Debug)]
-pub struct ImportMeta {
-    /// Musical period.
-    pub period: Period,
-    /// Henle level.
-    pub difficulty: Difficulty,
+pub enum ImportMeta {
+    /// One period and difficulty for every piece (`--period`, `--difficulty`).
+    Same {
+        /// Musical period.
+        period: Period,
+        /// Henle level.
+        difficulty: Difficulty,
+    },
+    /// Per piece, from a CSV file (`--pieces-meta`).
+    PerPiece(PiecesMeta),
+}
+
+/// A `piece_id, period, difficulty` CSV file, read and checked: known periods, Henle levels
+/// 1..=9, each piece once.
+#[derive(Clone, Debug)]
+pub struct PiecesMeta {
+    path: PathBuf,
+    of: BTreeMap<String, (Period, Difficulty)>,
+}
+
+/// The columns of a `--pieces-meta` file.
+pub const PIECES_META_COLUMNS: [&str; 3] = ["piece_id", "period", "difficulty"];
+
+impl PiecesMeta {
+    /// Reads `path`; every problem names its line and field.
+    pub fn read(path: &Path) -> Result<PiecesMeta, DataError> {
+        let table = csv_io::read(path, &PIECES_META_COLUMNS)?;
+        let mut of = BTreeMap::new();
+        let mut first_line = BTreeMap::new();
+        for (line, record) in &table.records {
+            let line = *line;
+            let id = table.field(record, "piece_id");
+            PieceId::new(id).map_err(|m| table.error(line, "piece_id", m))?;
+            let period_text = table.field(record, "period");
+            let period = Period::parse(period_text).ok_or_else(|| {
+                let known: Vec<String> = Period::ALL.iter().map(|p| p.to_string()).collect();
+                table.error(
+                    line,
+                    "period",
+                    format!("`{period_text}` is not one of {}", known.join(", ")),
+                )
+            })?;
+            let level: u8 = table.parse(line, record, "difficulty", "a Henle level 1..=9")?;
+            let difficulty = Difficulty::new(level).ok_or_else(|| {
+                table.error(
+                    line,
+                    "difficulty",
+                    format!("{level} is not a Henle level 1..=9"),
+                )
+            })?;
+            if let Some(first) = first_line.insert(id.to_string(), line) {
+                return Err(table.error(
+                    line,
+                    "piece_id",
+                    format!("piece {id} is also on line {first}"),
+                ));
+            }
+            of.insert(id.to_string(), (period, difficulty));
+        }
+        Ok(PiecesMeta {
+            path: path.to_path_buf(),
+            of,
+        })
+    }
+}
+
+impl ImportMeta {
+    /// The period and difficulty of `piece`; a piece the CSV file does not cover is an error
+    /// naming both.
+    pub fn of(&self, piece: &PieceId) -> Result<(Period, Difficulty), DataError> {
+        match self {
+            ImportMeta::Same { period, difficulty } => Ok((*period, *difficulty)),
+            ImportMeta::PerPiece(meta) => meta.of.get(piece.as_str()).copied().ok_or_else(|| {
+                DataError::invalid(
+                    &meta.path,
+                    format!("has no row for piece {piece}: every imported piece needs one"),
+                )
+                .in_field("piece_id")
+            }),
+        }
+    }
 }
 
 /// What an import wrote.
@@ -56,25 +133,31 @@ fn info(source: DataSource, files: &[PathBuf]) -> DatasetInfo {
     info
 }
 
-fn piece_meta(id: &PieceId, path: &Path, meta: &ImportMeta, end_s: f64) -> PieceMeta {
+fn piece_meta(
+    id: &PieceId,
+    path: &Path,
+    meta: &ImportMeta,
+    end_s: f64,
+) -> Result<PieceMeta, DataError> {
     let duration_s = data_schema::units::round_to_ms(end_s + 1.0);
-    PieceMeta {
+    let (period, difficulty) = meta.of(id)?;
+    Ok(PieceMeta {
         piece_id: id.clone(),
         title: path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| id.to_string()),
         composer: "unknown".into(),
-        period: meta.period,
-        difficulty: meta.difficulty,
+        period,
+        difficulty,
         pianist_id: "unknown".into(),
         duration_s,
         n_frames: FrameRate::FURELISE.frames_in(duration_s),
-    }
+    })
 }
 
 /// Writes the tables every MIDI-based import has (metadata, notes, pedal) and sums them up.
-pub(super) fn write_performances(
+pub(crate) fn write_performances(
     dataset: &data_schema::dataset::Dataset,
     metas: &[PieceMeta],
     all_notes: &[Note],
@@ -111,7 +194,7 @@ pub fn import_midi(
         for (path, perf) in files.iter().zip(&performances) {
             let id = piece_id_for(path, &mut taken);
             let end = perf.notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
-            metas.push(piece_meta(&id, path, meta, end));
+            metas.push(piece_meta(&id, path, meta, end)?);
             all_notes.extend(perf.note_rows(&id));
             events.extend(perf.pedal_rows(&id));
             skipped += perf.outside_keyboard + perf.zero_length;
@@ -142,7 +225,7 @@ pub fn import_pig(
             let mut order: Vec<&pig::PigNote> = file.iter().collect();
             order.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
             let end = order.iter().map(|n| n.offset_s).fold(0.0, f64::max);
-            metas.push(piece_meta(&id, path, meta, end));
+            metas.push(piece_meta(&id, path, meta, end)?);
             for (i, n) in order.iter().enumerate() {
                 all_notes.push(Note {
                     piece_id: id.clone(),

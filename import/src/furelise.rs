@@ -1,50 +1,222 @@
-//! The FürElise release: `dataset/{id:03d}/` folders, each with `motion.pkl` (a dict `left` /
-//! `right` of dicts holding `joints`, frames × 21 × 3, Y-up metres, next to `mano_params` and
-//! `verts` or `vertices`), `midi.mid` and `metadata.json` (name, composer, piece_id,
-//! subject_id); the piano's `piano_meshes/0..87.obj` (Y-up) at the top or beside `dataset/`.
+//! The FürElise release as published:
 //!
-//! Joints go through the same axis change as the meshes (file `(x, y, z)` is the piano-frame
-//! `(x, −z, y)`) and the same vertical shift that puts the white key tops at `z = 0`, so that
-//! motion and keys stay where the capture put them relative to each other.
+//! ```text
+//! SRC/metadata.json              [{name, composer, piece_id, subject_id}, …] for every piece
+//! SRC/piano_meshes/0..87.obj     the piano's keys, Y-up (also found at SRC/dataset/piano_meshes/)
+//! SRC/dataset/000/motion.pkl     {left, right}: each {joints: frames × 21 × 3, mano_params,
+//!                                verts or vertices}, joints in the piano's Z-up frame
+//! SRC/dataset/000/midi.mid       the performance
+//! SRC/dataset/000/…              audio.mp3, vis/ (a viewer's files): not read
+//! ```
+//!
+//! Piece ids are the folder names (`000`), matched to the list's `piece_id` zero-padded to
+//! three digits; a folder the list lacks, or a listed piece without a folder, is an error
+//! naming both. Releases without the top-level list may carry a `metadata.json` in each piece
+//! folder instead, which is read then.
+//!
+//! Axes, as the paper's own tool (PiAnnotate) reads the release: the joints are stored in the
+//! Z-up piano frame and kept as they are; only the key meshes are Y-up and turned (a stored
+//! `[x, y, z]` is `[x, −z, y]` in the piano frame, [`data_schema::mesh::from_y_up`]). Both then
+//! get the same vertical shift that puts the white key tops at `z = 0`
+//! ([`PianoMesh::z_shift`]). Before anything is written, every piece's motion must reach its
+//! notes' keys ([`crate::plausibility`]), so that a wrong convention is never imported
+//! silently again.
+//!
+//! Pieces are read, checked and written one at a time into the staging folder, and the MANO
+//! vertices (most of a 700 MB pickle) are never read ([`pickle::open`]): memory holds one
+//! piece's joints.
 
 use crate::dataset::{ImportMeta, ImportSummary, write_performances};
+use crate::plausibility::{self, Reach};
 use crate::{midi, pickle};
 use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
-use data_schema::mesh::{PianoMesh, from_y_up};
+use data_schema::keyboard::Keyboard;
+use data_schema::mesh::PianoMesh;
 use data_schema::staging::build_dataset;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::units::FrameRate;
-use data_schema::{DataError, ErrorKind, Joint};
+use data_schema::{DataError, ErrorKind, Joint, Location};
 use glam::Vec3;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// One piece of the release, read and checked.
-struct Piece {
+/// What to import from a release, beyond where it is.
+#[derive(Clone, Debug, Default)]
+pub struct FureliseOptions {
+    /// Only these pieces (`0`, `005` or `12`: ids as the list numbers them); all when empty.
+    pub pieces: Vec<String>,
+    /// Import motion that fails the plausibility check anyway.
+    pub skip_plausibility: bool,
+}
+
+/// A piece as the release's list describes it.
+#[derive(Clone, Debug)]
+struct Listed {
+    /// The folder under `dataset/`.
+    folder: PathBuf,
     id: PieceId,
-    meta_path: PathBuf,
     title: String,
     composer: String,
     pianist: String,
-    joints: [Vec<Vec3>; 2],
-    n_frames: usize,
-    midi: midi::MidiPerformance,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> DataError {
     DataError::file(path, ErrorKind::Format(message.into()))
 }
 
-/// The joints of one hand of a `motion.pkl`, piano frame before the vertical shift.
+/// The folder name of a listed id: numbers zero-padded to three digits (`5` → `005`).
+fn folder_name(id: &str) -> String {
+    match id.parse::<u32>() {
+        Ok(n) if id.bytes().all(|b| b.is_ascii_digit()) => format!("{n:03}"),
+        _ => id.to_string(),
+    }
+}
+
+/// A text or number field of a metadata entry.
+fn text_field(
+    entry: &serde_json::Value,
+    name: &str,
+    path: &Path,
+    place: &str,
+) -> Result<String, DataError> {
+    match entry.get(name) {
+        Some(serde_json::Value::String(s)) => Ok(s.clone()),
+        Some(serde_json::Value::Number(n)) => Ok(n.to_string()),
+        _ => Err(bad(path, format!("{place}: `{name}` is missing")).in_field(name)),
+    }
+}
+
+fn read_json(path: &Path) -> Result<serde_json::Value, DataError> {
+    let text = std::fs::read_to_string(path).map_err(|e| DataError::file(path, e))?;
+    serde_json::from_str(&text).map_err(|e| bad(path, e.to_string()).at(Location::Line(e.line())))
+}
+
+/// The piece folders under `dataset/`, by name.
+fn piece_folders(root: &Path) -> Result<BTreeMap<String, PathBuf>, DataError> {
+    let listing = std::fs::read_dir(root).map_err(|e| DataError::file(root, e))?;
+    let mut folders = BTreeMap::new();
+    for entry in listing {
+        let path = entry.map_err(|e| DataError::file(root, e))?.path();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        // `piano_meshes/` may sit beside the pieces.
+        if path.is_dir() && name != "piano_meshes" {
+            folders.insert(name, path);
+        }
+    }
+    if folders.is_empty() {
+        return Err(DataError::invalid(
+            root,
+            "no piece folders (expected dataset/000/, …)",
+        ));
+    }
+    Ok(folders)
+}
+
+/// Every piece of the release: from the top-level `metadata.json` where there is one, else
+/// from each folder's own.
+fn list_pieces(src: &Path) -> Result<Vec<Listed>, DataError> {
+    let root = src.join("dataset");
+    let mut folders = piece_folders(&root)?;
+    let list_path = src.join("metadata.json");
+    if !list_path.exists() {
+        return folders
+            .into_iter()
+            .map(|(name, folder)| {
+                let path = folder.join("metadata.json");
+                let entry = read_json(&path)?;
+                listed(&entry, &name, folder, &path, "the piece's metadata")
+            })
+            .collect();
+    }
+    let list = read_json(&list_path)?;
+    let entries = list.as_array().ok_or_else(|| {
+        bad(
+            &list_path,
+            "expected a list of {name, composer, piece_id, subject_id}",
+        )
+    })?;
+    let mut pieces = Vec::with_capacity(entries.len());
+    for (i, entry) in entries.iter().enumerate() {
+        let place = format!("entry {i}");
+        let id = text_field(entry, "piece_id", &list_path, &place)?;
+        let name = folder_name(&id);
+        let folder = folders.remove(&name).ok_or_else(|| {
+            DataError::invalid(
+                &list_path,
+                format!(
+                    "{place} lists piece {id}, but {} is not there",
+                    root.join(&name).display()
+                ),
+            )
+            .in_field("piece_id")
+        })?;
+        pieces.push(listed(entry, &name, folder, &list_path, &place)?);
+    }
+    if let Some((name, folder)) = folders.into_iter().next() {
+        return Err(DataError::invalid(
+            &list_path,
+            format!(
+                "lists no piece {name}, but {} is there (a piece of another release?)",
+                folder.display()
+            ),
+        )
+        .in_field("piece_id"));
+    }
+    pieces.sort_by(|a, b| a.id.cmp(&b.id));
+    Ok(pieces)
+}
+
+fn listed(
+    entry: &serde_json::Value,
+    name: &str,
+    folder: PathBuf,
+    path: &Path,
+    place: &str,
+) -> Result<Listed, DataError> {
+    Ok(Listed {
+        id: PieceId::new(name).map_err(|m| bad(&folder, m))?,
+        title: text_field(entry, "name", path, place)?,
+        composer: text_field(entry, "composer", path, place)?,
+        pianist: text_field(entry, "subject_id", path, place)?,
+        folder,
+    })
+}
+
+/// The pieces asked for by `wanted` (all when empty), in id order.
+fn select(pieces: Vec<Listed>, wanted: &[String], src: &Path) -> Result<Vec<Listed>, DataError> {
+    if wanted.is_empty() {
+        return Ok(pieces);
+    }
+    let names: Vec<String> = wanted.iter().map(|w| folder_name(w.trim())).collect();
+    if let Some(missing) = names
+        .iter()
+        .find(|n| !pieces.iter().any(|p| p.id.as_str() == *n))
+    {
+        return Err(DataError::invalid(
+            src,
+            format!("the release has no piece {missing} (asked for by --pieces)"),
+        ));
+    }
+    Ok(pieces
+        .into_iter()
+        .filter(|p| names.iter().any(|n| n == p.id.as_str()))
+        .collect())
+}
+
+/// The joints of one hand of a `motion.pkl`, as stored (the piano frame before the shift).
 fn hand_joints(
-    motion: &pickle::Value,
+    motion: &pickle::Pickle,
     side: &str,
     path: &Path,
 ) -> Result<(Vec<Vec3>, usize), DataError> {
-    let hand = motion.get(side).ok_or_else(|| {
+    let hand = motion.root.get(side).ok_or_else(|| {
         bad(
             path,
-            format!("no `{side}` hand (keys: {})", motion.keys().join(", ")),
+            format!("no `{side}` hand (keys: {})", motion.root.keys().join(", ")),
         )
         .in_field(side)
     })?;
@@ -58,8 +230,8 @@ fn hand_joints(
         )
         .in_field(format!("{side}.joints"))
     })?;
-    let array = joints
-        .ndarray()
+    let array = motion
+        .ndarray(&joints)
         .map_err(|m| bad(path, m).in_field(format!("{side}.joints")))?;
     if array.shape.len() != 3 || array.shape[1] != Joint::COUNT || array.shape[2] != 3 {
         return Err(bad(
@@ -82,81 +254,64 @@ fn hand_joints(
             )
             .in_field(format!("{side}.joints")));
         }
-        out.push(from_y_up(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)));
+        out.push(Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32));
     }
     Ok((out, frames))
 }
 
-fn read_piece(folder: &Path) -> Result<Piece, DataError> {
-    let meta_path = folder.join("metadata.json");
-    let text = std::fs::read_to_string(&meta_path).map_err(|e| DataError::file(&meta_path, e))?;
-    let meta: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| bad(&meta_path, e.to_string()).at(data_schema::Location::Line(e.line())))?;
-    let field = |name: &str| -> Result<String, DataError> {
-        match meta.get(name) {
-            Some(serde_json::Value::String(s)) => Ok(s.clone()),
-            Some(serde_json::Value::Number(n)) => Ok(n.to_string()),
-            _ => Err(bad(&meta_path, format!("`{name}` is missing")).in_field(name)),
-        }
-    };
-    let folder_name = folder
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let id = PieceId::new(&folder_name).map_err(|m| bad(folder, m))?;
-    let motion_path = folder.join("motion.pkl");
-    let bytes = std::fs::read(&motion_path).map_err(|e| DataError::file(&motion_path, e))?;
-    let motion = pickle::load(&bytes).map_err(|m| bad(&motion_path, m))?;
-    let (left, nl) = hand_joints(&motion, "left", &motion_path)?;
-    let (right, nr) = hand_joints(&motion, "right", &motion_path)?;
+/// One piece's motion, shifted like the meshes.
+fn read_motion(folder: &Path, z_shift: f32) -> Result<Motion, DataError> {
+    let path = folder.join("motion.pkl");
+    let pickle = pickle::open(&path).map_err(|m| match std::fs::metadata(&path) {
+        Err(e) => DataError::file(&path, e),
+        Ok(_) => bad(&path, m),
+    })?;
+    let (left, nl) = hand_joints(&pickle, "left", &path)?;
+    let (right, nr) = hand_joints(&pickle, "right", &path)?;
     if nl != nr {
         return Err(bad(
-            &motion_path,
+            &path,
             format!("the left hand has {nl} frames, the right {nr}"),
         )
         .in_field("joints"));
     }
-    Ok(Piece {
-        id,
-        title: field("name")?,
-        composer: field("composer")?,
-        pianist: field("subject_id")?,
-        meta_path,
-        joints: [left, right],
-        n_frames: nl,
-        midi: midi::read(&folder.join("midi.mid"))?,
-    })
+    let shift = Vec3::new(0.0, 0.0, z_shift);
+    let [left, right] = [left, right].map(|h| h.into_iter().map(|v| v + shift).collect::<Vec<_>>());
+    Ok(
+        Motion::new(Joint::all().collect(), left, right)
+            .expect("21 joints per frame, equal frames"),
+    )
 }
 
-/// `tipiano import furelise SRC --out DIR`.
+/// `tipiano import furelise SRC --out DIR`: the release (or `options.pieces` of it) into a new
+/// dataset, one piece at a time; `progress(done, total)` after each piece.
 pub fn import_furelise(
     src: &Path,
     out: &Path,
     meta: &ImportMeta,
+    options: &FureliseOptions,
+    progress: &dyn Fn(usize, usize),
 ) -> Result<ImportSummary, DataError> {
-    let root = src.join("dataset");
-    let listing = std::fs::read_dir(&root).map_err(|e| DataError::file(&root, e))?;
-    let mut folders: Vec<PathBuf> = listing
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.is_dir())
-        .collect();
-    folders.sort();
-    if folders.is_empty() {
-        return Err(DataError::invalid(
-            &root,
-            "no piece folders (expected dataset/001/, …)",
-        ));
+    let pieces = select(list_pieces(src)?, &options.pieces, src)?;
+    // Every piece's period and difficulty before any piece is read.
+    for p in &pieces {
+        meta.of(&p.id)?;
     }
-    let pieces: Vec<Piece> = folders
-        .iter()
-        .map(|f| read_piece(f))
-        .collect::<Result<_, _>>()?;
-    let mesh_dir = [src.join("piano_meshes"), root.join("piano_meshes")]
-        .into_iter()
-        .find(|d| d.is_dir());
+    let mesh_dir = [
+        src.join("piano_meshes"),
+        src.join("dataset").join("piano_meshes"),
+    ]
+    .into_iter()
+    .find(|d| d.is_dir());
     let piano = match &mesh_dir {
         Some(dir) => PianoMesh::read_dir(dir)?,
         None => PianoMesh::standard(),
+    };
+    let keyboard = match &mesh_dir {
+        Some(dir) => piano.keyboard().map_err(|e| {
+            DataError::invalid(dir, format!("the key meshes describe no keyboard: {e}"))
+        })?,
+        None => Keyboard::standard(),
     };
     let fps = FrameRate::FURELISE;
     let mut info = DatasetInfo::new("furelise import", fps, DataSource::Furelise);
@@ -175,40 +330,48 @@ pub fn import_furelise(
             })
             .into(),
     );
+    info.provenance.insert(
+        "plausibility".into(),
+        if options.skip_plausibility {
+            "skipped (--skip-plausibility)"
+        } else {
+            "checked"
+        }
+        .into(),
+    );
     build_dataset(out, info, |dataset| {
         piano.write_dir(&dataset.piano_dir())?;
         let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
-        for p in &pieces {
-            let shift = Vec3::new(0.0, 0.0, piano.z_shift);
-            let hands = p
-                .joints
-                .clone()
-                .map(|h| h.into_iter().map(|v| v + shift).collect::<Vec<_>>());
-            let [left, right] = hands;
-            let m = Motion::new(Joint::all().collect(), left, right)
-                .expect("21 joints per frame, equal frames");
-            motion::write(&dataset.motion_path(&p.id), &m)?;
-            let midi_path = p.meta_path.with_file_name("midi.mid");
+        let mut skipped = 0;
+        for (done, p) in pieces.iter().enumerate() {
+            let motion = read_motion(&p.folder, piano.z_shift)?;
+            let midi_path = p.folder.join("midi.mid");
+            let performance = midi::read(&midi_path)?;
+            let notes = performance.note_rows(&p.id);
+            let reach: Reach = plausibility::reach(&motion, &notes, &keyboard, fps);
+            if let Some(problem) = reach.problem().filter(|_| !options.skip_plausibility) {
+                return Err(DataError::invalid(p.folder.join("motion.pkl"), problem));
+            }
+            motion::write(&dataset.motion_path(&p.id), &motion)?;
             let bytes = std::fs::read(&midi_path).map_err(|e| DataError::file(&midi_path, e))?;
             data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&p.id), &bytes)?;
-            let duration_s = (fps.time_of(p.n_frames as u32) * 1000.0).floor() / 1000.0;
+            let (period, difficulty) = meta.of(&p.id)?;
+            let n_frames = motion.n_frames() as u32;
             metas.push(PieceMeta {
                 piece_id: p.id.clone(),
                 title: p.title.clone(),
                 composer: p.composer.clone(),
-                period: meta.period,
-                difficulty: meta.difficulty,
+                period,
+                difficulty,
                 pianist_id: p.pianist.clone(),
-                duration_s,
-                n_frames: p.n_frames as u32,
+                duration_s: (fps.time_of(n_frames) * 1000.0).floor() / 1000.0,
+                n_frames,
             });
-            all_notes.extend(p.midi.note_rows(&p.id));
-            events.extend(p.midi.pedal_rows(&p.id));
+            all_notes.extend(notes);
+            events.extend(performance.pedal_rows(&p.id));
+            skipped += performance.outside_keyboard + performance.zero_length;
+            progress(done + 1, pieces.len());
         }
-        let skipped = pieces
-            .iter()
-            .map(|p| p.midi.outside_keyboard + p.midi.zero_length)
-            .sum();
         write_performances(dataset, &metas, &all_notes, &events, skipped)
     })
 }

@@ -17,9 +17,12 @@ pub mod furelise;
 pub mod midi;
 pub mod pickle;
 pub mod pig;
+pub mod plausibility;
 
-pub use dataset::{ImportMeta, ImportSummary, export_pig, import_midi, import_pig};
-pub use furelise::import_furelise;
+pub use dataset::{
+    ImportMeta, ImportSummary, PIECES_META_COLUMNS, PiecesMeta, export_pig, import_midi, import_pig,
+};
+pub use furelise::{FureliseOptions, import_furelise};
 
 use data_schema::DataError;
 use std::path::{Path, PathBuf};
@@ -58,7 +61,7 @@ pub enum Input<'a> {
     /// MIDI performances ([`import_midi`]).
     Midi(&'a [PathBuf]),
     /// A FürElise release folder ([`import_furelise`]).
-    Furelise(&'a Path),
+    Furelise(&'a Path, &'a FureliseOptions),
     /// PIG fingering files ([`import_pig`]).
     Pig(&'a [PathBuf]),
 }
@@ -68,17 +71,23 @@ impl Input<'_> {
     pub fn format(self) -> Format {
         match self {
             Input::Midi(_) => Format::Midi,
-            Input::Furelise(_) => Format::Furelise,
+            Input::Furelise(..) => Format::Furelise,
             Input::Pig(_) => Format::Pig,
         }
     }
 }
 
-/// Imports `input` into the new dataset `out`, all or nothing.
-pub fn import(input: Input, out: &Path, meta: &ImportMeta) -> Result<ImportSummary, DataError> {
+/// Imports `input` into the new dataset `out`, all or nothing; `progress(done, total)` after
+/// each piece of a release.
+pub fn import(
+    input: Input,
+    out: &Path,
+    meta: &ImportMeta,
+    progress: &dyn Fn(usize, usize),
+) -> Result<ImportSummary, DataError> {
     match input {
         Input::Midi(files) => import_midi(files, out, meta),
-        Input::Furelise(src) => import_furelise(src, out, meta),
+        Input::Furelise(src, options) => import_furelise(src, out, meta, options, progress),
         Input::Pig(files) => import_pig(files, out, meta),
     }
 }

@@ -3,10 +3,23 @@
 //! `_reconstruct` + `__setstate__`, and protocol-5 `_frombuffer`). Protocols 2–5 are read;
 //! anything else — another class, an out-of-band buffer — is a clear error, never a guess.
 //! Nothing is ever executed: globals are only names.
+//!
+//! A release's `motion.pkl` can be 700 MB, nearly all of it MANO vertices nobody here needs:
+//! [`open`] reads the file as a stream and leaves every payload of [`LAZY_FROM`] bytes or more
+//! where it is ([`Value::Stored`]), reading one only when it is decoded as an array
+//! ([`Pickle::ndarray`]). So memory holds the joints, never the vertices.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
 use std::rc::Rc;
+
+/// Payloads (bytes, or the text protocol 2 spells bytes in) this long or longer are left in the
+/// file by [`open`]. A ten-minute capture's joints are 9–18 MB per hand, its vertices 340–670
+/// MB: 1 MiB leaves every array in the file until it is asked for, and keeps every key,
+/// name and number in memory.
+pub const LAZY_FROM: u64 = 1 << 20;
 
 /// A decoded value.
 #[derive(Clone, Debug)]
@@ -23,6 +36,8 @@ pub enum Value {
     Str(String),
     /// `bytes` or `bytearray`.
     Bytes(Vec<u8>),
+    /// A `bytes` payload (or a `str` that spells bytes) left in the file (see [`LAZY_FROM`]).
+    Stored(Stored),
     /// A tuple.
     Tuple(Vec<Value>),
     /// A list (shared: the memo may refer to it while it is filled).
@@ -33,6 +48,18 @@ pub enum Value {
     Global(String, String),
     /// An object built by calling a global with arguments, with the state given to it later.
     Object(Rc<RefCell<Object>>),
+}
+
+/// Where a payload left in the file lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Stored {
+    /// Byte offset of the payload in the file.
+    pub offset: u64,
+    /// Its length in bytes.
+    pub len: u64,
+    /// Whether it is UTF-8 text whose characters are the bytes (`_codecs.encode(text,
+    /// 'latin1')`, as protocol 2 writes bytes), rather than the bytes themselves.
+    pub latin1_text: bool,
 }
 
 /// `callable(*args)` and the state `BUILD` gave it.
@@ -86,8 +113,17 @@ impl Value {
         }
     }
 
-    /// A numpy float or integer array, if this is one.
+    /// A numpy float or integer array, if this is one whose data is in memory (see
+    /// [`Pickle::ndarray`] for one read by [`open`]).
     pub fn ndarray(&self) -> Result<NdArray, String> {
+        self.ndarray_with(&|_| Err("its data was left in the file".to_string()))
+    }
+
+    /// The array, reading a payload left in the file through `fetch`.
+    fn ndarray_with(
+        &self,
+        fetch: &dyn Fn(&Stored) -> Result<Vec<u8>, String>,
+    ) -> Result<NdArray, String> {
         let Value::Object(o) = self else {
             return Err("not a numpy array".into());
         };
@@ -106,14 +142,14 @@ impl Value {
                 let Value::Bool(fortran) = fortran else {
                     return Err("unexpected numpy array order".into());
                 };
-                decode_array(shape, dtype, *fortran, data)
+                decode_array(shape, dtype, *fortran, data, fetch)
             }
             ("numpy.core.numeric" | "numpy._core.numeric", "_frombuffer") => {
                 let [data, dtype, shape, order] = o.args.as_slice() else {
                     return Err("unexpected _frombuffer arguments".into());
                 };
                 let fortran = matches!(order, Value::Str(s) if s == "F");
-                decode_array(shape, dtype, fortran, data)
+                decode_array(shape, dtype, fortran, data, fetch)
             }
             _ => Err(format!(
                 "a {}.{} object, not a numpy array",
@@ -128,6 +164,7 @@ fn decode_array(
     dtype: &Value,
     fortran: bool,
     data: &Value,
+    fetch: &dyn Fn(&Stored) -> Result<Vec<u8>, String>,
 ) -> Result<NdArray, String> {
     let Value::Tuple(dims) = shape else {
         return Err("numpy shape is not a tuple".into());
@@ -140,10 +177,26 @@ fn decode_array(
         })
         .collect::<Result<_, _>>()?;
     let (kind, size, little) = dtype_of(dtype)?;
-    let Value::Bytes(bytes) = data else {
-        return Err("numpy data is not bytes".into());
+    let count = shape
+        .iter()
+        .try_fold(1usize, |n, &d| n.checked_mul(d))
+        .ok_or("numpy shape too large")?;
+    let fetched;
+    let bytes: &[u8] = match data {
+        Value::Bytes(bytes) => bytes,
+        Value::Stored(stored) => {
+            if count.checked_mul(size) != Some(stored.len as usize) && !stored.latin1_text {
+                return Err(format!(
+                    "numpy data holds {} bytes, the shape {shape:?} needs {}",
+                    stored.len,
+                    count.saturating_mul(size)
+                ));
+            }
+            fetched = fetch(stored)?;
+            &fetched
+        }
+        _ => return Err("numpy data is not bytes".into()),
     };
-    let count: usize = shape.iter().product();
     if bytes.len() != count * size {
         return Err(format!(
             "numpy data holds {} bytes, the shape {shape:?} needs {}",
@@ -223,9 +276,80 @@ fn fortran_to_c(data: &[f64], shape: &[usize]) -> Vec<f64> {
     out
 }
 
-/// Decodes a pickle. Errors say what was found and at which byte.
+/// A pickle read from a file by [`open`]: its values, and the file its large payloads were
+/// left in.
+#[derive(Debug)]
+pub struct Pickle {
+    /// The top-level value.
+    pub root: Value,
+    path: PathBuf,
+}
+
+impl Pickle {
+    /// `value` as a numpy array, reading its data from the file if it was left there.
+    pub fn ndarray(&self, value: &Value) -> Result<NdArray, String> {
+        value.ndarray_with(&|stored| self.read(stored))
+    }
+
+    fn read(&self, stored: &Stored) -> Result<Vec<u8>, String> {
+        let io = |e: std::io::Error| format!("re-reading byte {}: {e}", stored.offset);
+        let mut file = std::fs::File::open(&self.path).map_err(io)?;
+        file.seek(SeekFrom::Start(stored.offset)).map_err(io)?;
+        let mut bytes = vec![0u8; stored.len as usize];
+        file.read_exact(&mut bytes).map_err(io)?;
+        if !stored.latin1_text {
+            return Ok(bytes);
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|_| format!("byte {}: a string that is not UTF-8", stored.offset))?;
+        latin1_bytes(&text, stored.offset)
+    }
+}
+
+/// The bytes a `_codecs.encode(text, 'latin1')` call makes.
+fn latin1_bytes(text: &str, at: u64) -> Result<Vec<u8>, String> {
+    text.chars()
+        .map(|c| u8::try_from(u32::from(c)).ok())
+        .collect::<Option<Vec<u8>>>()
+        .ok_or(format!(
+            "byte {at}: latin-1 text with a character above U+00FF"
+        ))
+}
+
+/// Reads the pickle file `path` as a stream, leaving payloads of [`LAZY_FROM`] bytes or more in
+/// the file. Errors say what was found and at which byte.
+pub fn open(path: &Path) -> Result<Pickle, String> {
+    open_lazy_from(path, LAZY_FROM)
+}
+
+/// [`open`] with another threshold (tests use a small one on small files).
+fn open_lazy_from(path: &Path, lazy_from: u64) -> Result<Pickle, String> {
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let len = file.metadata().map_err(|e| e.to_string())?.len();
+    let mut r = Reader {
+        inner: BufReader::with_capacity(1 << 16, file),
+        pos: 0,
+        len,
+        lazy_from,
+    };
+    Ok(Pickle {
+        root: parse(&mut r)?,
+        path: path.to_path_buf(),
+    })
+}
+
+/// Decodes a pickle held in memory. Errors say what was found and at which byte.
 pub fn load(bytes: &[u8]) -> Result<Value, String> {
-    let mut r = Reader { bytes, pos: 0 };
+    let mut r = Reader {
+        inner: std::io::Cursor::new(bytes),
+        pos: 0,
+        len: bytes.len() as u64,
+        lazy_from: u64::MAX,
+    };
+    parse(&mut r)
+}
+
+fn parse<R: Read + Seek>(r: &mut Reader<R>) -> Result<Value, String> {
     let mut stack: Vec<Value> = Vec::new();
     let mut marks: Vec<usize> = Vec::new();
     let mut memo: HashMap<u32, Value> = HashMap::new();
@@ -250,7 +374,7 @@ pub fn load(bytes: &[u8]) -> Result<Value, String> {
                 }
             }
             0x95 => {
-                r.take(8)?;
+                r.array::<8>()?;
             }
             b'.' => return pop(&mut stack),
             b'(' => marks.push(stack.len()),
@@ -314,42 +438,42 @@ pub fn load(bytes: &[u8]) -> Result<Value, String> {
             b'M' => stack.push(Value::Int(u16::from_le_bytes(r.array()?) as i64)),
             0x8a => {
                 let n = r.u8()? as usize;
-                let b = r.take(n)?;
                 if n > 8 {
                     return Err(format!("byte {at}: an integer wider than 64 bits"));
                 }
+                let b = r.take(n as u64)?;
                 let mut full = if b.last().is_some_and(|x| x & 0x80 != 0) {
                     [0xFF; 8]
                 } else {
                     [0; 8]
                 };
-                full[..n].copy_from_slice(b);
+                full[..n].copy_from_slice(&b);
                 stack.push(Value::Int(i64::from_le_bytes(full)));
             }
             b'G' => stack.push(Value::Float(f64::from_be_bytes(r.array()?))),
             0x8c => {
-                let n = r.u8()? as usize;
+                let n = u64::from(r.u8()?);
                 stack.push(Value::Str(r.text(n)?));
             }
             b'X' => {
-                let n = u32::from_le_bytes(r.array()?) as usize;
-                stack.push(Value::Str(r.text(n)?));
+                let n = u64::from(u32::from_le_bytes(r.array()?));
+                stack.push(r.text_or_stored(n)?);
             }
             0x8d => {
-                let n = u64::from_le_bytes(r.array()?) as usize;
-                stack.push(Value::Str(r.text(n)?));
+                let n = u64::from_le_bytes(r.array()?);
+                stack.push(r.text_or_stored(n)?);
             }
             b'C' | b'U' => {
-                let n = r.u8()? as usize;
-                stack.push(Value::Bytes(r.take(n)?.to_vec()));
+                let n = u64::from(r.u8()?);
+                stack.push(r.bytes_or_stored(n)?);
             }
             b'B' | b'T' => {
-                let n = u32::from_le_bytes(r.array()?) as usize;
-                stack.push(Value::Bytes(r.take(n)?.to_vec()));
+                let n = u64::from(u32::from_le_bytes(r.array()?));
+                stack.push(r.bytes_or_stored(n)?);
             }
             0x8e | 0x96 => {
-                let n = u64::from_le_bytes(r.array()?) as usize;
-                stack.push(Value::Bytes(r.take(n)?.to_vec()));
+                let n = u64::from_le_bytes(r.array()?);
+                stack.push(r.bytes_or_stored(n)?);
             }
             b'c' => {
                 let module = r.line()?;
@@ -375,9 +499,14 @@ pub fn load(bytes: &[u8]) -> Result<Value, String> {
                 // Python 2 compatible pickles spell bytes as _codecs.encode(text, 'latin1').
                 if (m.as_str(), n.as_str()) == ("_codecs", "encode") {
                     match args.as_slice() {
-                        [Value::Str(text), ..] => {
-                            stack.push(Value::Bytes(text.chars().map(|c| c as u32 as u8).collect()))
-                        }
+                        [Value::Str(text), ..] => stack.push(Value::Bytes(latin1_bytes(text, at)?)),
+                        // Left in the file as text: decoded when read.
+                        [
+                            stored @ Value::Stored(Stored {
+                                latin1_text: true, ..
+                            }),
+                            ..,
+                        ] => stack.push(stored.clone()),
                         _ => return Err(format!("byte {at}: _codecs.encode of a non-string")),
                     }
                     continue;
@@ -452,7 +581,7 @@ pub fn load(bytes: &[u8]) -> Result<Value, String> {
     }
 }
 
-fn pairs(items: Vec<Value>, at: usize) -> Result<Vec<(Value, Value)>, String> {
+fn pairs(items: Vec<Value>, at: u64) -> Result<Vec<(Value, Value)>, String> {
     if !items.len().is_multiple_of(2) {
         return Err(format!("byte {at}: a dict with an odd number of items"));
     }
@@ -464,48 +593,138 @@ fn pairs(items: Vec<Value>, at: usize) -> Result<Vec<(Value, Value)>, String> {
     Ok(out)
 }
 
-struct Reader<'a> {
-    bytes: &'a [u8],
-    pos: usize,
+/// A pickle being read, from memory or from a file.
+struct Reader<R> {
+    inner: R,
+    /// Bytes read so far.
+    pos: u64,
+    /// Bytes in all.
+    len: u64,
+    /// Payloads this long or longer are left where they are.
+    lazy_from: u64,
 }
 
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        let end = self
-            .pos
-            .checked_add(n)
-            .filter(|&e| e <= self.bytes.len())
-            .ok_or(format!("the pickle ends early (byte {})", self.pos))?;
-        let out = &self.bytes[self.pos..end];
-        self.pos = end;
+impl<R: Read + Seek> Reader<R> {
+    /// The next `n` bytes; a length beyond the end is an error before anything is allocated.
+    fn take(&mut self, n: u64) -> Result<Vec<u8>, String> {
+        self.check(n)?;
+        let mut out = vec![0u8; n as usize];
+        self.inner
+            .read_exact(&mut out)
+            .map_err(|e| format!("byte {}: {e}", self.pos))?;
+        self.pos += n;
         Ok(out)
     }
+
+    fn check(&self, n: u64) -> Result<(), String> {
+        match self.pos.checked_add(n) {
+            Some(end) if end <= self.len => Ok(()),
+            _ => Err(format!("the pickle ends early (byte {})", self.pos)),
+        }
+    }
+
+    /// Steps over `n` bytes, returning where they lie.
+    fn skip(&mut self, n: u64, latin1_text: bool) -> Result<Value, String> {
+        self.check(n)?;
+        let offset = self.pos;
+        let step = i64::try_from(n).map_err(|_| "a payload too large".to_string())?;
+        self.inner
+            .seek(SeekFrom::Current(step))
+            .map_err(|e| format!("byte {offset}: {e}"))?;
+        self.pos += n;
+        Ok(Value::Stored(Stored {
+            offset,
+            len: n,
+            latin1_text,
+        }))
+    }
+
+    fn bytes_or_stored(&mut self, n: u64) -> Result<Value, String> {
+        if n >= self.lazy_from {
+            self.skip(n, false)
+        } else {
+            Ok(Value::Bytes(self.take(n)?))
+        }
+    }
+
+    fn text_or_stored(&mut self, n: u64) -> Result<Value, String> {
+        if n >= self.lazy_from {
+            self.skip(n, true)
+        } else {
+            Ok(Value::Str(self.text(n)?))
+        }
+    }
+
     fn u8(&mut self) -> Result<u8, String> {
         Ok(self.take(1)?[0])
     }
+
     fn array<const N: usize>(&mut self) -> Result<[u8; N], String> {
-        Ok(self.take(N)?.try_into().expect("took N bytes"))
+        Ok(self.take(N as u64)?.try_into().expect("took N bytes"))
     }
-    fn text(&mut self, n: usize) -> Result<String, String> {
+
+    fn text(&mut self, n: u64) -> Result<String, String> {
         let at = self.pos;
-        String::from_utf8(self.take(n)?.to_vec())
+        String::from_utf8(self.take(n)?)
             .map_err(|_| format!("byte {at}: a string that is not UTF-8"))
     }
+
+    /// A line ending in `\n` (the newline dropped), as the text opcodes of a global hold.
     fn line(&mut self) -> Result<String, String> {
-        let rest = &self.bytes[self.pos..];
-        let n = rest
-            .iter()
-            .position(|&b| b == b'\n')
-            .ok_or("the pickle ends inside a global name")?;
-        let s = self.text(n)?;
-        self.pos += 1;
-        Ok(s)
+        let at = self.pos;
+        let mut line = Vec::new();
+        loop {
+            if self.pos >= self.len {
+                return Err("the pickle ends inside a global name".into());
+            }
+            match self.u8()? {
+                b'\n' => break,
+                b => line.push(b),
+            }
+            if line.len() > 1024 {
+                return Err(format!("byte {at}: a global name longer than 1024 bytes"));
+            }
+        }
+        String::from_utf8(line).map_err(|_| format!("byte {at}: a string that is not UTF-8"))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_file_is_read_as_a_stream_leaving_large_payloads_in_it() {
+        // Piece 000 is pickled with protocol 2 (arrays as latin-1 text), 001 with protocol 4
+        // (arrays as bytes); their joints and vertices are 1.4–50 kB, over a 1 kB threshold.
+        for (piece, verts, frames) in [("000", "verts", 100), ("001", "vertices", 90)] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../tests/fixtures/furelise/release/dataset")
+                .join(piece)
+                .join("motion.pkl");
+            let eager = load(&std::fs::read(&path).unwrap()).unwrap();
+            let lazy = open_lazy_from(&path, 1024).unwrap();
+            let right = lazy.root.get("right").unwrap();
+            let Some(Value::Object(vertices)) = right.get(verts) else {
+                panic!("{piece}: {:?}", right.keys())
+            };
+            let state = vertices.borrow().state.clone();
+            let stored = format!("{state:?}");
+            assert!(
+                stored.contains("Stored"),
+                "{piece}: vertices were read: {stored}"
+            );
+            let joints = right.get("joints").unwrap();
+            assert!(
+                joints.ndarray().is_err(),
+                "its data is in the file, not in memory"
+            );
+            let expected = eager.get("right").unwrap().get("joints").unwrap();
+            let read = lazy.ndarray(&joints).unwrap();
+            assert_eq!(read.shape, vec![frames, 21, 3]);
+            assert_eq!(read, expected.ndarray().unwrap());
+        }
+    }
 
     #[test]
     fn fortran_order_becomes_c_order() {

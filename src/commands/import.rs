@@ -1,10 +1,10 @@
 //! `tipiano import …`: real data into the dataset layout.
 
 use super::corpus::parse_period;
-use super::{CommandResult, print_json};
+use super::{CommandResult, pieces_bar, print_json};
 use clap::Subcommand;
 use data_schema::tables::metadata::{Difficulty, Period};
-use import::{ImportMeta, ImportSummary, Input};
+use import::{FureliseOptions, ImportMeta, ImportSummary, Input, PiecesMeta};
 use std::path::{Path, PathBuf};
 
 /// What every import asks for: where to write, and what the files do not say.
@@ -15,11 +15,15 @@ pub struct ImportTarget {
     #[arg(long)]
     out: PathBuf,
     /// Musical period recorded for every imported piece.
-    #[arg(long, value_parser = parse_period)]
-    period: Period,
+    #[arg(long, value_parser = parse_period, required_unless_present = "pieces_meta", requires = "difficulty")]
+    period: Option<Period>,
     /// Henle difficulty level 1..=9 recorded for every imported piece.
-    #[arg(long, value_parser = parse_difficulty)]
-    difficulty: Difficulty,
+    #[arg(long, value_parser = parse_difficulty, required_unless_present = "pieces_meta", requires = "period")]
+    difficulty: Option<Difficulty>,
+    /// Period and difficulty per piece instead: a CSV file with columns piece_id, period,
+    /// difficulty, a row for every imported piece.
+    #[arg(long, conflicts_with_all = ["period", "difficulty"])]
+    pieces_meta: Option<PathBuf>,
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
@@ -36,11 +40,19 @@ pub enum ImportCommand {
         #[command(flatten)]
         target: ImportTarget,
     },
-    /// A FürElise release folder (`dataset/001/motion.pkl`, `midi.mid`, `metadata.json`;
-    /// `piano_meshes/`): captured joints, notes, pedal and the piano's meshes, read without Python.
+    /// A FürElise release folder (`metadata.json`, `dataset/000/motion.pkl` and `midi.mid`,
+    /// `piano_meshes/`): captured joints, notes, pedal and the piano's meshes, read without
+    /// Python, one piece at a time. Refuses motion whose fingertips do not reach the sounding
+    /// keys (joints in another frame than the meshes).
     Furelise {
         /// The release folder (the one holding `dataset/`).
         src: PathBuf,
+        /// Only these pieces, by the release's piece ids (`--pieces 0,5,12`).
+        #[arg(long, value_delimiter = ',')]
+        pieces: Vec<String>,
+        /// Import motion that fails the plausibility check anyway.
+        #[arg(long)]
+        skip_plausibility: bool,
         #[command(flatten)]
         target: ImportTarget,
     },
@@ -63,16 +75,34 @@ fn parse_difficulty(text: &str) -> Result<Difficulty, String> {
 }
 
 pub fn run(command: ImportCommand) -> CommandResult {
+    let furelise;
     let (input, target) = match &command {
         ImportCommand::Midi { files, target } => (Input::Midi(files), target),
-        ImportCommand::Furelise { src, target } => (Input::Furelise(src), target),
+        ImportCommand::Furelise {
+            src,
+            pieces,
+            skip_plausibility,
+            target,
+        } => {
+            furelise = FureliseOptions {
+                pieces: pieces.clone(),
+                skip_plausibility: *skip_plausibility,
+            };
+            (Input::Furelise(src, &furelise), target)
+        }
         ImportCommand::Pig { files, target } => (Input::Pig(files), target),
     };
-    let meta = ImportMeta {
-        period: target.period,
-        difficulty: target.difficulty,
+    let meta = match (&target.pieces_meta, target.period, target.difficulty) {
+        (Some(path), _, _) => ImportMeta::PerPiece(PiecesMeta::read(path)?),
+        (None, Some(period), Some(difficulty)) => ImportMeta::Same { period, difficulty },
+        _ => return Err("give --period and --difficulty, or --pieces-meta".into()),
     };
-    let summary = import::import(input, &target.out, &meta)?;
+    let bar = pieces_bar("importing", 0);
+    let summary = import::import(input, &target.out, &meta, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
+    bar.finish_and_clear();
     if target.json {
         return print_json(&Imported {
             out: &target.out,
