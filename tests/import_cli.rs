@@ -406,41 +406,34 @@ fn period_and_difficulty_per_piece_from_a_csv_file() {
     );
 
     // Every piece needs a row; every row must be valid.
-    std::fs::write(&meta_csv, "piece_id,period,difficulty\n000,Baroque,3\n").unwrap();
     let m = meta_csv.to_str().unwrap();
-    let run = import_furelise(
-        &fixture("furelise/release"),
-        &dir.path().join("a"),
-        &["--pieces-meta", m],
-    );
-    assert_fails(&run, 1, &["pieces.csv", "no row for piece 001"]);
-    std::fs::write(
-        &meta_csv,
-        "piece_id,period,difficulty\n000,Baroque,3\n001,Rococo,8\n",
-    )
-    .unwrap();
-    let run = import_furelise(
-        &fixture("furelise/release"),
-        &dir.path().join("a"),
-        &["--pieces-meta", m],
-    );
-    assert_fails(&run, 1, &["pieces.csv, line 3, field `period`", "`Rococo`"]);
-    std::fs::write(
-        &meta_csv,
-        "piece_id,period,difficulty\n000,Baroque,3\n001,Romantic,10\n",
-    )
-    .unwrap();
-    let run = import_furelise(
-        &fixture("furelise/release"),
-        &dir.path().join("a"),
-        &["--pieces-meta", m],
-    );
-    assert_fails(
-        &run,
-        1,
-        &["line 3, field `difficulty`", "10 is not a Henle level"],
-    );
-    assert!(!dir.path().join("a").exists());
+    for (rows, expected) in [
+        (
+            "000,Baroque,3\n",
+            &["pieces.csv", "no row for piece 001"][..],
+        ),
+        (
+            "000,Baroque,3\n001,Rococo,8\n",
+            &["pieces.csv, line 3, field `period`", "`Rococo`"][..],
+        ),
+        (
+            "000,Baroque,3\n001,Romantic,10\n",
+            &["line 3, field `difficulty`", "10 is not a Henle level"][..],
+        ),
+        (
+            "000,Baroque,3\n000,Romantic,4\n",
+            &["line 3, field `piece_id`", "also on line 2"][..],
+        ),
+    ] {
+        std::fs::write(&meta_csv, format!("piece_id,period,difficulty\n{rows}")).unwrap();
+        let run = import_furelise(
+            &fixture("furelise/release"),
+            &dir.path().join("a"),
+            &["--pieces-meta", m],
+        );
+        assert_fails(&run, 1, expected);
+        assert!(!dir.path().join("a").exists());
+    }
 
     // The same option for MIDI files, whose piece ids are their file names.
     std::fs::write(
@@ -449,33 +442,34 @@ fn period_and_difficulty_per_piece_from_a_csv_file() {
     )
     .unwrap();
     let midi_out = dir.path().join("midi");
-    let run = tipiano(&[
-        "import",
-        "midi",
-        fixture("performances/fuer_elise_hands.mid")
-            .to_str()
-            .unwrap(),
-        "--out",
-        midi_out.to_str().unwrap(),
-        "--pieces-meta",
-        m,
-    ]);
+    let elise = fixture("performances/fuer_elise_hands.mid");
+    let elise = elise.to_str().unwrap();
+    let midi = |out: &Path, meta: &[&str]| {
+        let mut args = vec!["import", "midi", elise, "--out", out.to_str().unwrap()];
+        args.extend(meta);
+        tipiano(&args)
+    };
+    let run = midi(&midi_out, &["--pieces-meta", m]);
     assert!(run.status.success(), "{}", stderr(&run));
     let dataset = Dataset::open(&midi_out).unwrap();
     let meta =
         data_schema::tables::metadata::read(&dataset.metadata_path(), dataset.info().fps).unwrap();
     assert_eq!(meta[0].difficulty.level(), 4);
     // Either one value for all, or the file: not both, not neither.
-    let run = tipiano(&[
-        "import",
-        "midi",
-        fixture("performances/fuer_elise_hands.mid")
-            .to_str()
-            .unwrap(),
-        "--out",
-        dir.path().join("b").to_str().unwrap(),
-    ]);
-    assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    for meta in [
+        &[][..],
+        &[
+            "--pieces-meta",
+            m,
+            "--period",
+            "Classical",
+            "--difficulty",
+            "4",
+        ],
+    ] {
+        let run = midi(&dir.path().join("b"), meta);
+        assert_eq!(run.status.code(), Some(2), "{}", stderr(&run));
+    }
 }
 
 #[test]

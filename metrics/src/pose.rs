@@ -91,6 +91,18 @@ impl PoseSums {
         self.accel_ref += other.accel_ref;
     }
 
+    /// Each hand's sums and, where both hands have them, both hands' together.
+    pub fn per_hand(left: Option<PoseSums>, right: Option<PoseSums>) -> PerHand<Option<PoseSums>> {
+        PerHand {
+            left,
+            right,
+            both: left.zip(right).map(|(mut both, right)| {
+                both.add(&right);
+                both
+            }),
+        }
+    }
+
     /// Mean joint error in millimetres.
     pub fn error_mm(&self) -> f64 {
         1000.0 * self.error_sum / self.error_n.max(1) as f64
@@ -122,15 +134,7 @@ pub fn tally(pred: &Motion, reference: &Motion) -> PoseTally {
                 .as_ref()
                 .map(|slots| sums(pred, reference, hand, slots))
         };
-        let (left, right) = (hand(Hand::Left), hand(Hand::Right));
-        PerHand {
-            left,
-            right,
-            both: left.zip(right).map(|(mut both, right)| {
-                both.add(&right);
-                both
-            }),
-        }
+        PoseSums::per_hand(hand(Hand::Left), hand(Hand::Right))
     })
 }
 

@@ -133,15 +133,7 @@ pub fn pool_pose(scored: &[PiecePose]) -> ByGroup<PerHand<Option<PoseSums>>> {
                 Some(acc)
             })
         };
-        let (left, right) = (hand(Hand::Left), hand(Hand::Right));
-        PerHand {
-            left,
-            right,
-            both: left.zip(right).map(|(mut both, right)| {
-                both.add(&right);
-                both
-            }),
-        }
+        PoseSums::per_hand(hand(Hand::Left), hand(Hand::Right))
     })
 }
 
