@@ -5,6 +5,7 @@
 //! 2 a usage error (clap's own).
 
 mod commands;
+mod output;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -72,19 +73,33 @@ fn main() -> ExitCode {
         Command::Demo(args) => commands::demo::run(args),
         Command::Metrics(command) => commands::metrics::run(command),
     };
+    let printed = output::finish();
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => match printed {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(message) => {
+                say(&format!("error: {message}"));
+                ExitCode::from(1)
+            }
+        },
         Err(error) => {
-            eprintln!("error: {error}");
+            say(&format!("error: {error}"));
             let mut source = error.source();
             while let Some(cause) = source {
-                eprintln!("  caused by: {cause}");
+                say(&format!("  caused by: {cause}"));
                 source = cause.source();
             }
             if let Some(hint) = commands::hint(error.as_ref()) {
-                eprintln!("  hint: {hint}");
+                say(&format!("  hint: {hint}"));
             }
             ExitCode::from(1)
         }
     }
+}
+
+/// A line on standard error; a closed or full stderr loses it (there is nowhere left to say
+/// so) rather than panicking.
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
 }

@@ -89,3 +89,44 @@ fn an_audit_line_that_does_not_parse_is_an_error_not_left_out() {
         &["audit.jsonl, line 1", "`r4` is not one of r1, r2, r3"],
     );
 }
+
+/// Runs the binary with `args` and its standard output sent to `stdout`.
+fn run_with_stdout(args: &[&str], stdout: std::process::Stdio) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_tipiano"))
+        .args(args)
+        .stdout(stdout)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_closed_pipe_is_a_quiet_normal_end() {
+    // `tipiano piano info | true`: the reader is gone before the first line is written.
+    for args in [&["piano", "info"][..], &["dataset", "schema", "--json"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = run_with_stdout(args, writer.into());
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", stderr(&out));
+        assert_eq!(stderr(&out), "", "{args:?}");
+    }
+}
+
+#[test]
+fn a_full_standard_output_is_an_error_that_says_so() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = run_with_stdout(&["dataset", "schema"], full.into());
+    assert_fails(
+        &out,
+        1,
+        &[
+            "standard output",
+            "No space left on device",
+            "the command finished, but what it printed was lost",
+        ],
+    );
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+}

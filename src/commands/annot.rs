@@ -2,6 +2,7 @@
 //! gesture boundaries and the per-frame fingering matrix.
 
 use super::{CommandResult, parse_choice, parse_pass, pieces_bar, print_json};
+use crate::output::outln;
 use annot::accuracy::{self, Accuracy};
 use annot::apply::{self, ApplyOptions};
 use annot::boundaries::{self, BoundaryReport};
@@ -154,7 +155,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             };
             let lock = WriteLock::acquire(&dataset, "tipiano annot queue")?;
             let report = queue::queue(&dataset, &lock, &options, &out)?;
-            println!(
+            outln!(
                 "wrote {} notes to {} (pictures in {})",
                 report.notes,
                 report.file.display(),
@@ -185,7 +186,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             if json {
                 return print_json(&report);
             }
-            println!(
+            outln!(
                 "applied {}: {} rows — {} accepted, {} changed, {} agreed with another reviewer, {} conflicts, {} already applied",
                 file.display(),
                 report.rows,
@@ -226,7 +227,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             let bar = pieces_bar("frames", pieces.len());
             let fingered = annot::frames::write_all(&dataset, &pieces, source, || bar.inc(1))?;
             bar.finish_and_clear();
-            println!(
+            outln!(
                 "wrote {} ({} pieces, {fingered} notes with a `{}` fingering)",
                 dataset
                     .root()
@@ -241,7 +242,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
 }
 
 fn print_extract(report: &ExtractReport) {
-    println!(
+    outln!(
         "wrote {} in {:.1} s: {} proposals, {} reviewed notes kept as they were",
         report.wrote.display(),
         report.seconds,
@@ -250,17 +251,24 @@ fn print_extract(report: &ExtractReport) {
     );
     match &report.scores {
         Some(a) => print_accuracy(a),
-        None => println!("no ground truth in this dataset: accuracy not scored"),
+        None => outln!("no ground truth in this dataset: accuracy not scored"),
     }
 }
 
 fn print_status(s: &status::Status) {
-    println!(
+    outln!(
         "{:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
-        "piece", "notes", "automatic", "queued", "R1", "R2", "R3", "conflicts"
+        "piece",
+        "notes",
+        "automatic",
+        "queued",
+        "R1",
+        "R2",
+        "R3",
+        "conflicts"
     );
     let line = |name: &str, c: &status::Counts| {
-        println!(
+        outln!(
             "{name:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
             c.notes,
             c.automatic,
@@ -276,11 +284,11 @@ fn print_status(s: &status::Status) {
     }
     line("total", &s.total);
     match s.kappa {
-        Some(k) => println!(
+        Some(k) => outln!(
             "\nCohen's kappa over {} doubly reviewed notes: {k:.3}",
             s.doubly_reviewed
         ),
-        None => println!("\nno doubly reviewed notes: kappa undefined"),
+        None => outln!("\nno doubly reviewed notes: kappa undefined"),
     }
     for c in &s.conflicts {
         let who: Vec<String> = c
@@ -288,7 +296,7 @@ fn print_status(s: &status::Status) {
             .iter()
             .map(|(r, code)| format!("{r}: {}", short(*code)))
             .collect();
-        println!(
+        outln!(
             "conflict {} note {} ({}): {}",
             c.piece_id,
             c.note_id,
@@ -299,7 +307,7 @@ fn print_status(s: &status::Status) {
 }
 
 fn print_boundaries(report: &BoundaryReport) {
-    println!(
+    outln!(
         "wrote {}: {} detected gestures, {} reviewed ones kept",
         report.wrote.display(),
         report.gestures,
@@ -308,7 +316,7 @@ fn print_boundaries(report: &BoundaryReport) {
     let Some(hands) = &report.per_hand else {
         return;
     };
-    println!(
+    outln!(
         "boundary events within ±{} frames of the truth:",
         boundaries::TOLERANCE_FRAMES
     );
@@ -319,7 +327,7 @@ fn print_boundaries(report: &BoundaryReport) {
         ("both", hands.both.all()),
     ] {
         let (p, r, f) = t.prf();
-        println!(
+        outln!(
             "  {name:<7} P {}  R {}  F1 {}  ({} detected, {} true)",
             show(p),
             show(r),
@@ -329,7 +337,7 @@ fn print_boundaries(report: &BoundaryReport) {
         );
     }
     for (hand, events) in [("left", hands.left), ("right", hands.right)] {
-        println!(
+        outln!(
             "  {hand:<7} F1 placed {}, lifted {}",
             show(events.placed.prf().2),
             show(events.lifted.prf().2)
@@ -343,21 +351,21 @@ fn percent(c: &accuracy::Count) -> String {
 }
 
 fn print_accuracy(a: &Accuracy) {
-    println!();
-    println!("accuracy against ground truth ({} notes)", a.overall.notes);
-    println!("  overall     {:>8}", percent(&a.overall));
-    println!("  left hand   {:>8}", percent(&a.left));
-    println!("  right hand  {:>8}", percent(&a.right));
-    println!("  hand only   {:>8}", percent(&a.hand));
-    println!();
-    println!("  difficulty   notes   accuracy");
+    outln!();
+    outln!("accuracy against ground truth ({} notes)", a.overall.notes);
+    outln!("  overall     {:>8}", percent(&a.overall));
+    outln!("  left hand   {:>8}", percent(&a.left));
+    outln!("  right hand  {:>8}", percent(&a.right));
+    outln!("  hand only   {:>8}", percent(&a.hand));
+    outln!();
+    outln!("  difficulty   notes   accuracy");
     for (level, c) in &a.by_difficulty {
-        println!("  {level:>10} {:>7} {:>10}", c.notes, percent(c));
+        outln!("  {level:>10} {:>7} {:>10}", c.notes, percent(c));
     }
-    println!();
-    println!("  reliability: confidence      notes   mean conf.   accuracy");
+    outln!();
+    outln!("  reliability: confidence      notes   mean conf.   accuracy");
     for b in &a.reliability {
-        println!(
+        outln!(
             "               [{:.2}, {:.2}{} {:>7} {:>12} {:>10}",
             b.low,
             b.high,
@@ -368,8 +376,8 @@ fn print_accuracy(a: &Accuracy) {
         );
     }
     if let Some(f) = a.errors_in_top_decile {
-        println!();
-        println!(
+        outln!();
+        outln!(
             "  the 10 % least confident proposals hold {:.1} % of the errors",
             100.0 * f
         );

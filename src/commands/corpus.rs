@@ -1,6 +1,7 @@
 //! `tipiano corpus …`: generate the simulated corpus; run the fingering planner on PIG files.
 
 use super::{CommandResult, pieces_bar, print_json};
+use crate::output::outln;
 use clap::Subcommand;
 use corpus::generate::{CorpusOptions, generate};
 use corpus::noise::NoiseModel;
@@ -89,12 +90,12 @@ pub fn run(command: CorpusCommand) -> CommandResult {
                     summary,
                 });
             }
-            println!("wrote {} in {seconds:.1} s", out.display());
-            println!("  pieces    {}", summary.pieces);
-            println!("  hours     {:.2}", summary.hours);
-            println!("  notes     {}", summary.notes);
-            println!("  frames    {} per hand", summary.frames);
-            println!("  gestures  {}", summary.gestures);
+            outln!("wrote {} in {seconds:.1} s", out.display());
+            outln!("  pieces    {}", summary.pieces);
+            outln!("  hours     {:.2}", summary.hours);
+            outln!("  notes     {}", summary.notes);
+            outln!("  frames    {} per hand", summary.frames);
+            outln!("  gestures  {}", summary.gestures);
             Ok(())
         }
     }
@@ -164,12 +165,16 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
             .map_or("–".to_string(), |r| format!("{:.1} %", 100.0 * r))
     };
     let width = rows.iter().map(|r| r.file.len()).max().unwrap_or(4).max(7);
-    println!(
+    outln!(
         "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
-        "file", "notes", "left", "right", "both"
+        "file",
+        "notes",
+        "left",
+        "right",
+        "both"
     );
     for (r, (_, a)) in rows.iter().zip(&result.files) {
-        println!(
+        outln!(
             "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
             r.file,
             a.both.notes,
@@ -178,7 +183,7 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
             pct(&a.both)
         );
     }
-    println!(
+    outln!(
         "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
         "overall",
         overall.notes,
@@ -186,9 +191,7 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
         pct(&total.right),
         pct(&overall)
     );
-    println!(
-        "general match rate against the files' fingering (best published PIG models: 64–68 %)"
-    );
+    outln!("general match rate against the files' fingering (best published PIG models: 64–68 %)");
     Ok(())
 }
 

@@ -1,6 +1,7 @@
 //! `tipiano dataset …`: validate a dataset; print the on-disk contract.
 
 use super::{CommandResult, print_json};
+use crate::output::outln;
 use clap::Subcommand;
 use data_schema::dataset::Dataset;
 use data_schema::tables::{
@@ -43,43 +44,45 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
         return print_json(&report);
     }
     let count = |n: Option<usize>| n.map_or("–".to_string(), |n| n.to_string());
-    println!(
+    outln!(
         "dataset {} ({:?}, {}): valid",
         report.name,
         report.source,
         dataset.info().fps
     );
-    println!(
+    outln!(
         "  pieces          {} ({:.2} h)",
-        report.pieces, report.hours
+        report.pieces,
+        report.hours
     );
-    println!("  notes           {}", report.notes);
-    println!("  fingered notes  {}", count(report.fingered_notes));
-    println!("  truth fingering {}", count(report.truth_fingered_notes));
-    println!("  gestures        {}", count(report.gestures));
-    println!("  truth gestures  {}", count(report.truth_gestures));
-    println!("  prior entries   {}", count(report.prior_entries));
-    println!("  frame matrices  {} pieces", report.frame_fingering_pieces);
-    println!("  pedal events    {}", count(report.pedal_events));
+    outln!("  notes           {}", report.notes);
+    outln!("  fingered notes  {}", count(report.fingered_notes));
+    outln!("  truth fingering {}", count(report.truth_fingered_notes));
+    outln!("  gestures        {}", count(report.gestures));
+    outln!("  truth gestures  {}", count(report.truth_gestures));
+    outln!("  prior entries   {}", count(report.prior_entries));
+    outln!("  frame matrices  {} pieces", report.frame_fingering_pieces);
+    outln!("  pedal events    {}", count(report.pedal_events));
     match report.splits {
         Some([train, val, test]) => {
-            println!("  splits          {train} train / {val} val / {test} test")
+            outln!("  splits          {train} train / {val} val / {test} test")
         }
-        None => println!("  splits          – (run `tipiano split`)"),
+        None => outln!("  splits          – (run `tipiano split`)"),
     }
-    println!(
+    outln!(
         "  motion          {} pieces, {} frames per hand",
-        report.motion_pieces, report.motion_frames
+        report.motion_pieces,
+        report.motion_frames
     );
-    println!("  truth           {} pieces", report.truth_pieces);
-    println!("  midi            {} pieces", report.midi_pieces);
+    outln!("  truth           {} pieces", report.truth_pieces);
+    outln!("  midi            {} pieces", report.midi_pieces);
     match &report.piano {
-        Some(p) => println!(
+        Some(p) => outln!(
             "  piano           {} closed key meshes, {:.1} mm wide",
             p.keys,
             m_to_mm(p.width_m)
         ),
-        None => println!("  piano           – (no piano/ folder: the standard keyboard applies)"),
+        None => outln!("  piano           – (no piano/ folder: the standard keyboard applies)"),
     }
     Ok(())
 }
@@ -110,14 +113,17 @@ fn schema(json: bool) -> CommandResult {
             .collect();
         return print_json(&map);
     }
-    println!("schema version {}", data_schema::SCHEMA_VERSION);
+    outln!("schema version {}", data_schema::SCHEMA_VERSION);
     for (name, columns) in tables {
-        println!("\n{name}");
+        outln!("\n{name}");
         for c in columns {
             let null = if c.nullable { "nullable" } else { "" };
-            println!(
+            outln!(
                 "  {:<20} {:<8} {:<8} {}",
-                c.name, c.data_type, null, c.meaning
+                c.name,
+                c.data_type,
+                null,
+                c.meaning
             );
         }
     }

@@ -7,6 +7,7 @@
 
 use super::synth::print_rows;
 use super::{CommandResult, pieces_bar};
+use crate::output::outln;
 use annot::extract::{self, ExtractOptions};
 use clap::Args;
 use corpus::generate::{CorpusOptions, generate};
@@ -47,7 +48,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
         return Err("--pieces: the demo needs at least 4 pieces (a test split of one)".into());
     }
     let started = Instant::now();
-    let step = |n: usize, what: &str| println!("[{n}/6] {what}");
+    let step = |n: usize, what: &str| outln!("[{n}/6] {what}");
 
     step(1, "generating the simulated corpus");
     let options = CorpusOptions {
@@ -62,9 +63,12 @@ pub fn run(args: DemoArgs) -> CommandResult {
     let bar = pieces_bar("generating", args.pieces);
     let summary = generate(&args.out, &options, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    println!(
+    outln!(
         "      {} pieces, {:.2} h, {} notes, {} frames per hand",
-        summary.pieces, summary.hours, summary.notes, summary.frames
+        summary.pieces,
+        summary.hours,
+        summary.notes,
+        summary.frames
     );
     let dataset = Dataset::open(&args.out)?;
 
@@ -87,7 +91,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
         .scores
         .as_ref()
         .ok_or("the simulated corpus has no true fingering to score against")?;
-    println!(
+    outln!(
         "      accuracy against the truth {:.1} % ({} notes); the 10 % least confident hold {:.1} % of the errors",
         100.0 * accuracy.overall.fraction().unwrap_or(0.0),
         accuracy.overall.notes,
@@ -104,7 +108,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
         },
     )?
     .split;
-    println!(
+    outln!(
         "      train {} / val {} / test {}{}",
         split.counts[0],
         split.counts[1],
@@ -150,8 +154,8 @@ pub fn run(args: DemoArgs) -> CommandResult {
 
     step(6, "scoring");
     print_rows(&synthesised.rows, test.len(), Split::Test);
-    println!();
-    println!("done in {:.0} s. Written:", started.elapsed().as_secs_f64());
+    outln!();
+    outln!("done in {:.0} s. Written:", started.elapsed().as_secs_f64());
     for (what, path) in [
         ("dataset", args.out.clone()),
         ("fingering (rule)", dataset.fingering_path()),
@@ -159,7 +163,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
         ("prior", dataset.prior_path()),
         ("Stage-1 motion", stage1_dir),
     ] {
-        println!("  {what:<18} {}", path.display());
+        outln!("  {what:<18} {}", path.display());
     }
     Ok(())
 }

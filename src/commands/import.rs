@@ -2,6 +2,7 @@
 
 use super::corpus::parse_period;
 use super::{CommandResult, pieces_bar, print_json};
+use crate::output::outln;
 use clap::Subcommand;
 use data_schema::tables::metadata::{Difficulty, Period};
 use import::{FureliseOptions, ImportMeta, ImportSummary, Input, PiecesMeta};
@@ -110,16 +111,16 @@ pub fn run(command: ImportCommand) -> CommandResult {
         });
     }
     let format = input.format();
-    println!(
+    outln!(
         "imported {} {} files into {}",
         summary.pieces,
         format.name(),
         target.out.display()
     );
-    println!("  notes          {}", summary.notes);
+    outln!("  notes          {}", summary.notes);
     if format.is_performance() {
-        println!("  pedal events   {}", summary.pedal_events);
-        println!(
+        outln!("  pedal events   {}", summary.pedal_events);
+        outln!(
             "  skipped notes  {} (outside the 88 keys or of zero length)",
             summary.skipped_notes
         );
@@ -161,6 +162,6 @@ pub fn export(command: ExportCommand) -> CommandResult {
     let piece =
         data_schema::dataset::PieceId::new(&piece).map_err(|m| format!("--piece {piece}: {m}"))?;
     let n = import::export_pig(&dataset, &piece, &out)?;
-    println!("wrote {n} notes of {piece} to {}", out.display());
+    outln!("wrote {n} notes of {piece} to {}", out.display());
     Ok(())
 }

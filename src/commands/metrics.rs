@@ -1,6 +1,7 @@
 //! `tipiano metrics …`: key-contact F1, pose errors, threshold calibration, paired comparison.
 
 use super::{CommandResult, parse_split, print_json};
+use crate::output::outln;
 use clap::{Args, Subcommand, ValueEnum};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::metadata::PieceMeta;
@@ -180,7 +181,7 @@ pub fn run(command: MetricsCommand) -> CommandResult {
             if scoring.common.json {
                 return print_json(&result);
             }
-            println!(
+            outln!(
                 "per-piece F1 ({})",
                 describe(&options, pieces.len(), scoring.common.split)
             );
@@ -220,35 +221,56 @@ fn describe(options: &F1Options, pieces: usize, split: Option<Split>) -> String 
 
 fn print_f1(result: &F1Report, options: F1Options, split: Option<Split>, per_piece: Option<&Path>) {
     let summary = &result.summary;
-    println!("key contact: {}", describe(&options, summary.pieces, split));
-    println!(
+    outln!("key contact: {}", describe(&options, summary.pieces, split));
+    outln!(
         "{:<28} {:<6} {:>6} {:>6} {:>6}   {:>10} {:>10} {:>10}",
-        "method", "hand", "Prec.", "Rec.", "F1", "TP", "FP", "FN"
+        "method",
+        "hand",
+        "Prec.",
+        "Rec.",
+        "F1",
+        "TP",
+        "FP",
+        "FN"
     );
     print_rows(&result.motion, summary);
     if let Some(s) = summary.per_piece_f1 {
-        println!(
+        outln!(
             "per-piece F1: mean {:.3} ± {:.3} (95% CI {:.3}–{:.3}, n = {})",
-            s.mean, s.sd, s.ci_low, s.ci_high, s.n
+            s.mean,
+            s.sd,
+            s.ci_low,
+            s.ci_high,
+            s.n
         );
     }
     if let Some(strata) = &result.by {
-        println!(
+        outln!(
             "\n{:<16} {:>6} {:>6} {:>6} {:>6}   {:>18}",
-            "group", "pieces", "Prec.", "Rec.", "F1", "per-piece F1"
+            "group",
+            "pieces",
+            "Prec.",
+            "Rec.",
+            "F1",
+            "per-piece F1"
         );
         for Stratum { group, summary: s } in strata {
             let spread = s
                 .per_piece_f1
                 .map_or("–".into(), |p| format!("{:.3} ± {:.3}", p.mean, p.sd));
-            println!(
+            outln!(
                 "{:<16} {:>6} {:>6.3} {:>6.3} {:>6.3}   {:>18}",
-                group, s.pieces, s.both.prf.precision, s.both.prf.recall, s.both.prf.f1, spread
+                group,
+                s.pieces,
+                s.both.prf.precision,
+                s.both.prf.recall,
+                s.both.prf.f1,
+                spread
             );
         }
     }
     if let Some(path) = per_piece {
-        println!("per-piece scores written to {}", path.display());
+        outln!("per-piece scores written to {}", path.display());
     }
 }
 
@@ -263,13 +285,15 @@ fn print_rows(label: &str, s: &F1Summary) {
     {
         let name = if i == 0 { label } else { "" };
         let Some(h) = h else {
-            println!(
+            outln!(
                 "{name:<28} {hand:<6} {:>6} {:>6} {:>6}   (some notes have no hand: see notes.parquet `hand`)",
-                "–", "–", "–"
+                "–",
+                "–",
+                "–"
             );
             continue;
         };
-        println!(
+        outln!(
             "{:<28} {:<6} {:>6.3} {:>6.3} {:>6.3}   {:>10} {:>10} {:>10}",
             name,
             hand,
@@ -284,17 +308,31 @@ fn print_rows(label: &str, s: &F1Summary) {
 }
 
 fn print_pose(result: &PoseReport) {
-    println!(
+    outln!(
         "pose of {} against {} over {} pieces (– : the prediction has no such joints)",
-        result.motion, result.reference, result.pieces
+        result.motion,
+        result.reference,
+        result.pieces
     );
-    println!(
+    outln!(
         "{:<12} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}",
-        "", "error mm", "", "", "accel", "ratio", ""
+        "",
+        "error mm",
+        "",
+        "",
+        "accel",
+        "ratio",
+        ""
     );
-    println!(
+    outln!(
         "{:<12} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}",
-        "group", "left", "right", "both", "left", "right", "both"
+        "group",
+        "left",
+        "right",
+        "both",
+        "left",
+        "right",
+        "both"
     );
     let cell =
         |v: Option<f64>, digits: usize| v.map_or("–".to_string(), |v| format!("{v:.digits$}"));
@@ -305,7 +343,7 @@ fn print_pose(result: &PoseReport) {
             Group::Full => "full (MPJPE)",
         };
         let (e, a) = (result.error_mm(group), result.accel_ratio(group));
-        println!(
+        outln!(
             "{:<12} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}",
             name,
             cell(e.left, 1),
@@ -319,17 +357,23 @@ fn print_pose(result: &PoseReport) {
 }
 
 fn print_calibration(result: &Calibration, pieces: usize) {
-    println!(
+    outln!(
         "tip height of the annotated finger at note onsets, {} ({pieces} pieces)",
         result.motion
     );
-    println!(
+    outln!(
         "{:<6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "keys", "n", "p5", "p25", "median", "p75", "p95"
+        "keys",
+        "n",
+        "p5",
+        "p25",
+        "median",
+        "p75",
+        "p95"
     );
     let f = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:+.2}"));
     for (name, q) in [("white", &result.white), ("black", &result.black)] {
-        println!(
+        outln!(
             "{:<6} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8}",
             name,
             q.n,
@@ -341,7 +385,7 @@ fn print_calibration(result: &Calibration, pieces: usize) {
         );
     }
     let m = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2}"));
-    println!(
+    outln!(
         "thresholds (median at onset): --thresholds white={},black={}   (paper, FürElise: -1.19 / 10.38)",
         m(result.white.median_mm),
         m(result.black.median_mm)
@@ -351,14 +395,18 @@ fn print_calibration(result: &Calibration, pieces: usize) {
 fn print_comparison(result: &Comparison) {
     for (label, summary) in [(&result.a, result.a_f1), (&result.b, result.b_f1)] {
         if let Some(s) = summary {
-            println!(
+            outln!(
                 "  {:<28} {:.3} ± {:.3} (95% CI {:.3}–{:.3})",
-                label, s.mean, s.sd, s.ci_low, s.ci_high
+                label,
+                s.mean,
+                s.sd,
+                s.ci_low,
+                s.ci_high
             );
         }
     }
     match result.paired_t_test {
-        Some(t) => println!(
+        Some(t) => outln!(
             "paired t-test: mean difference {:+.4} (95% CI {:+.4} to {:+.4}), t({}) = {:.3}, p = {}",
             t.mean_difference,
             t.ci_low,
@@ -368,7 +416,7 @@ fn print_comparison(result: &Comparison) {
             format_p(t.p_value)
         ),
         None => {
-            println!("paired t-test: not defined (fewer than two pieces, or identical differences)")
+            outln!("paired t-test: not defined (fewer than two pieces, or identical differences)")
         }
     }
 }

@@ -1,5 +1,6 @@
 //! One module per subcommand group.
 
+use crate::output::outln;
 pub mod annot;
 pub mod corpus;
 pub mod dataset;
@@ -43,7 +44,7 @@ pub fn hint(error: &(dyn std::error::Error + 'static)) -> Option<&'static str> {
 /// field added to a report never reorders the others.
 pub fn print_json(value: &impl serde::Serialize) -> CommandResult {
     let value = serde_json::to_value(value)?;
-    println!("{}", serde_json::to_string_pretty(&value)?);
+    outln!("{}", serde_json::to_string_pretty(&value)?);
     Ok(())
 }
 

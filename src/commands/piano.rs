@@ -1,6 +1,7 @@
 //! `tipiano piano …`: write the standard key meshes; show key geometry.
 
 use super::{CommandResult, print_json};
+use crate::output::outln;
 use clap::Subcommand;
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
@@ -45,23 +46,23 @@ fn mesh(out: PathBuf, json: bool) -> CommandResult {
     if json {
         return print_json(&report);
     }
-    println!(
+    outln!(
         "wrote {} key meshes: {} … {}",
         written.len(),
         written[0].display(),
         written[written.len() - 1].display()
     );
-    println!("  triangles      {}", report.triangles);
-    println!(
+    outln!("  triangles      {}", report.triangles);
+    outln!(
         "  closed meshes  {} of {}",
         report.keys - report.open_keys.len(),
         report.keys
     );
-    println!(
+    outln!(
         "  keyboard width {:.1} mm (A0 low edge to C8 high edge)",
         m_to_mm(report.width_m)
     );
-    println!("  convention     Y-up OBJ in metres: file (x, y, z) = piano (x, z, -y)");
+    outln!("  convention     Y-up OBJ in metres: file (x, y, z) = piano (x, z, -y)");
     Ok(())
 }
 
@@ -110,12 +111,21 @@ fn info(mesh: Option<PathBuf>, json: bool) -> CommandResult {
     if json {
         return print_json(&rows);
     }
-    println!(
+    outln!(
         "{:>3} {:<4} {:>4} {:<5} {:>15} {:>17} {:>8} {:>6} {:>6} {:>7}",
-        "key", "name", "midi", "color", "x mm", "y mm", "centre", "top", "travel", "corners"
+        "key",
+        "name",
+        "midi",
+        "color",
+        "x mm",
+        "y mm",
+        "centre",
+        "top",
+        "travel",
+        "corners"
     );
     for r in &rows {
-        println!(
+        outln!(
             "{:>3} {:<4} {:>4} {:<5} {:>6.1} – {:>6.1} {:>7.1} – {:>7.1} {:>8.2} {:>6.2} {:>6.1} {:>7}",
             r.key,
             r.name,

@@ -1,6 +1,7 @@
 //! `tipiano prior …`: build the fingertip position prior from the training split; show it.
 
 use super::{CommandResult, parse_choice, pieces_bar, print_json};
+use crate::output::outln;
 use clap::Subcommand;
 use data_schema::Hand;
 use data_schema::dataset::Dataset;
@@ -68,7 +69,7 @@ pub fn run(command: PriorCommand) -> CommandResult {
             if json {
                 return print_json(&summary);
             }
-            println!(
+            outln!(
                 "wrote {} from {} training pieces in {:.1} s ({} fingering)",
                 dataset.prior_path().display(),
                 pieces.len(),
@@ -88,7 +89,7 @@ pub fn run(command: PriorCommand) -> CommandResult {
                 return print_json(&Shown { summary, svg });
             }
             print_summary(&summary);
-            println!("heatmap: {}", svg.display());
+            outln!("heatmap: {}", svg.display());
             Ok(())
         }
     }
@@ -105,18 +106,22 @@ struct Shown {
 /// Coverage and σ beside the paper's figures.
 pub fn print_summary(summary: &prior::Summary) {
     let paper = summary.paper;
-    println!("                      this prior       paper (FürElise)");
-    println!(
+    outln!("                      this prior       paper (FürElise)");
+    outln!(
         "  entries n ≥ {:<3}     {:>4} / {}       {} / 880",
-        summary.info.min_count, summary.measured, summary.entries, paper.measured
+        summary.info.min_count,
+        summary.measured,
+        summary.entries,
+        paper.measured
     );
     for (i, axis) in ["x", "y", "z"].into_iter().enumerate() {
-        println!(
+        outln!(
             "  mean σ{axis}              {:>6.1} mm        {:.1} mm",
-            summary.sigma_mm[i], paper.sigma_mm[i]
+            summary.sigma_mm[i],
+            paper.sigma_mm[i]
         );
     }
-    println!(
+    outln!(
         "  hover height        L {:.1} mm, R {:.1} mm",
         summary.hover_mm[Hand::Left.index()],
         summary.hover_mm[Hand::Right.index()]

@@ -1,6 +1,7 @@
 //! `tipiano split`: train / val / test, stratified by difficulty and period.
 
 use super::{CommandResult, print_json};
+use crate::output::outln;
 use clap::Args;
 use data_schema::dataset::Dataset;
 use data_schema::tables::splits::Split;
@@ -49,7 +50,7 @@ pub fn run(args: SplitArgs) -> CommandResult {
     if args.json {
         return print_json(&report);
     }
-    println!("wrote {}", report.wrote.display());
+    outln!("wrote {}", report.wrote.display());
     print_tables(&report.split);
     Ok(())
 }
@@ -57,7 +58,7 @@ pub fn run(args: SplitArgs) -> CommandResult {
 /// Split × difficulty and split × period, then what could not be covered.
 pub fn print_tables(result: &SplitResult) {
     let header = |name: &str| {
-        println!(
+        outln!(
             "{name:<14} {:>6} {:>6} {:>6}",
             Split::Train,
             Split::Val,
@@ -65,22 +66,22 @@ pub fn print_tables(result: &SplitResult) {
         );
     };
     let row =
-        |name: String, c: &[usize; 3]| println!("{name:<14} {:>6} {:>6} {:>6}", c[0], c[1], c[2]);
+        |name: String, c: &[usize; 3]| outln!("{name:<14} {:>6} {:>6} {:>6}", c[0], c[1], c[2]);
     header("difficulty");
     for (level, c) in &result.by_difficulty {
         row(level.to_string(), c);
     }
-    println!();
+    outln!();
     header("period");
     for (period, c) in &result.by_period {
         row(period.clone(), c);
     }
     row("total".into(), &result.counts);
-    println!();
+    outln!();
     if result.gaps.is_empty() {
-        println!("every split holds every difficulty level and every period of the data");
+        outln!("every split holds every difficulty level and every period of the data");
     }
     for g in &result.gaps {
-        println!("{} lacks {}: {}", g.split, g.stratum, g.why);
+        outln!("{} lacks {}: {}", g.split, g.stratum, g.why);
     }
 }

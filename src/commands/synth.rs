@@ -2,6 +2,7 @@
 //! captured motion.
 
 use super::{CommandResult, parse_choice, parse_split, pieces_bar, print_json};
+use crate::output::outln;
 use clap::Args;
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::Choice;
@@ -55,7 +56,7 @@ pub fn run(args: SynthArgs) -> CommandResult {
     if args.json {
         return print_json(&report);
     }
-    println!(
+    outln!(
         "wrote {} ({} pieces of the {} split)",
         report.out.display(),
         report.pieces,
@@ -67,16 +68,20 @@ pub fn run(args: SynthArgs) -> CommandResult {
 
 /// The rows as the paper's table.
 pub fn print_rows(rows: &[MethodRow], pieces: usize, split: Split) {
-    println!();
-    println!(
+    outln!();
+    outln!(
         "{split} split, {pieces} pieces; frame-level key contact, Disklavier thresholds (−1.19 / +10.38 mm)"
     );
-    println!(
+    outln!(
         "{:<18} {:>7} {:>7} {:>7}   {:>14}",
-        "method", "Prec", "Rec", "F1", "fingertip mm"
+        "method",
+        "Prec",
+        "Rec",
+        "F1",
+        "fingertip mm"
     );
     for r in rows {
-        println!(
+        outln!(
             "{:<18} {:>7.3} {:>7.3} {:>7.3}   {:>14}",
             r.method,
             r.f1.precision,
