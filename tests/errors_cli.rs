@@ -1,5 +1,6 @@
-//! How errors reach a user: printed once with their causes, library errors saying what is
-//! wrong and the command line saying which command mends it.
+//! How results and errors reach a user: errors printed once with their causes, library errors
+//! saying what is wrong and the command line which command mends it; standard output that ends
+//! quietly on a closed pipe and loudly on a full disk; rewritten files keeping their mode.
 
 use crate::common::{assert_fails, stderr, tipiano, write_tiny_dataset};
 
@@ -129,4 +130,26 @@ fn a_full_standard_output_is_an_error_that_says_so() {
         ],
     );
     assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+}
+
+#[cfg(unix)]
+#[test]
+fn a_rewritten_table_keeps_its_file_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("tiny");
+    let dataset = write_tiny_dataset(&root);
+    let path = dataset.fingering_path();
+    // A lab shares the annotation with its group, read-only.
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
+    let before = std::fs::read(&path).unwrap();
+    let out = tipiano(&["annot", "extract", "--dataset", root.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_ne!(
+        std::fs::read(&path).unwrap(),
+        before,
+        "the table was rewritten"
+    );
+    let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o640);
 }

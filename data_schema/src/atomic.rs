@@ -4,6 +4,10 @@
 //! over its destination, and the folder is fsynced so the rename itself survives a power cut.
 //! Whoever kills the process at any instant finds either the old file or the new one, never a
 //! half-written one; a failed write leaves no temporary file behind.
+//!
+//! The new file keeps the old one's permissions (a lab whose `fingering.parquet` is group
+//! readable keeps it so after every review); a file that did not exist gets what the umask
+//! gives any new file, not the owner-only mode temporary files are made with.
 
 use crate::DataError;
 use std::fs::{self, File};
@@ -27,11 +31,20 @@ pub fn write_atomic(
             .map(|n| n.to_string_lossy())
             .unwrap_or_default()
     );
-    let mut temp = tempfile::Builder::new()
-        .prefix(&prefix)
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io_error)?;
+    let old_permissions = fs::metadata(path).ok().map(|m| m.permissions());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    // What `File::create` asks for (the umask then applies), not the owner-only default of
+    // temporary files.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut temp = builder.tempfile_in(dir).map_err(io_error)?;
+    if let Some(permissions) = old_permissions {
+        // Set, not created with: the umask would clear bits the old file had.
+        temp.as_file()
+            .set_permissions(permissions)
+            .map_err(io_error)?;
+    }
     {
         let mut writer = BufWriter::new(temp.as_file_mut());
         fill(&mut writer).map_err(io_error)?;
@@ -82,6 +95,25 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, ["table.csv"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_rewrite_keeps_the_file_mode_and_a_new_file_gets_the_umask_s() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        // What the umask gives a file made the ordinary way.
+        let ordinary = dir.path().join("ordinary");
+        File::create(&ordinary).unwrap();
+        let path = dir.path().join("fingering.parquet");
+        write_bytes_atomic(&path, b"first").unwrap();
+        assert_eq!(mode(&path), mode(&ordinary));
+        for kept in [0o640, 0o664, 0o600] {
+            fs::set_permissions(&path, fs::Permissions::from_mode(kept)).unwrap();
+            write_bytes_atomic(&path, b"reviewed").unwrap();
+            assert_eq!(mode(&path), kept, "{kept:o}");
+        }
     }
 
     #[test]

@@ -28,8 +28,13 @@ pub fn build_dataset<T>(
         _ => PathBuf::from("."),
     };
     std::fs::create_dir_all(&parent).map_err(|e| DataError::file(&parent, e))?;
-    let staging = tempfile::Builder::new()
-        .prefix(".tipiano-staging-")
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".tipiano-staging-");
+    // The dataset folder is renamed from this one: it gets what `mkdir` gives (the umask
+    // applies), not the owner-only mode of temporary folders, so a lab can read it.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
+    let staging = builder
         .tempdir_in(&parent)
         .map_err(|e| DataError::file(&parent, e))?;
     let dataset = Dataset::create(staging.path(), info)?;
@@ -74,4 +79,29 @@ pub fn piece_id_for(
         n += 1;
     }
     crate::dataset::PieceId::new(&id).expect("sanitised ids are valid")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::FrameRate;
+
+    #[cfg(unix)]
+    #[test]
+    fn a_built_dataset_folder_gets_the_mode_of_any_new_folder() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        let ordinary = dir.path().join("ordinary");
+        std::fs::create_dir(&ordinary).unwrap();
+        let out = dir.path().join("dataset");
+        let info = DatasetInfo::new("t", FrameRate::FURELISE, crate::dataset::DataSource::Midi);
+        build_dataset(&out, info, |_| Ok(())).unwrap();
+        assert_eq!(mode(&out), mode(&ordinary));
+        assert_eq!(
+            mode(&out.join("dataset.json")),
+            mode(&ordinary) & 0o666,
+            "dataset.json as any new file"
+        );
+    }
 }
