@@ -153,3 +153,23 @@ fn a_rewritten_table_keeps_its_file_mode() {
     let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode, 0o640);
 }
+
+#[test]
+fn splits_and_priors_without_sense_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("tiny");
+    let dataset = write_tiny_dataset(&root);
+    let r = root.to_str().unwrap();
+    let out = tipiano(&["split", "--dataset", r, "--ratios", "0/0/0", "--force"]);
+    assert_fails(&out, 2, &["0/0/0", "add up to nothing"]);
+    let built = tipiano(&["prior", "build", "--dataset", r]);
+    assert!(built.status.success(), "{}", stderr(&built));
+    let prior = std::fs::read(dataset.prior_path()).unwrap();
+    // Everything in the test split: legal (a model judged on all pieces), but nothing to learn
+    // a prior from, and the prior built before must stay.
+    let out = tipiano(&["split", "--dataset", r, "--ratios", "0/0/2", "--force"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = tipiano(&["prior", "build", "--dataset", r]);
+    assert_fails(&out, 1, &["splits.csv", "the training split has no pieces"]);
+    assert_eq!(std::fs::read(dataset.prior_path()).unwrap(), prior);
+}

@@ -125,6 +125,12 @@ pub fn build(
     options: &BuildOptions,
     tick: impl Fn() + Sync,
 ) -> Result<Prior, DataError> {
+    if pieces.is_empty() {
+        return Err(DataError::invalid(
+            dataset.splits_path(),
+            "the training split has no pieces: a prior is learned from at least one",
+        ));
+    }
     let codes = fingering::chosen(dataset, options.fingering)?;
     if codes.is_empty() {
         return Err(DataError::missing(

@@ -40,6 +40,9 @@ impl Ratios {
             .map(|p| p.parse::<usize>())
             .collect::<Result<Vec<_>, _>>()
         {
+            if counts.iter().sum::<usize>() == 0 {
+                return Err(format!("`{text}`: the parts add up to nothing"));
+            }
             return Ok(Ratios::Counts([counts[0], counts[1], counts[2]]));
         }
         let f = parts
@@ -328,6 +331,10 @@ mod tests {
         assert_eq!(Ratios::parse("0.6/0.2/0.2").unwrap().targets(10), [6, 2, 2]);
         assert!(Ratios::parse("1/2").is_err());
         assert!(Ratios::parse("a/b/c").is_err());
+        for nothing in ["0/0/0", "0.0/0/0"] {
+            let err = Ratios::parse(nothing).unwrap_err();
+            assert!(err.contains("add up to nothing"), "{nothing}: {err}");
+        }
     }
 }
 
