@@ -173,3 +173,47 @@ fn splits_and_priors_without_sense_are_refused() {
     assert_fails(&out, 1, &["splits.csv", "the training split has no pieces"]);
     assert_eq!(std::fs::read(dataset.prior_path()).unwrap(), prior);
 }
+
+#[test]
+fn a_prior_table_beside_another_build_s_description_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("tiny");
+    write_tiny_dataset(&root);
+    let r = root.to_str().unwrap();
+    let json = root.join("prior.json");
+    assert!(
+        tipiano(&["prior", "build", "--dataset", r])
+            .status
+            .success()
+    );
+    let first = std::fs::read_to_string(&json).unwrap();
+    assert!(first.contains("\"table\": \"fnv1a64:"), "{first}");
+    let built = tipiano(&["prior", "build", "--dataset", r, "--allow-leakage"]);
+    assert!(built.status.success(), "{}", stderr(&built));
+    // A disk that filled after the new table was written, before its description was.
+    std::fs::write(&json, &first).unwrap();
+    let out_dir = dir.path().join("s1");
+    let o = out_dir.to_str().unwrap();
+    for args in [
+        &["prior", "show", "--dataset", r][..],
+        &["synth", "--dataset", r, "--out", o],
+        &["dataset", "check", r],
+    ] {
+        assert_fails(
+            &tipiano(args),
+            1,
+            &["prior.json", "field `table`", "come from different builds"],
+        );
+    }
+    assert!(!out_dir.exists());
+    // A description from before the fingerprint was kept is read as it is.
+    let legacy: String = first
+        .lines()
+        .filter(|l| !l.contains("\"table\""))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace("],\n}", "]\n}");
+    std::fs::write(&json, legacy).unwrap();
+    let out = tipiano(&["prior", "show", "--dataset", r]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}

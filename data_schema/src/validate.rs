@@ -148,7 +148,17 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
     };
 
     let prior_entries = if dataset.prior_path().exists() {
-        Some(crate::tables::prior::read(&dataset.prior_path())?.len())
+        let parquet = dataset.prior_path();
+        let entries = crate::tables::prior::read(&parquet)?.len();
+        // The table and its description must come from one build.
+        let json = parquet.with_extension("json");
+        let text = std::fs::read_to_string(&json).map_err(|e| DataError::file(&json, e))?;
+        let description: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+            DataError::invalid(&json, format!("not a prior description: {e}"))
+                .at(crate::Location::Line(e.line()))
+        })?;
+        crate::tables::prior::check_pair(&parquet, &json, &description)?;
+        Some(entries)
     } else {
         None
     };

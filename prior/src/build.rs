@@ -260,6 +260,7 @@ pub fn build(
                 leakage: options.allow_leakage,
             },
             hands,
+            table: None,
         },
     })
 }

@@ -82,6 +82,11 @@ pub struct PriorExtras {
     pub info: PriorInfo,
     /// Left, right.
     pub hands: [HandPrior; 2],
+    /// The fingerprint of the `prior.parquet` this was written with
+    /// ([`data_schema::tables::prior::fingerprint`]); set by [`Prior::write`], checked by
+    /// [`Prior::read`]. Absent in descriptions from before it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<String>,
 }
 
 /// A complete prior.
@@ -109,10 +114,17 @@ impl Prior {
         parquet.with_extension("json")
     }
 
-    /// Writes `prior.parquet` and `prior.json`, each atomically.
+    /// Writes `prior.parquet`, then `prior.json` with the table's fingerprint, each
+    /// atomically: a stop between the two leaves a pair that readers refuse, never a new table
+    /// beside a description of another.
     pub fn write(&self, parquet: &Path) -> Result<(), DataError> {
-        data_schema::tables::prior::write(parquet, &self.entries)?;
-        let json = serde_json::to_string_pretty(&self.extras).expect("the prior serialises");
+        use data_schema::tables::prior;
+        prior::write(parquet, &self.entries)?;
+        let extras = PriorExtras {
+            table: Some(prior::fingerprint(parquet)?),
+            ..self.extras.clone()
+        };
+        let json = serde_json::to_string_pretty(&extras).expect("the prior serialises");
         data_schema::atomic::write_bytes_atomic(&Prior::extras_path(parquet), json.as_bytes())
     }
 
@@ -128,8 +140,12 @@ impl Prior {
         let entries = data_schema::tables::prior::read(parquet)?;
         let path = Prior::extras_path(parquet);
         let text = std::fs::read_to_string(&path).map_err(|e| DataError::file(&path, e))?;
-        let extras = serde_json::from_str(&text)
-            .map_err(|e| DataError::invalid(&path, format!("not a prior description: {e}")))?;
+        let not_one = |e: serde_json::Error| {
+            DataError::invalid(&path, format!("not a prior description: {e}"))
+        };
+        let description: serde_json::Value = serde_json::from_str(&text).map_err(not_one)?;
+        data_schema::tables::prior::check_pair(parquet, &path, &description)?;
+        let extras = serde_json::from_value(description).map_err(not_one)?;
         Ok(Prior { entries, extras })
     }
 

@@ -304,6 +304,7 @@ mod tests {
                     leakage: false,
                 },
                 hands: [hand.clone(), hand],
+                table: None,
             },
         }
     }

@@ -104,6 +104,49 @@ pub fn index(hand: Hand, finger: Finger, key: Key) -> usize {
     (hand.index() * 5 + usize::from(finger.number()) - 1) * Key::COUNT + key.index()
 }
 
+/// The key of `prior.json` that holds [`fingerprint`] of the `prior.parquet` written with it.
+pub const PAIR_KEY: &str = "table";
+
+/// A fingerprint of the file at `path` (FNV-1a, 64 bits, over its bytes): `prior.json` keeps
+/// the one of the `prior.parquet` it was written with, so that a pair torn by a crash or a
+/// full disk between the two writes — a new table beside the old description — is refused
+/// by every reader instead of trusted ([`check_pair`]).
+pub fn fingerprint(path: &Path) -> Result<String, DataError> {
+    let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
+    let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    Ok(format!("fnv1a64:{hash:016x}"))
+}
+
+/// Checks that `json` (the description beside `parquet`) was written with this `parquet`:
+/// its [`PAIR_KEY`] must be the table's [`fingerprint`]. A description without the key (from
+/// a Tipiano before it was kept) cannot be checked and is taken as it is.
+pub fn check_pair(
+    parquet: &Path,
+    json: &Path,
+    description: &serde_json::Value,
+) -> Result<(), DataError> {
+    let Some(kept) = description.get(PAIR_KEY) else {
+        return Ok(());
+    };
+    let kept = kept.as_str().unwrap_or("not a string");
+    let actual = fingerprint(parquet)?;
+    if kept == actual {
+        return Ok(());
+    }
+    Err(DataError::invalid(
+        json,
+        format!(
+            "was written with another {} (fingerprint {kept}, the table's is {actual}): the two \
+             files come from different builds, as when a build stops between writing them; \
+             build the prior again",
+            parquet.display()
+        ),
+    )
+    .in_field(PAIR_KEY))
+}
+
 /// Writes `entries` (complete, in [`index`] order) to `path` atomically.
 pub fn write(path: &Path, entries: &[PriorEntry]) -> Result<(), DataError> {
     let mut columns = vec![
