@@ -217,3 +217,22 @@ fn a_prior_table_beside_another_build_s_description_is_refused() {
     let out = tipiano(&["prior", "show", "--dataset", r]);
     assert!(out.status.success(), "{}", stderr(&out));
 }
+
+#[test]
+fn sizes_from_the_command_line_are_bounded_before_anything_is_made() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sim");
+    let o = out.to_str().unwrap();
+    for (args, words) in [
+        (
+            &["--pieces", "2", "--pianists", "4000000000"][..],
+            "4000000000 pianists: at most 1000",
+        ),
+        (&["--pieces", "100000"], "100000 pieces: at most 2000"),
+    ] {
+        let mut all = vec!["corpus", "generate", "--out", o];
+        all.extend(args);
+        assert_fails(&tipiano(&all), 1, &[words]);
+        assert!(!out.exists(), "nothing was made");
+    }
+}

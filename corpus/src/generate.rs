@@ -26,7 +26,7 @@ use data_schema::tables::notes::{self, Note};
 use data_schema::units::FrameRate;
 use data_schema::{DataError, Finger, FingeringCode, Hand, Joint};
 use glam::Vec3;
-use import::midi;
+use import::midi::{self, Skipped};
 use std::path::{Path, PathBuf};
 
 /// What to generate.
@@ -62,6 +62,8 @@ pub struct Summary {
     pub frames: usize,
     /// Gestures over both hands.
     pub gestures: usize,
+    /// Notes of `--midi` files the keyboard could not take (none for composed pieces).
+    pub skipped: Skipped,
 }
 
 /// One piece's plan: what to write, before any of it is played.
@@ -75,6 +77,8 @@ struct PieceTemplate {
     pianist: usize,
     /// The notes, when they come from a MIDI file rather than the composer.
     given: Option<Vec<PlayedNote>>,
+    /// What that MIDI file held that the keyboard could not take.
+    skipped: Skipped,
 }
 
 /// A generated piece.
@@ -125,6 +129,7 @@ fn templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataError> {
             duration_s: ms(durations[i]),
             pianist: i % options.pianists.max(1),
             given: None,
+            skipped: Skipped::default(),
         })
         .collect())
 }
@@ -170,10 +175,16 @@ fn midi_templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataErr
                 duration_s: end,
                 pianist: index % options.pianists.max(1),
                 given: Some(notes),
+                skipped: performance.skipped,
             })
         })
         .collect()
 }
+
+/// The most pieces a corpus may have.
+pub const MAX_PIECES: usize = 2000;
+/// The most pianists a corpus may have.
+pub const MAX_PIANISTS: usize = 1000;
 
 /// Generates the corpus into `out`, which must not exist yet or be an empty folder. `tick` is
 /// called once per finished piece (for a progress bar).
@@ -186,6 +197,25 @@ pub fn generate(
         return Err(DataError::invalid(
             out,
             "need at least one piece and one pianist",
+        ));
+    }
+    // Sizes from the command line are bounded before anything is allocated for them.
+    if options.pieces > MAX_PIECES {
+        return Err(DataError::invalid(
+            out,
+            format!(
+                "{} pieces: at most {MAX_PIECES} (about 130 hours, 29 GB of motion and truth; the default 153 is FürElise's ten hours)",
+                options.pieces
+            ),
+        ));
+    }
+    if options.pianists > MAX_PIANISTS {
+        return Err(DataError::invalid(
+            out,
+            format!(
+                "{} pianists: at most {MAX_PIANISTS} (each is a drawn hand held in memory; the default is 15)",
+                options.pianists
+            ),
         ));
     }
     let fps = FrameRate::FURELISE;
@@ -234,6 +264,10 @@ pub fn generate(
             notes: outputs.iter().map(|o| o.notes.len()).sum(),
             frames: outputs.iter().map(|o| o.meta.n_frames as usize).sum(),
             gestures: outputs.iter().map(|o| o.gestures.len()).sum(),
+            skipped: templates.iter().fold(Skipped::default(), |mut all, t| {
+                all.add(t.skipped);
+                all
+            }),
         };
         let metas: Vec<PieceMeta> = outputs.iter().map(|o| o.meta.clone()).collect();
         metadata::write(&dataset.metadata_path(), &metas)?;

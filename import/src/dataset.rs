@@ -108,8 +108,8 @@ pub struct ImportSummary {
     pub notes: usize,
     /// Sustain-pedal events (MIDI only).
     pub pedal_events: usize,
-    /// Notes skipped: pitches outside the 88 keys, zero-length notes (MIDI only).
-    pub skipped_notes: usize,
+    /// Notes the MIDI files held that the keyboard could not take as they were.
+    pub skipped: midi::Skipped,
 }
 
 fn info(source: DataSource, files: &[PathBuf]) -> DatasetInfo {
@@ -162,7 +162,7 @@ pub(crate) fn write_performances(
     metas: &[PieceMeta],
     all_notes: &[Note],
     events: &[pedal::PedalEvent],
-    skipped_notes: usize,
+    skipped: midi::Skipped,
 ) -> Result<ImportSummary, DataError> {
     metadata::write(&dataset.metadata_path(), metas)?;
     notes::write(&dataset.notes_path(), all_notes)?;
@@ -171,7 +171,7 @@ pub(crate) fn write_performances(
         pieces: metas.len(),
         notes: all_notes.len(),
         pedal_events: events.len(),
-        skipped_notes,
+        skipped,
     })
 }
 
@@ -190,14 +190,14 @@ pub fn import_midi(
     build_dataset(out, info(DataSource::Midi, files), |dataset| {
         let mut taken = HashSet::new();
         let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
-        let mut skipped = 0;
+        let mut skipped = midi::Skipped::default();
         for (path, perf) in files.iter().zip(&performances) {
             let id = piece_id_for(path, &mut taken);
             let end = perf.notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
             metas.push(piece_meta(&id, path, meta, end)?);
             all_notes.extend(perf.note_rows(&id));
             events.extend(perf.pedal_rows(&id));
-            skipped += perf.outside_keyboard + perf.zero_length;
+            skipped.add(perf.skipped);
             let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
             data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
         }
@@ -251,7 +251,7 @@ pub fn import_pig(
             pieces: metas.len(),
             notes: all_notes.len(),
             pedal_events: 0,
-            skipped_notes: 0,
+            skipped: midi::Skipped::default(),
         })
     })
 }

@@ -342,7 +342,7 @@ pub fn import_furelise(
     build_dataset(out, info, |dataset| {
         piano.write_dir(&dataset.piano_dir())?;
         let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
-        let mut skipped = 0;
+        let mut skipped = midi::Skipped::default();
         for (done, p) in pieces.iter().enumerate() {
             let motion = read_motion(&p.folder, piano.z_shift)?;
             let midi_path = p.folder.join("midi.mid");
@@ -369,7 +369,7 @@ pub fn import_furelise(
             });
             all_notes.extend(notes);
             events.extend(performance.pedal_rows(&p.id));
-            skipped += performance.outside_keyboard + performance.zero_length;
+            skipped.add(performance.skipped);
             progress(done + 1, pieces.len());
         }
         write_performances(dataset, &metas, &all_notes, &events, skipped)

@@ -7,13 +7,25 @@
 //! of the file end there. Hands come from track names containing `right` / `left` (as in
 //! `Right Hand` / `Left Hand`), else they are unknown. midly's `strict` mode refuses truncated
 //! and malformed files.
+//!
+//! A file that cannot be one performance is an error, not music: no tracks, format 2
+//! (independent sequences, which laid over each other would sound at once), a time base of 0
+//! ticks per quarter note or 0 SMPTE subframes, a tempo of 0, or a performance longer than
+//! [`MAX_DURATION_S`] (a stray event hours after the others would otherwise become hours of
+//! motion). Notes the keyboard cannot play are counted, never dropped without a word: pitches
+//! outside the 88 keys, notes of zero length, and notes never released (ended at the file's
+//! end).
 
 use data_schema::dataset::PieceId;
 use data_schema::tables::notes::Note;
 use data_schema::tables::pedal::PedalEvent;
 use data_schema::{DataError, ErrorKind, Hand, Key};
-use midly::{MetaMessage, MidiMessage, Smf, Timing, TrackEventKind};
+use midly::{Format, MetaMessage, MidiMessage, Smf, Timing, TrackEventKind};
 use std::path::Path;
+
+/// The longest performance read, seconds: four hours, twice the longest concert piece and
+/// twenty-four times FürElise's longest capture.
+pub const MAX_DURATION_S: f64 = 4.0 * 3600.0;
 
 /// A note read from a MIDI file.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,10 +49,35 @@ pub struct MidiPerformance {
     pub notes: Vec<MidiNote>,
     /// Sustain pedal: (seconds, controller value), in time order.
     pub pedal: Vec<(f64, u8)>,
-    /// Notes of pitches outside the 88 keys, skipped.
+    /// What was not read as a note, or read with a guess.
+    pub skipped: Skipped,
+}
+
+/// Notes of a MIDI file the keyboard could not take as they were, counted so that a summary
+/// can say so.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Skipped {
+    /// Notes of pitches outside the 88 keys, left out.
     pub outside_keyboard: usize,
-    /// Notes of zero length, skipped.
+    /// Notes of zero length, left out.
     pub zero_length: usize,
+    /// Notes without a note-off, ended where the file ends (kept where that gives them a
+    /// length, else also counted in `zero_length`).
+    pub unreleased: usize,
+}
+
+impl Skipped {
+    /// Adds another file's counts.
+    pub fn add(&mut self, other: Skipped) {
+        self.outside_keyboard += other.outside_keyboard;
+        self.zero_length += other.zero_length;
+        self.unreleased += other.unreleased;
+    }
+
+    /// Notes left out.
+    pub fn left_out(&self) -> usize {
+        self.outside_keyboard + self.zero_length
+    }
 }
 
 impl MidiPerformance {
@@ -104,6 +141,20 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
             ErrorKind::Format(format!("not a readable MIDI file: {e}")),
         )
     })?;
+    let refuse = |field: &str, message: String| DataError::invalid(path, message).in_field(field);
+    if smf.tracks.is_empty() {
+        return Err(refuse(
+            "tracks",
+            "the file has no tracks: no notes to read".into(),
+        ));
+    }
+    if smf.header.format == Format::Sequential {
+        return Err(refuse(
+            "format",
+            "format 2 holds independent sequences, not one performance: save it as format 0 or 1"
+                .into(),
+        ));
+    }
     // Every event with its absolute tick and track, in tick order (stable: file order on ties).
     let mut events = Vec::new();
     for (track, list) in smf.tracks.iter().enumerate() {
@@ -116,10 +167,22 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
     events.sort_by_key(|e| (e.0, e.1));
     let map = match smf.header.timing {
         Timing::Metrical(tpq) => {
-            let tpq = f64::from(tpq.as_int().max(1));
+            if tpq.as_int() == 0 {
+                return Err(refuse(
+                    "division",
+                    "0 ticks per quarter note: the file has no time base".into(),
+                ));
+            }
+            let tpq = f64::from(tpq.as_int());
             let mut segments = vec![(0u64, 0.0, 0.5 / tpq)]; // 120 quarters a minute until told otherwise
             for &(tick, _, kind) in &events {
                 if let TrackEventKind::Meta(MetaMessage::Tempo(us)) = kind {
+                    if us.as_int() == 0 {
+                        return Err(refuse(
+                            "set_tempo",
+                            format!("a tempo of 0 µs per quarter note at tick {tick}"),
+                        ));
+                    }
                     let last = *segments.last().expect("starts with one");
                     let at = last.1 + (tick - last.0) as f64 * last.2;
                     let per_tick = f64::from(us.as_int()) * 1e-6 / tpq;
@@ -131,11 +194,17 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
             }
             TempoMap { segments }
         }
+        Timing::Timecode(_, 0) => {
+            return Err(refuse(
+                "division",
+                "0 SMPTE subframes per frame: the file has no time base".into(),
+            ));
+        }
         Timing::Timecode(fps, subframes) => TempoMap {
             segments: vec![(
                 0,
                 0.0,
-                1.0 / (f64::from(fps.as_f32()) * f64::from(subframes.max(1))),
+                1.0 / (f64::from(fps.as_f32()) * f64::from(subframes)),
             )],
         },
     };
@@ -164,7 +233,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
     let finish = |out: &mut MidiPerformance, pitch: u8, start: (u64, u8, usize), end: u64| {
         let (onset_s, offset_s) = (map.seconds(start.0), map.seconds(end));
         if offset_s <= onset_s {
-            out.zero_length += 1;
+            out.skipped.zero_length += 1;
             return;
         }
         match Key::from_midi(i64::from(pitch)) {
@@ -175,12 +244,24 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
                 velocity: start.1,
                 hand: hands[start.2],
             }),
-            Err(_) => out.outside_keyboard += 1,
+            Err(_) => out.skipped.outside_keyboard += 1,
         }
     };
-    let mut last_tick = 0;
+    let last_tick = events.last().map_or(0, |e| e.0);
+    let end_s = map.seconds(last_tick);
+    if end_s > MAX_DURATION_S {
+        let (_, track, _) = events.last().expect("a last tick");
+        return Err(refuse(
+            "delta",
+            format!(
+                "the last event (track {track}, tick {last_tick}) is {:.1} hours in: longer than \
+                 the {:.0} hours of performance Tipiano reads (a stray event long after the music?)",
+                end_s / 3600.0,
+                MAX_DURATION_S / 3600.0
+            ),
+        ));
+    }
     for &(tick, track, kind) in &events {
-        last_tick = tick;
         let TrackEventKind::Midi { channel, message } = kind else {
             continue;
         };
@@ -205,6 +286,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
     }
     for (s, start) in sounding.iter_mut().enumerate() {
         if let Some(start) = start.take() {
+            out.skipped.unreleased += 1;
             finish(&mut out, (s % 128) as u8, start, last_tick);
         }
     }
@@ -287,6 +369,101 @@ mod tests {
         );
         assert!(perf.notes.iter().all(|n| n.hand == Some(Hand::Left)));
         assert_eq!(perf.pedal, vec![(0.25, 127)]);
+    }
+
+    /// `tracks` under `format` and `timing`, as bytes.
+    fn smf(format: Format, timing: Timing, tracks: Vec<Vec<TrackEvent<'static>>>) -> Vec<u8> {
+        let smf = Smf {
+            header: Header::new(format, timing),
+            tracks,
+        };
+        let mut bytes = Vec::new();
+        smf.write_std(&mut bytes).unwrap();
+        bytes
+    }
+
+    #[test]
+    fn files_that_cannot_be_one_performance_are_refused() {
+        let end = || ev(0, TrackEventKind::Meta(MetaMessage::EndOfTrack));
+        let tune = || vec![ev(0, on(60, 80)), ev(480, on(60, 0)), end()];
+        let metrical = |tpq: u16| Timing::Metrical(u15::new(tpq));
+        let refused = |bytes: Vec<u8>, field: &str, words: &str| {
+            let err = decode(&bytes, Path::new("bad.mid")).unwrap_err();
+            assert_eq!(err.field.as_deref(), Some(field), "{err}");
+            assert!(err.to_string().contains(words), "{err}");
+        };
+        refused(
+            smf(Format::Parallel, metrical(480), vec![]),
+            "tracks",
+            "no tracks",
+        );
+        refused(
+            smf(Format::Sequential, metrical(480), vec![tune(), tune()]),
+            "format",
+            "independent sequences",
+        );
+        refused(
+            smf(Format::SingleTrack, metrical(0), vec![tune()]),
+            "division",
+            "0 ticks",
+        );
+        refused(
+            smf(
+                Format::SingleTrack,
+                Timing::Timecode(midly::Fps::Fps25, 0),
+                vec![tune()],
+            ),
+            "division",
+            "0 SMPTE subframes",
+        );
+        let tempo = TrackEventKind::Meta(MetaMessage::Tempo(u24::new(0)));
+        let mut stopped = vec![ev(0, tempo)];
+        stopped.extend(tune());
+        refused(
+            smf(Format::SingleTrack, metrical(480), vec![stopped]),
+            "set_tempo",
+            "a tempo of 0",
+        );
+        // One note 77 hours after the others: at 120 bpm and 480 ticks a quarter, 77 h is
+        // 554 400 quarters.
+        let mut stray = tune();
+        stray.insert(2, ev(554_400 * 480, on(62, 80)));
+        refused(
+            smf(Format::SingleTrack, metrical(480), vec![stray]),
+            "delta",
+            "77.0 hours in",
+        );
+    }
+
+    #[test]
+    fn notes_the_keyboard_cannot_take_are_counted() {
+        // A0 - 1 (MIDI 20, below the keyboard), a zero-length C4, and an E4 never released.
+        let events = vec![
+            ev(0, on(20, 80)),
+            ev(100, on(20, 0)),
+            ev(0, on(60, 80)),
+            ev(0, on(60, 0)),
+            ev(0, on(64, 80)),
+            ev(480, on(67, 80)),
+            ev(480, on(67, 0)),
+            ev(0, TrackEventKind::Meta(MetaMessage::EndOfTrack)),
+        ];
+        let bytes = smf(
+            Format::SingleTrack,
+            Timing::Metrical(u15::new(480)),
+            vec![events],
+        );
+        let perf = decode(&bytes, Path::new("t.mid")).unwrap();
+        assert_eq!(
+            perf.skipped,
+            Skipped {
+                outside_keyboard: 1,
+                zero_length: 1,
+                unreleased: 1
+            }
+        );
+        let keys: Vec<u8> = perf.notes.iter().map(|n| n.key.midi()).collect();
+        assert_eq!(keys, vec![64, 67], "the unreleased E4 ends with the file");
     }
 
     #[test]

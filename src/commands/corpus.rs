@@ -96,6 +96,16 @@ pub fn run(command: CorpusCommand) -> CommandResult {
             outln!("  notes     {}", summary.notes);
             outln!("  frames    {} per hand", summary.frames);
             outln!("  gestures  {}", summary.gestures);
+            let s = summary.skipped;
+            if s.left_out() + s.unreleased > 0 {
+                outln!(
+                    "  skipped   {} MIDI notes ({} outside the 88 keys, {} of zero length); {} never released, ended at the file's end",
+                    s.left_out(),
+                    s.outside_keyboard,
+                    s.zero_length,
+                    s.unreleased
+                );
+            }
             Ok(())
         }
     }

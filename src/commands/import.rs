@@ -120,9 +120,13 @@ pub fn run(command: ImportCommand) -> CommandResult {
     outln!("  notes          {}", summary.notes);
     if format.is_performance() {
         outln!("  pedal events   {}", summary.pedal_events);
+        let s = summary.skipped;
         outln!(
-            "  skipped notes  {} (outside the 88 keys or of zero length)",
-            summary.skipped_notes
+            "  skipped notes  {} ({} outside the 88 keys, {} of zero length); {} never released, ended at the file's end",
+            s.left_out(),
+            s.outside_keyboard,
+            s.zero_length,
+            s.unreleased
         );
     }
     Ok(())
