@@ -446,3 +446,52 @@ fn boundaries_and_frames_come_from_the_dataset() {
     }
     assert!(checked > 100);
 }
+
+#[test]
+fn a_review_file_gone_wrong_shows_its_first_problems_and_counts_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, queue) = queued_corpus(dir.path(), 40);
+    let r = root.to_str().unwrap();
+    let text = std::fs::read_to_string(&queue).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    // Every row's note id garbled, and one row cut short (its last three cells gone).
+    for line in &mut lines[1..] {
+        let mut cells: Vec<&str> = line.split(',').collect();
+        cells[2] = "x";
+        *line = cells.join(",");
+    }
+    let cut = lines[5].rsplitn(4, ',').last().unwrap().to_string();
+    lines[5] = cut;
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
+    let before = std::fs::read(Dataset::open(&root).unwrap().fingering_path()).unwrap();
+    let out = tipiano(&[
+        "annot",
+        "apply",
+        bad.to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "ann",
+    ]);
+    let rows = lines.len() - 1;
+    assert_fails(
+        &out,
+        1,
+        &[
+            &format!("{rows} problem(s), nothing applied"),
+            "line 6, field `-`: the row has 16 fields, the header 19",
+            &format!("… and {} more", rows - 20),
+        ],
+    );
+    assert_eq!(
+        stderr(&out).matches("\n  line ").count(),
+        20,
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(
+        std::fs::read(Dataset::open(&root).unwrap().fingering_path()).unwrap(),
+        before
+    );
+}

@@ -81,6 +81,14 @@ fn an_audit_line_that_does_not_parse_is_an_error_not_left_out() {
     std::fs::write(root.join("audit.jsonl"), format!("{line}\n")).unwrap();
     let out = tipiano(&["annot", "status", "--dataset", r]);
     assert_fails(&out, 1, &["audit.jsonl, line 1", "not a piece id"]);
+    // `dataset check` refuses a log that is not one at all, as `status` does.
+    std::fs::write(
+        root.join("audit.jsonl"),
+        "{\"kind\":\"commit\",\"batch\":1}\nnot json\n",
+    )
+    .unwrap();
+    let out = tipiano(&["dataset", "check", r]);
+    assert_fails(&out, 1, &["audit.jsonl, line 2", "not an audit entry"]);
     let line = line.replace("../p1", "p1").replace("\"r1\"", "\"r4\"");
     std::fs::write(root.join("audit.jsonl"), format!("{line}\n")).unwrap();
     let out = tipiano(&["annot", "status", "--dataset", r]);
@@ -235,4 +243,33 @@ fn sizes_from_the_command_line_are_bounded_before_anything_is_made() {
         assert_fails(&tipiano(&all), 1, &[words]);
         assert!(!out.exists(), "nothing was made");
     }
+}
+
+#[test]
+fn files_a_command_writes_are_not_replaced_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("tiny");
+    write_tiny_dataset(&root);
+    let r = root.to_str().unwrap();
+    let pig = dir.path().join("p1.txt");
+    let csv = dir.path().join("per_piece.csv");
+    let (p, c) = (pig.to_str().unwrap(), csv.to_str().unwrap());
+    let export = ["export", "pig", "--dataset", r, "--piece", "p1", "--out", p];
+    let f1 = ["metrics", "f1", "--dataset", r, "--per-piece", c];
+    for args in [&export[..], &f1[..]] {
+        let out = tipiano(args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    }
+    for (args, path) in [(&export[..], &pig), (&f1[..], &csv)] {
+        std::fs::write(path, "someone's work").unwrap();
+        let out = tipiano(args);
+        assert_fails(&out, 1, &["already exists", "--force"]);
+        assert_eq!(std::fs::read_to_string(path).unwrap(), "someone's work");
+        let forced: Vec<&str> = args.iter().copied().chain(["--force"]).collect();
+        let out = tipiano(&forced);
+        assert!(out.status.success(), "{forced:?}: {}", stderr(&out));
+        assert_ne!(std::fs::read_to_string(path).unwrap(), "someone's work");
+    }
+    let out = tipiano(&["export", "pig", "--dataset", r, "--piece", "p1", "--out", r]);
+    assert_fails(&out, 1, &["is a folder"]);
 }

@@ -35,6 +35,10 @@ pub struct Problem {
     pub message: String,
 }
 
+/// Problems of a review file shown in an error: a wrong file can have thousands (a 50 MB one
+/// gave 33 MB of them), and the first ones say what is wrong.
+pub const SHOWN_PROBLEMS: usize = 20;
+
 /// Why nothing was applied.
 #[derive(Debug)]
 pub enum ApplyError {
@@ -60,8 +64,15 @@ impl fmt::Display for ApplyError {
                     path.display(),
                     problems.len()
                 )?;
-                for p in problems {
+                for p in problems.iter().take(SHOWN_PROBLEMS) {
                     write!(f, "\n  line {}, field `{}`: {}", p.line, p.field, p.message)?;
+                }
+                if problems.len() > SHOWN_PROBLEMS {
+                    write!(
+                        f,
+                        "\n  … and {} more (the first {SHOWN_PROBLEMS} shown: mend those, apply again, and the next come up)",
+                        problems.len() - SHOWN_PROBLEMS
+                    )?;
                 }
                 Ok(())
             }
@@ -244,6 +255,18 @@ fn read_rows(
     for (line, record) in &review.records {
         let line = *line;
         let cell = |name: &str| review.field(record, name);
+        if record.len() < review.width() {
+            problems.push(Problem {
+                line,
+                field: "-".into(),
+                message: format!(
+                    "the row has {} fields, the header {}: a cell was deleted or the row cut short",
+                    record.len(),
+                    review.width()
+                ),
+            });
+            continue;
+        }
         let mut problem = |field: &str, message: String| {
             problems.push(Problem {
                 line,

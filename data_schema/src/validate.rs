@@ -162,6 +162,7 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
     } else {
         None
     };
+    check_audit_log(&dataset.audit_path())?;
     let frame_fingering_pieces = check_frames_dir(dataset, &frames_of)?;
     let (motion_pieces, motion_frames) = check_motion_dir(dataset, files::MOTION_DIR, &frames_of)?;
     let (truth_pieces, _) = check_motion_dir(dataset, files::TRUTH_DIR, &frames_of)?;
@@ -370,4 +371,38 @@ fn check_motion_dir(
         frames += motion.n_frames();
     }
     Ok((frames_of.len(), frames))
+}
+
+/// The audit log (`audit.jsonl`, written by `annot apply`): every line a JSON object whose
+/// `kind` is `decision`, `commit` or `abort`. Its entries' fields are the annot crate's to
+/// check (`annot status` reads them); this catches a log that is not one at all, so that
+/// `dataset check` does not pass what `annot status` refuses. A last line a crash cut short
+/// (no newline after it) is left to `annot`'s recovery, which removes it.
+fn check_audit_log(path: &Path) -> Result<(), DataError> {
+    let text = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(DataError::file(path, e)),
+    };
+    let complete = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let text = std::str::from_utf8(&text[..complete])
+        .map_err(|_| DataError::invalid(path, "not UTF-8 text"))?;
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let at = |message: String| DataError::invalid(path, message).at(Location::Line(i + 1));
+        let entry: serde_json::Value =
+            serde_json::from_str(line).map_err(|e| at(format!("not an audit entry: {e}")))?;
+        match entry.get("kind").and_then(|k| k.as_str()) {
+            Some("decision" | "commit" | "abort") => {}
+            _ => {
+                return Err(at(
+                    "not an audit entry: `kind` is not decision, commit or abort".into(),
+                )
+                .in_field("kind"));
+            }
+        }
+    }
+    Ok(())
 }

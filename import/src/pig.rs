@@ -83,8 +83,24 @@ pub fn read(path: &Path) -> Result<Vec<PigNote>, DataError> {
     parse(&text, path)
 }
 
-/// Parses the text of a PIG file (`path` names it in errors).
+/// Parses the text of a PIG file (`path` names it in errors). The file must open with the
+/// `//Version: PianoFingering_v…` header (a byte-order mark before it is allowed), and hold at
+/// least one note of exactly eight fields.
 pub fn parse(text: &str, path: &Path) -> Result<Vec<PigNote>, DataError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let first = text
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .trim_end_matches('\r');
+    if !first.starts_with(HEADER_PREFIX) {
+        let shown: String = first.chars().take(40).collect();
+        return Err(DataError::invalid(
+            path,
+            format!("not a PIG file: the first line is `{shown}`, not the header `{HEADER}`"),
+        )
+        .at(Location::Line(1)));
+    }
     let mut notes = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let number = i + 1;
@@ -98,7 +114,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<PigNote>, DataError> {
                 .in_field(FIELDS[field])
         };
         let parts: Vec<&str> = line.split(['\t', ' ']).filter(|p| !p.is_empty()).collect();
-        if parts.len() < FIELDS.len() {
+        if parts.len() != FIELDS.len() {
             return Err(DataError::invalid(
                 path,
                 format!(
@@ -164,6 +180,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<PigNote>, DataError> {
             substitute,
         });
     }
+    if notes.is_empty() {
+        return Err(DataError::invalid(path, "a PIG file without a note"));
+    }
     Ok(notes)
 }
 
@@ -189,6 +208,9 @@ pub fn line(n: &PigNote) -> String {
 /// The header line of a PIG file.
 pub const HEADER: &str = "//Version: PianoFingering_v170101";
 
+/// What every PIG header starts with, whichever version follows.
+const HEADER_PREFIX: &str = "//Version: PianoFingering_v";
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,7 +228,8 @@ mod tests {
             (notes[1].hand, notes[1].finger, notes[1].substitute),
             (Hand::Left, Finger::Middle, Some(Finger::Thumb))
         );
-        let e = parse("//h\n0\t0.0\t0.5\tC4\t64\t80\t0\t7\n", path)
+        let pig = |notes: &str| format!("{HEADER}\n{notes}");
+        let e = parse(&pig("0\t0.0\t0.5\tC4\t64\t80\t0\t7\n"), path)
             .unwrap_err()
             .to_string();
         assert!(
@@ -216,15 +239,39 @@ mod tests {
                 && e.contains("outside 1..5"),
             "{e}"
         );
-        let e = parse("0\t0.0\t0.5\tC4\t64\t80\t1\t2\n", path)
+        let e = parse(&pig("0\t0.0\t0.5\tC4\t64\t80\t1\t2\n"), path)
             .unwrap_err()
             .to_string();
         assert!(e.contains("left hand"), "{e}");
-        let e = parse("0\t0.5\t0.2\tC4\t64\t80\t0\t2\n", path)
+        let e = parse(&pig("0\t0.5\t0.2\tC4\t64\t80\t0\t2\n"), path)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("offset") && e.contains("line 1"), "{e}");
-        let e = parse("0\t0.0\t0.5\tC4\n", path).unwrap_err().to_string();
-        assert!(e.contains("4 fields"), "{e}");
+        assert!(e.contains("offset") && e.contains("line 2"), "{e}");
+        let e = parse(&pig("0\t0.0\t0.5\tC4\n"), path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("4 fields, expected 8"), "{e}");
+    }
+
+    #[test]
+    fn only_a_pig_file_is_read_as_one() {
+        let path = Path::new("x.txt");
+        let note = "0\t0.0\t0.5\tC4\t64\t80\t0\t1\n";
+        // A byte-order mark before the header, as some editors save.
+        let notes = parse(&format!("\u{feff}{HEADER}\n{note}"), path).unwrap();
+        assert_eq!(notes.len(), 1);
+        for (text, words) in [
+            (String::new(), "not a PIG file"),
+            (note.to_string(), "not the header"),
+            ("noteID,onset,offset\n".to_string(), "not the header"),
+            (format!("{HEADER}\n"), "without a note"),
+            (
+                format!("{HEADER}\n0\t0.0\t0.5\tC4\t64\t80\t0\t1\t9\n"),
+                "9 fields, expected 8",
+            ),
+        ] {
+            let e = parse(&text, path).unwrap_err().to_string();
+            assert!(e.contains(words), "{text:?}: {e}");
+        }
     }
 }

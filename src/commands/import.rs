@@ -153,6 +153,9 @@ pub enum ExportCommand {
         /// The PIG file to write.
         #[arg(long)]
         out: PathBuf,
+        /// Replace `--out` if it exists.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -161,7 +164,9 @@ pub fn export(command: ExportCommand) -> CommandResult {
         dataset,
         piece,
         out,
+        force,
     } = command;
+    super::refuse_to_replace(&out, force)?;
     let dataset = data_schema::dataset::Dataset::open(&dataset)?;
     let piece =
         data_schema::dataset::PieceId::new(&piece).map_err(|m| format!("--piece {piece}: {m}"))?;

@@ -93,6 +93,9 @@ pub struct F1Args {
     /// Also write one row per piece to this CSV file.
     #[arg(long)]
     per_piece: Option<PathBuf>,
+    /// Replace the `--per-piece` file if it exists.
+    #[arg(long, requires = "per_piece")]
+    force: bool,
     /// Stratify by the pieces' difficulty or period (metadata.csv).
     #[arg(long, value_enum)]
     by: Option<ByArg>,
@@ -138,6 +141,9 @@ pub fn run(command: MetricsCommand) -> CommandResult {
     match command {
         MetricsCommand::F1(args) => {
             let common = &args.scoring.common;
+            if let Some(path) = &args.per_piece {
+                super::refuse_to_replace(path, args.force)?;
+            }
             let (dataset, pieces) = open(common)?;
             let options = args.scoring.options();
             let by = args.by.map(|by| match by {

@@ -39,6 +39,21 @@ pub fn hint(error: &(dyn std::error::Error + 'static)) -> Option<&'static str> {
     None
 }
 
+/// Refuses to write over `path` unless `--force` was given: what is there may be someone's work.
+pub fn refuse_to_replace(path: &std::path::Path, force: bool) -> CommandResult {
+    if path.is_dir() {
+        return Err(format!("{} is a folder: give a file to write", path.display()).into());
+    }
+    if path.exists() && !force {
+        return Err(format!(
+            "{} already exists: give --force to replace it, or another name",
+            path.display()
+        )
+        .into());
+    }
+    Ok(())
+}
+
 /// Prints `value` as pretty JSON on standard output, every object's keys in alphabetical order
 /// (through `serde_json::Value`, whose maps are sorted): one rule for every command, so that a
 /// field added to a report never reorders the others.

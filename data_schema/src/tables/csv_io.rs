@@ -107,6 +107,11 @@ pub fn read_with(
 }
 
 impl CsvTable {
+    /// The number of columns of the header.
+    pub fn width(&self) -> usize {
+        self.columns.len()
+    }
+
     /// The trimmed text of column `name` in `record`: empty where the header has no such
     /// (optional) column or a ragged row stops short of it.
     pub fn field<'r>(&self, record: &'r csv::StringRecord, name: &str) -> &'r str {
