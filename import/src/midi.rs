@@ -135,6 +135,21 @@ impl TempoMap {
 
 /// Decodes MIDI `bytes` (`path` names the file in errors).
 pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
+    // midly negates an SMPTE header's frame rate without a check, which overflows for -128
+    // (found by fuzzing): refuse every rate but the four SMPTE has before it reads the header.
+    if let [b'M', b'T', b'h', b'd', _, _, _, _, _, _, _, _, high, ..] = bytes
+        && high & 0x80 != 0
+        && ![0xE8u8, 0xE7, 0xE3, 0xE2].contains(high)
+    {
+        return Err(DataError::file(
+            path,
+            ErrorKind::Format(format!(
+                "not a readable MIDI file: an SMPTE time base of {} frames a second (SMPTE has 24, 25, 29.97 and 30)",
+                -i16::from(*high as i8)
+            )),
+        )
+        .in_field("division"));
+    }
     let smf = Smf::parse(bytes).map_err(|e| {
         DataError::file(
             path,
@@ -433,6 +448,26 @@ mod tests {
             "delta",
             "77.0 hours in",
         );
+    }
+
+    #[test]
+    fn an_smpte_rate_smpte_does_not_have_is_refused_not_negated() {
+        // Found by fuzzing: the division 0x8040 (-128 frames a second) made midly overflow.
+        let mut bytes = smf(
+            Format::SingleTrack,
+            Timing::Timecode(midly::Fps::Fps25, 40),
+            vec![vec![ev(0, TrackEventKind::Meta(MetaMessage::EndOfTrack))]],
+        );
+        assert_eq!(
+            &bytes[12..14],
+            &[0xE7, 40],
+            "25 frames a second, 40 subframes"
+        );
+        assert!(decode(&bytes, Path::new("ok.mid")).is_ok());
+        bytes[12] = 0x80;
+        let err = decode(&bytes, Path::new("bad.mid")).unwrap_err();
+        assert!(err.to_string().contains("128 frames a second"), "{err}");
+        assert_eq!(err.field.as_deref(), Some("division"));
     }
 
     #[test]

@@ -364,6 +364,9 @@ fn parse<R: Read + Seek>(r: &mut Reader<R>) -> Result<Value, String> {
         let since_mark =
             |stack: &mut Vec<Value>, marks: &mut Vec<usize>| -> Result<Vec<Value>, String> {
                 let m = marks.pop().ok_or(format!("byte {at}: no mark"))?;
+                if m > stack.len() {
+                    return Err(format!("byte {at}: the stack fell below its mark"));
+                }
                 Ok(stack.split_off(m))
             };
         match op {
@@ -751,6 +754,10 @@ mod tests {
             matches!(v.get("b"), Some(Value::Tuple(t)) if matches!(t.as_slice(), [Value::Bool(true), Value::None]))
         );
         assert!(load(b"\x80\x01N.").unwrap_err().contains("protocol 1"));
+        // Found by fuzzing (bench/fuzz_bench.sh): a SETITEM that pops values pushed before
+        // the mark, so that the stack falls below it; a TUPLE then split it there and panicked.
+        let e = load(b"\x80\x02}}(Nst.").unwrap_err();
+        assert!(e.contains("below its mark"), "{e}");
         assert!(load(&bytes[..20]).unwrap_err().contains("ends early"));
         assert!(v.get("a").unwrap().ndarray().is_err());
     }

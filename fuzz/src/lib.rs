@@ -1,0 +1,239 @@
+//! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes.
+//!
+//! What it is not: coverage-guided (cargo-fuzz needs a nightly toolchain these machines do
+//! not have). Instead a seeded mutator works over real files — the test fixtures — so every
+//! input is close to something a reader accepts, where the interesting mistakes are: flipped
+//! bits, bytes inserted or deleted, chunks duplicated or spliced from another file, lengths
+//! and counts replaced by extremes. The same seed gives the same inputs, so a crash found is
+//! a crash reproduced; each one becomes a test with its input.
+//!
+//! A target passes an input when its reader returns — `Ok` or a clear `Err` — without
+//! panicking and within [`SLOW`].
+#![deny(missing_docs)]
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// An input taking longer than this is reported as a hang.
+pub const SLOW: Duration = Duration::from_secs(1);
+
+/// A reader under test.
+pub struct Target {
+    /// Its name on the command line.
+    pub name: &'static str,
+    /// Real files to mutate.
+    pub seeds: Vec<Vec<u8>>,
+    /// Reads one input; must not panic.
+    pub read: fn(&[u8]),
+}
+
+/// The fixtures folder of the repository.
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures")
+}
+
+fn files(dir: &Path, ext: &str) -> Vec<Vec<u8>> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    paths.retain(|p| p.extension().is_some_and(|e| e == ext));
+    paths.sort();
+    paths.iter().filter_map(|p| std::fs::read(p).ok()).collect()
+}
+
+fn read_midi(bytes: &[u8]) {
+    let _ = import::midi::decode(bytes, Path::new("fuzz.mid"));
+}
+
+fn read_pig(bytes: &[u8]) {
+    let _ = import::pig::parse(&String::from_utf8_lossy(bytes), Path::new("fuzz.txt"));
+}
+
+fn read_pickle(bytes: &[u8]) {
+    // As the FürElise importer reads one: the joints of each hand as an array.
+    if let Ok(root) = import::pickle::load(bytes) {
+        for side in ["left", "right"] {
+            if let Some(joints) = root.get(side).and_then(|h| h.get("joints")) {
+                let _ = joints.ndarray();
+            }
+        }
+    }
+}
+
+fn read_obj(bytes: &[u8]) {
+    let key = data_schema::Key::C4;
+    if let Ok(mesh) = data_schema::mesh::KeyMesh::from_obj(
+        key,
+        &String::from_utf8_lossy(bytes),
+        Path::new("fuzz.obj"),
+    ) {
+        let _ = mesh.shape();
+        let _ = mesh.unmatched_edges();
+    }
+}
+
+/// Every target, with its seeds read from the fixtures.
+pub fn targets() -> Vec<Target> {
+    let f = fixtures();
+    let mut pickles = Vec::new();
+    for piece in ["000", "001"] {
+        if let Ok(b) = std::fs::read(f.join(format!("furelise/release/dataset/{piece}/motion.pkl")))
+        {
+            pickles.push(b);
+        }
+    }
+    let meshes: Vec<Vec<u8>> = [
+        data_schema::Key::C4,
+        data_schema::Key::new(40).expect("C#4"),
+    ]
+    .into_iter()
+    .map(|k| {
+        data_schema::mesh::PianoMesh::standard()
+            .key(k)
+            .to_obj()
+            .into_bytes()
+    })
+    .collect();
+    vec![
+        Target {
+            name: "midi",
+            seeds: files(&f.join("performances"), "mid"),
+            read: read_midi,
+        },
+        Target {
+            name: "pig",
+            seeds: files(&f.join("beringer"), "txt")
+                .into_iter()
+                .take(8)
+                .collect(),
+            read: read_pig,
+        },
+        Target {
+            name: "pickle",
+            seeds: pickles,
+            read: read_pickle,
+        },
+        Target {
+            name: "obj",
+            seeds: meshes,
+            read: read_obj,
+        },
+    ]
+}
+
+/// xorshift64*: small, seeded, the same on every machine.
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from `seed`.
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1)
+    }
+
+    /// The next value.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    /// A value in `0..n` (`n` > 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+}
+
+/// Values that break lengths and counts.
+const EXTREMES: [u64; 8] = [0, 1, 0x7f, 0x80, 0xff, 0xffff, 0x7fff_ffff, u64::MAX];
+
+/// One input: `seeds[i]` changed in one to four ways.
+pub fn mutate(seeds: &[Vec<u8>], rng: &mut Rng) -> Vec<u8> {
+    let mut out = seeds[rng.below(seeds.len())].clone();
+    for _ in 0..1 + rng.below(4) {
+        let len = out.len();
+        match rng.below(7) {
+            0 if len > 0 => {
+                let i = rng.below(len);
+                out[i] ^= 1 << rng.below(8);
+            }
+            1 if len > 0 => {
+                let i = rng.below(len);
+                out[i] = rng.next_u64() as u8;
+            }
+            2 => {
+                let i = rng.below(len + 1);
+                let n = 1 + rng.below(16);
+                out.splice(i..i, (0..n).map(|_| rng.next_u64() as u8));
+            }
+            3 if len > 0 => {
+                let i = rng.below(len);
+                let n = (1 + rng.below(64)).min(len - i);
+                out.drain(i..i + n);
+            }
+            4 if len > 0 => {
+                // A chunk of this or another seed, copied in.
+                let other = &seeds[rng.below(seeds.len())];
+                if !other.is_empty() {
+                    let a = rng.below(other.len());
+                    let n = (1 + rng.below(256)).min(other.len() - a);
+                    let at = rng.below(len + 1);
+                    out.splice(at..at, other[a..a + n].iter().copied());
+                }
+            }
+            5 if len >= 8 => {
+                let i = rng.below(len - 7);
+                let v = EXTREMES[rng.below(EXTREMES.len())];
+                let width = [1, 2, 4, 8][rng.below(4)];
+                out[i..i + width].copy_from_slice(&v.to_le_bytes()[..width]);
+            }
+            6 if len > 0 => out.truncate(rng.below(len)),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// What a run found.
+#[derive(Debug, Default)]
+pub struct Findings {
+    /// Inputs read.
+    pub inputs: u64,
+    /// Inputs that panicked, with the panic message.
+    pub panics: Vec<(Vec<u8>, String)>,
+    /// Inputs slower than [`SLOW`], with their time.
+    pub slow: Vec<(Vec<u8>, Duration)>,
+    /// The slowest input's time.
+    pub slowest: Duration,
+}
+
+/// Reads `inputs` mutated inputs of `target` from `seed`, keeping what went wrong.
+pub fn run(target: &Target, inputs: u64, seed: u64) -> Findings {
+    let mut rng = Rng::new(seed);
+    let mut found = Findings::default();
+    if target.seeds.is_empty() {
+        return found;
+    }
+    let quiet = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    for _ in 0..inputs {
+        let input = mutate(&target.seeds, &mut rng);
+        let started = Instant::now();
+        let outcome = std::panic::catch_unwind(|| (target.read)(&input));
+        let took = started.elapsed();
+        found.inputs += 1;
+        found.slowest = found.slowest.max(took);
+        if let Err(panic) = outcome {
+            let message = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            found.panics.push((input, message));
+        } else if took > SLOW {
+            found.slow.push((input, took));
+        }
+    }
+    std::panic::set_hook(quiet);
+    found
+}
