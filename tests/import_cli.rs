@@ -353,6 +353,13 @@ fn the_release_list_and_the_piece_folders_must_agree() {
     let dir = tempfile::tempdir().unwrap();
     let src = dir.path().join("release");
     copy_dir(&fixture("furelise/release"), &src);
+    // A hidden folder is no piece.
+    std::fs::create_dir_all(src.join("dataset/.ipynb_checkpoints")).unwrap();
+    assert!(
+        import_furelise(&src, &dir.path().join("hidden"), &[])
+            .status
+            .success()
+    );
     copy_dir(&src.join("dataset/001"), &src.join("dataset/002"));
     let run = import_furelise(&src, &dir.path().join("a"), &[]);
     assert_fails(

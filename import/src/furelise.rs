@@ -102,8 +102,9 @@ fn piece_folders(root: &Path) -> Result<BTreeMap<String, PathBuf>, DataError> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        // `piano_meshes/` may sit beside the pieces.
-        if path.is_dir() && name != "piano_meshes" {
+        // `piano_meshes/` may sit beside the pieces; hidden folders (`.ipynb_checkpoints`,
+        // a sync tool's) are no pieces.
+        if path.is_dir() && name != "piano_meshes" && !name.starts_with('.') {
             folders.insert(name, path);
         }
     }
