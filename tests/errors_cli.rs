@@ -273,3 +273,33 @@ fn files_a_command_writes_are_not_replaced_without_force() {
     let out = tipiano(&["export", "pig", "--dataset", r, "--piece", "p1", "--out", r]);
     assert_fails(&out, 1, &["is a folder"]);
 }
+
+#[test]
+fn a_file_where_a_folder_should_be_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("notes.txt");
+    std::fs::write(&file, "a user's file").unwrap();
+    let f = file.to_str().unwrap();
+    let inside = file.join("sim");
+    for (args, words) in [
+        (
+            vec!["corpus", "generate", "--out", f, "--pieces", "2"],
+            "is a file: give a new folder",
+        ),
+        (
+            vec![
+                "corpus",
+                "generate",
+                "--out",
+                inside.to_str().unwrap(),
+                "--pieces",
+                "2",
+            ],
+            "is a file, so",
+        ),
+        (vec!["piano", "mesh", "--out", f], "is a file, so"),
+    ] {
+        assert_fails(&tipiano(&args), 1, &["notes.txt", words]);
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), "a user's file");
+    }
+}

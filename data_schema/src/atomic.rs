@@ -24,7 +24,7 @@ pub fn write_atomic(
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    fs::create_dir_all(dir).map_err(io_error)?;
+    create_folder(dir)?;
     let prefix = format!(
         ".{}.",
         path.file_name()
@@ -53,6 +53,21 @@ pub fn write_atomic(
     temp.as_file().sync_all().map_err(io_error)?;
     temp.persist(path).map_err(|e| io_error(e.error))?;
     sync_dir(dir).map_err(io_error)
+}
+
+/// Creates the folder `dir` and its parents where missing. A file in the way is named as such:
+/// the system's own words ("File exists", "Not a directory") do not say which path is wrong.
+pub fn create_folder(dir: &Path) -> Result<(), DataError> {
+    fs::create_dir_all(dir).map_err(|e| {
+        let blocker = dir.ancestors().find(|a| a.is_file());
+        match blocker {
+            Some(file) => DataError::invalid(
+                file,
+                format!("is a file, so {} cannot be a folder", dir.display()),
+            ),
+            None => DataError::file(dir, e),
+        }
+    })
 }
 
 /// Writes `bytes` to `path` atomically.

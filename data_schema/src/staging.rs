@@ -12,6 +12,12 @@ pub fn build_dataset<T>(
     info: DatasetInfo,
     build: impl FnOnce(&Dataset) -> Result<T, DataError>,
 ) -> Result<T, DataError> {
+    if out.is_file() {
+        return Err(DataError::invalid(
+            out,
+            "is a file: give a new folder for the dataset",
+        ));
+    }
     if out.exists()
         && std::fs::read_dir(out)
             .map_err(|e| DataError::file(out, e))?
@@ -27,7 +33,7 @@ pub fn build_dataset<T>(
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(&parent).map_err(|e| DataError::file(&parent, e))?;
+    crate::atomic::create_folder(&parent)?;
     let mut builder = tempfile::Builder::new();
     builder.prefix(".tipiano-staging-");
     // The dataset folder is renamed from this one: it gets what `mkdir` gives (the umask
