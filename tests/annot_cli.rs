@@ -495,3 +495,66 @@ fn a_review_file_gone_wrong_shows_its_first_problems_and_counts_the_rest() {
         before
     );
 }
+
+#[test]
+fn a_review_file_that_went_through_a_spreadsheet_still_applies() {
+    // Zero-padded piece ids as the FürElise release names them: a spreadsheet saves `000` as
+    // `0`, and `apply` maps it back where exactly one piece has that number.
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("fe");
+    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/furelise/release");
+    let r = root.to_str().unwrap();
+    let import = tipiano(&[
+        "import",
+        "furelise",
+        fixture.to_str().unwrap(),
+        "--out",
+        r,
+        "--period",
+        "Romantic",
+        "--difficulty",
+        "5",
+    ]);
+    assert!(import.status.success(), "{}", stderr(&import));
+    assert!(
+        tipiano(&["annot", "extract", "--dataset", r])
+            .status
+            .success()
+    );
+    let queue = dir.path().join("q.csv");
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        r,
+        "--out",
+        queue.to_str().unwrap(),
+        "--below",
+        "1.01",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = std::fs::read_to_string(&queue).unwrap();
+    assert!(text.contains(",000,") && text.contains(",001,"), "{text}");
+    let saved = text.replace(",000,", ",0,").replace(",001,", ",1,");
+    let file = dir.path().join("saved.csv");
+    std::fs::write(&file, saved).unwrap();
+    let report = json(&tipiano(&[
+        "annot",
+        "apply",
+        file.to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "ann",
+        "--json",
+    ]));
+    assert_eq!(report["rows"], 4);
+    assert_eq!(report["accepted"], 4);
+    let rows = fingering::read(&Dataset::open(&root).unwrap().fingering_path()).unwrap();
+    assert_eq!(rows.iter().filter(|r| r.source == Source::Human).count(), 4);
+    assert!(
+        rows.iter()
+            .all(|r| ["000", "001"].contains(&r.piece_id.as_str()))
+    );
+}

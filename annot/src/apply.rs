@@ -2,7 +2,7 @@
 //! step ([`crate::audit`]).
 
 use crate::audit::{self, Decision, Entry, Outcome};
-use crate::review_file::{Identity, REQUIRED, parse_finger, parse_hand};
+use crate::review_file::{Identity, REQUIRED, from_cell, parse_finger, parse_hand};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::lock::WriteLock;
 use data_schema::tables::csv_io::{self, Leniency};
@@ -228,6 +228,27 @@ pub fn apply(
     Ok(report)
 }
 
+/// `piece` as the dataset spells it: a spreadsheet reads an id like `001` as the number 1 and
+/// saves it as `1`; such an id is mapped back where exactly one of the dataset's pieces has
+/// that number.
+fn restore_zeros(piece: PieceId, pieces: &HashSet<&PieceId>) -> PieceId {
+    let Ok(number) = piece.as_str().parse::<u64>() else {
+        return piece;
+    };
+    if pieces.contains(&piece) {
+        return piece;
+    }
+    let same: Vec<&&PieceId> = pieces
+        .iter()
+        .filter(|p| p.as_str().bytes().all(|b| b.is_ascii_digit()))
+        .filter(|p| p.as_str().parse::<u64>() == Ok(number))
+        .collect();
+    match same.as_slice() {
+        [only] => (**only).clone(),
+        _ => piece,
+    }
+}
+
 /// Reads and validates every row of `file` against the notes and the fingering `table`.
 fn read_rows(
     dataset: &Dataset,
@@ -249,12 +270,13 @@ fn read_rows(
         .into_iter()
         .map(|n| (n.piece_id, n.note_id))
         .collect();
+    let pieces: HashSet<&PieceId> = known_notes.iter().map(|(p, _)| p).collect();
     let mut problems = Vec::new();
     let mut rows = Vec::new();
     let mut seen: HashMap<(PieceId, u32), usize> = HashMap::new();
     for (line, record) in &review.records {
         let line = *line;
-        let cell = |name: &str| review.field(record, name);
+        let cell = |name: &str| from_cell(review.field(record, name));
         if record.len() < review.width() {
             problems.push(Problem {
                 line,
@@ -275,7 +297,7 @@ fn read_rows(
             })
         };
         let piece = match PieceId::new(cell("piece_id")) {
-            Ok(p) => p,
+            Ok(p) => restore_zeros(p, &pieces),
             Err(e) => {
                 problem("piece_id", e);
                 continue;

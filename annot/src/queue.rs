@@ -3,7 +3,7 @@
 
 use crate::audit;
 use crate::picture;
-use crate::review_file::{COLUMNS, Identity, clock, short};
+use crate::review_file::{COLUMNS, Identity, clock, short, to_cell};
 use data_schema::atomic::write_atomic;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
@@ -241,7 +241,7 @@ pub fn write(
                 pitch: q.note.key.name(),
                 proposed: f.code,
             };
-            csv.write_record([
+            let row = [
                 (rank + 1).to_string(),
                 identity.piece_id.clone(),
                 identity.note_id.to_string(),
@@ -265,7 +265,8 @@ pub fn write(
                 String::new(),
                 String::new(),
                 identity.checksum(),
-            ])?;
+            ];
+            csv.write_record(row.map(to_cell))?;
         }
         csv.flush()
     })?;

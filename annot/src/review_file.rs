@@ -83,6 +83,28 @@ impl Identity {
     }
 }
 
+/// What a spreadsheet runs as a formula when a cell starts with it.
+const FORMULA_STARTS: [char; 4] = ['=', '+', '-', '@'];
+
+/// A cell as written into a review file: one a spreadsheet would run as a formula (it starts
+/// with `=`, `+`, `-` or `@`, like a piece id `-x`) gets a leading `'`, which spreadsheets read
+/// as "this is text" ([`from_cell`] takes it off again).
+pub fn to_cell(text: String) -> String {
+    if text.starts_with(FORMULA_STARTS) {
+        format!("'{text}")
+    } else {
+        text
+    }
+}
+
+/// A review file's cell as it was before [`to_cell`] (a `'` before a formula start is dropped).
+pub fn from_cell(cell: &str) -> &str {
+    match cell.strip_prefix('\'') {
+        Some(rest) if rest.starts_with(FORMULA_STARTS) => rest,
+        _ => cell,
+    }
+}
+
 /// `R3`, `L1`: hand letter and finger number of a code.
 pub fn short(code: FingeringCode) -> String {
     match code.assignment() {
@@ -127,6 +149,19 @@ pub fn parse_finger(cell: &str) -> Result<Option<Finger>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cells_a_spreadsheet_would_run_stay_text_and_come_back() {
+        for text in ["=1+1", "+44", "-x", "@SUM(A1)"] {
+            let cell = to_cell(text.to_string());
+            assert_eq!(cell, format!("'{text}"));
+            assert_eq!(from_cell(&cell), text);
+        }
+        for text in ["sim-001", "C#4", "0.250", "'quoted", ""] {
+            assert_eq!(to_cell(text.to_string()), text);
+            assert_eq!(from_cell(text), text);
+        }
+    }
 
     #[test]
     fn checksum_survives_a_spreadsheet_reformatting_numbers() {
