@@ -49,23 +49,7 @@ impl PiecesMeta {
             let line = *line;
             let id = table.field(record, "piece_id");
             PieceId::new(id).map_err(|m| table.error(line, "piece_id", m))?;
-            let period_text = table.field(record, "period");
-            let period = Period::parse(period_text).ok_or_else(|| {
-                let known: Vec<String> = Period::ALL.iter().map(|p| p.to_string()).collect();
-                table.error(
-                    line,
-                    "period",
-                    format!("`{period_text}` is not one of {}", known.join(", ")),
-                )
-            })?;
-            let level: u8 = table.parse(line, record, "difficulty", "a Henle level 1..=9")?;
-            let difficulty = Difficulty::new(level).ok_or_else(|| {
-                table.error(
-                    line,
-                    "difficulty",
-                    format!("{level} is not a Henle level 1..=9"),
-                )
-            })?;
+            let (period, difficulty) = metadata::period_and_difficulty(&table, line, record)?;
             if let Some(first) = first_line.insert(id.to_string(), line) {
                 return Err(table.error(
                     line,

@@ -150,6 +150,33 @@ pub fn write(path: &Path, pieces: &[PieceMeta]) -> Result<(), DataError> {
 
 /// Reads and validates `path`: every column present, known periods, levels 1..=9, positive
 /// durations, `n_frames` matching the duration at `fps` (within one frame, for rounding of
+/// The `period` and `difficulty` cells of `record` (line `line` of `t`), checked: a known
+/// period, a Henle level 1..=9. Shared by `metadata.csv` and the importers' per-piece files.
+pub fn period_and_difficulty(
+    t: &csv_io::CsvTable,
+    line: usize,
+    record: &csv::StringRecord,
+) -> Result<(Period, Difficulty), DataError> {
+    let period_text = t.field(record, "period");
+    let period = Period::parse(period_text).ok_or_else(|| {
+        let known: Vec<String> = Period::ALL.iter().map(|p| p.to_string()).collect();
+        t.error(
+            line,
+            "period",
+            format!("`{period_text}` is not one of {}", known.join(", ")),
+        )
+    })?;
+    let level: u8 = t.parse(line, record, "difficulty", "a Henle level 1..=9")?;
+    let difficulty = Difficulty::new(level).ok_or_else(|| {
+        t.error(
+            line,
+            "difficulty",
+            format!("{level} is not a Henle level 1..=9"),
+        )
+    })?;
+    Ok((period, difficulty))
+}
+
 /// the written duration), unique piece ids.
 pub fn read(path: &Path, fps: FrameRate) -> Result<Vec<PieceMeta>, DataError> {
     let t = csv_io::read(path, &COLUMNS.map(|c| c.name))?;
@@ -169,18 +196,7 @@ pub fn read(path: &Path, fps: FrameRate) -> Result<Vec<PieceMeta>, DataError> {
                 Ok(value.to_string())
             }
         };
-        let period_text = t.field(r, "period");
-        let period = Period::parse(period_text).ok_or_else(|| {
-            t.error(line, "period", format!("`{period_text}` is not one of Baroque, Classical, Romantic, Impressionist, Modern, Contemporary, Jazz"))
-        })?;
-        let level: u8 = t.parse(line, r, "difficulty", "a Henle level 1..=9")?;
-        let difficulty = Difficulty::new(level).ok_or_else(|| {
-            t.error(
-                line,
-                "difficulty",
-                format!("{level} is not a Henle level 1..=9"),
-            )
-        })?;
+        let (period, difficulty) = period_and_difficulty(&t, line, r)?;
         let duration_s: f64 = t.parse(line, r, "duration_s", "a number of seconds")?;
         if !(duration_s.is_finite() && duration_s > 0.0) {
             return Err(t.error(
