@@ -53,9 +53,14 @@ pub fn read_with(
     };
     let mut delimiter = b',';
     if leniency.semicolons {
-        let text = std::fs::read_to_string(path).map_err(|e| DataError::file(path, e))?;
-        let header = text.lines().next().unwrap_or_default();
-        if !header.contains(',') && header.contains(';') {
+        // The header line alone tells; the file is read once more by the CSV reader anyway.
+        use std::io::BufRead;
+        let file = std::fs::File::open(path).map_err(|e| DataError::file(path, e))?;
+        let mut header = Vec::new();
+        std::io::BufReader::new(file)
+            .read_until(b'\n', &mut header)
+            .map_err(|e| DataError::file(path, e))?;
+        if !header.contains(&b',') && header.contains(&b';') {
             delimiter = b';';
         }
     }
