@@ -1,0 +1,124 @@
+"""Trains the learned stages of Tipiano's cascade and exports them as ONNX with model cards.
+
+    tipiano synth windows --dataset D --out windows.parquet
+    python -m train --windows windows.parquet --dataset D --out models/
+
+Stage 2.1 (R1), Stage 2.2 (R2, FiLM on the MIDI context) and Stage 3 (the wrist) are trained
+in turn, each on the previous one's guaranteed output, against the target motion the windows
+file carries (the captured motion unless it says otherwise). Same seed, same machine, same
+weights. `--quick` runs the whole path on a few windows in about a minute.
+"""
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from . import data as windows_data
+from . import export, fit
+from .models import TipRefiner, WristNet
+
+PRESETS = {
+    # What the shipped models are trained with on 2 CPU cores (README: "Training").
+    "cpu": dict(d=64, layers=3, heads=4, channels=64, blocks=6, batch=16, crop=240,
+                r1_epochs=4.0, r2_epochs=3.0, wrist_epochs=2.0, lr=1e-3, val_windows=512),
+    # The paper's sizes: for a GPU (--device cuda) or a long CPU run.
+    "paper": dict(d=128, layers=4, heads=8, channels=128, blocks=6, batch=16, crop=None,
+                  r1_epochs=4.0, r2_epochs=4.0, wrist_epochs=4.0, lr=5e-4, val_windows=2048),
+    # The whole path on a few windows: checks, never ships.
+    "quick": dict(d=32, layers=1, heads=4, channels=16, blocks=6, batch=8, crop=240,
+                  r1_epochs=1.0, r2_epochs=1.0, wrist_epochs=1.0, lr=1e-3, val_windows=64,
+                  train_windows=256),
+}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m train", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--windows", required=True, type=Path, help="from `tipiano synth windows`")
+    p.add_argument("--dataset", required=True, type=Path, help="the dataset the windows came from")
+    p.add_argument("--out", required=True, type=Path, help="folder for the ONNX files and cards")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--preset", choices=sorted(PRESETS), default="cpu")
+    p.add_argument("--quick", action="store_true", help="same as --preset quick")
+    p.add_argument("--r2-conditioning", choices=["film", "concat"], default="film",
+                   help="concat: the ablation (context concatenated to R2's input)")
+    p.add_argument("--device", default="cpu", help="cpu, or cuda where there is a GPU")
+    args = p.parse_args(argv)
+    preset_name = "quick" if args.quick else args.preset
+    preset = dict(PRESETS[preset_name])
+
+    torch.manual_seed(args.seed)
+    torch.use_deterministic_algorithms(True)
+    rng = np.random.default_rng(args.seed)
+    device = torch.device(args.device)
+    started = time.time()
+
+    print(f"reading {args.windows}", file=sys.stderr)
+    splits = windows_data.load(args.windows)
+    train, val = splits["train"], splits["val"]
+    if "train_windows" in preset:
+        keep = np.sort(rng.permutation(len(train))[: preset["train_windows"]])
+        train = fit.subset(train, keep)
+    val_keep = np.sort(rng.permutation(len(val))[: preset["val_windows"]])
+    val = fit.subset(val, val_keep)
+    print(f"{len(train)} training windows, {len(val)} validation windows", file=sys.stderr)
+    fing, ctx = train.fingering.shape[-1], train.context.shape[-1]
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    log_path = args.out / "training_log.jsonl"
+    log = open(log_path, "w")
+    common = dict(batch=preset["batch"], lr=preset["lr"], rng=rng, device=device, log=log,
+                  crop=preset["crop"])
+
+    r1 = TipRefiner(fing, ctx, preset["d"], preset["layers"], preset["heads"], None)
+    r1_fit = fit.train("r1", r1, fit.TipTask(prior_tips="stage1"), train, val,
+                       epochs=preset["r1_epochs"], **common)
+    for w in (train, val):
+        w.r1 = fit.predict_tips(r1, w, "stage1", device)
+
+    r2 = TipRefiner(fing, ctx, preset["d"], preset["layers"], preset["heads"], args.r2_conditioning)
+    r2_fit = fit.train("r2", r2, fit.TipTask(prior_tips="r1"), train, val,
+                       epochs=preset["r2_epochs"], **common)
+    for w in (train, val):
+        w.r2 = fit.predict_tips(r2, w, "r1", device)
+
+    wrist = WristNet(fing, ctx, preset["channels"], preset["blocks"])
+    wrist_fit = fit.train("wrist", wrist, fit.WristTask(), train, val,
+                          epochs=preset["wrist_epochs"], **common)
+    log.close()
+
+    provenance = {
+        "dataset": windows_data.dataset_name(args.dataset),
+        "splits_csv_sha256": windows_data.sha256(args.dataset / "splits.csv"),
+        "windows_sha256": windows_data.sha256(args.windows),
+        "train_pieces": train.pieces,
+        "val_pieces": val.pieces,
+        "target": windows_data.windows_metadata(args.windows).get("tipiano.target", "unknown"),
+        "fingering": windows_data.windows_metadata(args.windows).get("tipiano.fingering", "unknown"),
+        "seed": args.seed,
+        "preset": preset_name,
+        "preset_values": {k: v for k, v in preset.items()},
+        "torch": torch.__version__,
+        "threads": torch.get_num_threads(),
+        "device": args.device,
+    }
+    meta = json.loads((args.dataset / "dataset.json").read_text())
+    if meta.get("source") is None:
+        raise SystemExit("dataset.json has no source")
+    sample = fit.subset(val, np.arange(min(4, len(val))))
+    export.export_all(args.out, provenance, sample, [
+        ("r1", r1, r1_fit), ("r2", r2, r2_fit), ("wrist", wrist, wrist_fit)])
+    for name in ("prior.parquet", "prior.json"):
+        shutil.copyfile(args.dataset / name, args.out / name)
+    print(f"wrote {args.out} in {time.time() - started:.0f} s (log: {log_path})", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,155 @@
+"""The training loop: seeded batches of whole windows, AdamW, losses per epoch in a log."""
+
+import json
+import sys
+import time
+from dataclasses import fields, replace
+
+import numpy as np
+import torch
+
+from . import guarantees
+
+LAMBDA_POS = 1.0
+LAMBDA_VEL = 2.0  # the paper's lambda_vel: velocity errors are a few times smaller than position errors
+
+
+def subset(w, index):
+    """The windows `index` of `w`, with the predictions already made for them."""
+    out = replace(w, **{f.name: getattr(w, f.name)[index] for f in fields(w) if f.name != "pieces"})
+    for extra in ("r1", "r2"):
+        if hasattr(w, extra):
+            setattr(out, extra, getattr(w, extra)[index])
+    return out
+
+
+def tensor(a, device):
+    return torch.from_numpy(np.ascontiguousarray(a)).to(device)
+
+
+def position_loss(pred, target, valid, points):
+    """lambda_pos * mean |dp| + lambda_vel * mean |d(dp)/dt| over valid frames, millimetres."""
+    b, t, _ = pred.shape
+    diff = (pred - target).reshape(b, t, points, 3)
+    err = diff.norm(dim=-1)
+    pos = (err * valid.unsqueeze(-1)).sum() / (valid.sum() * points).clamp(min=1)
+    vel_valid = valid[:, 1:] * valid[:, :-1]
+    verr = (diff[:, 1:] - diff[:, :-1]).norm(dim=-1)
+    vel = (verr * vel_valid.unsqueeze(-1)).sum() / (vel_valid.sum() * points).clamp(min=1)
+    return 1000.0 * (LAMBDA_POS * pos + LAMBDA_VEL * vel), 1000.0 * pos
+
+
+def window_slice(w, name, index, frames, device):
+    return tensor(getattr(w, name)[index][:, frames], device)
+
+
+class TipTask:
+    """A refiner over `prior_tips` (the Stage-1 tips for R1, R1's guaranteed output for R2)."""
+
+    def __init__(self, prior_tips):
+        self.prior_tips = prior_tips
+
+    def loss(self, model, w, index, device, offset=0, length=None):
+        frames = slice(offset, None if length is None else offset + length)
+        get = lambda name: window_slice(w, name, index, frames, device)  # noqa: E731
+        given = get(self.prior_tips)
+        proposed = given + model(given, get("fingering"), get("context"), offset=offset)
+        pred = guarantees.refine(get("stage1"), proposed, get("mask"))
+        return position_loss(pred, get("tips"), get("valid"), 5)
+
+
+class WristTask:
+    """The wrist over its base, from R2's guaranteed tips."""
+
+    def loss(self, model, w, index, device, offset=0, length=None):
+        frames = slice(offset, None if length is None else offset + length)
+        get = lambda name: window_slice(w, name, index, frames, device)  # noqa: E731
+        tips = get("r2")
+        base = guarantees.base_of(tips, get("offset"))
+        residual = model(tips, get("fingering"), get("context"), base, offset=offset)
+        pred = guarantees.wrist(base, residual)
+        return position_loss(pred, get("wrist"), get("valid"), 1)
+
+
+def evaluate(model, task, w, device, batch=64):
+    model.eval()
+    total, pos_total, n = 0.0, 0.0, 0
+    with torch.no_grad():
+        for start in range(0, len(w), batch):
+            index = np.arange(start, min(start + batch, len(w)))
+            loss, pos = task.loss(model, w, index, device)
+            total += loss.item() * len(index)
+            pos_total += pos.item() * len(index)
+            n += len(index)
+    model.train()
+    return total / max(n, 1), pos_total / max(n, 1)
+
+
+def train(name, model, task, train_w, val_w, epochs, batch, lr, rng, device, log, crop=None):
+    """Trains `model` for `epochs` passes (a fraction is a part of one) over shuffled windows,
+    each batch on one random `crop`-frame stretch of its windows (the whole window when None):
+    attention over 240 frames costs a seventh of 480 here. Validation runs on whole windows."""
+    model.to(device).train()
+    opt = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=1e-4)
+    steps_per_epoch = max(1, len(train_w) // batch)
+    total_steps = max(1, int(round(epochs * steps_per_epoch)))
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=total_steps, pct_start=0.1)
+    started = time.time()
+    history = []
+    step, epoch = 0, 0
+    while step < total_steps:
+        order = rng.permutation(len(train_w))
+        running, count = 0.0, 0
+        for b in range(steps_per_epoch):
+            if step >= total_steps:
+                break
+            index = np.sort(order[b * batch:(b + 1) * batch])
+            if crop is None:
+                loss, _ = task.loss(model, train_w, index, device)
+            else:
+                offset = int(rng.integers(0, train_w.stage1.shape[1] - crop + 1))
+                loss, _ = task.loss(model, train_w, index, device, offset, crop)
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+            opt.step()
+            sched.step()
+            running += loss.item()
+            count += 1
+            step += 1
+            if step % 10 == 0 or step == total_steps:
+                done = step / total_steps
+                bar = "#" * int(30 * done)
+                eta = (time.time() - started) / done * (1 - done)
+                print(f"\r{name:<6} [{bar:<30}] {step}/{total_steps} loss {running / count:7.3f}"
+                      f"  eta {eta:5.0f} s", end="", file=sys.stderr, flush=True)
+        epoch += 1
+        val_loss, val_pos = evaluate(model, task, val_w, device)
+        row = {"network": name, "epoch": epoch, "steps": step, "train_loss": running / max(count, 1),
+               "val_loss": val_loss, "val_position_mm": val_pos,
+               "seconds": round(time.time() - started, 1)}
+        history.append(row)
+        log.write(json.dumps(row) + "\n")
+        log.flush()
+    print(f"\r{name:<6} done in {time.time() - started:.0f} s: train {history[-1]['train_loss']:.3f}, "
+          f"val {history[-1]['val_loss']:.3f} (val position {history[-1]['val_position_mm']:.2f} mm)"
+          + " " * 10, file=sys.stderr)
+    model.eval()
+    return {"epochs": epochs, "steps": step, "batch": batch, "lr": lr, "crop": crop, "history": history,
+            "final_train_loss": history[-1]["train_loss"], "final_val_loss": history[-1]["val_loss"],
+            "seconds": round(time.time() - started, 1)}
+
+
+def predict_tips(model, w, prior_tips, device, batch=64):
+    """The guaranteed output of a trained refiner on every window of `w`."""
+    model.eval()
+    out = np.empty_like(w.stage1)
+    with torch.no_grad():
+        for start in range(0, len(w), batch):
+            index = np.arange(start, min(start + batch, len(w)))
+            s1 = tensor(w.stage1[index], device)
+            given = tensor(getattr(w, prior_tips)[index], device)
+            proposed = given + model(given, tensor(w.fingering[index], device),
+                                     tensor(w.context[index], device))
+            out[index] = guarantees.refine(s1, proposed, tensor(w.mask[index], device)).cpu().numpy()
+    return out
