@@ -19,3 +19,4 @@ mod plan_cli;
 mod prior_pandas_agreement;
 mod pyarrow_interop;
 mod quantile_numpy_agreement;
+mod synth_cli;

@@ -47,6 +47,7 @@ pub use error::{DataError, ErrorKind, Location, Missing};
 pub use hand::{Finger, FingeringCode, Hand};
 pub use joint::{Joint, Segment};
 pub use key::Key;
+pub use parquet_io::write_batches;
 pub use per_hand::PerHand;
 pub use timestamp::Timestamp;
 

@@ -38,6 +38,60 @@ pub(crate) fn write_table_with(
     })
 }
 
+/// Writes the frames `batches` yields to `path` atomically, one row group each, tagged with
+/// the table name and schema version; returns the rows written. For tables too big to hold
+/// twice in memory (a file of training windows): each batch is dropped once it is written.
+/// The first batch sets the schema; an error from `batches` stops the write and leaves no file.
+/// `extra` adds key-value metadata (`tipiano.target`, say).
+pub fn write_batches(
+    path: &Path,
+    table: &str,
+    extra: &[(&str, String)],
+    batches: impl Iterator<Item = Result<DataFrame, DataError>>,
+) -> Result<usize, DataError> {
+    let mut pairs = vec![
+        (TABLE_KEY.to_string(), table.to_string()),
+        (VERSION_KEY.to_string(), SCHEMA_VERSION.to_string()),
+    ];
+    pairs.extend(extra.iter().map(|(k, v)| (k.to_string(), v.clone())));
+    let metadata = KeyValueMetadata::from_static(pairs);
+    let mut failed: Option<DataError> = None;
+    let mut rows = 0;
+    let written = write_atomic(path, |w| {
+        let mut writer = None;
+        for batch in batches {
+            let df = match batch {
+                Ok(df) => df,
+                Err(e) => {
+                    failed = Some(e);
+                    return Err(std::io::Error::other("a batch failed"));
+                }
+            };
+            if writer.is_none() {
+                writer = Some(
+                    ParquetWriter::new(&mut *w)
+                        .with_compression(ParquetCompression::Zstd(None))
+                        .with_key_value_metadata(Some(metadata.clone()))
+                        .batched(df.schema())
+                        .map_err(std::io::Error::other)?,
+                );
+            }
+            let writer = writer.as_mut().expect("set above");
+            writer.write_batch(&df).map_err(std::io::Error::other)?;
+            rows += df.height();
+        }
+        match writer {
+            Some(writer) => writer.finish().map(|_| ()).map_err(std::io::Error::other),
+            None => Err(std::io::Error::other("nothing to write")),
+        }
+    });
+    match (written, failed) {
+        (_, Some(e)) => Err(e),
+        (Err(e), None) => Err(e),
+        (Ok(()), None) => Ok(rows),
+    }
+}
+
 /// Builds a frame from columns of equal length; only our own writers call it.
 pub(crate) fn frame(height: usize, columns: Vec<Column>) -> DataFrame {
     DataFrame::new(height, columns).expect("writer columns have equal lengths and distinct names")

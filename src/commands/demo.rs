@@ -147,6 +147,10 @@ pub fn run(args: DemoArgs) -> CommandResult {
             stage: Stage::One,
             fingering: Choice::Best,
             out: stage1_dir.clone(),
+            models: std::path::PathBuf::from(synth::SHIPPED_MODELS),
+            backend: synth::model::Backend::Tract,
+            masking: synth::guarantees::Masking::On,
+            allow_leakage: false,
         },
         || bar.inc(1),
     )?;

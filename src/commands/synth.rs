@@ -1,22 +1,42 @@
 //! `tipiano synth`: a stage of the synthesis cascade for a split's pieces, scored beside the
-//! captured motion.
+//! captured motion; `tipiano synth windows`: the networks' training material.
 
 use super::{CommandResult, parse_choice, parse_split, pieces_bar, print_json};
 use crate::output::outln;
-use clap::Args;
+use clap::{Args, Subcommand};
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::Choice;
 use data_schema::tables::splits::Split;
 use std::path::PathBuf;
+use synth::guarantees::Masking;
+use synth::model::Backend;
 use synth::score::MethodRow;
+use synth::training::{Target, WindowsOptions};
 use synth::{Stage, SynthOptions};
 
 #[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct SynthArgs {
+    #[command(subcommand)]
+    command: Option<SynthCommand>,
+    #[command(flatten)]
+    run: Option<RunArgs>,
+}
+
+#[derive(Subcommand)]
+enum SynthCommand {
+    /// Write the training and validation windows the networks are trained on (`python -m
+    /// train`): Stage-1 fingertips, press mask, fingering, MIDI context and target motion.
+    Windows(WindowsArgs),
+}
+
+#[derive(Args)]
+struct RunArgs {
     /// The dataset folder (with prior.parquet from `tipiano prior build`).
     #[arg(long)]
     dataset: PathBuf,
-    /// The cascade stage to run; this version has Stage 1 (statistical fingertips).
+    /// The cascade stage to run: 1 (statistical fingertips), 2 (refined fingertips), 3 (and
+    /// the wrist).
     #[arg(long, default_value = "1", value_parser = parse_stage)]
     stage: Stage,
     /// The pieces to synthesize.
@@ -25,9 +45,42 @@ pub struct SynthArgs {
     /// Which fingering drives the fingers: best, truth, rule, human.
     #[arg(long, default_value = "best", value_parser = parse_choice)]
     fingering: Choice,
-    /// Folder for <piece>.parquet files (motion layout, fingertip joints only).
+    /// Folder for <piece>.parquet files (motion layout, the stage's joints only).
     #[arg(long)]
     out: PathBuf,
+    /// The networks' folder (r1, r2, wrist .onnx with their cards); the shipped models when
+    /// left out.
+    #[arg(long)]
+    models: Option<PathBuf>,
+    /// Which ONNX implementation runs the networks: tract (built in) or onnxruntime (the
+    /// library ORT_DYLIB_PATH names).
+    #[arg(long, default_value = "tract", value_parser = parse_backend)]
+    backend: Backend,
+    /// Do not hold a pressing fingertip's Y and Z at Stage 1's (the ablation).
+    #[arg(long)]
+    no_masking: bool,
+    /// Score pieces the networks were trained on all the same.
+    #[arg(long)]
+    allow_leakage: bool,
+    /// Print as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct WindowsArgs {
+    /// The dataset folder (split, with a prior).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// The Parquet file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Which fingering drives Stage 1: best (reviewed, else the rule's: what a user has).
+    #[arg(long, default_value = "best", value_parser = parse_choice)]
+    fingering: Choice,
+    /// What the networks learn: captured (what a user has) or truth (experiments only).
+    #[arg(long, default_value = "captured", value_parser = parse_target)]
+    target: Target,
     /// Print as JSON.
     #[arg(long)]
     json: bool,
@@ -42,13 +95,43 @@ fn parse_stage(text: &str) -> Result<Stage, String> {
         .ok_or_else(|| format!("`{text}`: this version has stage {}", numbers.join(", ")))
 }
 
+fn parse_backend(text: &str) -> Result<Backend, String> {
+    Backend::parse(text).ok_or_else(|| format!("`{text}` is not tract or onnxruntime"))
+}
+
+fn parse_target(text: &str) -> Result<Target, String> {
+    match text {
+        "captured" => Ok(Target::Captured),
+        "truth" => Ok(Target::Truth),
+        _ => Err(format!("`{text}` is not captured or truth")),
+    }
+}
+
 pub fn run(args: SynthArgs) -> CommandResult {
+    match (args.command, args.run) {
+        (Some(SynthCommand::Windows(w)), _) => windows(w),
+        (None, Some(run)) => synthesise(run),
+        (None, None) => Err("give --dataset and --out (see `tipiano synth --help`)".into()),
+    }
+}
+
+fn synthesise(args: RunArgs) -> CommandResult {
     let dataset = Dataset::open(&args.dataset)?;
     let pieces = dataset.pieces(Some(args.split))?;
     let options = SynthOptions {
         stage: args.stage,
         fingering: args.fingering,
         out: args.out,
+        models: args
+            .models
+            .unwrap_or_else(|| PathBuf::from(synth::SHIPPED_MODELS)),
+        backend: args.backend,
+        masking: if args.no_masking {
+            Masking::Off
+        } else {
+            Masking::On
+        },
+        allow_leakage: args.allow_leakage,
     };
     let bar = pieces_bar("synthesising", pieces.len());
     let report = synth::run(&dataset, &pieces, &options, || bar.inc(1))?;
@@ -62,7 +145,42 @@ pub fn run(args: SynthArgs) -> CommandResult {
         report.pieces,
         args.split
     );
+    if !report.leaked.is_empty() {
+        outln!(
+            "warning: the networks were trained or validated on {} of these pieces (--allow-leakage): \
+             their rows flatter them",
+            report.leaked.len()
+        );
+    }
     print_rows(&report.rows, report.pieces, args.split);
+    Ok(())
+}
+
+fn windows(args: WindowsArgs) -> CommandResult {
+    let dataset = Dataset::open(&args.dataset)?;
+    let total = dataset.pieces(Some(Split::Train))?.len() + dataset.pieces(Some(Split::Val))?.len();
+    let options = WindowsOptions {
+        fingering: args.fingering,
+        target: args.target,
+        out: args.out,
+    };
+    let bar = pieces_bar("windows", total);
+    let report = synth::training::write_windows(&dataset, &options, || bar.inc(1))?;
+    bar.finish_and_clear();
+    if args.json {
+        return print_json(&report);
+    }
+    outln!(
+        "wrote {}: {} training windows ({} pieces) and {} validation windows ({} pieces), \
+         target {:?}, {} rows",
+        report.out.display(),
+        report.train_windows,
+        report.train_pieces,
+        report.val_windows,
+        report.val_pieces,
+        report.target,
+        report.rows
+    );
     Ok(())
 }
 
@@ -70,24 +188,32 @@ pub fn run(args: SynthArgs) -> CommandResult {
 pub fn print_rows(rows: &[MethodRow], pieces: usize, split: Split) {
     outln!();
     outln!(
-        "{split} split, {pieces} pieces; frame-level key contact, Disklavier thresholds (−1.19 / +10.38 mm)"
+        "{split} split, {pieces} pieces; frame-level key contact, Disklavier thresholds (−1.19 / +10.38 mm); \
+         errors against the truth where the dataset has it"
     );
     outln!(
-        "{:<18} {:>7} {:>7} {:>7}   {:>14}",
+        "{:<16} {:>6} {:>6} {:>6}  {:>12} {:>9}  {:>9} {:>9}",
         "method",
         "Prec",
         "Rec",
         "F1",
-        "fingertip mm"
+        "fingertip mm",
+        "wrist mm",
+        "tip acc",
+        "wrist acc"
     );
+    let opt = |v: Option<f64>, digits: usize| v.map_or("–".into(), |v| format!("{v:.digits$}"));
     for r in rows {
         outln!(
-            "{:<18} {:>7.3} {:>7.3} {:>7.3}   {:>14}",
+            "{:<16} {:>6.3} {:>6.3} {:>6.3}  {:>12} {:>9}  {:>9} {:>9}",
             r.method,
             r.f1.precision,
             r.f1.recall,
             r.f1.f1,
-            r.tip_mm.map_or("–".into(), |v| format!("{v:.1}"))
+            opt(r.tip_mm, 1),
+            opt(r.wrist_mm, 1),
+            opt(r.tip_accel, 2),
+            opt(r.wrist_accel, 2)
         );
     }
 }

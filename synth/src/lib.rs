@@ -1,28 +1,39 @@
-//! Hand-motion synthesis from MIDI notes and fingering. The paper's cascade has four stages
-//! ([`Stage`]); this crate has the first: statistical fingertip trajectories through the
-//! position prior ([`stage1`]). Its output is a motion file with the fingertip joints only (the
-//! others absent), which `metrics f1` and `metrics pose` read like any motion.
+//! Hand-motion synthesis from MIDI notes and fingering: the paper's cascade ([`Stage`]).
+//! Stage 1 puts the fingertips where the position prior says ([`stage1`]); Stages 2 and 3
+//! refine them and add the wrist through three networks run from ONNX files ([`cascade`],
+//! [`model`]), with the geometric guarantees applied in Rust after each ([`guarantees`]).
+//! The output is a motion file per piece with the joints the stage has (the others absent),
+//! which `metrics f1` and `metrics pose` read like any motion.
 //!
 //! `tipiano synth` is one call, [`run`]: the asked stage's motion for a split's pieces, scored
-//! beside the captured motion ([`score`]). A later stage is a new module and a new [`Stage`]
-//! value, never a new branch in the command line.
+//! beside the captured motion with every earlier stage ([`score`]). The networks' training
+//! material comes from [`training`], which shares the inputs and windows with inference.
 #![deny(missing_docs)]
 
+pub mod cascade;
+pub mod features;
+pub mod guarantees;
+pub mod inputs;
+pub mod model;
 pub mod score;
 pub mod stage1;
+pub mod training;
+pub mod window;
 
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use cascade::{HandMotion, Models};
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
 use data_schema::parallel::map_pieces;
-use data_schema::tables::fingering::{self, Choice};
+use data_schema::tables::fingering::Choice;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
-use data_schema::tables::notes;
-use data_schema::{DataError, Hand};
+use data_schema::{DataError, Finger, Joint};
+use glam::Vec3;
+use guarantees::Masking;
+use inputs::{Music, piece_inputs};
+use model::Backend;
 use prior::Prior;
-use score::{MethodRow, score};
-use stage1::{Press, hand_tips, tip_joints};
-use std::collections::HashMap;
+use score::{MethodRow, PressSplit, score};
 use std::path::{Path, PathBuf};
 
 /// A stage of the synthesis cascade.
@@ -30,11 +41,15 @@ use std::path::{Path, PathBuf};
 pub enum Stage {
     /// Statistical fingertips from notes, fingering and the position prior ([`stage1`]).
     One,
+    /// Fingertips refined by R1 and R2 and smoothed ([`cascade`]).
+    Two,
+    /// Stage 2's fingertips and the wrist ([`cascade`]).
+    Three,
 }
 
 impl Stage {
     /// Every stage this version runs, in cascade order.
-    pub const ALL: [Stage; 1] = [Stage::One];
+    pub const ALL: [Stage; 3] = [Stage::One, Stage::Two, Stage::Three];
 
     /// The stage numbered `n` as the paper numbers them, if this version has it.
     pub fn from_number(n: u8) -> Option<Stage> {
@@ -45,6 +60,8 @@ impl Stage {
     pub fn number(self) -> u8 {
         match self {
             Stage::One => 1,
+            Stage::Two => 2,
+            Stage::Three => 3,
         }
     }
 
@@ -53,6 +70,12 @@ impl Stage {
         format!("Stage {}", self.number())
     }
 }
+
+/// The folder of the models shipped in the repository, trained on the default corpus.
+pub const SHIPPED_MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models");
+
+/// Pieces synthesised at once: their inputs are held in memory together.
+const CHUNK: usize = 8;
 
 /// What to synthesise.
 #[derive(Clone, Debug)]
@@ -63,6 +86,14 @@ pub struct SynthOptions {
     pub fingering: Choice,
     /// Folder for the `<piece>.parquet` motion files.
     pub out: PathBuf,
+    /// The networks' folder (Stages 2 and 3).
+    pub models: PathBuf,
+    /// Which ONNX implementation runs them.
+    pub backend: Backend,
+    /// Hard Y/Z masking during presses (off only for the ablation).
+    pub masking: Masking,
+    /// Score pieces the networks were trained on all the same.
+    pub allow_leakage: bool,
 }
 
 /// What `synth` did.
@@ -72,12 +103,27 @@ pub struct SynthReport {
     pub out: PathBuf,
     /// Pieces synthesised.
     pub pieces: usize,
-    /// The captured motion and each stage, scored on those pieces.
+    /// The networks used (Stages 2 and 3).
+    pub models: Option<PathBuf>,
+    /// Their backend.
+    pub backend: Option<Backend>,
+    /// The prior Stage 1 used: the dataset's, else the one shipped with the networks.
+    pub prior: PathBuf,
+    /// The masking.
+    pub masking: Masking,
+    /// Pieces scored that the networks were trained or validated on (only with
+    /// `--allow-leakage`): their rows flatter the networks.
+    pub leaked: Vec<String>,
+    /// The captured motion and each stage up to the asked one, scored on those pieces.
     pub rows: Vec<MethodRow>,
+    /// The fingertip error of Stage 1 and of the last fingertip stage, pressing and free
+    /// frames apart, against the same reference as `rows`.
+    pub press_split: Vec<(String, PressSplit)>,
 }
 
 /// Synthesises `options.stage` for `pieces` from the dataset's notes, fingering and prior,
-/// writes it to `options.out` and scores it beside the captured motion.
+/// writes it to `options.out` and scores it and every earlier stage beside the captured
+/// motion. Everything is written to a staging folder first: on any error `out` is untouched.
 pub fn run(
     dataset: &Dataset,
     pieces: &[PieceMeta],
@@ -90,77 +136,232 @@ pub fn run(
             "no pieces to synthesise: the split is empty",
         ));
     }
-    let prior = Prior::read(&dataset.prior_path())?;
-    match options.stage {
-        Stage::One => {
-            stage1_dataset(
-                dataset,
-                pieces,
-                &prior,
-                options.fingering,
-                &options.out,
-                tick,
-            )?;
+    // A dataset without a prior of its own (MIDI alone) uses the one the networks were
+    // trained with, shipped beside them.
+    let prior_path = match options.stage {
+        Stage::Two | Stage::Three if !dataset.prior_path().exists() => {
+            options.models.join(data_schema::dataset::files::PRIOR)
+        }
+        _ => dataset.prior_path(),
+    };
+    let prior = Prior::read(&prior_path)?;
+    let music = Music::read(dataset, options.fingering)?;
+    let mut models = match options.stage {
+        Stage::One => None,
+        Stage::Two | Stage::Three => Some(Models::load(&options.models, options.backend)?),
+    };
+    let leaked = match &models {
+        Some(m) => leakage(m, pieces, options.allow_leakage)?,
+        None => Vec::new(),
+    };
+    let staging = Staging::beside(&options.out)?;
+    let fps = dataset.info().fps;
+    let keyboard = Keyboard::standard();
+    let reference = if dataset.has_truth() {
+        MotionSource::Truth
+    } else {
+        MotionSource::Captured
+    };
+    let (mut split_first, mut split_last) = (PressSplit::default(), PressSplit::default());
+    for chunk in pieces.chunks(CHUNK) {
+        let inputs = map_pieces(chunk, |piece| {
+            Ok::<_, DataError>(piece_inputs(&music, &prior, &keyboard, piece, fps))
+        })?;
+        let references = map_pieces(chunk, |piece| {
+            let m = dataset.read_motion(&reference, piece, &stage1::tip_joints())?;
+            Ok::<_, DataError>(reference_tips(&m))
+        })?;
+        for ((piece, input), reference) in chunk.iter().zip(&inputs).zip(&references) {
+            let tips = |h: usize| input[h].tips.clone();
+            staging.write(Stage::One.label(), piece, tip_motion([tips(0), tips(1)]))?;
+            for (hand, reference) in input.iter().zip(reference) {
+                for ((tips, mask), truth) in hand.tips.iter().zip(&hand.mask).zip(reference) {
+                    split_first.add(tips, truth, mask);
+                }
+            }
+        }
+        if let Some(models) = models.as_mut() {
+            cascade::run(models, &inputs, fps, options.masking, |i, hands| {
+                for (h, hand) in hands.iter().enumerate() {
+                    for (t, tips) in hand.smoothed.iter().enumerate() {
+                        split_last.add(tips, &references[i][h][t], &inputs[i][h].mask[t]);
+                    }
+                }
+                staging.write_cascade(&chunk[i], hands)?;
+                tick();
+                Ok(())
+            })?;
+        } else {
+            chunk.iter().for_each(|_| tick());
         }
     }
-    let rows = score(
-        dataset,
-        pieces,
-        &[
-            ("captured motion".into(), MotionSource::Captured),
-            (
-                options.stage.label(),
-                MotionSource::Dir(options.out.clone()),
-            ),
-        ],
-    )?;
+    let labels = sub_stages(options.stage);
+    let mut motions = vec![("captured motion".to_string(), MotionSource::Captured)];
+    motions.extend(
+        labels
+            .iter()
+            .map(|l| (l.clone(), MotionSource::Dir(staging.dir(l)))),
+    );
+    let rows = score(dataset, pieces, &motions)?;
+    staging.publish(labels.last().expect("Stage 1 at least"), &options.out)?;
+    let mut press_split = vec![(Stage::One.label(), split_first)];
+    if options.stage != Stage::One {
+        press_split.push(("Stage 2.3".to_string(), split_last));
+    }
     Ok(SynthReport {
         out: options.out.clone(),
         pieces: pieces.len(),
+        models: models.as_ref().map(|m| m.dir.clone()),
+        backend: models.as_ref().map(|_| options.backend),
+        prior: prior_path,
+        masking: options.masking,
+        leaked,
         rows,
+        press_split,
     })
 }
 
-/// Writes Stage-1 fingertips of every piece of `pieces` to `out/<piece>.parquet` from the
-/// dataset's notes, the `choice` fingering and `prior`; returns the frames written per hand.
-fn stage1_dataset(
-    dataset: &Dataset,
-    pieces: &[PieceMeta],
-    prior: &Prior,
-    choice: Choice,
-    out: &Path,
-    tick: impl Fn() + Sync,
-) -> Result<usize, DataError> {
-    let codes = fingering::chosen(dataset, choice)?;
-    let mut by_piece: HashMap<PieceId, Vec<Press>> = HashMap::new();
-    for n in notes::read(&dataset.notes_path())? {
-        if let Some(code) = codes.get(&n.piece_id, n.note_id) {
-            by_piece.entry(n.piece_id.clone()).or_default().push(Press {
-                key: n.key,
-                onset_s: n.onset_s,
-                offset_s: n.offset_s,
-                code,
-            });
-        }
+/// The fingertips of both hands of a reference motion, per frame, thumb first.
+fn reference_tips(m: &Motion) -> [Vec<[Vec3; 5]>; 2] {
+    let tips = stage1::tip_joints();
+    data_schema::Hand::BOTH.map(|hand| {
+        (0..m.n_frames())
+            .map(|t| tips.map(|j| m.position(hand, t, j).unwrap_or(Vec3::NAN)))
+            .collect()
+    })
+}
+
+/// The row labels up to `stage`, in cascade order.
+fn sub_stages(stage: Stage) -> Vec<String> {
+    let all = ["Stage 1", "Stage 2.1", "Stage 2.2", "Stage 2.3", "Stage 3"];
+    let upto = match stage {
+        Stage::One => 1,
+        Stage::Two => 4,
+        Stage::Three => 5,
+    };
+    all[..upto].iter().map(|s| s.to_string()).collect()
+}
+
+/// The scored pieces the networks saw in training; an error unless `allow` says to go on.
+fn leakage(models: &Models, pieces: &[PieceMeta], allow: bool) -> Result<Vec<String>, DataError> {
+    let seen = models.seen_pieces();
+    let leaked: Vec<String> = pieces
+        .iter()
+        .map(|p| p.piece_id.as_str().to_string())
+        .filter(|id| seen.contains(id))
+        .collect();
+    if !leaked.is_empty() && !allow {
+        let shown: Vec<&str> = leaked.iter().take(10).map(String::as_str).collect();
+        return Err(DataError::invalid(
+            &models.dir,
+            format!(
+                "the networks were trained or validated on {} of the pieces to score ({}{}): their \
+                 figures would flatter them. Score another split, train on this dataset's split, \
+                 or pass --allow-leakage to go on knowingly",
+                leaked.len(),
+                shown.join(", "),
+                if leaked.len() > shown.len() {
+                    ", …"
+                } else {
+                    ""
+                }
+            ),
+        ));
     }
-    let keyboard = Keyboard::standard();
-    let fps = dataset.info().fps;
-    let frames = map_pieces(pieces, |piece| {
-        let presses = by_piece
-            .get(&piece.piece_id)
-            .map(Vec::as_slice)
-            .unwrap_or_default();
-        let n = piece.n_frames as usize;
-        let [left, right] = Hand::BOTH.map(|hand| {
-            hand_tips(prior, &keyboard, hand, presses, fps, n)
-                .into_iter()
-                .flatten()
-                .collect::<Vec<_>>()
-        });
-        let motion = Motion::new(tip_joints().to_vec(), left, right).expect("five tips per frame");
-        motion::write(&out.join(format!("{}.parquet", piece.piece_id)), &motion)?;
-        tick();
-        Ok::<_, DataError>(n)
-    })?;
-    Ok(frames.into_iter().sum())
+    Ok(leaked)
+}
+
+/// Fingertips only, thumb first.
+fn tip_motion(hands: [Vec<[Vec3; 5]>; 2]) -> Motion {
+    let [left, right] = hands.map(|h| h.into_iter().flatten().collect::<Vec<_>>());
+    Motion::new(stage1::tip_joints().to_vec(), left, right).expect("five tips per frame")
+}
+
+/// The wrist and the fingertips.
+fn wrist_motion(tips: [&[[Vec3; 5]]; 2], wrist: [&[Vec3]; 2]) -> Motion {
+    let joints: Vec<Joint> = std::iter::once(Joint::WRIST)
+        .chain(Finger::ALL.map(Joint::tip))
+        .collect();
+    let [left, right] = [0, 1].map(|h| {
+        tips[h]
+            .iter()
+            .zip(wrist[h])
+            .flat_map(|(t, w)| std::iter::once(*w).chain(t.iter().copied()))
+            .collect::<Vec<_>>()
+    });
+    Motion::new(joints, left, right).expect("six joints per frame")
+}
+
+/// A hidden folder beside `out` holding one sub-folder per stage until the run succeeds.
+struct Staging {
+    dir: tempfile::TempDir,
+}
+
+impl Staging {
+    fn beside(out: &Path) -> Result<Staging, DataError> {
+        if out.is_file() {
+            return Err(DataError::invalid(
+                out,
+                "is a file: give a folder for the motion",
+            ));
+        }
+        let parent = match out.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        data_schema::atomic::create_folder(&parent)?;
+        let dir = tempfile::Builder::new()
+            .prefix(".tipiano-synth-")
+            .tempdir_in(&parent)
+            .map_err(|e| DataError::file(&parent, e))?;
+        Ok(Staging { dir })
+    }
+
+    fn dir(&self, label: &str) -> PathBuf {
+        self.dir.path().join(label.replace(' ', "_"))
+    }
+
+    fn write(&self, label: String, piece: &PieceMeta, m: Motion) -> Result<(), DataError> {
+        motion::write(
+            &self.dir(&label).join(format!("{}.parquet", piece.piece_id)),
+            &m,
+        )
+    }
+
+    fn write_cascade(&self, piece: &PieceMeta, hands: [HandMotion; 2]) -> Result<(), DataError> {
+        let [l, r] = &hands;
+        self.write(
+            "Stage 2.1".into(),
+            piece,
+            tip_motion([l.r1.clone(), r.r1.clone()]),
+        )?;
+        self.write(
+            "Stage 2.2".into(),
+            piece,
+            tip_motion([l.r2.clone(), r.r2.clone()]),
+        )?;
+        self.write(
+            "Stage 2.3".into(),
+            piece,
+            tip_motion([l.smoothed.clone(), r.smoothed.clone()]),
+        )?;
+        self.write(
+            "Stage 3".into(),
+            piece,
+            wrist_motion([&l.smoothed, &r.smoothed], [&l.wrist, &r.wrist]),
+        )
+    }
+
+    /// Moves the files of `label` into `out`, each by one rename.
+    fn publish(&self, label: &str, out: &Path) -> Result<(), DataError> {
+        data_schema::atomic::create_folder(out)?;
+        let from = self.dir(label);
+        let entries = std::fs::read_dir(&from).map_err(|e| DataError::file(&from, e))?;
+        for entry in entries {
+            let entry = entry.map_err(|e| DataError::file(&from, e))?;
+            let to = out.join(entry.file_name());
+            std::fs::rename(entry.path(), &to).map_err(|e| DataError::file(&to, e))?;
+        }
+        Ok(())
+    }
 }

@@ -25,6 +25,12 @@ pub struct MethodRow {
     pub f1: Prf,
     /// Mean fingertip error against the truth (or the capture where no truth), mm.
     pub tip_mm: Option<f64>,
+    /// Mean wrist error, mm, where the motion has a wrist.
+    pub wrist_mm: Option<f64>,
+    /// Fingertip acceleration ratio against the reference.
+    pub tip_accel: Option<f64>,
+    /// Wrist acceleration ratio.
+    pub wrist_accel: Option<f64>,
 }
 
 /// Scores each `(label, motion)` on `pieces`: key contact with [`TABLE_OPTIONS`], and the
@@ -43,7 +49,45 @@ pub fn score(
                 method: label.clone(),
                 f1: contact.summary.both.prf,
                 tip_mm: pose.error_mm(Group::Fingertips).both,
+                wrist_mm: pose.error_mm(Group::Wrist).both,
+                tip_accel: pose.accel_ratio(Group::Fingertips).both,
+                wrist_accel: pose.accel_ratio(Group::Wrist).both,
             })
         })
         .collect()
+}
+
+/// Fingertip error split by whether the finger presses (the frames the masking holds): the
+/// pressing part of Stage 1's error is what no refinement may change in Y and Z.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct PressSplit {
+    /// Mean error of pressing fingertips, mm.
+    pub pressing_mm: f64,
+    /// Mean error of free fingertips, mm.
+    pub free_mm: f64,
+    /// Share of fingertip-frames that press.
+    pub pressing_share: f64,
+    #[serde(skip)]
+    sums: [(f64, u64); 2],
+}
+
+impl PressSplit {
+    /// Adds one frame of one hand: `tips` against `reference`, `pressing` per finger.
+    pub fn add(
+        &mut self,
+        tips: &[glam::Vec3; 5],
+        reference: &[glam::Vec3; 5],
+        pressing: &[bool; 5],
+    ) {
+        for f in 0..5 {
+            let slot = &mut self.sums[usize::from(pressing[f])];
+            slot.0 += f64::from(tips[f].distance(reference[f]));
+            slot.1 += 1;
+        }
+        let [(free, nf), (press, np)] = self.sums;
+        let mean = |s: f64, n: u64| if n > 0 { 1000.0 * s / n as f64 } else { 0.0 };
+        self.pressing_mm = mean(press, np);
+        self.free_mm = mean(free, nf);
+        self.pressing_share = np as f64 / (np + nf).max(1) as f64;
+    }
 }

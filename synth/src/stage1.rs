@@ -35,6 +35,8 @@ pub struct Press {
     pub offset_s: f64,
     /// The finger.
     pub code: FingeringCode,
+    /// MIDI velocity (Stage 1 ignores it; the learned stages' context reads it).
+    pub velocity: u8,
 }
 
 /// One press of one finger in frames `[on, off)`, at `target`.
@@ -44,6 +46,59 @@ struct Span {
     off: usize,
     key: Key,
     target: Vec3,
+}
+
+/// The frames `[on, off)` in which one finger presses `key`, as Stage 1 holds it there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PressSpan {
+    /// First frame of the press.
+    pub on: usize,
+    /// First frame after it.
+    pub off: usize,
+    /// The key.
+    pub key: Key,
+}
+
+/// Each finger's presses of `hand` (thumb first), in frames, sorted, never overlapping: one
+/// finger presses one key at a time, so a press ends where the finger's next one starts. These
+/// are the frames in which Stage 1 puts a fingertip on its key, and so the frames in which the
+/// later stages hold its Y and Z.
+pub fn press_spans(
+    hand: Hand,
+    presses: &[Press],
+    fps: FrameRate,
+    n_frames: usize,
+) -> [Vec<PressSpan>; 5] {
+    let at = |t: f64| (fps.frame_at_or_after(t) as usize).min(n_frames);
+    let mut spans: [Vec<PressSpan>; 5] = Default::default();
+    for p in presses {
+        let Some((h, finger)) = p.code.assignment() else {
+            continue;
+        };
+        if h != hand {
+            continue;
+        }
+        let (on, off) = (at(p.onset_s), at(p.offset_s));
+        if on >= off {
+            continue;
+        }
+        spans[usize::from(finger.number()) - 1].push(PressSpan {
+            on,
+            off,
+            key: p.key,
+        });
+    }
+    for list in &mut spans {
+        list.sort_by_key(|s| s.on);
+        for i in 1..list.len() {
+            let next_on = list[i].on;
+            if list[i - 1].off > next_on {
+                list[i - 1].off = next_on;
+            }
+        }
+        list.retain(|s| s.on < s.off);
+    }
+    spans
 }
 
 /// A pressing fingertip is on its key and at least [`PRESSED_DEPTH`] of the key's travel
@@ -76,38 +131,19 @@ pub fn hand_tips(
     fps: FrameRate,
     n_frames: usize,
 ) -> Vec<[Vec3; 5]> {
-    let at = |t: f64| (fps.frame_at_or_after(t) as usize).min(n_frames);
-    let mut spans: [Vec<Span>; 5] = Default::default();
-    for p in presses {
-        let Some((h, finger)) = p.code.assignment() else {
-            continue;
-        };
-        if h != hand {
-            continue;
-        }
-        let (on, off) = (at(p.onset_s), at(p.offset_s));
-        if on >= off {
-            continue;
-        }
-        let f = usize::from(finger.number()) - 1;
-        spans[f].push(Span {
-            on,
-            off,
-            key: p.key,
-            target: on_key(prior.entry(hand, finger, p.key).median(), p.key, keyboard),
-        });
-    }
-    // One finger presses one key at a time: a press ends where the finger's next one starts.
-    for list in &mut spans {
-        list.sort_by_key(|s| s.on);
-        for i in 1..list.len() {
-            let next_on = list[i].on;
-            if list[i - 1].off > next_on {
-                list[i - 1].off = next_on;
-            }
-        }
-        list.retain(|s| s.on < s.off);
-    }
+    let pressed = press_spans(hand, presses, fps, n_frames);
+    let spans: [Vec<Span>; 5] = std::array::from_fn(|f| {
+        let finger = Finger::ALL[f];
+        pressed[f]
+            .iter()
+            .map(|s| Span {
+                on: s.on,
+                off: s.off,
+                key: s.key,
+                target: on_key(prior.entry(hand, finger, s.key).median(), s.key, keyboard),
+            })
+            .collect()
+    });
     let hp = prior.hand(hand);
     let anchors = anchors(&spans, hp, hand, keyboard, fps, n_frames);
     let ramp = ((TRANSITION_S * fps.fps()).round() as usize).max(1);
@@ -323,12 +359,14 @@ mod tests {
                 onset_s: 0.5,
                 offset_s: 0.8,
                 code: index,
+                velocity: 64,
             },
             Press {
                 key: e4,
                 onset_s: 1.5,
                 offset_s: 1.7,
                 code: index,
+                velocity: 64,
             },
         ];
         let n = 150;

@@ -1,0 +1,241 @@
+//! `tipiano synth windows`: the training material of the learned stages, as one Parquet file
+//! the Python trainer (`train/`) reads. Written by the same code that feeds the networks at
+//! synthesis time ([`crate::inputs`], [`crate::window`]), so the trainer never re-implements
+//! Stage 1, the features or the windowing.
+//!
+//! One row per frame of each window (480 rows a window, windows at a stride of 240, both
+//! hands) of the training and validation pieces only: the test split never reaches training.
+//! Columns ([`columns`]): `piece_id`, `split`, `hand` (0 left, 1 right), `window`, `t`,
+//! `valid` (false on the padding past a short piece's end), then per frame the Stage-1 tips
+//! `s1_{f}_{x|y|z}` (metres, f = 1 thumb … 5), the press mask `mask_{f}`, the fingering group
+//! `fing_{0..20}`, the context `ctx_{0..12}`, the wrist's region offset `offset_{x|y|z}`, and
+//! the target: `tip_{f}_{x|y|z}` and `wrist_{x|y|z}`.
+
+use crate::features::{CONTEXT_WIDTH, FINGERING_WIDTH};
+use crate::inputs::{HandInputs, Music, piece_inputs};
+use crate::window::{LEN, cut, starts};
+use data_schema::dataset::{Dataset, MotionSource};
+use data_schema::keyboard::Keyboard;
+use data_schema::tables::fingering::Choice;
+use data_schema::tables::metadata::PieceMeta;
+use data_schema::tables::splits::Split;
+use data_schema::{DataError, Finger, Hand, Joint, write_batches};
+use glam::Vec3;
+use polars::prelude::{Column, DataFrame};
+use prior::Prior;
+use std::path::PathBuf;
+
+/// Table name in the file's metadata.
+pub const TABLE: &str = "windows";
+
+/// What the networks are trained to reproduce.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Target {
+    /// The captured motion: what a user with real data has. The default.
+    Captured,
+    /// The simulated truth: for experiments only, never for shipped models (a real dataset
+    /// has none).
+    Truth,
+}
+
+impl Target {
+    /// `captured` or `truth`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Target::Captured => "captured",
+            Target::Truth => "truth",
+        }
+    }
+
+    fn source(self) -> MotionSource {
+        match self {
+            Target::Captured => MotionSource::Captured,
+            Target::Truth => MotionSource::Truth,
+        }
+    }
+}
+
+/// What to write.
+#[derive(Clone, Debug)]
+pub struct WindowsOptions {
+    /// The fingering that drives Stage 1 (`best`: reviewed, else the rule's — what a user has).
+    pub fingering: Choice,
+    /// The motion the networks learn.
+    pub target: Target,
+    /// The Parquet file.
+    pub out: PathBuf,
+}
+
+/// What was written.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct WindowsReport {
+    /// The file.
+    pub out: PathBuf,
+    /// The target motion.
+    pub target: Target,
+    /// Training pieces.
+    pub train_pieces: usize,
+    /// Validation pieces.
+    pub val_pieces: usize,
+    /// Windows of the training split (both hands).
+    pub train_windows: usize,
+    /// Windows of the validation split.
+    pub val_windows: usize,
+    /// Rows (frames of windows).
+    pub rows: usize,
+}
+
+/// The columns of the file after the six identifying ones, in order.
+pub fn columns() -> Vec<String> {
+    let axes = ["x", "y", "z"];
+    let tips = |prefix: &str| -> Vec<String> {
+        (1..=5)
+            .flat_map(|f| axes.iter().map(move |a| format!("{prefix}_{f}_{a}")))
+            .collect()
+    };
+    let mut out = tips("s1");
+    out.extend((1..=5).map(|f| format!("mask_{f}")));
+    out.extend((0..FINGERING_WIDTH).map(|i| format!("fing_{i}")));
+    out.extend((0..CONTEXT_WIDTH).map(|i| format!("ctx_{i}")));
+    out.extend(axes.iter().map(|a| format!("offset_{a}")));
+    out.extend(tips("tip"));
+    out.extend(axes.iter().map(|a| format!("wrist_{a}")));
+    out
+}
+
+/// The target joints read from each motion file: the wrist, then the five tips.
+fn target_joints() -> [Joint; 6] {
+    [
+        Joint::WRIST,
+        Joint::tip(Finger::ALL[0]),
+        Joint::tip(Finger::ALL[1]),
+        Joint::tip(Finger::ALL[2]),
+        Joint::tip(Finger::ALL[3]),
+        Joint::tip(Finger::ALL[4]),
+    ]
+}
+
+/// Writes the windows of the training and validation pieces to `options.out`.
+pub fn write_windows(
+    dataset: &Dataset,
+    options: &WindowsOptions,
+    tick: impl Fn(),
+) -> Result<WindowsReport, DataError> {
+    let train = dataset.pieces(Some(Split::Train))?;
+    let val = dataset.pieces(Some(Split::Val))?;
+    if train.is_empty() {
+        return Err(DataError::invalid(
+            dataset.splits_path(),
+            "no training pieces: nothing to train on",
+        ));
+    }
+    let prior = Prior::read(&dataset.prior_path())?;
+    let music = Music::read(dataset, options.fingering)?;
+    let keyboard = Keyboard::standard();
+    let fps = dataset.info().fps;
+    let source = options.target.source();
+    let counts = std::cell::Cell::new([0usize; 2]);
+    let pieces = train
+        .iter()
+        .map(|p| (Split::Train, p))
+        .chain(val.iter().map(|p| (Split::Val, p)));
+    let batches = pieces.map(|(split, piece)| {
+        let target = dataset.read_motion(&source, piece, &target_joints())?;
+        if target.joints().len() < 6 {
+            return Err(DataError::invalid(
+                source.path(dataset, &piece.piece_id),
+                "the target motion needs the wrist and all five fingertips",
+            ));
+        }
+        let inputs = piece_inputs(&music, &prior, &keyboard, piece, fps);
+        let frame = piece_frame(piece, split, &inputs, &target);
+        let windows = starts(piece.n_frames as usize).len() * 2;
+        let mut c = counts.get();
+        c[usize::from(split == Split::Val)] += windows;
+        counts.set(c);
+        tick();
+        Ok(frame)
+    });
+    let extra = [
+        ("tipiano.target", options.target.name().to_string()),
+        ("tipiano.fingering", options.fingering.as_str().to_string()),
+    ];
+    let rows = write_batches(&options.out, TABLE, &extra, batches)?;
+    let [train_windows, val_windows] = counts.get();
+    Ok(WindowsReport {
+        out: options.out.clone(),
+        target: options.target,
+        train_pieces: train.len(),
+        val_pieces: val.len(),
+        train_windows,
+        val_windows,
+        rows,
+    })
+}
+
+/// The rows of one piece: its windows, left hand first.
+fn piece_frame(
+    piece: &PieceMeta,
+    split: Split,
+    inputs: &[HandInputs; 2],
+    target: &data_schema::tables::motion::Motion,
+) -> DataFrame {
+    let n = piece.n_frames as usize;
+    let names = columns();
+    let mut values: Vec<Vec<f32>> = vec![Vec::new(); names.len()];
+    let (mut hands, mut windows, mut ts, mut valid) = (vec![], vec![], vec![], vec![]);
+    for hand in Hand::BOTH {
+        let input = &inputs[hand.index()];
+        let joints = |frame: usize| {
+            let at = |j: Joint| {
+                target
+                    .position(hand, frame, j)
+                    .expect("the six target joints were checked")
+            };
+            target_joints().map(at)
+        };
+        let target_rows: Vec<[Vec3; 6]> = (0..n).map(joints).collect();
+        for (w, start) in starts(n).into_iter().enumerate() {
+            let tips = cut(&input.tips, start);
+            let mask = cut(&input.mask, start);
+            let fing = cut(&input.fingering, start);
+            let ctx = cut(&input.context, start);
+            let offset = cut(&input.wrist_offset, start);
+            let goal = cut(&target_rows, start);
+            for t in 0..LEN {
+                hands.push(hand.index() as u8);
+                windows.push(w as u32);
+                ts.push(t as u32);
+                valid.push(start + t < n);
+                let mut row = Vec::with_capacity(names.len());
+                row.extend(tips[t].iter().flat_map(|p| p.to_array()));
+                row.extend(mask[t].iter().map(|&m| f32::from(u8::from(m))));
+                row.extend(fing[t]);
+                row.extend(ctx[t]);
+                row.extend(offset[t].to_array());
+                row.extend(goal[t][1..].iter().flat_map(|p| p.to_array()));
+                row.extend(goal[t][0].to_array());
+                for (column, v) in values.iter_mut().zip(row) {
+                    column.push(v);
+                }
+            }
+        }
+    }
+    let height = hands.len();
+    let mut cols = vec![
+        Column::new("piece_id".into(), vec![piece.piece_id.as_str(); height]),
+        Column::new("split".into(), vec![split.to_string(); height]),
+        Column::new("hand".into(), hands),
+        Column::new("window".into(), windows),
+        Column::new("t".into(), ts),
+        Column::new("valid".into(), valid),
+    ];
+    cols.extend(
+        names
+            .iter()
+            .zip(values)
+            .map(|(name, v)| Column::new(name.as_str().into(), v)),
+    );
+    DataFrame::new(height, cols).expect("columns of equal length")
+}

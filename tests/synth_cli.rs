@@ -1,0 +1,358 @@
+//! Stages 2 and 3 from the command line: the shipped models load and run, the guarantees hold
+//! against networks that try to break them, broken networks are refused by name, and tract
+//! and ONNX Runtime agree.
+
+use crate::common::{assert_fails, python_with, stderr, tipiano};
+use data_schema::dataset::Dataset;
+use data_schema::tables::motion::{self, Motion};
+use data_schema::tables::splits::Split;
+use data_schema::{Finger, Hand, Joint};
+use std::path::{Path, PathBuf};
+use synth::stage1::{Press, press_spans};
+
+fn fixture(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(path)
+}
+
+/// Three real performances (Mozart K.265 twice, Für Elise) simulated, extracted, split one
+/// piece each way, with a prior from the training piece.
+fn prepared(dir: &Path) -> PathBuf {
+    let root = dir.join("sim");
+    let r = root.to_str().unwrap();
+    let midi: Vec<String> = [
+        "mozart_k265_var1_hands.mid",
+        "mozart_k265_var1_raw.mid",
+        "fuer_elise_hands.mid",
+    ]
+    .iter()
+    .map(|f| fixture(&format!("performances/{f}")).display().to_string())
+    .collect();
+    let mut generate = vec!["corpus", "generate", "--out", r, "--seed", "2", "--midi"];
+    generate.extend(midi.iter().map(String::as_str));
+    for args in [
+        generate,
+        vec!["annot", "extract", "--dataset", r],
+        vec!["split", "--dataset", r, "--ratios", "1/1/1"],
+        vec!["prior", "build", "--dataset", r],
+    ] {
+        let out = tipiano(&args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    }
+    root
+}
+
+fn synth(root: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "synth",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ];
+    args.extend(extra);
+    tipiano(&args)
+}
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", stderr(out));
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+/// The test piece's motion in `dir`.
+fn read(dir: &Path, piece: &str) -> Motion {
+    motion::read(&dir.join(format!("{piece}.parquet"))).unwrap()
+}
+
+/// Per hand and frame, which fingers press, as Stage 1 and the masking decide it.
+fn pressing(root: &Path, piece: &str, hand: Hand) -> Vec<[bool; 5]> {
+    let dataset = Dataset::open(root).unwrap();
+    let meta = dataset
+        .pieces(Some(Split::Test))
+        .unwrap()
+        .into_iter()
+        .find(|p| p.piece_id.as_str() == piece)
+        .unwrap();
+    let music =
+        synth::inputs::Music::read(&dataset, data_schema::tables::fingering::Choice::Best).unwrap();
+    let presses: Vec<Press> = music.presses(&meta.piece_id).to_vec();
+    let n = meta.n_frames as usize;
+    synth::features::press_mask(&press_spans(hand, &presses, dataset.info().fps, n), n)
+}
+
+fn test_piece(root: &Path) -> String {
+    let dataset = Dataset::open(root).unwrap();
+    let test = dataset.pieces(Some(Split::Test)).unwrap();
+    assert_eq!(test.len(), 1);
+    test[0].piece_id.as_str().to_string()
+}
+
+#[test]
+fn networks_that_push_every_tip_half_a_metre_away_are_held_to_the_guarantees() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let piece = test_piece(&root);
+    let stage1_dir = dir.path().join("s1");
+    json(&synth(&root, &stage1_dir, &["--stage", "1"]));
+    let huge = fixture("models/huge");
+    let out = dir.path().join("s3");
+    let report = json(&synth(
+        &root,
+        &out,
+        &["--stage", "3", "--models", huge.to_str().unwrap()],
+    ));
+    let labels: Vec<&str> = report["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        labels,
+        [
+            "captured motion",
+            "Stage 1",
+            "Stage 2.1",
+            "Stage 2.2",
+            "Stage 2.3",
+            "Stage 3"
+        ]
+    );
+    let s1 = read(&stage1_dir, &piece);
+    let s3 = read(&out, &piece);
+    let tips = Finger::ALL.map(Joint::tip);
+    assert_eq!(s3.joints()[0], Joint::WRIST);
+    assert_eq!(&s3.joints()[1..], &tips);
+    // The base is the tips' centroid plus the prior's region offset: the wrist is at most the
+    // largest offset plus the clamp's diagonal away from the centroid.
+    let prior: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("prior.json")).unwrap()).unwrap();
+    let largest_offset = prior["hands"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|h| h["wrist"].as_array().unwrap().iter())
+        .map(|r| {
+            let o: Vec<f32> = serde_json::from_value(r["offset"].clone()).unwrap();
+            glam::Vec3::new(o[0], o[1], o[2]).length()
+        })
+        .fold(0.0, f32::max);
+    let reach = largest_offset + synth::guarantees::WRIST_LIMIT * 3f32.sqrt() + 1e-4;
+    let mut pressed_frames = 0;
+    let mut widest = 0.0f32;
+    for hand in Hand::BOTH {
+        let mask = pressing(&root, &piece, hand);
+        for (t, m) in mask.iter().enumerate() {
+            for (f, &tip) in tips.iter().enumerate() {
+                let a = s1.position(hand, t, tip).unwrap();
+                let b = s3.position(hand, t, tip).unwrap();
+                let d = b - a;
+                assert!(
+                    d.abs().max_element() <= synth::guarantees::TIP_LIMIT + 1e-6,
+                    "{hand} frame {t} finger {f}: moved {d} from Stage 1"
+                );
+                widest = widest.max(d.x.abs());
+                if m[f] {
+                    pressed_frames += 1;
+                    assert_eq!(
+                        (b.y, b.z),
+                        (a.y, a.z),
+                        "{hand} frame {t}: pressing finger {f} left Stage 1's Y/Z"
+                    );
+                }
+            }
+            let centroid = tips
+                .iter()
+                .map(|&j| s3.position(hand, t, j).unwrap())
+                .sum::<glam::Vec3>()
+                / 5.0;
+            let wrist = s3.position(hand, t, Joint::WRIST).unwrap();
+            assert!(
+                (wrist - centroid).length() <= reach,
+                "{hand} frame {t}: wrist {wrist} beyond {reach} m of the tips' centroid {centroid}"
+            );
+        }
+    }
+    assert!(pressed_frames > 1000, "{pressed_frames} pressing frames");
+    assert!(
+        (widest - synth::guarantees::TIP_LIMIT).abs() < 1e-4,
+        "the clamp is reached, not avoided: {widest}"
+    );
+    // Key contact is Stage 1's: every pressing tip is where Stage 1 put it.
+    let rows = report["rows"].as_array().unwrap();
+    assert_eq!(rows[5]["f1"]["recall"], rows[1]["f1"]["recall"]);
+
+    // Without the masking, the same networks move pressing fingers off their keys.
+    let loose = dir.path().join("loose");
+    json(&synth(
+        &root,
+        &loose,
+        &[
+            "--stage",
+            "2",
+            "--models",
+            huge.to_str().unwrap(),
+            "--no-masking",
+        ],
+    ));
+    let unmasked = read(&loose, &piece);
+    let mask = pressing(&root, &piece, Hand::Right);
+    let (t, f) = mask
+        .iter()
+        .enumerate()
+        .find_map(|(t, m)| m.iter().position(|&p| p).map(|f| (t, f)))
+        .unwrap();
+    let a = s1.position(Hand::Right, t, tips[f]).unwrap();
+    let b = unmasked.position(Hand::Right, t, tips[f]).unwrap();
+    assert!(
+        (b.z - a.z - synth::guarantees::TIP_LIMIT).abs() < 1e-5,
+        "{a} → {b}"
+    );
+}
+
+#[test]
+fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let out = dir.path().join("out");
+    let run = |models: &Path| {
+        tipiano(&[
+            "synth",
+            "--dataset",
+            root.to_str().unwrap(),
+            "--stage",
+            "3",
+            "--models",
+            models.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let nan = run(&fixture("models/nan"));
+    assert_fails(&nan, 1, &["nan/r2.onnx", "residual", "NaN"]);
+    assert!(!out.exists(), "nothing written");
+    let renamed = run(&fixture("models/renamed"));
+    assert_fails(&renamed, 1, &["renamed/r1.onnx", "positions", "r1.json"]);
+    let missing = dir.path().join("no-models");
+    std::fs::create_dir(&missing).unwrap();
+    assert_fails(&run(&missing), 1, &["no-models/r1.json"]);
+    let corrupt = dir.path().join("corrupt");
+    std::fs::create_dir(&corrupt).unwrap();
+    for name in ["r1", "r2", "wrist"] {
+        for ext in ["json", "onnx"] {
+            std::fs::copy(
+                fixture(&format!("models/huge/{name}.{ext}")),
+                corrupt.join(format!("{name}.{ext}")),
+            )
+            .unwrap();
+        }
+    }
+    std::fs::write(corrupt.join("r2.onnx"), b"not a protobuf at all").unwrap();
+    assert_fails(
+        &run(&corrupt),
+        1,
+        &["corrupt/r2.onnx", "not a usable ONNX model"],
+    );
+    // A card that lists the test piece among its training pieces: refused unless asked.
+    let piece = test_piece(&root);
+    let card_path = corrupt.join("wrist.json");
+    let mut card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&card_path).unwrap()).unwrap();
+    card["training"]["train_pieces"] = serde_json::json!([piece]);
+    std::fs::write(&card_path, card.to_string()).unwrap();
+    std::fs::copy(fixture("models/huge/r2.onnx"), corrupt.join("r2.onnx")).unwrap();
+    assert_fails(
+        &run(&corrupt),
+        1,
+        &["trained or validated on 1 of the pieces", "--allow-leakage"],
+    );
+    let allowed = json(&synth(
+        &root,
+        &out,
+        &[
+            "--stage",
+            "3",
+            "--models",
+            corrupt.to_str().unwrap(),
+            "--allow-leakage",
+        ],
+    ));
+    assert_eq!(allowed["leaked"], serde_json::json!([piece]));
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".tipiano-synth-"))
+        .collect();
+    assert!(left.is_empty(), "staging folders left: {left:?}");
+}
+
+#[test]
+fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let piece = test_piece(&root);
+    let tract_dir = dir.path().join("tract");
+    let report = json(&synth(&root, &tract_dir, &["--stage", "3"]));
+    assert_eq!(report["backend"], "tract");
+    assert!(report["models"].as_str().unwrap().ends_with("models"));
+    let tract = read(&tract_dir, &piece);
+    assert_eq!(tract.joints().len(), 6);
+    let Some(python) = python_with(&["onnxruntime"]) else {
+        return;
+    };
+    let found = std::process::Command::new(&python)
+        .args([
+            "-c",
+            "import glob, os, onnxruntime; print(sorted(glob.glob(os.path.join(os.path.dirname(onnxruntime.__file__), 'capi', 'libonnxruntime.so*')))[-1])",
+        ])
+        .output()
+        .unwrap();
+    assert!(found.status.success(), "{}", stderr(&found));
+    let lib = String::from_utf8(found.stdout).unwrap();
+    let ort_dir = dir.path().join("ort");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tipiano"))
+        .args([
+            "synth",
+            "--dataset",
+            root.to_str().unwrap(),
+            "--stage",
+            "3",
+            "--backend",
+            "onnxruntime",
+            "--out",
+            ort_dir.to_str().unwrap(),
+            "--json",
+        ])
+        .env("ORT_DYLIB_PATH", lib.trim())
+        .output()
+        .unwrap();
+    let ort_report = json(&out);
+    assert_eq!(ort_report["backend"], "onnxruntime");
+    let ort = read(&ort_dir, &piece);
+    let mut worst = 0.0f32;
+    for hand in Hand::BOTH {
+        for (a, b) in tract.positions(hand).iter().zip(ort.positions(hand)) {
+            worst = worst.max((*a - *b).abs().max_element());
+        }
+    }
+    assert!(worst <= 1e-4, "tract and ONNX Runtime differ by {worst} m");
+    // Without the library named, a clear error instead of a panic.
+    let missing = std::process::Command::new(env!("CARGO_BIN_EXE_tipiano"))
+        .args([
+            "synth",
+            "--dataset",
+            root.to_str().unwrap(),
+            "--stage",
+            "2",
+            "--backend",
+            "onnxruntime",
+            "--out",
+            dir.path().join("x").to_str().unwrap(),
+        ])
+        .env_remove("ORT_DYLIB_PATH")
+        .output()
+        .unwrap();
+    assert_fails(&missing, 1, &["ORT_DYLIB_PATH"]);
+}
