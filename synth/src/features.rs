@@ -10,8 +10,8 @@
 //!   fingertips.
 //! - **context** ([`CONTEXT_WIDTH`] values): the MIDI around the frame. The paper uses 512-d
 //!   Aria embeddings of the MIDI, which cannot be had here; these are built from the notes
-//!   themselves (see [`CONTEXT_NAMES`]). A user with per-frame embeddings of their own passes
-//!   them as a Parquet file instead ([`crate::context::External`]).
+//!   themselves (see [`CONTEXT_NAMES`]). Reading a user's own per-frame embeddings from a
+//!   Parquet file in their place is not built yet.
 
 use crate::stage1::{Press, PressSpan};
 use data_schema::Hand;
