@@ -1,8 +1,8 @@
 //! Stages 2 and 3 from the command line: the shipped models load and run, the guarantees hold
 //! against networks that try to break them, broken networks are refused by name, and tract
-//! and ONNX Runtime agree.
+//! and ONNX Runtime agree; external embeddings reach the windows and the networks.
 
-use crate::common::{assert_fails, python_with, stderr, tipiano};
+use crate::common::{assert_fails, python_with, run_python, stderr, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::Split;
@@ -43,17 +43,19 @@ fn prepared(dir: &Path) -> PathBuf {
     root
 }
 
+/// `tipiano synth --dataset root --out out --json extra…`, to run as it is or with its
+/// environment changed.
+fn synth_command(root: &Path, out: &Path, extra: &[&str]) -> std::process::Command {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_tipiano"));
+    command
+        .args(["synth", "--dataset", root.to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap(), "--json"])
+        .args(extra);
+    command
+}
+
 fn synth(root: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec![
-        "synth",
-        "--dataset",
-        root.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ];
-    args.extend(extra);
-    tipiano(&args)
+    synth_command(root, out, extra).output().unwrap()
 }
 
 fn json(out: &std::process::Output) -> serde_json::Value {
@@ -218,17 +220,11 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
     let root = prepared(dir.path());
     let out = dir.path().join("out");
     let run = |models: &Path| {
-        tipiano(&[
-            "synth",
-            "--dataset",
-            root.to_str().unwrap(),
-            "--stage",
-            "3",
-            "--models",
-            models.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
+        synth(
+            &root,
+            &out,
+            &["--stage", "3", "--models", models.to_str().unwrap()],
+        )
     };
     let nan = run(&fixture("models/nan"));
     assert_fails(&nan, 1, &["nan/r2.onnx", "residual", "NaN"]);
@@ -312,22 +308,14 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     assert!(found.status.success(), "{}", stderr(&found));
     let lib = String::from_utf8(found.stdout).unwrap();
     let ort_dir = dir.path().join("ort");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_tipiano"))
-        .args([
-            "synth",
-            "--dataset",
-            root.to_str().unwrap(),
-            "--stage",
-            "3",
-            "--backend",
-            "onnxruntime",
-            "--out",
-            ort_dir.to_str().unwrap(),
-            "--json",
-        ])
-        .env("ORT_DYLIB_PATH", lib.trim())
-        .output()
-        .unwrap();
+    let out = synth_command(
+        &root,
+        &ort_dir,
+        &["--stage", "3", "--backend", "onnxruntime"],
+    )
+    .env("ORT_DYLIB_PATH", lib.trim())
+    .output()
+    .unwrap();
     let ort_report = json(&out);
     assert_eq!(ort_report["backend"], "onnxruntime");
     let ort = read(&ort_dir, &piece);
@@ -339,20 +327,128 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     }
     assert!(worst <= 1e-4, "tract and ONNX Runtime differ by {worst} m");
     // Without the library named, a clear error instead of a panic.
-    let missing = std::process::Command::new(env!("CARGO_BIN_EXE_tipiano"))
-        .args([
-            "synth",
-            "--dataset",
-            root.to_str().unwrap(),
-            "--stage",
-            "2",
-            "--backend",
-            "onnxruntime",
-            "--out",
-            dir.path().join("x").to_str().unwrap(),
-        ])
-        .env_remove("ORT_DYLIB_PATH")
-        .output()
-        .unwrap();
+    let missing = synth_command(
+        &root,
+        &dir.path().join("x"),
+        &["--stage", "2", "--backend", "onnxruntime"],
+    )
+    .env_remove("ORT_DYLIB_PATH")
+    .output()
+    .unwrap();
     assert_fails(&missing, 1, &["ORT_DYLIB_PATH"]);
+}
+
+/// External embeddings (`--embeddings`) written by pyarrow, as a user with Aria embeddings
+/// would: every window row carries its own frame's values, networks trained without them
+/// refuse them, and networks trained on the wider context get them frame by frame.
+#[test]
+fn external_embeddings_reach_every_window_frame_and_the_networks() {
+    let Some(python) = python_with(&["pyarrow", "numpy"]) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let piece = test_piece(&root);
+    let embeddings = |mode: &str| -> PathBuf {
+        let path = dir.path().join(format!("embeddings-{mode}.parquet"));
+        run_python(
+            &python,
+            "tests/embeddings_with_pyarrow.py",
+            &[
+                "write".as_ref(),
+                root.as_os_str(),
+                path.as_os_str(),
+                mode.as_ref(),
+            ],
+        );
+        path
+    };
+    let ramp = embeddings("ramp");
+    let windows = dir.path().join("windows.parquet");
+    let written = json(&tipiano(&[
+        "synth",
+        "windows",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--out",
+        windows.to_str().unwrap(),
+        "--embeddings",
+        ramp.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(written["context_width"], 16, "{written}");
+    let checked = run_python(
+        &python,
+        "tests/embeddings_with_pyarrow.py",
+        &["check".as_ref(), root.as_os_str(), windows.as_os_str()],
+    );
+    assert!(
+        checked.contains("window rows carry the embeddings"),
+        "{checked}"
+    );
+
+    let shipped = synth(
+        &root,
+        &dir.path().join("refused"),
+        &["--stage", "2", "--embeddings", ramp.to_str().unwrap()],
+    );
+    assert_fails(
+        &shipped,
+        1,
+        &["r2.json", "(\"context\", 16)", "--embeddings"],
+    );
+    let short = dir.path().join("short.parquet");
+    std::fs::write(&short, b"PAR1 but not Parquet").unwrap();
+    let unreadable = synth(
+        &root,
+        &dir.path().join("refused"),
+        &["--stage", "2", "--embeddings", short.to_str().unwrap()],
+    );
+    assert_fails(&unreadable, 1, &["short.parquet"]);
+    assert!(!dir.path().join("refused").exists());
+
+    // The embedded/ fixture proposes 0.01 m × the mean embedding value: none with zeros, so
+    // Stage 3 is Stage 1 exactly; 10 mm on every tip's X (never masked) with ones.
+    let embedded = fixture("models/embedded");
+    let run = |mode: &str| -> Motion {
+        let out = dir.path().join(format!("s3-{mode}"));
+        json(&synth(
+            &root,
+            &out,
+            &[
+                "--stage",
+                "3",
+                "--models",
+                embedded.to_str().unwrap(),
+                "--embeddings",
+                embeddings(mode).to_str().unwrap(),
+            ],
+        ));
+        read(&out, &piece)
+    };
+    let (zero, one) = (run("0"), run("1"));
+    let stage1_dir = dir.path().join("s1");
+    json(&synth(&root, &stage1_dir, &["--stage", "1"]));
+    let stage1 = read(&stage1_dir, &piece);
+    let (mut same, mut shifted, mut total) = (0, 0, 0);
+    for hand in Hand::BOTH {
+        for t in 0..stage1.n_frames() {
+            for finger in Finger::ALL {
+                let tip = Joint::tip(finger);
+                let s1 = stage1.position(hand, t, tip).unwrap();
+                let z = zero.position(hand, t, tip).unwrap();
+                let o = one.position(hand, t, tip).unwrap();
+                same += usize::from(z.distance(s1) < 1e-5);
+                shifted += usize::from((o.x - z.x - 0.01).abs() < 1e-4);
+                total += 1;
+            }
+        }
+    }
+    assert_eq!(same, total, "zero embeddings leave Stage 1 as it is");
+    // X moves a pressing tip only while it stays on its key, so a few presses near a key's
+    // front edge keep Stage 1's X.
+    assert!(
+        shifted as f64 > 0.95 * total as f64,
+        "{shifted} of {total} tip-frames moved 10 mm in X"
+    );
 }

@@ -5,7 +5,10 @@
 - `huge/`: every network proposes a residual of +0.5 m on every axis, far beyond the clamps,
   with Y and Z moves for pressing fingers that the masking must take away;
 - `nan/`: R2 returns NaN (R1 and the wrist are the huge ones);
-- `renamed/`: R1's graph calls its first input `positions` while its card says `tips`.
+- `renamed/`: R1's graph calls its first input `positions` while its card says `tips`;
+- `embedded/`: networks for a context of 12 + 4 values (external embeddings): R1 proposes
+  nothing, R2 and the wrist propose 0.01 m times the mean of the 4 embedding values on every
+  axis, so that a test can see the embeddings reach the networks, frame by frame.
 
 Built with the onnx package alone (no torch), so CI's venv could rebuild them.
 """
@@ -51,21 +54,50 @@ def graph(name, value, first_input="tips"):
     return model
 
 
-def card(name, why):
+EMBEDDING = 4  # the embedded/ fixture's embedding width
+
+
+def embedded_graph(name):
+    """residual = 0.01 x the mean of context[..., 12:] on every output column (R1: zero)."""
+    if name == "r1":
+        return graph("r1", 0.0)
+    widths = dict(WIDTHS, context=WIDTHS["context"] + EMBEDDING)
+    inputs = [helper.make_tensor_value_info(k, TensorProto.FLOAT, ["batch", LEN, widths[k]])
+              for k in INPUTS[name]]
+    width = OUTPUT[name]
+    output = helper.make_tensor_value_info("residual", TensorProto.FLOAT, ["batch", LEN, width])
+    weights = np.full((EMBEDDING, width), 0.01 / EMBEDDING, dtype=np.float32)
+    ints = lambda n, v: helper.make_node(  # noqa: E731
+        "Constant", [], [n], value=helper.make_tensor(n, TensorProto.INT64, [1], [v]))
+    nodes = [
+        ints("starts", WIDTHS["context"]), ints("ends", WIDTHS["context"] + EMBEDDING), ints("axes", 2),
+        helper.make_node("Slice", ["context", "starts", "ends", "axes"], ["embedding"]),
+        helper.make_node("Constant", [], ["weights"], value=helper.make_tensor(
+            "w", TensorProto.FLOAT, list(weights.shape), weights.flatten().tolist())),
+        helper.make_node("MatMul", ["embedding", "weights"], ["residual"]),
+    ]
+    g = helper.make_graph(nodes, f"embedded_{name}", inputs, [output])
+    model = helper.make_model(g, opset_imports=[helper.make_opsetid("", 18)], producer_name="tipiano bad_models")
+    model.ir_version = 9
+    onnx.checker.check_model(model)
+    return model
+
+
+def card(name, why, widths=WIDTHS):
     return {
         "model": name,
         "file": f"{name}.onnx",
-        "inputs": [{"name": k, "shape": ["batch", LEN, WIDTHS[k]], "dtype": "float32"} for k in INPUTS[name]],
+        "inputs": [{"name": k, "shape": ["batch", LEN, widths[k]], "dtype": "float32"} for k in INPUTS[name]],
         "outputs": [{"name": "residual", "shape": ["batch", LEN, OUTPUT[name]], "dtype": "float32"}],
         "training": {"dataset": "none: a test fixture", "train_pieces": [], "val_pieces": [], "seed": 0},
         "note": why,
     }
 
 
-def write(folder, name, model, why):
+def write(folder, name, model, why, widths=WIDTHS):
     folder.mkdir(parents=True, exist_ok=True)
     onnx.save(model, folder / f"{name}.onnx")
-    (folder / f"{name}.json").write_text(json.dumps(card(name, why), indent=2) + "\n")
+    (folder / f"{name}.json").write_text(json.dumps(card(name, why, widths), indent=2) + "\n")
 
 
 def main(out):
@@ -80,6 +112,10 @@ def main(out):
           "the graph's first input is `positions`, the card says `tips`")
     write(out / "renamed", "r2", graph("r2", 0.0), "fine")
     write(out / "renamed", "wrist", graph("wrist", 0.0), "fine")
+    embedded = dict(WIDTHS, context=WIDTHS["context"] + EMBEDDING)
+    for name in INPUTS:
+        write(out / "embedded", name, embedded_graph(name),
+              "0.01 m x the mean of the 4 embedding values (R1: nothing)", embedded)
 
 
 if __name__ == "__main__":

@@ -359,6 +359,16 @@ impl Dataset {
         self.root.join(files::TRUTH_DIR).is_dir()
     }
 
+    /// What motion figures are measured against by default: the truth where the dataset has
+    /// it, else the captured motion (as the paper did for real capture).
+    pub fn reference_motion(&self) -> MotionSource {
+        if self.has_truth() {
+            MotionSource::Truth
+        } else {
+            MotionSource::Captured
+        }
+    }
+
     /// The pieces of `split` (all pieces when `None`), in `metadata.csv` order. Asking for a
     /// split of a dataset without `splits.csv` is a [`Missing::Splits`] error.
     pub fn pieces(&self, split: Option<Split>) -> Result<Vec<PieceMeta>, DataError> {

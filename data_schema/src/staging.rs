@@ -29,20 +29,7 @@ pub fn build_dataset<T>(
             "the folder exists and is not empty; choose a new one",
         ));
     }
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    crate::atomic::create_folder(&parent)?;
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".tipiano-staging-");
-    // The dataset folder is renamed from this one: it gets what `mkdir` gives (the umask
-    // applies), not the owner-only mode of temporary folders, so a lab can read it.
-    #[cfg(unix)]
-    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
-    let staging = builder
-        .tempdir_in(&parent)
-        .map_err(|e| DataError::file(&parent, e))?;
+    let staging = folder_beside(out, ".tipiano-staging-")?;
     let dataset = Dataset::create(staging.path(), info)?;
     let result = build(&dataset)?;
     let staged = staging.keep();
@@ -51,6 +38,25 @@ pub fn build_dataset<T>(
     }
     std::fs::rename(&staged, out).map_err(|e| DataError::file(out, e))?;
     Ok(result)
+}
+
+/// A hidden folder named `prefix…` in the folder that is to hold `out` (created if need be),
+/// so that what is staged in it reaches `out` by renames; removed when dropped. It gets what
+/// `mkdir` gives (the umask applies), not the owner-only mode of temporary folders: a folder
+/// renamed from it, or into `out`, must stay readable by the rest of a lab.
+pub fn folder_beside(out: &Path, prefix: &str) -> Result<tempfile::TempDir, DataError> {
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    crate::atomic::create_folder(&parent)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(prefix);
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
+    builder
+        .tempdir_in(&parent)
+        .map_err(|e| DataError::file(&parent, e))
 }
 
 /// A piece id from a file name: its stem with anything outside `A-Z a-z 0-9 _ - .` replaced by

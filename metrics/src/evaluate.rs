@@ -122,28 +122,22 @@ pub struct PiecePose {
     pub tally: PoseTally,
 }
 
-/// Compares `pred` with the reference motion (`truth/` when the dataset has it, else `motion/`,
-/// as the paper did for real capture) on `pieces`.
+/// Compares `pred` with `reference` (usually [`Dataset::reference_motion`]) on `pieces`.
 pub fn pose(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     pred: &MotionSource,
-) -> Result<(MotionSource, Vec<PiecePose>), DataError> {
-    let reference = if dataset.has_truth() {
-        MotionSource::Truth
-    } else {
-        MotionSource::Captured
-    };
+    reference: &MotionSource,
+) -> Result<Vec<PiecePose>, DataError> {
     let all: Vec<Joint> = Joint::all().collect();
-    let scored = map_pieces(pieces, |piece| {
+    map_pieces(pieces, |piece| {
         let p = dataset.read_motion(pred, piece, &all)?;
-        let r = dataset.read_motion(&reference, piece, &all)?;
+        let r = dataset.read_motion(reference, piece, &all)?;
         Ok(PiecePose {
             piece: piece.clone(),
             tally: pose::tally(&p, &r),
         })
-    })?;
-    Ok((reference, scored))
+    })
 }
 
 /// Heights of the annotated finger's tip at note onsets, per key colour: what the press

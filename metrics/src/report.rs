@@ -280,14 +280,14 @@ impl PoseReport {
     }
 }
 
-/// Pose errors of `pred` on `pieces` against the dataset's reference motion (see
-/// [`evaluate::pose`]).
+/// Pose errors of `pred` on `pieces` against `reference` (see [`evaluate::pose`]).
 pub fn pose_report(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     pred: &MotionSource,
+    reference: &MotionSource,
 ) -> Result<PoseReport, DataError> {
-    let (reference, scored) = evaluate::pose(dataset, pieces, pred)?;
+    let scored = evaluate::pose(dataset, pieces, pred, reference)?;
     let pooled = pool_pose(&scored);
     let error = |g: Group| pooled.get(g).map(|s| s.map(|s| s.error_mm()));
     let accel = |g: Group| pooled.get(g).map(|s| s.map(|s| s.accel_ratio()));

@@ -5,7 +5,8 @@ use crate::output::outln;
 use clap::Subcommand;
 use data_schema::dataset::Dataset;
 use data_schema::tables::{
-    ColumnSpec, boundaries, fingering, frame_fingering, metadata, motion, notes, pedal, splits,
+    ColumnSpec, boundaries, embeddings, fingering, frame_fingering, metadata, motion, notes, pedal,
+    splits,
 };
 use data_schema::units::m_to_mm;
 use data_schema::validate;
@@ -88,7 +89,7 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
 }
 
 fn schema(json: bool) -> CommandResult {
-    let tables: [(&str, &[ColumnSpec]); 8] = [
+    let tables: [(&str, &[ColumnSpec]); 9] = [
         ("metadata.csv", &metadata::COLUMNS),
         ("splits.csv", &splits::COLUMNS),
         ("notes.parquet", &notes::COLUMNS),
@@ -100,6 +101,10 @@ fn schema(json: bool) -> CommandResult {
             &motion::COLUMNS,
         ),
         ("frames/<piece>.parquet", &frame_fingering::COLUMNS),
+        (
+            "embeddings (a user's file for synth --embeddings, not in a dataset)",
+            &embeddings::COLUMNS,
+        ),
     ];
     if json {
         let map: serde_json::Map<String, serde_json::Value> = tables

@@ -5,7 +5,7 @@
 //! Each step is the one library call its own command makes (`corpus generate`, `annot
 //! extract`, `split`, `prior build`, `synth`), so the demo runs exactly what a user would type.
 
-use super::synth::print_rows;
+use super::synth::print_report;
 use super::{CommandResult, pieces_bar};
 use crate::output::outln;
 use annot::extract::{self, ExtractOptions};
@@ -151,13 +151,14 @@ pub fn run(args: DemoArgs) -> CommandResult {
             backend: synth::model::Backend::Tract,
             masking: synth::guarantees::Masking::On,
             allow_leakage: false,
+            embeddings: None,
         },
         || bar.inc(1),
     )?;
     bar.finish_and_clear();
 
     step(6, "scoring");
-    print_rows(&synthesised.rows, test.len(), Split::Test);
+    print_report(&synthesised, Split::Test);
     outln!();
     outln!("done in {:.0} s. Written:", started.elapsed().as_secs_f64());
     for (what, path) in [

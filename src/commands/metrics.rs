@@ -32,6 +32,10 @@ pub enum MetricsCommand {
         /// Folder of predicted <piece>.parquet files in the motion layout.
         #[arg(long)]
         motion: String,
+        /// What to measure against: truth, captured, or a folder [default: truth where the
+        /// dataset has it, else captured].
+        #[arg(long)]
+        reference: Option<String>,
     },
     /// Derive press thresholds from the annotated finger's tip height at note onsets.
     Calibrate {
@@ -161,9 +165,16 @@ pub fn run(command: MetricsCommand) -> CommandResult {
             print_f1(&result, options, common.split, args.per_piece.as_deref());
             Ok(())
         }
-        MetricsCommand::Pose { common, motion } => {
+        MetricsCommand::Pose {
+            common,
+            motion,
+            reference,
+        } => {
             let (dataset, pieces) = open(&common)?;
-            let result = report::pose_report(&dataset, &pieces, &MotionSource::parse(&motion))?;
+            let reference =
+                reference.map_or_else(|| dataset.reference_motion(), |r| MotionSource::parse(&r));
+            let result =
+                report::pose_report(&dataset, &pieces, &MotionSource::parse(&motion), &reference)?;
             if common.json {
                 return print_json(&result);
             }

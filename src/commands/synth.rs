@@ -4,15 +4,15 @@
 use super::{CommandResult, parse_choice, parse_split, pieces_bar, print_json};
 use crate::output::outln;
 use clap::{Args, Subcommand};
-use data_schema::dataset::Dataset;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::Choice;
 use data_schema::tables::splits::Split;
 use std::path::PathBuf;
 use synth::guarantees::Masking;
 use synth::model::Backend;
-use synth::score::MethodRow;
+use synth::score::PoseFigures;
 use synth::training::{Target, WindowsOptions};
-use synth::{Stage, SynthOptions};
+use synth::{Stage, SynthOptions, SynthReport};
 
 #[derive(Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -62,6 +62,11 @@ struct RunArgs {
     /// Score pieces the networks were trained on all the same.
     #[arg(long)]
     allow_leakage: bool,
+    /// External per-frame embeddings of the MIDI (Parquet: piece_id, frame, e0 … e{D-1}),
+    /// added to the networks' context after the 12 notes-built values: the networks must have been
+    /// trained with the same kind (`synth windows --embeddings`).
+    #[arg(long)]
+    embeddings: Option<PathBuf>,
     /// Print as JSON.
     #[arg(long)]
     json: bool,
@@ -81,6 +86,10 @@ struct WindowsArgs {
     /// What the networks learn: captured (what a user has) or truth (experiments only).
     #[arg(long, default_value = "captured", value_parser = parse_target)]
     target: Target,
+    /// External per-frame embeddings of the MIDI (Parquet: piece_id, frame, e0 … e{D-1}),
+    /// added to the networks' context after the 12 notes-built values.
+    #[arg(long)]
+    embeddings: Option<PathBuf>,
     /// Print as JSON.
     #[arg(long)]
     json: bool,
@@ -132,6 +141,7 @@ fn synthesise(args: RunArgs) -> CommandResult {
             Masking::On
         },
         allow_leakage: args.allow_leakage,
+        embeddings: args.embeddings,
     };
     let bar = pieces_bar("synthesising", pieces.len());
     let report = synth::run(&dataset, &pieces, &options, || bar.inc(1))?;
@@ -152,7 +162,7 @@ fn synthesise(args: RunArgs) -> CommandResult {
             report.leaked.len()
         );
     }
-    print_rows(&report.rows, report.pieces, args.split);
+    print_report(&report, args.split);
     Ok(())
 }
 
@@ -162,6 +172,7 @@ fn windows(args: WindowsArgs) -> CommandResult {
     let options = WindowsOptions {
         fingering: args.fingering,
         target: args.target,
+        embeddings: args.embeddings,
         out: args.out,
     };
     let bar = pieces_bar("windows", total);
@@ -172,48 +183,80 @@ fn windows(args: WindowsArgs) -> CommandResult {
     }
     outln!(
         "wrote {}: {} training windows ({} pieces) and {} validation windows ({} pieces), \
-         target {:?}, {} rows",
+         target {:?}, {} context values a frame, {} rows",
         report.out.display(),
         report.train_windows,
         report.train_pieces,
         report.val_windows,
         report.val_pieces,
         report.target,
+        report.context_width,
         report.rows
     );
     Ok(())
 }
 
-/// The rows as the paper's table.
-pub fn print_rows(rows: &[MethodRow], pieces: usize, split: Split) {
+/// The report as the paper's table: key contact and the figures against the reference, then
+/// (where the reference is the truth) against the captured motion, then Stage 1's and the
+/// last fingertip stage's error on pressing and free frames.
+pub fn print_report(report: &SynthReport, split: Split) {
     outln!();
     outln!(
-        "{split} split, {pieces} pieces; frame-level key contact, Disklavier thresholds (−1.19 / +10.38 mm); \
-         errors against the truth where the dataset has it"
+        "{split} split, {} pieces; frame-level key contact, Disklavier thresholds (−1.19 / +10.38 mm)",
+        report.pieces
     );
+    let against = |label: &str| format!("vs {label}");
     outln!(
-        "{:<16} {:>6} {:>6} {:>6}  {:>12} {:>9}  {:>9} {:>9}",
+        "{:<16} {:>6} {:>6} {:>6}  {:<22} {:>12} {:>9} {:>8} {:>9}",
         "method",
         "Prec",
         "Rec",
         "F1",
+        "",
         "fingertip mm",
         "wrist mm",
         "tip acc",
         "wrist acc"
     );
     let opt = |v: Option<f64>, digits: usize| v.map_or("–".into(), |v| format!("{v:.digits$}"));
-    for r in rows {
+    let figures = |label: String, f: &PoseFigures| {
+        format!(
+            "{label:<22} {:>12} {:>9} {:>8} {:>9}",
+            opt(f.tip_mm, 1),
+            opt(f.wrist_mm, 1),
+            opt(f.tip_accel, 2),
+            opt(f.wrist_accel, 2)
+        )
+    };
+    for r in &report.rows {
         outln!(
-            "{:<16} {:>6.3} {:>6.3} {:>6.3}  {:>12} {:>9}  {:>9} {:>9}",
+            "{:<16} {:>6.3} {:>6.3} {:>6.3}  {}",
             r.method,
             r.f1.precision,
             r.f1.recall,
             r.f1.f1,
-            opt(r.tip_mm, 1),
-            opt(r.wrist_mm, 1),
-            opt(r.tip_accel, 2),
-            opt(r.wrist_accel, 2)
+            figures(against(&report.reference), &r.vs_reference)
+        );
+        if let Some(captured) = &r.vs_captured {
+            outln!(
+                "{:<16} {:>6} {:>6} {:>6}  {}",
+                "",
+                "",
+                "",
+                "",
+                figures(against(&MotionSource::Captured.label()), captured)
+            );
+        }
+    }
+    outln!();
+    for (label, split) in &report.press_split {
+        outln!(
+            "{label} fingertip error against the {}: {:.1} mm pressing ({:.0} % of fingertip-frames), \
+             {:.1} mm free",
+            report.reference,
+            split.pressing_mm,
+            100.0 * split.pressing_share,
+            split.free_mm
         );
     }
 }

@@ -4,14 +4,15 @@
 //! three networks in turn, each followed by the guarantees ([`crate::guarantees`]); the windows
 //! are then stitched with centre weighting ([`crate::window::Stitcher`]), the guarantees are
 //! applied again (a weighted mean of equal values need not be bit-equal), and Stage 2.3 smooths
-//! the fingertip residual over Stage 1 and the wrist with the zero-phase low-pass
-//! ([`crate::window::LowPass`]) before the guarantees are applied a last time.
+//! the fingertip residual over Stage 1, and Stage 3 the wrist's residual over its base, with the
+//! zero-phase low-pass ([`crate::window::LowPass`]) before the guarantees are applied a last
+//! time.
 //!
 //! Stage 2.3 is a fixed filter, not a learned SmoothNet: it costs no training time, it cannot
 //! learn to move a pressing finger, and on the validation split it brought the acceleration
 //! ratio into range (figures in the README).
 
-use crate::features::{CONTEXT_WIDTH, FINGERING_WIDTH};
+use crate::features::FINGERING_WIDTH;
 use crate::guarantees::{self, Masking};
 use crate::inputs::HandInputs;
 use crate::model::{Backend, Network};
@@ -28,11 +29,13 @@ pub const BATCH: usize = 16;
 /// Stage 2.3's cut-off for the fingertip residual, Hz (chosen on the validation split: 3, 4
 /// and 6 Hz gave the same error and acceleration ratio within 0.1 mm and 0.01).
 pub const TIP_CUTOFF_HZ: f64 = 6.0;
-/// Stage 3's cut-off for the wrist, Hz: it only takes off what is left of the stitching. The
-/// wrist network's output is smooth already, and lower cut-offs erased the wrist's real
-/// accelerations (validation split: ratio 0.29 at 4 Hz, 0.46 at 8, 0.68 at 15, 0.94 at 25,
-/// the error 15.2 mm at each).
-pub const WRIST_CUTOFF_HZ: f64 = 25.0;
+/// Stage 3's cut-off for the wrist's residual over its base, Hz. Only the network's residual
+/// is smoothed, as Stage 2.3 smooths the fingertips' residual: the base (the centroid of R2's
+/// fingertips plus the region offset) carries the hand's own accelerations, and filtering the
+/// whole wrist erased them (validation split: the whole wrist low-passed at 25 Hz gave an
+/// acceleration ratio of 0.89, unfiltered 0.99, the residual at 3, 6 or 12 Hz 0.98; the error
+/// 14.4–14.5 mm in every case).
+pub const WRIST_CUTOFF_HZ: f64 = 6.0;
 
 /// The three networks of Stages 2 and 3.
 pub struct Models {
@@ -44,12 +47,13 @@ pub struct Models {
 }
 
 impl Models {
-    /// Reads `dir/{r1,r2,wrist}.onnx` with their cards, on `backend`.
-    pub fn load(dir: &Path, backend: Backend) -> Result<Models, DataError> {
+    /// Reads `dir/{r1,r2,wrist}.onnx` with their cards, on `backend`, for a context
+    /// `context_width` values wide ([`crate::inputs::Music::context_width`]).
+    pub fn load(dir: &Path, backend: Backend, context_width: usize) -> Result<Models, DataError> {
         let (tips, fing, ctx) = (
             ("tips", 15),
             ("fingering", FINGERING_WIDTH),
-            ("context", CONTEXT_WIDTH),
+            ("context", context_width),
         );
         Ok(Models {
             dir: dir.to_path_buf(),
@@ -100,16 +104,20 @@ struct Job {
 struct Pending {
     r1: Stitcher<15>,
     r2: Stitcher<15>,
-    wrist: Stitcher<3>,
+    /// The wrist's base, over which its residual is smoothed.
+    wrist_base: Stitcher<3>,
+    /// The network's guaranteed wrist residual over that base.
+    wrist_residual: Stitcher<3>,
 }
 
-/// Runs Stages 2 and 3 on `pieces` (each `[left, right]` inputs); `done(i, motion)` receives
-/// each piece as soon as its last window has run, in order.
+/// Runs Stages 2 and 3 on `pieces` (each `[left, right]` inputs) over `keyboard`; `done(i,
+/// motion)` receives each piece as soon as its last window has run, in order.
 pub fn run(
     models: &mut Models,
     pieces: &[[HandInputs; 2]],
     fps: FrameRate,
     masking: Masking,
+    keyboard: &Keyboard,
     mut done: impl FnMut(usize, [HandMotion; 2]) -> Result<(), DataError>,
 ) -> Result<(), DataError> {
     let jobs: Vec<Job> = pieces
@@ -131,19 +139,21 @@ pub fn run(
                 Pending {
                     r1: Stitcher::new(n),
                     r2: Stitcher::new(n),
-                    wrist: Stitcher::new(n),
+                    wrist_base: Stitcher::new(n),
+                    wrist_residual: Stitcher::new(n),
                 }
             }))
         })
         .collect();
     let mut next_done = 0;
     for (b, batch) in jobs.chunks(BATCH).enumerate() {
-        let out = run_batch(models, pieces, batch, masking)?;
-        for (job, (r1, r2, wrist)) in batch.iter().zip(out) {
+        let out = run_batch(models, pieces, batch, masking, keyboard)?;
+        for (job, out) in batch.iter().zip(out) {
             let p = &mut pending[job.piece].as_mut().expect("pending until done")[job.hand];
-            p.r1.add(job.start, &r1);
-            p.r2.add(job.start, &r2);
-            p.wrist.add(job.start, &wrist);
+            p.r1.add(job.start, &out.r1);
+            p.r2.add(job.start, &out.r2);
+            p.wrist_base.add(job.start, &out.wrist_base);
+            p.wrist_residual.add(job.start, &out.wrist_residual);
         }
         // Pieces whose windows are all in: every job before the next batch's first.
         let upto = jobs.get((b + 1) * BATCH).map_or(pieces.len(), |j| j.piece);
@@ -151,7 +161,7 @@ pub fn run(
             let stitched = pending[next_done].take().expect("finished once");
             done(
                 next_done,
-                finish(&pieces[next_done], stitched, fps, masking),
+                finish(&pieces[next_done], stitched, fps, masking, keyboard),
             )?;
             next_done += 1;
         }
@@ -159,7 +169,13 @@ pub fn run(
     Ok(())
 }
 
-type WindowOut = (Vec<[f32; 15]>, Vec<[f32; 15]>, Vec<[f32; 3]>);
+/// One window's guaranteed outputs, as rows for the stitchers.
+struct WindowOut {
+    r1: Vec<[f32; 15]>,
+    r2: Vec<[f32; 15]>,
+    wrist_base: Vec<[f32; 3]>,
+    wrist_residual: Vec<[f32; 3]>,
+}
 
 /// R1, R2 and the wrist network on one batch of windows, each followed by the guarantees.
 fn run_batch(
@@ -167,9 +183,9 @@ fn run_batch(
     pieces: &[[HandInputs; 2]],
     batch: &[Job],
     masking: Masking,
+    keyboard: &Keyboard,
 ) -> Result<Vec<WindowOut>, DataError> {
     let n = batch.len();
-    let keyboard = Keyboard::standard();
     let inputs: Vec<&HandInputs> = batch.iter().map(|j| &pieces[j.piece][j.hand]).collect();
     let window = |f: &dyn Fn(&HandInputs, usize) -> Vec<f32>| -> Vec<f32> {
         batch
@@ -189,7 +205,7 @@ fn run_batch(
         .map(|(j, i)| cut(&i.mask, j.start))
         .collect();
     let fingering = window(&|i, s| cut(&i.fingering, s).concat());
-    let context = window(&|i, s| cut(&i.context, s).concat());
+    let context = window(&|i, s| i.context.window(s));
     let flat = |tips: &[Vec<[Vec3; 5]>]| -> Vec<f32> {
         tips.iter()
             .flatten()
@@ -205,7 +221,7 @@ fn run_batch(
                         let proposed = std::array::from_fn(|f| {
                             given[w][t][f] + Vec3::new(r[3 * f], r[3 * f + 1], r[3 * f + 2])
                         });
-                        guarantees::tips(&stage1[w][t], &proposed, &masks[w][t], masking, &keyboard)
+                        guarantees::tips(&stage1[w][t], &proposed, &masks[w][t], masking, keyboard)
                     })
                     .collect()
             })
@@ -240,13 +256,19 @@ fn run_batch(
     };
     Ok((0..n)
         .map(|w| {
-            let wrist = (0..LEN)
+            let wrist_residual = (0..LEN)
                 .map(|t| {
                     let r = &wrist_out[(w * LEN + t) * 3..][..3];
-                    guarantees::wrist(bases[w][t], Vec3::new(r[0], r[1], r[2])).to_array()
+                    let base = bases[w][t];
+                    (guarantees::wrist(base, Vec3::new(r[0], r[1], r[2])) - base).to_array()
                 })
                 .collect();
-            (rows(&r1[w]), rows(&r2[w]), wrist)
+            WindowOut {
+                r1: rows(&r1[w]),
+                r2: rows(&r2[w]),
+                wrist_base: bases[w].iter().map(|b| b.to_array()).collect(),
+                wrist_residual,
+            }
         })
         .collect())
 }
@@ -257,8 +279,8 @@ fn finish(
     stitched: [Pending; 2],
     fps: FrameRate,
     masking: Masking,
+    keyboard: &Keyboard,
 ) -> [HandMotion; 2] {
-    let keyboard = Keyboard::standard();
     let tip_lp = LowPass::new(TIP_CUTOFF_HZ, fps.fps());
     let wrist_lp = LowPass::new(WRIST_CUTOFF_HZ, fps.fps());
     let mut stitched = stitched.into_iter();
@@ -271,13 +293,7 @@ fn finish(
                 .map(|(t, r)| {
                     let proposed =
                         std::array::from_fn(|f| Vec3::new(r[3 * f], r[3 * f + 1], r[3 * f + 2]));
-                    guarantees::tips(
-                        &input.tips[t],
-                        &proposed,
-                        &input.mask[t],
-                        masking,
-                        &keyboard,
-                    )
+                    guarantees::tips(&input.tips[t], &proposed, &input.mask[t], masking, keyboard)
                 })
                 .collect()
         };
@@ -313,9 +329,20 @@ fn finish(
             .map(|(t, s)| std::array::from_fn(|k| s[k / 3][k % 3] + residual[k][t]))
             .collect();
         let smoothed = guarantee(smoothed_rows);
-        let wrist_raw = p.wrist.finish();
+        // Stage 3's smoothing: the residual low-passed, added back to its base, and clamped
+        // around the base of the final (smoothed) fingertips.
+        let wrist_base = p.wrist_base.finish();
+        let wrist_residual = p.wrist_residual.finish();
         let axes: Vec<Vec<f32>> = (0..3)
-            .map(|a| wrist_lp.filter(&wrist_raw.iter().map(|w| w[a]).collect::<Vec<_>>()))
+            .map(|a| {
+                let series: Vec<f32> = wrist_residual.iter().map(|r| r[a]).collect();
+                let smooth = wrist_lp.filter(&series);
+                smooth
+                    .iter()
+                    .zip(&wrist_base)
+                    .map(|(r, b)| b[a] + r)
+                    .collect()
+            })
             .collect();
         let wrist = smoothed
             .iter()

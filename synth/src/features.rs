@@ -10,8 +10,10 @@
 //!   fingertips.
 //! - **context** ([`CONTEXT_WIDTH`] values): the MIDI around the frame. The paper uses 512-d
 //!   Aria embeddings of the MIDI, which cannot be had here; these are built from the notes
-//!   themselves (see [`CONTEXT_NAMES`]). Reading a user's own per-frame embeddings from a
-//!   Parquet file in their place is not built yet.
+//!   themselves (see [`CONTEXT_NAMES`]). A user with such embeddings hands them over as a
+//!   Parquet file (`--embeddings`, [`data_schema::tables::embeddings`]): their values follow
+//!   these in every frame's context ([`crate::inputs::Context`]), for training and synthesis
+//!   alike, and networks trained on them take the wider context.
 
 use crate::stage1::{Press, PressSpan};
 use data_schema::Hand;

@@ -3,10 +3,11 @@
 //! and the wrist's region offset. Training windows and inference both start here.
 
 use crate::features::{self, CONTEXT_WIDTH, FINGERING_WIDTH};
-use crate::stage1::{Press, hand_tips, press_spans};
-use crate::window::LowPass;
+use crate::stage1::{Press, fill_gaps, hand_tips, press_spans};
+use crate::window::{LEN, LowPass};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::keyboard::Keyboard;
+use data_schema::tables::embeddings::Embeddings;
 use data_schema::tables::fingering::{self, Choice};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::{notes, pedal};
@@ -15,11 +16,20 @@ use data_schema::{DataError, Hand, Key};
 use glam::Vec3;
 use prior::{Prior, region_of};
 use std::collections::HashMap;
+use std::sync::Arc;
 
-/// The notes of every piece with the chosen fingering, and the sustain pedal.
+/// The notes of every piece with the chosen fingering, the sustain pedal, and the external
+/// embeddings where the user gives them.
 pub struct Music {
     presses: HashMap<PieceId, Vec<Press>>,
     pedal: HashMap<PieceId, Vec<(f64, u8)>>,
+    embeddings: Option<PieceEmbeddings>,
+}
+
+/// The external embeddings of the pieces to run, each checked to cover its piece's frames.
+struct PieceEmbeddings {
+    width: usize,
+    rows: HashMap<PieceId, Arc<[f32]>>,
 }
 
 impl Music {
@@ -50,7 +60,35 @@ impl Music {
         Ok(Music {
             presses,
             pedal: pedal_by,
+            embeddings: None,
         })
+    }
+
+    /// Adds `embeddings` to every frame's context, after the notes-built values. Each of
+    /// `pieces` must have its every frame in the file, which is checked here, before any work.
+    pub fn with_embeddings(
+        mut self,
+        embeddings: &Embeddings,
+        pieces: &[PieceMeta],
+    ) -> Result<Music, DataError> {
+        let rows = pieces
+            .iter()
+            .map(|p| {
+                let rows = embeddings.piece(&p.piece_id, p.n_frames as usize)?;
+                Ok((p.piece_id.clone(), rows))
+            })
+            .collect::<Result<_, DataError>>()?;
+        self.embeddings = Some(PieceEmbeddings {
+            width: embeddings.width(),
+            rows,
+        });
+        Ok(self)
+    }
+
+    /// Values per frame of the context the networks get: [`CONTEXT_WIDTH`] from the notes,
+    /// plus the embeddings' width.
+    pub fn context_width(&self) -> usize {
+        CONTEXT_WIDTH + self.embeddings.as_ref().map_or(0, |e| e.width)
     }
 
     /// The piece's fingered notes (none for a piece without any).
@@ -74,10 +112,39 @@ pub struct HandInputs {
     pub mask: Vec<[bool; 5]>,
     /// [`features::fingering`].
     pub fingering: Vec<[f32; FINGERING_WIDTH]>,
-    /// [`features::context`].
-    pub context: Vec<[f32; CONTEXT_WIDTH]>,
+    /// [`features::context`], and the external embeddings.
+    pub context: Context,
     /// The prior's wrist offset δ for the region the hand plays in, smoothed.
     pub wrist_offset: Vec<Vec3>,
+}
+
+/// One hand's per-frame context: the notes-built values ([`features::context`]), then the
+/// piece's external embedding where there is one (the same for both hands).
+pub struct Context {
+    notes: Vec<[f32; CONTEXT_WIDTH]>,
+    embedding: Option<(usize, Arc<[f32]>)>,
+}
+
+impl Context {
+    /// Values per frame.
+    pub fn width(&self) -> usize {
+        CONTEXT_WIDTH + self.embedding.as_ref().map_or(0, |(w, _)| *w)
+    }
+
+    /// The window of [`LEN`] frames from `start`, row by row, [`Context::width`] values each;
+    /// past the piece's end its last frame repeats (as [`crate::window::cut`] pads).
+    pub fn window(&self, start: usize) -> Vec<f32> {
+        let last = self.notes.len() - 1;
+        let mut out = Vec::with_capacity(LEN * self.width());
+        for t in start..start + LEN {
+            let t = t.min(last);
+            out.extend_from_slice(&self.notes[t]);
+            if let Some((w, rows)) = &self.embedding {
+                out.extend_from_slice(&rows[t * w..][..*w]);
+            }
+        }
+        out
+    }
 }
 
 /// How fast the wrist's region offset may change when the hand moves between regions, Hz.
@@ -98,7 +165,16 @@ pub fn piece_inputs(
         let tips = hand_tips(prior, keyboard, hand, presses, fps, n);
         let mask = features::press_mask(&spans, n);
         let fingering = features::fingering(&spans, fps, n);
-        let context = features::context(hand, presses, music.pedal(&piece.piece_id), fps, n);
+        let context = Context {
+            notes: features::context(hand, presses, music.pedal(&piece.piece_id), fps, n),
+            embedding: music.embeddings.as_ref().map(|e| {
+                let rows = e
+                    .rows
+                    .get(&piece.piece_id)
+                    .unwrap_or_else(|| panic!("with_embeddings checked piece {}", piece.piece_id));
+                (e.width, rows.clone())
+            }),
+        };
         let wrist_offset = wrist_offset(prior, hand, &spans, fps, n);
         HandInputs {
             tips,
@@ -138,7 +214,9 @@ fn wrist_offset(
     let known: Vec<Option<f32>> = (0..n)
         .map(|t| (count[t] > 0).then(|| sum[t] / count[t] as f32))
         .collect();
-    let keys = fill_linear(&known, rest.index() as f32);
+    let keys = fill_gaps(&known, rest.index() as f32, |a, b, k, n| {
+        a + (b - a) * k as f32 / n as f32
+    });
     let regions = &prior.hand(hand).wrist;
     let offsets: Vec<Vec3> = keys
         .iter()
@@ -150,28 +228,4 @@ fn wrist_offset(
     (0..n)
         .map(|t| Vec3::new(axes[0][t], axes[1][t], axes[2][t]))
         .collect()
-}
-
-/// `known` with gaps filled linearly between known neighbours, held at the ends, `rest` when
-/// nothing is known.
-fn fill_linear(known: &[Option<f32>], rest: f32) -> Vec<f32> {
-    let mut out = vec![rest; known.len()];
-    let mut last: Option<(usize, f32)> = None;
-    for (t, k) in known.iter().enumerate() {
-        let Some(v) = *k else { continue };
-        match last {
-            Some((lt, lv)) => {
-                for (i, slot) in out.iter_mut().enumerate().take(t).skip(lt + 1) {
-                    *slot = lv + (v - lv) * (i - lt) as f32 / (t - lt) as f32;
-                }
-            }
-            None => out[..t].fill(v),
-        }
-        out[t] = v;
-        last = Some((t, v));
-    }
-    if let Some((lt, lv)) = last {
-        out[lt + 1..].fill(lv);
-    }
-    out
 }

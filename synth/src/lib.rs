@@ -94,6 +94,9 @@ pub struct SynthOptions {
     pub masking: Masking,
     /// Score pieces the networks were trained on all the same.
     pub allow_leakage: bool,
+    /// External per-frame embeddings added to the networks' context (networks trained on the
+    /// same kind are needed).
+    pub embeddings: Option<PathBuf>,
 }
 
 /// What `synth` did.
@@ -111,9 +114,13 @@ pub struct SynthReport {
     pub prior: PathBuf,
     /// The masking.
     pub masking: Masking,
+    /// The external embeddings in the context, if any.
+    pub embeddings: Option<PathBuf>,
     /// Pieces scored that the networks were trained or validated on (only with
     /// `--allow-leakage`): their rows flatter the networks.
     pub leaked: Vec<String>,
+    /// What the rows' `vs_reference` figures are measured against: `truth` or `captured`.
+    pub reference: String,
     /// The captured motion and each stage up to the asked one, scored on those pieces.
     pub rows: Vec<MethodRow>,
     /// The fingertip error of Stage 1 and of the last fingertip stage, pressing and free
@@ -145,10 +152,23 @@ pub fn run(
         _ => dataset.prior_path(),
     };
     let prior = Prior::read(&prior_path)?;
-    let music = Music::read(dataset, options.fingering)?;
+    let mut music = Music::read(dataset, options.fingering)?;
+    if let Some(path) = &options.embeddings {
+        if options.stage == Stage::One {
+            return Err(DataError::invalid(
+                path,
+                "Stage 1 has no networks to give embeddings to: ask for --stage 2 or 3",
+            ));
+        }
+        music = music.with_embeddings(&data_schema::tables::embeddings::read(path)?, pieces)?;
+    }
     let mut models = match options.stage {
         Stage::One => None,
-        Stage::Two | Stage::Three => Some(Models::load(&options.models, options.backend)?),
+        Stage::Two | Stage::Three => Some(Models::load(
+            &options.models,
+            options.backend,
+            music.context_width(),
+        )?),
     };
     let leaked = match &models {
         Some(m) => leakage(m, pieces, options.allow_leakage)?,
@@ -157,11 +177,7 @@ pub fn run(
     let staging = Staging::beside(&options.out)?;
     let fps = dataset.info().fps;
     let keyboard = Keyboard::standard();
-    let reference = if dataset.has_truth() {
-        MotionSource::Truth
-    } else {
-        MotionSource::Captured
-    };
+    let reference = dataset.reference_motion();
     let (mut split_first, mut split_last) = (PressSplit::default(), PressSplit::default());
     for chunk in pieces.chunks(CHUNK) {
         let inputs = map_pieces(chunk, |piece| {
@@ -181,16 +197,23 @@ pub fn run(
             }
         }
         if let Some(models) = models.as_mut() {
-            cascade::run(models, &inputs, fps, options.masking, |i, hands| {
-                for (h, hand) in hands.iter().enumerate() {
-                    for (t, tips) in hand.smoothed.iter().enumerate() {
-                        split_last.add(tips, &references[i][h][t], &inputs[i][h].mask[t]);
+            cascade::run(
+                models,
+                &inputs,
+                fps,
+                options.masking,
+                &keyboard,
+                |i, hands| {
+                    for (h, hand) in hands.iter().enumerate() {
+                        for (t, tips) in hand.smoothed.iter().enumerate() {
+                            split_last.add(tips, &references[i][h][t], &inputs[i][h].mask[t]);
+                        }
                     }
-                }
-                staging.write_cascade(&chunk[i], hands)?;
-                tick();
-                Ok(())
-            })?;
+                    staging.write_cascade(&chunk[i], hands)?;
+                    tick();
+                    Ok(())
+                },
+            )?;
         } else {
             chunk.iter().for_each(|_| tick());
         }
@@ -215,7 +238,9 @@ pub fn run(
         backend: models.as_ref().map(|_| options.backend),
         prior: prior_path,
         masking: options.masking,
+        embeddings: options.embeddings.clone(),
         leaked,
+        reference: reference.label(),
         rows,
         press_split,
     })
@@ -305,16 +330,9 @@ impl Staging {
                 "is a file: give a folder for the motion",
             ));
         }
-        let parent = match out.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        data_schema::atomic::create_folder(&parent)?;
-        let dir = tempfile::Builder::new()
-            .prefix(".tipiano-synth-")
-            .tempdir_in(&parent)
-            .map_err(|e| DataError::file(&parent, e))?;
-        Ok(Staging { dir })
+        Ok(Staging {
+            dir: data_schema::staging::folder_beside(out, ".tipiano-synth-")?,
+        })
     }
 
     fn dir(&self, label: &str) -> PathBuf {

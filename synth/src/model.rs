@@ -5,6 +5,7 @@
 //! inputs and outputs before it runs, the inputs Rust gives it are checked against the card,
 //! and every value it returns must be finite; each failure names the model file and the tensor.
 
+use crate::features::CONTEXT_WIDTH;
 use crate::window::LEN;
 use data_schema::DataError;
 use ort::session::Session;
@@ -209,9 +210,22 @@ impl Network {
         let wanted: Vec<(String, usize)> =
             inputs.iter().map(|&(n, w)| (n.to_string(), w)).collect();
         if card_inputs != wanted {
+            let context_differs = card_inputs
+                .iter()
+                .zip(&wanted)
+                .any(|(c, w)| c.0 == "context" && w.0 == "context" && c.1 != w.1);
+            let hint = if context_differs {
+                format!(
+                    " (the context is {CONTEXT_WIDTH} values from the notes plus those of \
+                     --embeddings: a network trained with embeddings needs the same kind, one \
+                     trained without needs none)"
+                )
+            } else {
+                String::new()
+            };
             return Err(DataError::invalid(
                 &card_path,
-                format!("inputs are {card_inputs:?}; this Tipiano gives {name} {wanted:?}"),
+                format!("inputs are {card_inputs:?}; this run gives {name} {wanted:?}{hint}"),
             ));
         }
         if card_outputs != [(output.0.to_string(), output.1)] {

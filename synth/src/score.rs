@@ -23,35 +23,71 @@ pub struct MethodRow {
     pub method: String,
     /// Key-contact precision / recall / F1 ([`TABLE_OPTIONS`]).
     pub f1: Prf,
-    /// Mean fingertip error against the truth (or the capture where no truth), mm.
+    /// Errors and acceleration ratios against the dataset's reference motion (the truth, or
+    /// the capture where there is no truth).
+    pub vs_reference: PoseFigures,
+    /// The same against the captured motion, where the reference is the truth: what a user
+    /// with real data would measure. `None` for the captured motion itself.
+    pub vs_captured: Option<PoseFigures>,
+}
+
+/// Both hands' position errors and acceleration ratios against one reference; `None` where
+/// the motion lacks the joints.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct PoseFigures {
+    /// Mean fingertip error, mm.
     pub tip_mm: Option<f64>,
-    /// Mean wrist error, mm, where the motion has a wrist.
+    /// Mean wrist error, mm.
     pub wrist_mm: Option<f64>,
-    /// Fingertip acceleration ratio against the reference.
+    /// Fingertip acceleration ratio.
     pub tip_accel: Option<f64>,
     /// Wrist acceleration ratio.
     pub wrist_accel: Option<f64>,
 }
 
+impl PoseFigures {
+    fn measure(
+        dataset: &Dataset,
+        pieces: &[PieceMeta],
+        motion: &MotionSource,
+        reference: &MotionSource,
+    ) -> Result<PoseFigures, DataError> {
+        let pose = pose_report(dataset, pieces, motion, reference)?;
+        Ok(PoseFigures {
+            tip_mm: pose.error_mm(Group::Fingertips).both,
+            wrist_mm: pose.error_mm(Group::Wrist).both,
+            tip_accel: pose.accel_ratio(Group::Fingertips).both,
+            wrist_accel: pose.accel_ratio(Group::Wrist).both,
+        })
+    }
+}
+
 /// Scores each `(label, motion)` on `pieces`: key contact with [`TABLE_OPTIONS`], and the
-/// fingertip error of both hands.
+/// fingertip and wrist figures of both hands against the reference and the capture.
 pub fn score(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     motions: &[(String, MotionSource)],
 ) -> Result<Vec<MethodRow>, DataError> {
+    let reference = dataset.reference_motion();
     motions
         .iter()
         .map(|(label, source)| {
             let contact = f1_report(dataset, pieces, source, TABLE_OPTIONS, None)?;
-            let pose = pose_report(dataset, pieces, source)?;
+            let vs_captured = match (&reference, source) {
+                (MotionSource::Captured, _) | (_, MotionSource::Captured) => None,
+                _ => Some(PoseFigures::measure(
+                    dataset,
+                    pieces,
+                    source,
+                    &MotionSource::Captured,
+                )?),
+            };
             Ok(MethodRow {
                 method: label.clone(),
                 f1: contact.summary.both.prf,
-                tip_mm: pose.error_mm(Group::Fingertips).both,
-                wrist_mm: pose.error_mm(Group::Wrist).both,
-                tip_accel: pose.accel_ratio(Group::Fingertips).both,
-                wrist_accel: pose.accel_ratio(Group::Wrist).both,
+                vs_reference: PoseFigures::measure(dataset, pieces, source, &reference)?,
+                vs_captured,
             })
         })
         .collect()

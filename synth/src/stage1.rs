@@ -222,7 +222,9 @@ fn anchors(
         let known: Vec<Option<Vec2>> = (0..n_frames)
             .map(|t| (count[t][f] > 0).then(|| sum[t][f] / count[t][f] as f32))
             .collect();
-        let filled = fill_gaps(&known, rest(hand, f, keyboard));
+        let filled = fill_gaps(&known, rest(hand, f, keyboard), |a, b, k, n| {
+            a.lerp(b, k as f32 / n as f32)
+        });
         moving_average(&filled, radius)
     })
 }
@@ -241,24 +243,27 @@ fn rest(hand: Hand, f: usize, keyboard: &Keyboard) -> Vec2 {
     )
 }
 
-/// `known` with gaps filled linearly between known neighbours (held at the ends; `rest`
-/// when nothing is known).
-fn fill_gaps(known: &[Option<Vec2>], rest: Vec2) -> Vec<Vec2> {
+/// `known` with gaps filled between known neighbours by `between(a, b, k, n)`, the value `k`
+/// frames of `n` from `a` to `b` (held at the ends; `rest` when nothing is known).
+pub(crate) fn fill_gaps<T: Copy>(
+    known: &[Option<T>],
+    rest: T,
+    between: impl Fn(T, T, usize, usize) -> T,
+) -> Vec<T> {
     let mut out = vec![rest; known.len()];
-    let mut last: Option<(usize, Vec2)> = None;
+    let mut last: Option<(usize, T)> = None;
     for (t, k) in known.iter().enumerate() {
-        if let Some(v) = k {
+        if let Some(v) = *k {
             match last {
                 Some((lt, lv)) => {
                     for (i, slot) in out.iter_mut().enumerate().take(t).skip(lt + 1) {
-                        let u = (i - lt) as f32 / (t - lt) as f32;
-                        *slot = lv.lerp(*v, u);
+                        *slot = between(lv, v, i - lt, t - lt);
                     }
                 }
-                None => out[..t].fill(*v),
+                None => out[..t].fill(v),
             }
-            out[t] = *v;
-            last = Some((t, *v));
+            out[t] = v;
+            last = Some((t, v));
         }
     }
     if let Some((lt, lv)) = last {

@@ -8,14 +8,17 @@
 //! Columns ([`columns`]): `piece_id`, `split`, `hand` (0 left, 1 right), `window`, `t`,
 //! `valid` (false on the padding past a short piece's end), then per frame the Stage-1 tips
 //! `s1_{f}_{x|y|z}` (metres, f = 1 thumb … 5), the press mask `mask_{f}`, the fingering group
-//! `fing_{0..20}`, the context `ctx_{0..12}`, the wrist's region offset `offset_{x|y|z}`, and
-//! the target: `tip_{f}_{x|y|z}` and `wrist_{x|y|z}`.
+//! `fing_{0..20}`, the context `ctx_{0..12}` (more with external embeddings: `ctx_12` on are
+//! theirs), the wrist's region offset `offset_{x|y|z}`, and the target: `tip_{f}_{x|y|z}` and
+//! `wrist_{x|y|z}`. The file's metadata says the target, the fingering and the embeddings.
 
-use crate::features::{CONTEXT_WIDTH, FINGERING_WIDTH};
+use crate::features::FINGERING_WIDTH;
+
 use crate::inputs::{HandInputs, Music, piece_inputs};
 use crate::window::{LEN, cut, starts};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
+use data_schema::tables::embeddings;
 use data_schema::tables::fingering::Choice;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::splits::Split;
@@ -63,6 +66,8 @@ pub struct WindowsOptions {
     pub fingering: Choice,
     /// The motion the networks learn.
     pub target: Target,
+    /// External per-frame embeddings added to the context ([`embeddings`]).
+    pub embeddings: Option<PathBuf>,
     /// The Parquet file.
     pub out: PathBuf,
 }
@@ -84,10 +89,13 @@ pub struct WindowsReport {
     pub val_windows: usize,
     /// Rows (frames of windows).
     pub rows: usize,
+    /// Values per frame of the context (12, plus the embeddings' width).
+    pub context_width: usize,
 }
 
-/// The columns of the file after the six identifying ones, in order.
-pub fn columns() -> Vec<String> {
+/// The columns of the file after the six identifying ones, in order, for a context
+/// `context_width` values wide.
+pub fn columns(context_width: usize) -> Vec<String> {
     let axes = ["x", "y", "z"];
     let tips = |prefix: &str| -> Vec<String> {
         (1..=5)
@@ -97,7 +105,7 @@ pub fn columns() -> Vec<String> {
     let mut out = tips("s1");
     out.extend((1..=5).map(|f| format!("mask_{f}")));
     out.extend((0..FINGERING_WIDTH).map(|i| format!("fing_{i}")));
-    out.extend((0..CONTEXT_WIDTH).map(|i| format!("ctx_{i}")));
+    out.extend((0..context_width).map(|i| format!("ctx_{i}")));
     out.extend(axes.iter().map(|a| format!("offset_{a}")));
     out.extend(tips("tip"));
     out.extend(axes.iter().map(|a| format!("wrist_{a}")));
@@ -131,7 +139,19 @@ pub fn write_windows(
         ));
     }
     let prior = Prior::read(&dataset.prior_path())?;
-    let music = Music::read(dataset, options.fingering)?;
+    let mut music = Music::read(dataset, options.fingering)?;
+    // Said in the metadata only where given, so that a file without them stays byte for byte
+    // what the shipped models' cards fingerprint.
+    let embedded = match &options.embeddings {
+        Some(path) => {
+            let e = embeddings::read(path)?;
+            let all: Vec<PieceMeta> = train.iter().chain(&val).cloned().collect();
+            music = music.with_embeddings(&e, &all)?;
+            Some(format!("{} ({} values a frame)", path.display(), e.width()))
+        }
+        None => None,
+    };
+    let context_width = music.context_width();
     let keyboard = Keyboard::standard();
     let fps = dataset.info().fps;
     let source = options.target.source();
@@ -149,7 +169,7 @@ pub fn write_windows(
             ));
         }
         let inputs = piece_inputs(&music, &prior, &keyboard, piece, fps);
-        let frame = piece_frame(piece, split, &inputs, &target);
+        let frame = piece_frame(piece, split, &inputs, &target, context_width);
         let windows = starts(piece.n_frames as usize).len() * 2;
         let mut c = counts.get();
         c[usize::from(split == Split::Val)] += windows;
@@ -157,10 +177,11 @@ pub fn write_windows(
         tick();
         Ok(frame)
     });
-    let extra = [
+    let mut extra = vec![
         ("tipiano.target", options.target.name().to_string()),
         ("tipiano.fingering", options.fingering.as_str().to_string()),
     ];
+    extra.extend(embedded.map(|e| ("tipiano.embeddings", e)));
     let rows = write_batches(&options.out, TABLE, &extra, batches)?;
     let [train_windows, val_windows] = counts.get();
     Ok(WindowsReport {
@@ -171,6 +192,7 @@ pub fn write_windows(
         train_windows,
         val_windows,
         rows,
+        context_width,
     })
 }
 
@@ -180,9 +202,10 @@ fn piece_frame(
     split: Split,
     inputs: &[HandInputs; 2],
     target: &data_schema::tables::motion::Motion,
+    context_width: usize,
 ) -> DataFrame {
     let n = piece.n_frames as usize;
-    let names = columns();
+    let names = columns(context_width);
     let mut values: Vec<Vec<f32>> = vec![Vec::new(); names.len()];
     let (mut hands, mut windows, mut ts, mut valid) = (vec![], vec![], vec![], vec![]);
     for hand in Hand::BOTH {
@@ -200,7 +223,7 @@ fn piece_frame(
             let tips = cut(&input.tips, start);
             let mask = cut(&input.mask, start);
             let fing = cut(&input.fingering, start);
-            let ctx = cut(&input.context, start);
+            let ctx = input.context.window(start);
             let offset = cut(&input.wrist_offset, start);
             let goal = cut(&target_rows, start);
             for t in 0..LEN {
@@ -212,7 +235,7 @@ fn piece_frame(
                 row.extend(tips[t].iter().flat_map(|p| p.to_array()));
                 row.extend(mask[t].iter().map(|&m| f32::from(u8::from(m))));
                 row.extend(fing[t]);
-                row.extend(ctx[t]);
+                row.extend(&ctx[t * context_width..][..context_width]);
                 row.extend(offset[t].to_array());
                 row.extend(goal[t][1..].iter().flat_map(|p| p.to_array()));
                 row.extend(goal[t][0].to_array());

@@ -4,6 +4,7 @@
 
 pub mod boundaries;
 pub mod csv_io;
+pub mod embeddings;
 pub mod fingering;
 pub mod frame_fingering;
 pub mod metadata;
