@@ -28,6 +28,10 @@ PRESETS = {
     # What the shipped models are trained with on 2 CPU cores (README: "Training").
     "cpu": dict(d=64, layers=3, heads=4, channels=64, blocks=6, batch=16, crop=240,
                 r1_epochs=4.0, r2_epochs=3.0, wrist_epochs=2.0, lr=1e-3, val_windows=512),
+    # The size ablation (README: "Training"): the paper's Transformer and CNN widths on the same
+    # crops, with as many epochs as the 45-minute budget holds on 2 cores. Never shipped.
+    "large": dict(d=128, layers=4, heads=8, channels=128, blocks=6, batch=16, crop=240,
+                  r1_epochs=3.0, r2_epochs=2.0, wrist_epochs=2.0, lr=1e-3, val_windows=512),
     # The paper's sizes: for a GPU (--device cuda) or a long CPU run.
     "paper": dict(d=128, layers=4, heads=8, channels=128, blocks=6, batch=16, crop=None,
                   r1_epochs=4.0, r2_epochs=4.0, wrist_epochs=4.0, lr=5e-4, val_windows=2048),
@@ -62,7 +66,7 @@ def main(argv=None):
 
     print(f"reading {args.windows}", file=sys.stderr)
     splits = windows_data.load(args.windows)
-    train, val = splits["train"], splits["val"]
+    train, val = splits.pop("train"), splits.pop("val")  # the full validation set goes below
     if "train_windows" in preset:
         keep = np.sort(rng.permutation(len(train))[: preset["train_windows"]])
         train = fit.subset(train, keep)
@@ -88,20 +92,24 @@ def main(argv=None):
                        epochs=preset["r2_epochs"], **common)
     for w in (train, val):
         w.r2 = fit.predict_tips(r2, w, "r1", device)
+    train.r1 = None  # R2's input is done with (the export checks R2 on validation windows)
 
     wrist = WristNet(fing, ctx, preset["channels"], preset["blocks"])
     wrist_fit = fit.train("wrist", wrist, fit.WristTask(), train, val,
                           epochs=preset["wrist_epochs"], **common)
     log.close()
 
+    kv = windows_data.windows_metadata(args.windows)
     provenance = {
         "dataset": windows_data.dataset_name(args.dataset),
         "splits_csv_sha256": windows_data.sha256(args.dataset / "splits.csv"),
         "windows_sha256": windows_data.sha256(args.windows),
         "train_pieces": train.pieces,
         "val_pieces": val.pieces,
-        "target": windows_data.windows_metadata(args.windows).get("tipiano.target", "unknown"),
-        "fingering": windows_data.windows_metadata(args.windows).get("tipiano.fingering", "unknown"),
+        "target": kv.get("tipiano.target", "unknown"),
+        "fingering": kv.get("tipiano.fingering", "unknown"),
+        # The context's values past the 12 notes-built ones (`synth windows --embeddings`).
+        "embeddings": kv.get("tipiano.embeddings", "none"),
         "seed": args.seed,
         "preset": preset_name,
         "preset_values": {k: v for k, v in preset.items()},

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 LEN = 480  # frames per window: synth/src/window.rs writes them so
@@ -55,7 +56,7 @@ def load(path):
         "wrist": [f"wrist_{a}" for a in "xyz"],
     }
     file = pq.ParquetFile(path)
-    split = file.read(columns=["split"]).column("split").to_numpy(zero_copy_only=False)
+    split = strings(file, "split")
     if len(split) % LEN:
         raise SystemExit(f"{path}: {len(split)} rows are not whole windows of {LEN}")
     # Rust writes the training pieces first, then the validation pieces: two runs of rows.
@@ -75,7 +76,7 @@ def load(path):
             column = file.read(columns=[c]).column(c).to_numpy()
             for which, rows in ranges.items():
                 arrays[which][group][:, i] = column[rows]
-    pieces = file.read(columns=["piece_id"]).column("piece_id").to_numpy(zero_copy_only=False)
+    pieces = strings(file, "piece_id")
     valid = file.read(columns=["valid"]).column("valid").to_numpy(zero_copy_only=False)
     for which, rows in ranges.items():
         shaped = {g: a.reshape(-1, LEN, a.shape[-1]) for g, a in arrays[which].items()}
@@ -84,7 +85,17 @@ def load(path):
     for group in ("stage1", "tips", "wrist", "fingering", "context", "offset"):
         if not np.isfinite(getattr(out["train"], group)).all():
             raise SystemExit(f"{path}: non-finite values in the training {group}")
+    # Arrow keeps freed column buffers for reuse; nothing more is read, so give them back.
+    pa.default_memory_pool().release_unused()
     return out
+
+
+def strings(file, name):
+    """A string column as a numpy array of its few distinct values, indexed per row: the full
+    corpus has 7.2 million rows, and one Python string per row cost a gigabyte of memory."""
+    column = file.read(columns=[name]).column(name).combine_chunks().dictionary_encode()
+    values = np.array(column.dictionary.to_pylist(), dtype=object)
+    return values[column.indices.to_numpy()]
 
 
 def windows_metadata(path):

@@ -26,7 +26,8 @@ def spec(name, width, unit, meaning):
 def io_of(name, fing, ctx):
     tips = spec("tips", 15, "metres", "fingertips thumb first (x, y, z each); " + POSITIONS)
     fingering = spec("fingering", fing, "mixed", "synth::features::fingering (names in `fingering_names`)")
-    context = spec("context", ctx, "mixed", "synth::features::context (names in `context_names`)")
+    context = spec("context", ctx, "mixed", "synth::features::context (names in `context_names`)"
+                   + (f", then {ctx - 12} values of external embeddings" if ctx > 12 else ""))
     if name == "wrist":
         base = spec("base", 3, "metres", "the wrist's base: centroid of the tips plus the prior's region offset")
         out = spec("residual", 3, "metres",
