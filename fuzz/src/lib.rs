@@ -1,4 +1,5 @@
-//! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes.
+//! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, and
+//! the model cards `--models` points at.
 //!
 //! What it is not: coverage-guided (cargo-fuzz needs a nightly toolchain these machines do
 //! not have). Instead a seeded mutator works over real files — the test fixtures — so every
@@ -72,6 +73,51 @@ fn read_obj(bytes: &[u8]) {
     }
 }
 
+thread_local! {
+    /// Where each input is put for the readers that read files: one folder per thread, reused.
+    static INPUT: tempfile::TempDir = tempfile::tempdir().expect("a temporary folder");
+}
+
+/// The test fixtures' R1 cards, and the real one shipped in `models/`.
+fn r1_cards() -> Vec<Vec<u8>> {
+    let f = fixtures();
+    [
+        "models/huge/r1.json",
+        "models/embedded/r1.json",
+        "../../models/r1.json",
+    ]
+    .iter()
+    .filter_map(|p| std::fs::read(f.join(p)).ok())
+    .collect()
+}
+
+/// Loads R1 from the card `bytes` and the fixture's tiny graph as `synth` does (card against
+/// the wanted inputs, file against the card) and, where that succeeds, runs one window of
+/// zeros through it.
+fn read_card(bytes: &[u8]) {
+    let onnx = std::fs::read(fixtures().join("models/huge/r1.onnx")).unwrap_or_default();
+    INPUT.with(|dir| {
+        std::fs::write(dir.path().join("r1.json"), bytes).expect("the card is written");
+        std::fs::write(dir.path().join("r1.onnx"), onnx).expect("the model is written");
+        let inputs = [
+            ("tips", 15),
+            ("fingering", synth::features::FINGERING_WIDTH),
+        ];
+        let loaded = synth::model::Network::load(
+            dir.path(),
+            "r1",
+            synth::model::Backend::Tract,
+            &inputs,
+            ("residual", 15),
+        );
+        if let Ok(mut network) = loaded {
+            let window = synth::window::LEN;
+            let zeros = inputs.iter().map(|(_, w)| vec![0.0; window * w]).collect();
+            let _ = network.run(1, zeros);
+        }
+    });
+}
+
 /// Every target, with its seeds read from the fixtures.
 pub fn targets() -> Vec<Target> {
     let f = fixtures();
@@ -117,6 +163,11 @@ pub fn targets() -> Vec<Target> {
             name: "obj",
             seeds: meshes,
             read: read_obj,
+        },
+        Target {
+            name: "card",
+            seeds: r1_cards(),
+            read: read_card,
         },
     ]
 }
