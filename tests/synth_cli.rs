@@ -251,6 +251,37 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
         1,
         &["corrupt/r2.onnx", "not a usable ONNX model"],
     );
+    // An input name holding a NUL byte: ort-tract would abort the process on it (a panic
+    // across its C boundary), so it is refused before ort sees the file.
+    let nul = dir.path().join("nul");
+    std::fs::create_dir(&nul).unwrap();
+    for entry in std::fs::read_dir(&corrupt).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, nul.join(path.file_name().unwrap())).unwrap();
+    }
+    // Renamed everywhere (graph input and the nodes that read it), so only the name is wrong.
+    let mut broken = std::fs::read(fixture("models/huge/r1.onnx")).unwrap();
+    let at: Vec<usize> = (0..broken.len() - 3)
+        .filter(|&i| &broken[i..i + 4] == b"tips")
+        .collect();
+    assert!(!at.is_empty(), "R1 takes `tips`");
+    for i in at {
+        broken[i + 2] = 0;
+    }
+    std::fs::write(nul.join("r1.onnx"), broken).unwrap();
+    assert_fails(&run(&nul), 1, &["nul/r1.onnx", "\"ti\\0s\"", "NUL byte"]);
+    assert!(!out.exists(), "nothing written");
+    // A graph output that no node makes: tract-onnx 0.23 indexes it and panics, which behind
+    // ort-tract's C boundary aborted the process (found by the `onnx` fuzz target).
+    let mut orphan = std::fs::read(fixture("models/huge/r1.onnx")).unwrap();
+    let last = (0..orphan.len() - 7)
+        .rev()
+        .find(|&i| &orphan[i..i + 8] == b"residual")
+        .expect("R1 gives `residual`");
+    orphan[last + 7] = b'X';
+    std::fs::write(nul.join("r1.onnx"), orphan).unwrap();
+    assert_fails(&run(&nul), 1, &["nul/r1.onnx", "not a usable ONNX model"]);
+    assert!(!out.exists(), "nothing written");
     // A card that lists the test piece among its training pieces: refused unless asked.
     let piece = test_piece(&root);
     let card_path = corrupt.join("wrist.json");

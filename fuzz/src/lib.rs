@@ -1,5 +1,5 @@
 //! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, and
-//! the model cards `--models` points at.
+//! the model cards and ONNX graphs `--models` points at.
 //!
 //! What it is not: coverage-guided (cargo-fuzz needs a nightly toolchain these machines do
 //! not have). Instead a seeded mutator works over real files — the test fixtures — so every
@@ -91,14 +91,21 @@ fn r1_cards() -> Vec<Vec<u8>> {
     .collect()
 }
 
-/// Loads R1 from the card `bytes` and the fixture's tiny graph as `synth` does (card against
-/// the wanted inputs, file against the card) and, where that succeeds, runs one window of
-/// zeros through it.
-fn read_card(bytes: &[u8]) {
-    let onnx = std::fs::read(fixtures().join("models/huge/r1.onnx")).unwrap_or_default();
+/// The test fixtures' tiny R1 graphs (the shipped one is too large to load 10⁴ times a burst).
+fn r1_graphs() -> Vec<Vec<u8>> {
+    let f = fixtures();
+    ["models/huge/r1.onnx", "models/embedded/r1.onnx"]
+        .iter()
+        .filter_map(|p| std::fs::read(f.join(p)).ok())
+        .collect()
+}
+
+/// Loads R1 from `card` and `graph` as `synth` does (card against the wanted inputs, file
+/// against the card) and, where that succeeds, runs one window of zeros through it.
+fn load_r1(card: &[u8], graph: &[u8]) {
     INPUT.with(|dir| {
-        std::fs::write(dir.path().join("r1.json"), bytes).expect("the card is written");
-        std::fs::write(dir.path().join("r1.onnx"), onnx).expect("the model is written");
+        std::fs::write(dir.path().join("r1.json"), card).expect("the card is written");
+        std::fs::write(dir.path().join("r1.onnx"), graph).expect("the model is written");
         let inputs = [
             ("tips", 15),
             ("fingering", synth::features::FINGERING_WIDTH),
@@ -116,6 +123,18 @@ fn read_card(bytes: &[u8]) {
             let _ = network.run(1, zeros);
         }
     });
+}
+
+/// A mutated card with the fixture's tiny R1 graph.
+fn read_card(bytes: &[u8]) {
+    let graph = std::fs::read(fixtures().join("models/huge/r1.onnx")).unwrap_or_default();
+    load_r1(bytes, &graph);
+}
+
+/// A mutated ONNX graph with the fixture's R1 card.
+fn read_onnx(bytes: &[u8]) {
+    let card = std::fs::read(fixtures().join("models/huge/r1.json")).unwrap_or_default();
+    load_r1(&card, bytes);
 }
 
 /// Every target, with its seeds read from the fixtures.
@@ -168,6 +187,11 @@ pub fn targets() -> Vec<Target> {
             name: "card",
             seeds: r1_cards(),
             read: read_card,
+        },
+        Target {
+            name: "onnx",
+            seeds: r1_graphs(),
+            read: read_onnx,
         },
     ]
 }

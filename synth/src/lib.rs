@@ -15,6 +15,8 @@ pub mod features;
 pub mod guarantees;
 pub mod inputs;
 pub mod model;
+mod onnx_names;
+mod preflight;
 pub mod score;
 pub mod stage1;
 pub mod training;

@@ -4,6 +4,7 @@
 //! A network is trusted with nothing. Its card is read and checked against the file's own
 //! inputs and outputs before it runs, the inputs Rust gives it are checked against the card,
 //! and every value it returns must be finite; each failure names the model file and the tensor.
+//! Before ort sees a file, `preflight` refuses what would abort the process inside it.
 
 use crate::features::CONTEXT_WIDTH;
 use crate::window::LEN;
@@ -238,6 +239,7 @@ impl Network {
             ));
         }
         let bytes = std::fs::read(&path).map_err(|e| DataError::file(&path, e))?;
+        crate::preflight::check(&bytes, backend).map_err(|m| DataError::invalid(&path, m))?;
         let env = environment(backend)?;
         let not_loaded =
             |e: ort::Error| DataError::invalid(&path, format!("not a usable ONNX model: {e}"));
