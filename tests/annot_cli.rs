@@ -357,6 +357,26 @@ fn a_killed_apply_leaves_the_old_or_the_new_state() {
         saw[0] > 0 && saw[1] > 0,
         "kills hit both before and after the commit: {saw:?}"
     );
+    // A kill between the temporary file and its rename leaves the temporary file; the next
+    // run that writes the table sweeps it (its maker's process is gone), and nothing else.
+    std::fs::copy(&pristine, dataset.fingering_path()).unwrap();
+    let _ = std::fs::remove_file(dataset.audit_path());
+    let done = tipiano(&[
+        "annot",
+        "apply",
+        queue.to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "kim",
+    ]);
+    assert!(done.status.success(), "{}", stderr(&done));
+    let left: Vec<String> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "leftovers after the next apply: {left:?}");
 }
 
 #[test]

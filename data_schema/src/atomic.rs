@@ -3,7 +3,8 @@
 //! A file is written to a temporary file in the same folder, flushed and fsynced, then renamed
 //! over its destination, and the folder is fsynced so the rename itself survives a power cut.
 //! Whoever kills the process at any instant finds either the old file or the new one, never a
-//! half-written one; a failed write leaves no temporary file behind.
+//! half-written one; a failed write leaves no temporary file behind, and one left by a killed
+//! process is removed by the next write of the same file ([`crate::leftovers`]).
 //!
 //! The new file keeps the old one's permissions (a lab whose `fingering.parquet` is group
 //! readable keeps it so after every review); a file that did not exist gets what the umask
@@ -31,9 +32,12 @@ pub fn write_atomic(
             .map(|n| n.to_string_lossy())
             .unwrap_or_default()
     );
+    // A killed writer's temporary file of this name is swept before this one is made.
+    crate::leftovers::sweep(dir, &prefix, ".tmp");
     let old_permissions = fs::metadata(path).ok().map(|m| m.permissions());
     let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(".tmp");
+    let tagged = format!("{prefix}{}", crate::leftovers::tag());
+    builder.prefix(&tagged).suffix(".tmp");
     // What `File::create` asks for (the umask then applies), not the owner-only default of
     // temporary files.
     #[cfg(unix)]

@@ -31,6 +31,7 @@ pub mod hand;
 pub mod joint;
 pub mod key;
 pub mod keyboard;
+mod leftovers;
 pub mod lock;
 pub mod mesh;
 pub mod parallel;

@@ -43,15 +43,19 @@ pub fn build_dataset<T>(
 /// A hidden folder named `prefix…` in the folder that is to hold `out` (created if need be),
 /// so that what is staged in it reaches `out` by renames; removed when dropped. It gets what
 /// `mkdir` gives (the umask applies), not the owner-only mode of temporary folders: a folder
-/// renamed from it, or into `out`, must stay readable by the rest of a lab.
+/// renamed from it, or into `out`, must stay readable by the rest of a lab. Such folders left
+/// by a killed run (SIGKILL, SIGTERM) are removed here ([`crate::leftovers`]).
 pub fn folder_beside(out: &Path, prefix: &str) -> Result<tempfile::TempDir, DataError> {
     let parent = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
     crate::atomic::create_folder(&parent)?;
+    // A killed run's staging folder of this kind goes first.
+    crate::leftovers::sweep(&parent, prefix, "");
     let mut builder = tempfile::Builder::new();
-    builder.prefix(prefix);
+    let tagged = format!("{prefix}{}", crate::leftovers::tag());
+    builder.prefix(&tagged);
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
     builder
