@@ -205,3 +205,53 @@ fn commands_refuse_missing_tables_and_malformed_files() {
         &[path.to_str().unwrap(), &expected],
     );
 }
+
+/// A corrupt Parquet table, as the fuzzing found them: one whose page header counts −1 values
+/// (polars-parquet 0.55 aborted the process allocating for it) and ones on which polars'
+/// decoder panics (a Thrift field of the wrong type, a bad length). Every reader names the
+/// file and exits 1; nothing is written.
+#[test]
+fn a_corrupt_parquet_table_is_refused_by_name_not_a_crash() {
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/parquet");
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("sim");
+    let r = root.to_str().unwrap();
+    assert!(
+        tipiano(&["corpus", "generate", "--out", r, "--pieces", "2"])
+            .status
+            .success()
+    );
+    let dataset = Dataset::open(&root).unwrap();
+    for (fixture, expected) in [
+        ("negative_num_values.parquet", "num_values is negative (-1)"),
+        (
+            "polars_panic_thrift_bool.parquet",
+            "the Parquet decoder failed on it",
+        ),
+        (
+            "polars_panic_unwrap.parquet",
+            "the Parquet decoder failed on it",
+        ),
+    ] {
+        std::fs::copy(fixtures.join(fixture), dataset.notes_path()).unwrap();
+        // The writers' lock file stays between runs by design; anything else would be new.
+        let files = || {
+            let mut f = crate::common::files_under(&root);
+            f.retain(|p| p.as_os_str() != ".tipiano.lock");
+            f
+        };
+        let before = files();
+        fails(&["dataset", "check", r], 1, &["notes.parquet", expected]);
+        fails(
+            &["annot", "extract", "--dataset", r],
+            1,
+            &["notes.parquet", expected],
+        );
+        fails(
+            &["metrics", "f1", "--dataset", r],
+            1,
+            &["notes.parquet", expected],
+        );
+        assert_eq!(files(), before, "{fixture}: nothing written");
+    }
+}

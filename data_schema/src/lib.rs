@@ -25,6 +25,7 @@
 #![deny(missing_docs)]
 
 pub mod atomic;
+pub mod contain;
 pub mod dataset;
 mod error;
 pub mod hand;
@@ -36,6 +37,7 @@ pub mod lock;
 pub mod mesh;
 pub mod parallel;
 mod parquet_io;
+mod parquet_pages;
 pub mod per_hand;
 pub mod quantile;
 pub mod staging;

@@ -5,6 +5,7 @@ use crate::atomic::write_atomic;
 use crate::{DataError, ErrorKind, Location, SCHEMA_VERSION};
 use polars::prelude::*;
 use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// Key-value metadata key naming the table a file holds (`notes`, `fingering`, `motion`, …).
@@ -118,9 +119,27 @@ pub(crate) fn read_table_columns(
     keep: &dyn Fn(&str) -> bool,
 ) -> Result<Table, DataError> {
     let file = File::open(path).map_err(|e| DataError::file(path, e))?;
+    crate::contain::catching(|| decode(path, file, table, keep)).map_err(|panic| {
+        DataError::file(
+            path,
+            ErrorKind::Format(format!("the Parquet decoder failed on it ({panic})")),
+        )
+    })?
+}
+
+/// [`read_table_columns`] on the open `file`.
+fn decode(
+    path: &Path,
+    file: File,
+    table: &str,
+    keep: &dyn Fn(&str) -> bool,
+) -> Result<Table, DataError> {
     let unreadable = |e: PolarsError| DataError::file(path, ErrorKind::Format(e.to_string()));
+    let corrupt = |e: String| DataError::file(path, ErrorKind::Format(e));
+    let length = file.metadata().map_err(|e| DataError::file(path, e))?.len();
+    let mut pages = file.try_clone().map_err(|e| DataError::file(path, e))?;
     let mut reader = ParquetReader::new(file);
-    let metadata = reader.get_metadata().map_err(unreadable)?;
+    let metadata = reader.get_metadata().map_err(unreadable)?.clone();
     let value = |key: &str| {
         metadata
             .key_value_metadata()
@@ -149,6 +168,36 @@ pub(crate) fn read_table_columns(
     let schema = reader.schema().map_err(unreadable)?;
     let names: Vec<String> = schema.iter_names().map(|n| n.to_string()).collect();
     let kept: Vec<String> = names.iter().filter(|n| keep(n)).cloned().collect();
+    // The page headers of the columns to decode, checked before polars reads them: a corrupt
+    // one would abort the process in it (crate::parquet_pages).
+    let mut chunk = Vec::new();
+    for (index, column) in metadata
+        .row_groups
+        .iter()
+        .flat_map(|group| group.parquet_columns())
+        .filter(|c| {
+            c.descriptor()
+                .path_in_schema
+                .first()
+                .is_some_and(|n| kept.iter().any(|k| k == n.as_str()))
+        })
+        .enumerate()
+    {
+        let range = column.byte_range();
+        if range.start > range.end || range.end > length {
+            return Err(corrupt(format!(
+                "column chunk {index}: bytes {}..{} lie outside the file ({length} bytes)",
+                range.start, range.end
+            )));
+        }
+        chunk.resize((range.end - range.start) as usize, 0);
+        pages
+            .seek(SeekFrom::Start(range.start))
+            .and_then(|_| pages.read_exact(&mut chunk))
+            .map_err(|e| DataError::file(path, e))?;
+        crate::parquet_pages::check_chunk(&chunk, column.num_values())
+            .map_err(|e| corrupt(format!("column chunk {index}: {e}")))?;
+    }
     if kept.len() < names.len() {
         reader = reader.with_columns(Some(kept));
     }

@@ -1,5 +1,5 @@
-//! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, and
-//! the model cards and ONNX graphs `--models` points at.
+//! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, Parquet
+//! tables, and the model cards and ONNX graphs `--models` points at.
 //!
 //! What it is not: coverage-guided (cargo-fuzz needs a nightly toolchain these machines do
 //! not have). Instead a seeded mutator works over real files — the test fixtures — so every
@@ -137,6 +137,15 @@ fn read_onnx(bytes: &[u8]) {
     load_r1(&card, bytes);
 }
 
+/// A mutated `notes` table, read as every command reads one (polars, then the column checks).
+fn read_parquet(bytes: &[u8]) {
+    INPUT.with(|dir| {
+        let path = dir.path().join("notes.parquet");
+        std::fs::write(&path, bytes).expect("the table is written");
+        let _ = data_schema::tables::notes::read(&path);
+    });
+}
+
 /// Every target, with its seeds read from the fixtures.
 pub fn targets() -> Vec<Target> {
     let f = fixtures();
@@ -192,6 +201,11 @@ pub fn targets() -> Vec<Target> {
             name: "onnx",
             seeds: r1_graphs(),
             read: read_onnx,
+        },
+        Target {
+            name: "parquet",
+            seeds: files(&f.join("parquet"), "parquet"),
+            read: read_parquet,
         },
     ]
 }
