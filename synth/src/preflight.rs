@@ -24,8 +24,8 @@ pub(crate) fn check(model: &[u8], backend: Backend) -> Result<(), String> {
 }
 
 /// tract-onnx's parse and optimisation of `model`, as ort-tract 0.5 does them
-/// (`Session::from_buffer`), with any panic caught and silenced. The cost is a second parse
-/// of each network at load (milliseconds for the shipped ones).
+/// (`Session::from_buffer`), with any panic caught ([`data_schema::contain`]). The cost is a
+/// second parse of each network at load (lost in the noise of a synthesis run).
 fn tract_parses(model: &[u8]) -> Result<(), String> {
     let attempt = || -> Result<(), String> {
         let onnx = tract_onnx::onnx();
@@ -41,23 +41,9 @@ fn tract_parses(model: &[u8]) -> Result<(), String> {
             .map(drop)
             .map_err(|e| format!("not a usable ONNX model: {e:#}"))
     };
-    // The default hook would print the panic as if tipiano had crashed; the message is kept
-    // for the error instead. Models are loaded before any worker thread starts.
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
-    let outcome = std::panic::catch_unwind(attempt);
-    std::panic::set_hook(hook);
-    match outcome {
-        Ok(result) => result,
-        Err(panic) => {
-            let message = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_default();
-            Err(format!(
-                "not a usable ONNX model: tract cannot read it ({message})"
-            ))
-        }
-    }
+    data_schema::contain::catching(attempt).unwrap_or_else(|panic| {
+        Err(format!(
+            "not a usable ONNX model: tract cannot read it ({panic})"
+        ))
+    })
 }
