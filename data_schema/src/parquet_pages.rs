@@ -168,7 +168,10 @@ impl Reader<'_> {
                     15 => self.varint()?,
                     n => u64::from(n),
                 };
-                self.elements(header & 0x0f, size, depth, path, visit)
+                for _ in 0..size {
+                    self.element(header & 0x0f, depth, path, visit)?;
+                }
+                Ok(())
             }
             11 => {
                 let size = self.varint()?;
@@ -185,20 +188,6 @@ impl Reader<'_> {
             12 => self.structure(depth + 1, path, visit),
             _ => Err("a field has an unknown type"),
         }
-    }
-
-    fn elements(
-        &mut self,
-        kind: u8,
-        size: u64,
-        depth: usize,
-        path: &mut Vec<i16>,
-        visit: &mut dyn FnMut(&[i16], i64),
-    ) -> Result<(), &'static str> {
-        for _ in 0..size {
-            self.element(kind, depth, path, visit)?;
-        }
-        Ok(())
     }
 
     /// One element of a list, set or map: booleans take a byte there.
