@@ -28,6 +28,15 @@ INPUTS = {"r1": ["tips", "fingering"], "r2": ["tips", "fingering", "context"],
 OUTPUT = {"r1": 15, "r2": 15, "wrist": 3}
 
 
+def model_of(nodes, graph_name, inputs, output):
+    """The checked opset-18 model of one graph, as every fixture here is made."""
+    g = helper.make_graph(nodes, graph_name, inputs, [output])
+    model = helper.make_model(g, opset_imports=[helper.make_opsetid("", 18)], producer_name="tipiano bad_models")
+    model.ir_version = 9
+    onnx.checker.check_model(model)
+    return model
+
+
 def graph(name, value, first_input="tips"):
     """residual = value everywhere, shaped [batch, 480, width] after the first input."""
     names = [first_input] + INPUTS[name][1:]
@@ -47,11 +56,7 @@ def graph(name, value, first_input="tips"):
         helper.make_node("Mul", ["picked", "zero"], ["zeros"]),
         helper.make_node("Add", ["zeros", "value"], ["residual"]),
     ]
-    g = helper.make_graph(nodes, f"bad_{name}", inputs, [output])
-    model = helper.make_model(g, opset_imports=[helper.make_opsetid("", 18)], producer_name="tipiano bad_models")
-    model.ir_version = 9
-    onnx.checker.check_model(model)
-    return model
+    return model_of(nodes, f"bad_{name}", inputs, output)
 
 
 EMBEDDING = 4  # the embedded/ fixture's embedding width
@@ -76,11 +81,7 @@ def embedded_graph(name):
             "w", TensorProto.FLOAT, list(weights.shape), weights.flatten().tolist())),
         helper.make_node("MatMul", ["embedding", "weights"], ["residual"]),
     ]
-    g = helper.make_graph(nodes, f"embedded_{name}", inputs, [output])
-    model = helper.make_model(g, opset_imports=[helper.make_opsetid("", 18)], producer_name="tipiano bad_models")
-    model.ir_version = 9
-    onnx.checker.check_model(model)
-    return model
+    return model_of(nodes, f"embedded_{name}", inputs, output)
 
 
 def card(name, why, widths=WIDTHS):
