@@ -12,6 +12,7 @@
 //! the safe side.
 
 use std::path::Path;
+use std::sync::OnceLock;
 use std::time::Duration;
 
 /// How old a leftover from another process space must be to be swept.
@@ -25,22 +26,28 @@ pub(crate) fn tag() -> String {
 
 /// Where process ids mean what `/proc` says: the first 8 characters of the machine's boot id
 /// and the inode of this process's pid namespace (a container sharing the folder has the same
-/// boot id but its own pids).
+/// boot id but its own pids). Read once: it cannot change while the process runs, and every
+/// atomic write asks for it.
 fn space() -> Option<String> {
-    let boot = std::fs::read_to_string("/proc/sys/kernel/random/boot_id").ok()?;
-    let boot: String = boot
-        .trim()
-        .chars()
-        .filter(char::is_ascii_hexdigit)
-        .take(8)
-        .collect();
-    let namespace = std::fs::read_link("/proc/self/ns/pid").ok()?;
-    let inode: String = namespace
-        .to_string_lossy()
-        .chars()
-        .filter(char::is_ascii_digit)
-        .collect();
-    Some(format!("{boot}x{inode}"))
+    static SPACE: OnceLock<Option<String>> = OnceLock::new();
+    SPACE
+        .get_or_init(|| {
+            let boot = std::fs::read_to_string("/proc/sys/kernel/random/boot_id").ok()?;
+            let boot: String = boot
+                .trim()
+                .chars()
+                .filter(char::is_ascii_hexdigit)
+                .take(8)
+                .collect();
+            let namespace = std::fs::read_link("/proc/self/ns/pid").ok()?;
+            let inode: String = namespace
+                .to_string_lossy()
+                .chars()
+                .filter(char::is_ascii_digit)
+                .collect();
+            Some(format!("{boot}x{inode}"))
+        })
+        .clone()
 }
 
 /// Removes from `dir` the files and folders named `{prefix}{pid}-{space}-…{suffix}` whose
