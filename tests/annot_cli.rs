@@ -221,7 +221,28 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
         (a["accepted"].as_u64(), a["changed"].as_u64()),
         (Some(18), Some(2))
     );
+    // `--check` says what Ben's file would do, and writes nothing of it.
+    let files =
+        |d: &Dataset| [d.fingering_path(), d.audit_path()].map(|p| std::fs::read(p).unwrap());
+    let unchecked = files(&dataset);
+    let ben_args = [
+        "annot",
+        "apply",
+        ben.to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "ben",
+        "--check",
+    ];
+    let out = tipiano(&ben_args);
+    assert!(stdout(&out).starts_with("checked "), "{}", stdout(&out));
+    assert!(stdout(&out).contains("19 agreed with another reviewer, 1 conflicts"));
+    assert!(stdout(&out).contains("nothing applied"));
+    let checked = json(&tipiano(&[&ben_args[..], &["--json"]].concat()));
+    assert_eq!(files(&dataset), unchecked);
     let b = applied(&ben, "ben");
+    assert_eq!(checked, b);
     assert_eq!(
         (b["agreed"].as_u64(), b["conflicts"].as_u64()),
         (Some(19), Some(1))
@@ -514,6 +535,119 @@ fn a_review_file_gone_wrong_shows_its_first_problems_and_counts_the_rest() {
         std::fs::read(Dataset::open(&root).unwrap().fingering_path()).unwrap(),
         before
     );
+}
+
+#[test]
+fn a_review_file_edited_in_a_real_spreadsheet_program_applies() {
+    // A reviewer opens the queue in LibreOffice, fills in cells, saves it as a workbook, and
+    // later exports CSV again, as `soffice` does headless here.
+    let Some(soffice) = crate::common::spreadsheet() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("fe");
+    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/furelise/release");
+    let r = root.to_str().unwrap();
+    let import = tipiano(&[
+        "import",
+        "furelise",
+        fixture.to_str().unwrap(),
+        "--out",
+        r,
+        "--period",
+        "Romantic",
+        "--difficulty",
+        "5",
+    ]);
+    assert!(import.status.success(), "{}", stderr(&import));
+    assert!(
+        tipiano(&["annot", "extract", "--dataset", r])
+            .status
+            .success()
+    );
+    let queue = dir.path().join("q.csv");
+    let q = queue.to_str().unwrap();
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        r,
+        "--out",
+        q,
+        "--below",
+        "1.01",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    // The reviewer's entries: another finger on the first row, a comment with a comma on the
+    // third, and one a spreadsheet would take for a formula on the fourth.
+    let mut reader = csv::Reader::from_path(&queue).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let mut rows: Vec<Vec<String>> = reader
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[0][col("proposed_finger")], "1");
+    rows[0][col("finger")] = "3".into();
+    rows[2][col("comment")] = "thumb under, as in bar 2".into();
+    rows[3][col("comment")] = "'=not a formula".into();
+    let mut w = csv::Writer::from_path(&queue).unwrap();
+    w.write_record(&header).unwrap();
+    for row in &rows {
+        w.write_record(row).unwrap();
+    }
+    w.flush().unwrap();
+
+    let profile = format!(
+        "-env:UserInstallation=file://{}/profile",
+        dir.path().display()
+    );
+    let convert = |to: &str, file: &str, outdir: &Path| {
+        let out = Command::new(&soffice)
+            .args([&profile, "--headless", "--convert-to", to, "--outdir"])
+            .arg(outdir)
+            .arg(dir.path().join(file))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", stderr(&out));
+    };
+    convert("xlsx", "q.csv", dir.path());
+    let back = dir.path().join("back");
+    convert("csv:Text - txt - csv (StarCalc):44,34,76", "q.xlsx", &back);
+    let saved = std::fs::read_to_string(back.join("q.csv")).unwrap();
+    // The spreadsheet did change the file: ids and numbers as it writes them.
+    assert!(
+        saved.lines().nth(1).unwrap().starts_with("1,0,0,0.2,"),
+        "{saved}"
+    );
+
+    let report = json(&tipiano(&[
+        "annot",
+        "apply",
+        back.join("q.csv").to_str().unwrap(),
+        "--dataset",
+        r,
+        "--reviewer",
+        "ann",
+        "--json",
+    ]));
+    assert_eq!(
+        (report["rows"].as_u64(), report["changed"].as_u64()),
+        (Some(4), Some(1))
+    );
+    assert_eq!(report["accepted"], 3);
+    let dataset = Dataset::open(&root).unwrap();
+    let table = fingering::read(&dataset.fingering_path()).unwrap();
+    let first = table
+        .iter()
+        .find(|f| f.piece_id.as_str() == rows[0][col("piece_id")] && f.note_id == 0)
+        .unwrap();
+    assert_eq!(first.code.assignment().unwrap().1.number(), 3);
+    let log = std::fs::read_to_string(dataset.audit_path()).unwrap();
+    assert!(log.contains("thumb under, as in bar 2"), "{log}");
+    assert!(log.contains("\"comment\":\"=not a formula\""), "{log}");
 }
 
 #[test]

@@ -112,6 +112,15 @@ struct Row {
     comment: Option<String>,
 }
 
+/// What applying a review file changes: the new fingering table, the audit log's entries for
+/// it, and the counts.
+struct Plan {
+    report: ApplyReport,
+    table: Vec<NoteFingering>,
+    decisions: Vec<Entry>,
+    batch: u64,
+}
+
 /// Validates `file` against the dataset, then applies it, holding `lock` throughout. Any
 /// invalid row: every problem listed, nothing changed.
 pub fn apply(
@@ -120,6 +129,36 @@ pub fn apply(
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
+    let plan = plan(dataset, lock, file, options)?;
+    if plan.decisions.is_empty() {
+        return Ok(plan.report);
+    }
+    let audit_path = dataset.audit_path();
+    audit::append(&audit_path, &plan.decisions)?;
+    fingering::write(&dataset.fingering_path(), &plan.table)?;
+    audit::append(&audit_path, &[Entry::Commit { batch: plan.batch }])?;
+    Ok(plan.report)
+}
+
+/// What [`apply`] would do with `file` — the same validation, the same counts — writing
+/// nothing of it (`annot apply --check`: a reviewer can check a file before handing it in).
+/// Like every command holding `lock`, it first settles a batch that a killed apply left
+/// half-recorded ([`audit::recover`]).
+pub fn check(
+    dataset: &Dataset,
+    lock: &WriteLock,
+    file: &Path,
+    options: &ApplyOptions,
+) -> Result<ApplyReport, ApplyError> {
+    Ok(plan(dataset, lock, file, options)?.report)
+}
+
+fn plan(
+    dataset: &Dataset,
+    lock: &WriteLock,
+    file: &Path,
+    options: &ApplyOptions,
+) -> Result<Plan, ApplyError> {
     let log = audit::recover(dataset, lock)?;
     let fingering_path = dataset.fingering_path();
     let mut table = fingering::read(&fingering_path)?;
@@ -218,14 +257,12 @@ pub fn apply(
             file: file.display().to_string(),
         }));
     }
-    if decisions.is_empty() {
-        return Ok(report);
-    }
-    let audit_path = dataset.audit_path();
-    audit::append(&audit_path, &decisions)?;
-    fingering::write(&fingering_path, &table)?;
-    audit::append(&audit_path, &[Entry::Commit { batch }])?;
-    Ok(report)
+    Ok(Plan {
+        report,
+        table,
+        decisions,
+        batch,
+    })
 }
 
 /// `piece` as the dataset spells it: a spreadsheet reads an id like `001` as the number 1 and

@@ -1,5 +1,5 @@
-//! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, Parquet
-//! tables, and the model cards and ONNX graphs `--models` points at.
+//! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, review
+//! files, Parquet tables, and the model cards and ONNX graphs `--models` points at.
 //!
 //! What it is not: coverage-guided (cargo-fuzz needs a nightly toolchain these machines do
 //! not have). Instead a seeded mutator works over real files — the test fixtures — so every
@@ -146,6 +146,93 @@ fn read_parquet(bytes: &[u8]) {
     });
 }
 
+/// A one-piece simulated dataset, extracted, and review files of its most doubtful notes as
+/// `annot queue` writes them: the dataset the `review` target checks its inputs against, and
+/// its seeds. Built once per thread, the same on every run (a seeded corpus).
+struct Review {
+    _dir: tempfile::TempDir,
+    dataset: data_schema::dataset::Dataset,
+    lock: data_schema::lock::WriteLock,
+    seeds: Vec<Vec<u8>>,
+}
+
+impl Review {
+    fn new() -> Result<Review, data_schema::DataError> {
+        use annot::queue::{QueueOptions, queue};
+        use data_schema::tables::fingering::ReviewPass;
+        let dir = tempfile::tempdir().map_err(|e| data_schema::DataError::file("tmp", e))?;
+        let root = dir.path().join("sim");
+        let options = corpus::generate::CorpusOptions {
+            pieces: 1,
+            pianists: 1,
+            seed: 5,
+            noise: corpus::noise::NoiseModel::load("furelise")
+                .map_err(|e| data_schema::DataError::invalid("furelise", e))?,
+            noise_name: "furelise".into(),
+            midi: Vec::new(),
+            midi_period: data_schema::tables::metadata::Period::Classical,
+        };
+        corpus::generate::generate(&root, &options, &|| {})?;
+        let dataset = data_schema::dataset::Dataset::open(&root)?;
+        let lock = data_schema::lock::WriteLock::acquire(&dataset, "fuzz review")?;
+        let pieces = dataset.pieces(None)?;
+        let extract = annot::extract::ExtractOptions {
+            motion: data_schema::dataset::MotionSource::Captured,
+        };
+        annot::extract::run(&dataset, &lock, &pieces, &extract, || {})?;
+        let file = dir.path().join("q.csv");
+        let options = QueueOptions {
+            pass: ReviewPass::R1,
+            below: 1.0,
+            max: Some(30),
+            pieces: Vec::new(),
+        };
+        queue(&dataset, &lock, &options, &file)?;
+        let plain = std::fs::read(&file).map_err(|e| data_schema::DataError::file(&file, e))?;
+        let text = String::from_utf8_lossy(&plain);
+        // As a reviewer hands it back: fingers, hands and comments filled in on some rows.
+        let mut reviewed = String::new();
+        for (i, line) in text.lines().enumerate() {
+            let mut cells: Vec<&str> = line.split(',').collect();
+            if i > 0 && i % 3 == 0 && cells.len() >= 19 {
+                cells[15] = if i % 2 == 0 { "L" } else { "R" };
+                cells[16] = ["1", "2", "3", "4", "5"][i % 5];
+                cells[17] = "\"looks like 3, \"\"see bar 4\"\"\"";
+            }
+            reviewed.push_str(&cells.join(","));
+            reviewed.push('\n');
+        }
+        // As a spreadsheet in a European locale saves it.
+        let semicolons = reviewed.replace(',', ";");
+        Ok(Review {
+            _dir: dir,
+            dataset,
+            lock,
+            seeds: vec![plain, reviewed.into_bytes(), semicolons.into_bytes()],
+        })
+    }
+}
+
+thread_local! {
+    static REVIEW: Review = Review::new().expect("the review target's dataset is built");
+}
+
+/// A mutated review file, validated against the dataset as `annot apply --check` does.
+fn read_review(bytes: &[u8]) {
+    REVIEW.with(|review| {
+        INPUT.with(|dir| {
+            let path = dir.path().join("review.csv");
+            std::fs::write(&path, bytes).expect("the review file is written");
+            let options = annot::apply::ApplyOptions {
+                reviewer: "fuzz".into(),
+                pass: data_schema::tables::fingering::ReviewPass::R1,
+                at: data_schema::Timestamp::parse("2026-12-16T00:00:00Z").expect("a time"),
+            };
+            let _ = annot::apply::check(&review.dataset, &review.lock, &path, &options);
+        })
+    });
+}
+
 /// Every target, with its seeds read from the fixtures.
 pub fn targets() -> Vec<Target> {
     let f = fixtures();
@@ -201,6 +288,11 @@ pub fn targets() -> Vec<Target> {
             name: "onnx",
             seeds: r1_graphs(),
             read: read_onnx,
+        },
+        Target {
+            name: "review",
+            seeds: REVIEW.with(|r| r.seeds.clone()),
+            read: read_review,
         },
         Target {
             name: "parquet",
@@ -325,4 +417,33 @@ pub fn run(target: &Target, inputs: u64, seed: u64) -> Findings {
     }
     std::panic::set_hook(quiet);
     found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The review target's seeds are files `apply` accepts, so mutations start from inputs
+    /// that reach every row check rather than failing at the header.
+    #[test]
+    fn the_review_seeds_are_files_apply_accepts() {
+        REVIEW.with(|review| {
+            let options = annot::apply::ApplyOptions {
+                reviewer: "fuzz".into(),
+                pass: data_schema::tables::fingering::ReviewPass::R1,
+                at: data_schema::Timestamp::parse("2026-12-16T00:00:00Z").unwrap(),
+            };
+            let dir = tempfile::tempdir().unwrap();
+            for (i, seed) in review.seeds.iter().enumerate() {
+                let path = dir.path().join(format!("{i}.csv"));
+                std::fs::write(&path, seed).unwrap();
+                let report = annot::apply::check(&review.dataset, &review.lock, &path, &options)
+                    .unwrap_or_else(|e| panic!("seed {i}: {e}"));
+                assert_eq!(report.rows, 30, "seed {i}");
+                if i > 0 {
+                    assert!(report.changed > 0, "seed {i}: {report:?}");
+                }
+            }
+        });
+    }
 }

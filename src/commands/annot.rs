@@ -76,6 +76,9 @@ pub enum AnnotCommand {
         /// The review time to record, ISO 8601 UTC (2026-12-13T09:30:00Z); default now.
         #[arg(long, value_parser = Timestamp::parse)]
         at: Option<Timestamp>,
+        /// Validate the file and say what applying it would do, changing nothing.
+        #[arg(long)]
+        check: bool,
         /// Print as JSON.
         #[arg(long)]
         json: bool,
@@ -169,6 +172,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             reviewer,
             pass,
             at,
+            check,
             json,
         } => {
             let dataset = Dataset::open(&dataset)?;
@@ -182,19 +186,29 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 at: at.unwrap_or_else(Timestamp::now),
             };
             let lock = WriteLock::acquire(&dataset, "tipiano annot apply")?;
-            let report = apply::apply(&dataset, &lock, &file, &options)?;
+            let report = if check {
+                apply::check(&dataset, &lock, &file, &options)?
+            } else {
+                apply::apply(&dataset, &lock, &file, &options)?
+            };
             if json {
                 return print_json(&report);
             }
             outln!(
-                "applied {}: {} rows — {} accepted, {} changed, {} agreed with another reviewer, {} conflicts, {} already applied",
+                "{} {}: {} rows — {} accepted, {} changed, {} agreed with another reviewer, {} conflicts, {} already applied{}",
+                if check { "checked" } else { "applied" },
                 file.display(),
                 report.rows,
                 report.accepted,
                 report.changed,
                 report.agreed,
                 report.conflicts,
-                report.repeated
+                report.repeated,
+                if check {
+                    " (would be; nothing applied)"
+                } else {
+                    ""
+                }
             );
             Ok(())
         }

@@ -39,6 +39,29 @@ pub fn python_with(modules: &[&str]) -> Option<String> {
     None
 }
 
+/// A spreadsheet program that converts files headless: `$TIPIANO_SOFFICE`, else LibreOffice's
+/// `soffice`. `None` (the caller skips, saying so) when there is none — unless
+/// `TIPIANO_REQUIRE_SOFFICE=1`, which `.ci/run` sets (it installs LibreOffice).
+pub fn spreadsheet() -> Option<String> {
+    let soffice = std::env::var("TIPIANO_SOFFICE").unwrap_or_else(|_| "soffice".into());
+    let ok = Command::new(&soffice)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ok {
+        return Some(soffice);
+    }
+    let required = std::env::var("TIPIANO_REQUIRE_SOFFICE").is_ok_and(|v| v == "1");
+    assert!(
+        !required,
+        "TIPIANO_REQUIRE_SOFFICE=1 but `{soffice}` does not run"
+    );
+    eprintln!(
+        "skipped: no `{soffice}` (apt install libreoffice-calc-nogui, or set TIPIANO_SOFFICE)"
+    );
+    None
+}
+
 /// Runs the binary with `args`.
 pub fn tipiano(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tipiano"))
