@@ -60,6 +60,12 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = data_schema::signals::clean_up_on_signals() {
+        // Not fatal: without it a signal's leftovers are swept by the next run instead.
+        eprintln!(
+            "warning: cannot watch for signals ({e}); an interrupted run may leave temporary files until the next"
+        );
+    }
     let result = match cli.command {
         Command::Piano(command) => commands::piano::run(command),
         Command::Dataset(command) => commands::dataset::run(command),

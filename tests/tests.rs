@@ -13,6 +13,7 @@ mod corpus_cli;
 mod errors_cli;
 mod f1_numpy_agreement;
 mod import_cli;
+mod interrupted_cli;
 mod metrics_cli;
 mod pipeline_cli;
 mod plan_cli;

@@ -4,7 +4,8 @@
 //! over its destination, and the folder is fsynced so the rename itself survives a power cut.
 //! Whoever kills the process at any instant finds either the old file or the new one, never a
 //! half-written one; a failed write leaves no temporary file behind, and one left by a killed
-//! process is removed by the next write of the same file ([`crate::leftovers`]).
+//! process is removed by the next write of the same file ([`crate::leftovers`]), and one that a
+//! signal interrupts is removed before the process ends ([`crate::signals`]).
 //!
 //! The new file keeps the old one's permissions (a lab whose `fingering.parquet` is group
 //! readable keeps it so after every review); a file that did not exist gets what the umask
@@ -43,6 +44,7 @@ pub fn write_atomic(
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
     let mut temp = builder.tempfile_in(dir).map_err(io_error)?;
+    let in_progress = crate::signals::InProgress::new(temp.path());
     if let Some(permissions) = old_permissions {
         // Set, not created with: the umask would clear bits the old file had.
         temp.as_file()
@@ -55,7 +57,9 @@ pub fn write_atomic(
         writer.flush().map_err(io_error)?;
     }
     temp.as_file().sync_all().map_err(io_error)?;
-    temp.persist(path).map_err(|e| io_error(e.error))?;
+    in_progress
+        .finish(|| temp.persist(path))
+        .map_err(|e| io_error(e.error))?;
     sync_dir(dir).map_err(io_error)
 }
 
@@ -81,7 +85,7 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), DataError> {
 
 /// Makes a rename inside `dir` durable. Directories cannot be opened for fsync on every
 /// platform; where they cannot, the rename is as durable as the platform allows.
-fn sync_dir(dir: &Path) -> io::Result<()> {
+pub(crate) fn sync_dir(dir: &Path) -> io::Result<()> {
     match File::open(dir) {
         Ok(handle) => match handle.sync_all() {
             Ok(()) => Ok(()),

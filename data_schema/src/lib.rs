@@ -40,9 +40,11 @@ mod parquet_io;
 mod parquet_pages;
 pub mod per_hand;
 pub mod quantile;
+pub mod signals;
 pub mod staging;
 pub mod tables;
 pub mod timestamp;
+pub mod together;
 pub mod units;
 pub mod validate;
 

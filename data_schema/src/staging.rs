@@ -32,20 +32,44 @@ pub fn build_dataset<T>(
     let staging = folder_beside(out, ".tipiano-staging-")?;
     let dataset = Dataset::create(staging.path(), info)?;
     let result = build(&dataset)?;
-    let staged = staging.keep();
-    if out.exists() {
-        std::fs::remove_dir(out).map_err(|e| DataError::file(out, e))?;
-    }
-    std::fs::rename(&staged, out).map_err(|e| DataError::file(out, e))?;
+    staging.finish(|staged| {
+        if out.exists() {
+            std::fs::remove_dir(out).map_err(|e| DataError::file(out, e))?;
+        }
+        std::fs::rename(staged, out).map_err(|e| DataError::file(out, e))
+    })?;
     Ok(result)
+}
+
+/// A hidden staging folder ([`folder_beside`]): removed when dropped, or by a signal that ends
+/// the process ([`crate::signals`]), unless its content was moved into place by
+/// [`StagingFolder::finish`].
+#[derive(Debug)]
+pub struct StagingFolder {
+    // Declared first, so it is forgotten before the folder goes.
+    in_progress: crate::signals::InProgress,
+    dir: tempfile::TempDir,
+}
+
+impl StagingFolder {
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// Runs `publish` — the renames that move the folder, or what it holds, into place — so
+    /// that a signal cannot remove the folder half-way through them.
+    pub fn finish<T>(&self, publish: impl FnOnce(&Path) -> T) -> T {
+        self.in_progress.finish(|| publish(self.dir.path()))
+    }
 }
 
 /// A hidden folder named `prefix…` in the folder that is to hold `out` (created if need be),
 /// so that what is staged in it reaches `out` by renames; removed when dropped. It gets what
 /// `mkdir` gives (the umask applies), not the owner-only mode of temporary folders: a folder
 /// renamed from it, or into `out`, must stay readable by the rest of a lab. Such folders left
-/// by a killed run (SIGKILL, SIGTERM) are removed here ([`crate::leftovers`]).
-pub fn folder_beside(out: &Path, prefix: &str) -> Result<tempfile::TempDir, DataError> {
+/// by a run killed with SIGKILL are removed here ([`crate::leftovers`]).
+pub fn folder_beside(out: &Path, prefix: &str) -> Result<StagingFolder, DataError> {
     let parent = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -58,9 +82,13 @@ pub fn folder_beside(out: &Path, prefix: &str) -> Result<tempfile::TempDir, Data
     builder.prefix(&tagged);
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
-    builder
+    let dir = builder
         .tempdir_in(&parent)
-        .map_err(|e| DataError::file(&parent, e))
+        .map_err(|e| DataError::file(&parent, e))?;
+    Ok(StagingFolder {
+        in_progress: crate::signals::InProgress::new(dir.path()),
+        dir,
+    })
 }
 
 /// A piece id from a file name: its stem with anything outside `A-Z a-z 0-9 _ - .` replaced by

@@ -147,6 +147,8 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         None
     };
 
+    // A prior build stopped after its commit is finished first (it is the new pair).
+    crate::together::settle(dataset.root())?;
     let prior_entries = if dataset.prior_path().exists() {
         let parquet = dataset.prior_path();
         let entries = crate::tables::prior::read(&parquet)?.len();

@@ -114,22 +114,37 @@ impl Prior {
         parquet.with_extension("json")
     }
 
-    /// Writes `prior.parquet`, then `prior.json` with the table's fingerprint, each
-    /// atomically: a stop between the two leaves a pair that readers refuse, never a new table
-    /// beside a description of another.
+    /// Writes `prior.parquet` and `prior.json` (with the table's fingerprint), replacing both
+    /// together ([`data_schema::together`]): whoever stops the build at any instant leaves the
+    /// old pair or the new one. The fingerprint still guards against a pair mixed by hand.
     pub fn write(&self, parquet: &Path) -> Result<(), DataError> {
         use data_schema::tables::prior;
-        prior::write(parquet, &self.entries)?;
-        let extras = PriorExtras {
-            table: Some(prior::fingerprint(parquet)?),
-            ..self.extras.clone()
+        let (Some(dir), Some(name)) = (parquet.parent(), parquet.file_name()) else {
+            return Err(DataError::invalid(parquet, "is not a file's path"));
         };
-        let json = serde_json::to_string_pretty(&extras).expect("the prior serialises");
-        data_schema::atomic::write_bytes_atomic(&Prior::extras_path(parquet), json.as_bytes())
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        data_schema::together::replace(dir, |staging| {
+            let staged = staging.join(name);
+            prior::write(&staged, &self.entries)?;
+            let extras = PriorExtras {
+                table: Some(prior::fingerprint(&staged)?),
+                ..self.extras.clone()
+            };
+            let json = serde_json::to_string_pretty(&extras).expect("the prior serialises");
+            data_schema::atomic::write_bytes_atomic(&Prior::extras_path(&staged), json.as_bytes())
+        })
     }
 
-    /// Reads both files.
+    /// Reads both files (first finishing a build that was stopped after its commit,
+    /// [`data_schema::together::settle`]).
     pub fn read(parquet: &Path) -> Result<Prior, DataError> {
+        if let Some(dir) = parquet.parent().filter(|d| !d.as_os_str().is_empty()) {
+            data_schema::together::settle(dir)?;
+        }
         if !parquet.exists() {
             return Err(DataError::missing(
                 parquet,

@@ -146,7 +146,8 @@ pub fn run(
         ));
     }
     // A dataset without a prior of its own (MIDI alone) uses the one the networks were
-    // trained with, shipped beside them.
+    // trained with, shipped beside them. (A build stopped after its commit is the dataset's.)
+    data_schema::together::settle(dataset.root())?;
     let prior_path = match options.stage {
         Stage::Two | Stage::Three if !dataset.prior_path().exists() => {
             options.models.join(data_schema::dataset::files::PRIOR)
@@ -321,7 +322,7 @@ fn wrist_motion(tips: [&[[Vec3; 5]]; 2], wrist: [&[Vec3]; 2]) -> Motion {
 
 /// A hidden folder beside `out` holding one sub-folder per stage until the run succeeds.
 struct Staging {
-    dir: tempfile::TempDir,
+    dir: data_schema::staging::StagingFolder,
 }
 
 impl Staging {
@@ -376,12 +377,14 @@ impl Staging {
     fn publish(&self, label: &str, out: &Path) -> Result<(), DataError> {
         data_schema::atomic::create_folder(out)?;
         let from = self.dir(label);
-        let entries = std::fs::read_dir(&from).map_err(|e| DataError::file(&from, e))?;
-        for entry in entries {
-            let entry = entry.map_err(|e| DataError::file(&from, e))?;
-            let to = out.join(entry.file_name());
-            std::fs::rename(entry.path(), &to).map_err(|e| DataError::file(&to, e))?;
-        }
-        Ok(())
+        self.dir.finish(|_| {
+            let entries = std::fs::read_dir(&from).map_err(|e| DataError::file(&from, e))?;
+            for entry in entries {
+                let entry = entry.map_err(|e| DataError::file(&from, e))?;
+                let to = out.join(entry.file_name());
+                std::fs::rename(entry.path(), &to).map_err(|e| DataError::file(&to, e))?;
+            }
+            Ok(())
+        })
     }
 }
