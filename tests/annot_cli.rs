@@ -712,3 +712,40 @@ fn a_review_file_that_went_through_a_spreadsheet_still_applies() {
             .all(|r| ["000", "001"].contains(&r.piece_id.as_str()))
     );
 }
+
+#[test]
+fn a_failed_queue_leaves_no_review_file_or_pictures() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = extracted_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let dataset = Dataset::open(&root).unwrap();
+    let fingering_before = std::fs::read(dataset.fingering_path()).unwrap();
+    // One piece's motion cut short: its pictures cannot be drawn.
+    let motion = root.join("motion/sim-002.parquet");
+    let whole = std::fs::read(&motion).unwrap();
+    std::fs::write(&motion, &whole[..whole.len() / 2]).unwrap();
+    let queue = dir.path().join("q.csv");
+    let q = queue.to_str().unwrap();
+    let args = ["annot", "queue", "--dataset", r, "--out", q, "--max", "40"];
+    let out = tipiano(&args);
+    assert_fails(&out, 1, &["sim-002.parquet"]);
+    let mut left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        ["sim"],
+        "a failed queue left files beside the dataset"
+    );
+    assert_eq!(
+        std::fs::read(dataset.fingering_path()).unwrap(),
+        fingering_before
+    );
+    // Mended, the same command runs: nothing of the failed one is in its way.
+    std::fs::write(&motion, &whole).unwrap();
+    let out = tipiano(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(queue.is_file() && dir.path().join("q_pictures").is_dir());
+}

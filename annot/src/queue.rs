@@ -186,7 +186,9 @@ pub fn pictures_dir(csv: &Path) -> PathBuf {
 
 /// Writes the review file `out` (refusing to replace an existing one: it may hold a
 /// reviewer's work), a picture per row, and marks the queued notes `queued` in
-/// `fingering.parquet`.
+/// `fingering.parquet`. All of it or, on any error, none: the pictures are drawn in a staging
+/// folder first, and what was put in place is taken away again if a later step fails, so that
+/// the next `queue` does not find a review file of a queue that never was.
 pub fn write(
     dataset: &Dataset,
     _lock: &WriteLock,
@@ -194,7 +196,6 @@ pub fn write(
     queue: &Queue,
     out: &Path,
 ) -> Result<(), DataError> {
-    let queued = &queue.notes;
     if out.exists() {
         return Err(DataError::invalid(
             out,
@@ -202,10 +203,31 @@ pub fn write(
         ));
     }
     let pictures = pictures_dir(out);
+    let staging = data_schema::staging::folder_beside(&pictures, ".tipiano-staging-")?;
+    draw_pictures(dataset, pieces, queue, staging.path())?;
+    let published = publish_pictures(&staging, &pictures)?;
+    let written = write_review_file(queue, &pictures, out).and_then(|()| {
+        mark_queued(dataset, queue).inspect_err(|_| {
+            let _ = std::fs::remove_file(out);
+        })
+    });
+    if written.is_err() {
+        published.undo();
+    }
+    written
+}
+
+/// Draws the picture of every queued note into `dir`.
+fn draw_pictures(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    queue: &Queue,
+    dir: &Path,
+) -> Result<(), DataError> {
     let keyboard = Keyboard::standard();
     let meta: HashMap<&PieceId, &PieceMeta> = pieces.iter().map(|p| (&p.piece_id, p)).collect();
     let mut per_piece: HashMap<&PieceId, Vec<&QueuedNote>> = HashMap::new();
-    for q in queued {
+    for q in &queue.notes {
         per_piece.entry(&q.note.piece_id).or_default().push(q);
     }
     let fps = dataset.info().fps;
@@ -220,10 +242,65 @@ pub fn write(
         for q in list {
             let frame = (fps.frame_at_or_after(q.note.onset_s) as usize).min(motion.n_frames() - 1);
             let svg = picture::render(&keyboard, &motion, frame, &q.note, &q.fingering);
-            let path = pictures.join(picture_name(q));
+            let path = dir.join(picture_name(q));
             write_atomic(&path, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
         }
     }
+    Ok(())
+}
+
+/// Pictures moved into place, and how to take them away again.
+enum Published {
+    /// The folder was made by this queue.
+    Folder(PathBuf),
+    /// These files were moved into a folder that was there already.
+    Files(Vec<PathBuf>),
+}
+
+impl Published {
+    fn undo(self) {
+        match self {
+            Published::Folder(dir) => {
+                let _ = std::fs::remove_dir_all(dir);
+            }
+            Published::Files(files) => {
+                for f in files {
+                    let _ = std::fs::remove_file(f);
+                }
+            }
+        }
+    }
+}
+
+/// Moves the drawn pictures to `pictures`: the whole folder by one rename, or file by file
+/// into a folder of that name that is there already.
+fn publish_pictures(
+    staging: &data_schema::staging::StagingFolder,
+    pictures: &Path,
+) -> Result<Published, DataError> {
+    staging.finish(|drawn| {
+        if !pictures.exists() {
+            std::fs::rename(drawn, pictures).map_err(|e| DataError::file(pictures, e))?;
+            return Ok(Published::Folder(pictures.to_path_buf()));
+        }
+        let mut moved = Vec::new();
+        let entries = std::fs::read_dir(drawn).map_err(|e| DataError::file(drawn, e))?;
+        for entry in entries {
+            let entry = entry.map_err(|e| DataError::file(drawn, e))?;
+            let to = pictures.join(entry.file_name());
+            if let Err(e) = std::fs::rename(entry.path(), &to) {
+                Published::Files(moved).undo();
+                return Err(DataError::file(&to, e));
+            }
+            moved.push(to);
+        }
+        Ok(Published::Files(moved))
+    })
+}
+
+/// Writes the review file `out`, its picture links into `pictures`.
+fn write_review_file(queue: &Queue, pictures: &Path, out: &Path) -> Result<(), DataError> {
+    let queued = &queue.notes;
     let picture_dir_name = pictures
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -269,8 +346,7 @@ pub fn write(
             csv.write_record(row.map(to_cell))?;
         }
         csv.flush()
-    })?;
-    mark_queued(dataset, queue)
+    })
 }
 
 fn picture_name(q: &QueuedNote) -> String {
