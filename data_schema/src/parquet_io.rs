@@ -102,6 +102,9 @@ pub(crate) fn frame(height: usize, columns: Vec<Column>) -> DataFrame {
 pub(crate) struct Table {
     pub path: PathBuf,
     pub df: DataFrame,
+    /// Columns left undecoded because the file's own statistics vouch for them
+    /// ([`read_table_columns`]): float columns without a missing or non-finite value.
+    pub vouched: Vec<String>,
 }
 
 /// Reads the Parquet file at `path`, which must hold `table`. A file without Tipiano metadata
@@ -111,8 +114,10 @@ pub(crate) fn read_table(path: &Path, table: &str) -> Result<Table, DataError> {
     read_table_columns(path, table, &|_| true)
 }
 
-/// [`read_table`], decoding only the columns whose names `keep` accepts: a reader that
-/// needs 15 of 65 columns should not pay for decompressing the other 50.
+/// [`read_table`], decoding only the columns whose names `keep` accepts — a reader that needs
+/// 15 of 65 columns should not pay for decoding the other 50 — and those others whose values
+/// the file's statistics cannot vouch for ([`vouched_by_statistics`]), so that every reader
+/// checks every column as [`read_table`] does.
 pub(crate) fn read_table_columns(
     path: &Path,
     table: &str,
@@ -167,7 +172,10 @@ fn decode(
     }
     let schema = reader.schema().map_err(unreadable)?;
     let names: Vec<String> = schema.iter_names().map(|n| n.to_string()).collect();
-    let kept: Vec<String> = names.iter().filter(|n| keep(n)).cloned().collect();
+    let (vouched, kept): (Vec<String>, Vec<String>) = names
+        .iter()
+        .cloned()
+        .partition(|n| !keep(n) && vouched_by_statistics(&metadata, n));
     // The page headers of the columns to decode, checked before polars reads them: a corrupt
     // one would abort the process in it (crate::parquet_pages).
     let mut chunk = Vec::new();
@@ -212,6 +220,50 @@ fn decode(
     Ok(Table {
         path: path.to_path_buf(),
         df,
+        vouched,
+    })
+}
+
+/// Whether the statistics of the file vouch that column `name` is a float column without a
+/// missing or non-finite value (every value finite as f32), so that it need not be decoded to
+/// be checked. Only a file written by Polars is taken at its word: Polars carries a NaN into
+/// a column's min / max, while other writers (pyarrow, arrow-rs) leave NaN out of them as the
+/// Parquet format asks, so their statistics cannot show one. Every row group must have the
+/// statistics.
+fn vouched_by_statistics(metadata: &FileMetadata, name: &str) -> bool {
+    let by_polars = metadata
+        .created_by
+        .as_deref()
+        .is_some_and(|c| c.starts_with("Polars"));
+    if !by_polars || metadata.row_groups.is_empty() {
+        return false;
+    }
+    let finite = |v: Option<f64>| v.is_some_and(|v| (v as f32).is_finite());
+    metadata.row_groups.iter().all(|group| {
+        let mut chunks = group.parquet_columns().iter().filter(|c| {
+            c.descriptor()
+                .path_in_schema
+                .first()
+                .is_some_and(|n| n.as_str() == name)
+        });
+        let (Some(chunk), None) = (chunks.next(), chunks.next()) else {
+            return false;
+        };
+        let Some(Ok(stats)) = chunk.statistics(&metadata.footer_buf) else {
+            return false;
+        };
+        let (nulls, min, max) = if let Some(f) = stats.as_float() {
+            (
+                f.null_count,
+                f.min_value.map(f64::from),
+                f.max_value.map(f64::from),
+            )
+        } else if let Some(d) = stats.as_double() {
+            (d.null_count, d.min_value, d.max_value)
+        } else {
+            return false;
+        };
+        nulls == Some(0) && finite(min) && finite(max)
     })
 }
 
@@ -220,8 +272,18 @@ impl Table {
         self.df.height()
     }
 
+    /// Whether the file has column `name` (decoded or vouched for).
     pub fn has(&self, name: &str) -> bool {
-        self.df.column(name).is_ok()
+        self.df.column(name).is_ok() || self.vouched.iter().any(|v| v == name)
+    }
+
+    /// Every column of the file, decoded or vouched for.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.df
+            .get_column_names()
+            .into_iter()
+            .map(|n| n.as_str())
+            .chain(self.vouched.iter().map(String::as_str))
     }
 
     fn column(&self, name: &str) -> Result<&Column, DataError> {
@@ -281,6 +343,36 @@ impl Table {
             None => Ok(values),
             Some(row) => {
                 Err(self.error(row, name, format!("{} is not a finite number", values[row])))
+            }
+        }
+    }
+
+    /// Checks column `name` as [`Table::finite_f32s`] would — a float column, no nulls, every
+    /// value finite as f32 — without copying it (or, if the statistics vouched for it, without
+    /// decoding it): a reader that uses some joints of a motion file still refuses the file
+    /// that [`Table::finite_f32s`] would refuse for another.
+    pub fn check_finite_f32s(&self, name: &str) -> Result<(), DataError> {
+        if self.vouched.iter().any(|v| v == name) {
+            return Ok(());
+        }
+        let column = self.column(name)?;
+        if !column.dtype().is_float() {
+            return Err(self.wrong_type(name, "a float column", column.dtype()));
+        }
+        let series = column.as_materialized_series();
+        if series.null_count() > 0 {
+            let row = series.is_null().iter().position(|n| n == Some(true));
+            return Err(self.error(row.unwrap_or(0), name, "missing value"));
+        }
+        let first_bad = match series.dtype() {
+            DataType::Float32 => first_not_finite(series.f32().expect("f32"), |v| v),
+            DataType::Float64 => first_not_finite(series.f64().expect("f64"), |v| v as f32),
+            _ => return self.finite_f32s(name).map(|_| ()),
+        };
+        match first_bad {
+            None => Ok(()),
+            Some((row, value)) => {
+                Err(self.error(row, name, format!("{value} is not a finite number")))
             }
         }
     }
@@ -371,4 +463,21 @@ impl Table {
             .map(|(row, v)| v.ok_or_else(|| self.error(row, name, "missing value")))
             .collect()
     }
+}
+
+/// The first value of `values` (no nulls) that is not finite once converted by `as_f32`, with
+/// its row.
+fn first_not_finite<T: PolarsNumericType>(
+    values: &ChunkedArray<T>,
+    as_f32: impl Fn(T::Native) -> f32,
+) -> Option<(usize, f32)> {
+    let mut row = 0;
+    for chunk in values.downcast_iter() {
+        let slice = chunk.values().as_slice();
+        if let Some(i) = slice.iter().position(|&v| !as_f32(v).is_finite()) {
+            return Some((row + i, as_f32(slice[i])));
+        }
+        row += slice.len();
+    }
+    None
 }

@@ -2,7 +2,7 @@
 
 use super::{ColumnSpec, check_unique_notes, col};
 use crate::dataset::PieceId;
-use crate::parquet_io::{Table, frame, read_table, read_table_columns, write_table};
+use crate::parquet_io::{Table, frame, read_table, write_table};
 use crate::{DataError, FingeringCode, Timestamp};
 use polars::prelude::*;
 use std::path::Path;
@@ -360,13 +360,20 @@ fn read_core(t: &Table) -> Result<Vec<CoreRow>, DataError> {
     Ok(rows)
 }
 
-/// Only the columns [`chosen`] needs (a consumer pays for decoding 5 of 11 columns; `dataset
-/// check` and [`read`] validate the rest).
-fn read_choice_columns(path: &Path) -> Result<Vec<CoreRow>, DataError> {
-    let wanted = ["piece_id", "note_id", "code", "source", "review"];
-    read_core(&read_table_columns(path, TABLE, &|name| {
-        wanted.contains(&name)
-    })?)
+/// The rows [`chosen`] needs, from the whole table validated as [`read`] validates it: one
+/// validation for every reader, so that a consumer never accepts a table `dataset check`
+/// refuses for a column the consumer does not use.
+fn read_choice_rows(path: &Path) -> Result<Vec<CoreRow>, DataError> {
+    Ok(read(path)?
+        .into_iter()
+        .map(|r| CoreRow {
+            piece_id: r.piece_id,
+            note_id: r.note_id,
+            code: r.code,
+            source: r.source,
+            review: r.review,
+        })
+        .collect())
 }
 
 text_enum! {
@@ -414,7 +421,7 @@ impl Fingerings {
 pub fn chosen(dataset: &crate::dataset::Dataset, choice: Choice) -> Result<Fingerings, DataError> {
     let read_if = |path: &Path| -> Result<Vec<CoreRow>, DataError> {
         if path.exists() {
-            read_choice_columns(path)
+            read_choice_rows(path)
         } else {
             Ok(Vec::new())
         }

@@ -144,18 +144,20 @@ pub fn write(path: &Path, motion: &Motion) -> Result<(), DataError> {
 /// for both hands. Rows may come in any order; columns pandas adds (`__index_level_0__`) are
 /// ignored, any other unknown column is refused.
 pub fn read(path: &Path) -> Result<Motion, DataError> {
-    read_checked(read_table(path, TABLE)?)
+    read_checked(read_table(path, TABLE)?, None)
 }
 
-/// Reads only the `wanted` joints of `path` (those of them the file has), with the same checks
-/// as [`read`] on what it reads. Scoring fingertips reads 15 of 65 joint columns.
+/// [`read`] keeping only the `wanted` joints (those of them the file has). Every check of
+/// [`read`] still runs on the whole file — one validation for every reader, so that scoring
+/// fingertips does not accept a file that `dataset check` refuses for its wrist — but the
+/// other joints are not gathered, nor decoded where the file's statistics vouch for them.
 pub fn read_joints(path: &Path, wanted: &[Joint]) -> Result<Motion, DataError> {
     let names: Vec<String> = wanted
         .iter()
         .flat_map(|&j| (0..3).map(move |a| column_name(j, a)))
         .collect();
     let keep = |name: &str| name == "frame" || name == "hand" || names.iter().any(|n| n == name);
-    read_checked(read_table_columns(path, TABLE, &keep)?)
+    read_checked(read_table_columns(path, TABLE, &keep)?, Some(wanted))
 }
 
 /// Where each row goes among `2 n` (hand, frame) places, left hand first: `None` when the rows
@@ -201,7 +203,7 @@ fn row_targets(
     Ok(Some(target))
 }
 
-fn read_checked(t: Table) -> Result<Motion, DataError> {
+fn read_checked(t: Table, wanted: Option<&[Joint]>) -> Result<Motion, DataError> {
     let path = t.path.clone();
     let path = path.as_path();
     let frames = t.required_ints("frame")?;
@@ -214,7 +216,13 @@ fn read_checked(t: Table) -> Result<Motion, DataError> {
         let names: Vec<String> = (0..3).map(|a| column_name(joint, a)).collect();
         let present: Vec<bool> = names.iter().map(|n| t.has(n)).collect();
         if present.iter().all(|&p| p) {
-            joints.push(joint);
+            if wanted.is_none_or(|w| w.contains(&joint)) {
+                joints.push(joint);
+            } else {
+                for name in &names {
+                    t.check_finite_f32s(name)?;
+                }
+            }
         } else if let Some(axis) = present
             .iter()
             .position(|&p| !p)
@@ -228,13 +236,13 @@ fn read_checked(t: Table) -> Result<Motion, DataError> {
         }
         known.extend(names);
     }
-    for name in t.df.get_column_names() {
-        if !name.starts_with("__") && !known.iter().any(|k| k == name.as_str()) {
+    for name in t.names() {
+        if !name.starts_with("__") && !known.iter().any(|k| k == name) {
             return Err(DataError::invalid(
                 path,
                 "unexpected column (joint columns are named like wrist_x, thumb_tip_z)",
             )
-            .in_field(name.as_str()));
+            .in_field(name));
         }
     }
     if joints.is_empty() {
@@ -285,4 +293,39 @@ fn read_checked(t: Table) -> Result<Motion, DataError> {
     }
     let right = positions.split_off(n * stride);
     Ok(Motion::new(joints, positions, right).expect("shape built above"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_frames(wrist_x: f32) -> Motion {
+        let joints = vec![Joint::WRIST, Joint::fingertips()[1]];
+        let frame = |x: f32| [Vec3::new(x, 0.5, 0.1), Vec3::new(0.2, 0.6, 0.0)];
+        let left: Vec<Vec3> = [frame(wrist_x), frame(0.1)].concat();
+        let right: Vec<Vec3> = [frame(0.1), frame(0.1)].concat();
+        Motion::new(joints, left, right).unwrap()
+    }
+
+    #[test]
+    fn skipped_joints_are_vouched_for_by_statistics_only_when_these_show_every_value_finite() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.parquet");
+        let tip = Joint::fingertips()[1];
+        let keep_tip =
+            |name: &str| name == "frame" || name == "hand" || name.starts_with(&tip.name());
+        write(&path, &two_frames(0.1)).unwrap();
+        let t = read_table_columns(&path, TABLE, &keep_tip).unwrap();
+        assert_eq!(t.vouched, ["wrist_x", "wrist_y", "wrist_z"]);
+        assert!(read_joints(&path, &[tip]).is_ok());
+        // A NaN shows in Polars' statistics: the column is decoded, and the NaN found.
+        write(&path, &two_frames(f32::NAN)).unwrap();
+        let t = read_table_columns(&path, TABLE, &keep_tip).unwrap();
+        assert_eq!(t.vouched, ["wrist_y", "wrist_z"]);
+        let err = read_joints(&path, &[tip]).unwrap_err().to_string();
+        assert!(
+            err.contains("field `wrist_x`") && err.contains("NaN"),
+            "{err}"
+        );
+    }
 }
