@@ -255,3 +255,130 @@ fn a_corrupt_parquet_table_is_refused_by_name_not_a_crash() {
         assert_eq!(files(), before, "{fixture}: nothing written");
     }
 }
+
+/// Every reader of a table validates it as `dataset check` does: a motion file with a fault
+/// in a joint the command does not use (the wrist, when key contact needs the fingertips), or a
+/// key mesh that is open or in another key's file, is refused by `dataset check`, `metrics f1`
+/// and `annot extract` alike, by file and field, and nothing is written.
+#[test]
+fn every_reader_refuses_what_dataset_check_refuses() {
+    let Some(python) = crate::common::python_with(&["pyarrow"]) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("base");
+    let b = base.to_str().unwrap();
+    for args in [
+        &[
+            "corpus", "generate", "--out", b, "--pieces", "2", "--seed", "4",
+        ][..],
+        &["annot", "extract", "--dataset", b],
+    ] {
+        let out = tipiano(args);
+        assert!(out.status.success(), "{}", crate::common::stderr(&out));
+    }
+    let piece = "sim-002";
+    let copy = |name: &str| {
+        let root = dir.path().join(name);
+        let out = std::process::Command::new("cp")
+            .args(["-r", b, root.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        root
+    };
+    // Motion files rewritten by pyarrow (whose statistics leave NaN out) with one fault each.
+    let faults = [
+        (
+            "extra",
+            "t = t.append_column('speed', pa.array([1.0] * t.num_rows))",
+            "`speed`",
+        ),
+        (
+            "partial",
+            "t = t.drop(['index_pip_z'])",
+            "index_pip has only some",
+        ),
+        ("null", "t = put(t, None)", "missing value"),
+        ("inf", "t = put(t, math.inf)", "inf is not a finite number"),
+        ("nan", "t = put(t, math.nan)", "NaN is not a finite number"),
+    ];
+    let mut cases = Vec::new();
+    for (name, change, expected) in faults {
+        let root = copy(name);
+        let path = root.join(format!("motion/{piece}.parquet"));
+        let script = format!(
+            "import math, pyarrow as pa, pyarrow.parquet as pq\n\
+             def put(t, v):\n    i = t.schema.get_field_index('wrist_x')\n    \
+             c = t.column(i).to_pylist(); c[5] = v\n    \
+             return t.set_column(i, 'wrist_x', pa.array(c, pa.float32()))\n\
+             t = pq.read_table('{p}')\n{change}\npq.write_table(t, '{p}')\n",
+            p = path.display()
+        );
+        let out = std::process::Command::new(&python)
+            .args(["-c", &script])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", crate::common::stderr(&out));
+        cases.push((root, vec![format!("{piece}.parquet"), expected.to_string()]));
+    }
+    // A NaN written by Tipiano's own writer, whose statistics carry it.
+    let root = copy("nan-polars");
+    let path = root.join(format!("motion/{piece}.parquet"));
+    let motion = data_schema::tables::motion::read(&path).unwrap();
+    let joints = motion.joints().to_vec();
+    let mut left = motion.positions(data_schema::Hand::Left).to_vec();
+    let wrist = motion.slot(data_schema::Joint::WRIST).unwrap();
+    left[5 * joints.len() + wrist].x = f32::NAN;
+    let right = motion.positions(data_schema::Hand::Right).to_vec();
+    let broken = data_schema::tables::motion::Motion::new(joints, left, right).unwrap();
+    data_schema::tables::motion::write(&path, &broken).unwrap();
+    cases.push((
+        root,
+        vec![format!("{piece}.parquet"), "wrist_x".into(), "NaN".into()],
+    ));
+    // Key meshes: one open, two in each other's files.
+    let root = copy("open-mesh");
+    let mesh = root.join("piano/40.obj");
+    let text = std::fs::read_to_string(&mesh).unwrap();
+    let first_face = text.find("\nf ").unwrap();
+    let end = text[first_face + 1..].find('\n').unwrap() + first_face + 1;
+    std::fs::write(&mesh, format!("{}{}", &text[..first_face], &text[end..])).unwrap();
+    cases.push((root, vec!["40.obj".into(), "C#4 is not closed".into()]));
+    let root = copy("swapped-mesh");
+    let (a, c) = (root.join("piano/40.obj"), root.join("piano/42.obj"));
+    let (ta, tc) = (std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
+    std::fs::write(&a, tc).unwrap();
+    std::fs::write(&c, ta).unwrap();
+    cases.push((root, vec!["40.obj".into(), "not in key order".into()]));
+
+    for (root, expected) in &cases {
+        let r = root.to_str().unwrap();
+        let expected: Vec<&str> = expected.iter().map(String::as_str).collect();
+        let fingering = std::fs::read(root.join("fingering.parquet")).unwrap();
+        fails(&["dataset", "check", r], 1, &expected);
+        fails(&["metrics", "f1", "--dataset", r], 1, &expected);
+        fails(&["annot", "extract", "--dataset", r], 1, &expected);
+        assert_eq!(
+            std::fs::read(root.join("fingering.parquet")).unwrap(),
+            fingering,
+            "{r}"
+        );
+    }
+
+    // Without key meshes the standard keyboard stands in, and every report says so.
+    let root = copy("no-piano");
+    std::fs::remove_dir_all(root.join("piano")).unwrap();
+    let r = root.to_str().unwrap();
+    let out = tipiano(&["metrics", "f1", "--dataset", r]);
+    assert!(crate::common::stdout(&out).contains("has no piano/ folder"));
+    let out = tipiano(&["metrics", "f1", "--dataset", r, "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["piano"], "standard");
+    let out = tipiano(&["annot", "extract", "--dataset", r, "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["piano"], "standard");
+    let out = tipiano(&["metrics", "f1", "--dataset", b, "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["piano"], "dataset");
+}

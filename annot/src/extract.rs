@@ -256,6 +256,8 @@ pub struct ExtractReport {
     pub accuracy: Option<f64>,
     /// What the merge into `fingering.parquet` did.
     pub merge: MergeSummary,
+    /// Where the key geometry the contacts were judged against came from.
+    pub piano: data_schema::dataset::PianoSource,
     /// Every accuracy figure, where the dataset has the truth.
     pub scores: Option<Accuracy>,
     /// Wall-clock seconds of extraction and merge.
@@ -282,6 +284,7 @@ pub fn run(
     Ok(ExtractReport {
         accuracy: scores.as_ref().and_then(|a| a.overall.fraction()),
         merge,
+        piano: dataset.piano_source(),
         scores,
         seconds,
         wrote: dataset.fingering_path(),

@@ -196,6 +196,17 @@ impl MotionSource {
     }
 }
 
+/// Where a dataset's key geometry comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PianoSource {
+    /// Its own key meshes, `piano/`.
+    Dataset,
+    /// It has no `piano/` folder: the standard keyboard stands in, which is right only for a
+    /// piano of standard dimensions.
+    Standard,
+}
+
 /// An open dataset directory.
 #[derive(Clone, Debug)]
 pub struct Dataset {
@@ -417,13 +428,21 @@ impl Dataset {
         Ok(motion)
     }
 
-    /// The dataset's key meshes (`piano/`), or the standard ones when it has none.
+    /// The dataset's key meshes (`piano/`), or the standard ones when it has none — a
+    /// fallback that reports using it say out loud ([`Dataset::piano_source`]).
     pub fn piano(&self) -> Result<PianoMesh, DataError> {
-        let dir = self.piano_dir();
-        if dir.exists() {
-            PianoMesh::read_dir(&dir)
+        match self.piano_source() {
+            PianoSource::Dataset => PianoMesh::read_dir(&self.piano_dir()),
+            PianoSource::Standard => Ok(PianoMesh::standard()),
+        }
+    }
+
+    /// Where [`Dataset::piano`] takes the key geometry from.
+    pub fn piano_source(&self) -> PianoSource {
+        if self.piano_dir().exists() {
+            PianoSource::Dataset
         } else {
-            Ok(PianoMesh::standard())
+            PianoSource::Standard
         }
     }
 }

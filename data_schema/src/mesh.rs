@@ -260,7 +260,10 @@ impl PianoMesh {
 
     /// Reads a mesh folder — ours or FürElise's `piano_meshes/` — rotating Y-up to the piano
     /// frame, then moving everything up or down so that the white key tops (their median) lie
-    /// at `z = 0` as the convention says; the move is kept in [`PianoMesh::z_shift`].
+    /// at `z = 0` as the convention says; the move is kept in [`PianoMesh::z_shift`]. The one
+    /// validation of a mesh folder, for `dataset check` and every command that judges key
+    /// contact alike: every mesh closed and consistently oriented, and the meshes in key order
+    /// along the keyboard (a file holding another key's mesh would silently move that key).
     pub fn read_dir(dir: &Path) -> Result<PianoMesh, DataError> {
         if !dir.is_dir() {
             return Err(DataError::invalid(
@@ -273,8 +276,21 @@ impl PianoMesh {
             let path = dir.join(PianoMesh::file_name(key));
             let text = std::fs::read_to_string(&path)
                 .map_err(|e| DataError::file(&path, ErrorKind::Io(e)))?;
-            keys.push(KeyMesh::from_obj(key, &text, &path)?);
+            let mesh = KeyMesh::from_obj(key, &text, &path)?;
+            let open = mesh.unmatched_edges().len();
+            if open > 0 {
+                return Err(DataError::invalid(
+                    &path,
+                    format!(
+                        "the mesh of {} is not closed: {open} edges lack a partner running the \
+                         other way (a missing or flipped triangle)",
+                        key.name()
+                    ),
+                ));
+            }
+            keys.push(mesh);
         }
+        check_key_order(&keys, dir)?;
         let mut white_tops: Vec<f32> = keys
             .iter()
             .filter(|m| !m.key.is_black())
@@ -307,6 +323,37 @@ impl PianoMesh {
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Keyboard::from_shapes(shapes).expect("one shape per key, in key order"))
     }
+}
+
+/// Each mesh's middle along the keyboard (the centre of its extent in y) must lie beyond the
+/// previous key's: white and black keys alternate with their middles in pitch order, so a mesh
+/// in another key's file breaks the order.
+fn check_key_order(keys: &[KeyMesh], dir: &Path) -> Result<(), DataError> {
+    let middle = |m: &KeyMesh| {
+        let (low, high) = m
+            .vertices
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(l, h), v| (l.min(v.y), h.max(v.y)));
+        (low + high) / 2.0
+    };
+    for pair in keys.windows(2) {
+        let (a, b) = (middle(&pair[0]), middle(&pair[1]));
+        if b <= a {
+            return Err(DataError::invalid(
+                dir.join(PianoMesh::file_name(pair[1].key)),
+                format!(
+                    "the mesh in this file, meant for {}, lies at y = {:.1} mm, not beyond {}'s \
+                     ({} at {:.1} mm): the files are not in key order (0.obj is A0, 87.obj C8)",
+                    pair[1].key.name(),
+                    b * 1000.0,
+                    pair[0].key.name(),
+                    PianoMesh::file_name(pair[0].key),
+                    a * 1000.0
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Triangles (indices into the outline's points) covering the outline, counter-clockwise.

@@ -56,8 +56,6 @@ pub struct MeshReport {
     pub keys: usize,
     /// Triangles over all keys.
     pub triangles: usize,
-    /// Keys whose mesh is not closed.
-    pub open_keys: Vec<String>,
     /// Width from the low edge of A0 to the high edge of C8, metres.
     pub width_m: f32,
     /// Vertical shift applied to put the white tops at z = 0, metres.
@@ -65,7 +63,8 @@ pub struct MeshReport {
 }
 
 impl MeshReport {
-    /// Summarises `piano`, checking every mesh for closedness and reading its key shapes.
+    /// Summarises `piano` (read, so checked, by [`PianoMesh::read_dir`]), reading its key
+    /// shapes.
     pub fn of(piano: &PianoMesh, dir: &Path) -> Result<MeshReport, DataError> {
         let keyboard = piano.keyboard().map_err(|e| DataError {
             path: dir.join(&e.path),
@@ -76,12 +75,6 @@ impl MeshReport {
         Ok(MeshReport {
             keys: piano.keys().len(),
             triangles: piano.keys().iter().map(|m| m.triangles.len()).sum(),
-            open_keys: piano
-                .keys()
-                .iter()
-                .filter(|m| !m.unmatched_edges().is_empty())
-                .map(|m| m.key.name())
-                .collect(),
             width_m: high - low,
             z_shift_m: piano.z_shift,
         })
@@ -181,15 +174,6 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
     } else {
         None
     };
-    if let Some(report) = &piano
-        && let Some(key) = report.open_keys.first()
-    {
-        return Err(DataError::invalid(
-            &piano_dir,
-            format!("the mesh of {key} is not closed"),
-        ));
-    }
-
     Ok(DatasetReport {
         name: info.name.clone(),
         source: info.source,

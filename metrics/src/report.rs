@@ -186,6 +186,8 @@ pub struct F1Report {
     pub matching: Match,
     /// The motion scored.
     pub motion: String,
+    /// Where the key geometry the contacts were judged against came from.
+    pub piano: data_schema::dataset::PianoSource,
     /// Pooled over the pieces.
     pub summary: F1Summary,
     /// The press thresholds.
@@ -227,6 +229,7 @@ pub fn f1_report(
         level: options.level,
         matching: options.matching,
         motion: source.label(),
+        piano: dataset.piano_source(),
         summary,
         thresholds_mm: options.thresholds.into(),
         pieces: scored,

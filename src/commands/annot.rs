@@ -135,6 +135,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 return print_json(&report);
             }
             print_extract(&report);
+            super::say_piano(dataset.root(), report.piano);
             Ok(())
         }
         AnnotCommand::Queue {

@@ -163,6 +163,7 @@ pub fn run(command: MetricsCommand) -> CommandResult {
                 return print_json(&result);
             }
             print_f1(&result, options, common.split, args.per_piece.as_deref());
+            super::say_piano(dataset.root(), result.piano);
             Ok(())
         }
         MetricsCommand::Pose {

@@ -95,3 +95,16 @@ pub fn parse_pass(text: &str) -> Result<data_schema::tables::fingering::ReviewPa
     data_schema::tables::fingering::ReviewPass::parse(text)
         .ok_or_else(|| format!("`{text}` is not r1, r2 or r3"))
 }
+
+/// Says that `dataset`'s key contact was judged against the standard keyboard, where it was:
+/// right only for a piano of standard dimensions, and never to be assumed silently.
+pub fn say_piano(dataset: &std::path::Path, piano: data_schema::dataset::PianoSource) {
+    if piano == data_schema::dataset::PianoSource::Standard {
+        outln!(
+            "warning: {} has no piano/ folder: key contact was judged against the standard keyboard \
+             (add the piano's key meshes there, or `tipiano piano mesh --out {}/piano` to record the standard ones)",
+            dataset.display(),
+            dataset.display()
+        );
+    }
+}

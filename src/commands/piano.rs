@@ -54,8 +54,7 @@ fn mesh(out: PathBuf, json: bool) -> CommandResult {
     );
     outln!("  triangles      {}", report.triangles);
     outln!(
-        "  closed meshes  {} of {}",
-        report.keys - report.open_keys.len(),
+        "  checked        {} closed meshes in key order",
         report.keys
     );
     outln!(
