@@ -98,6 +98,175 @@ fn real_midi_performances_import_with_hands_tempo_and_pedal() {
     );
 }
 
+/// A Standard MIDI File of `format` with `division` and the given track bodies.
+fn smf(format: u16, division: u16, tracks: &[Vec<u8>]) -> Vec<u8> {
+    let mut bytes = b"MThd\0\0\0\x06".to_vec();
+    for v in [format, tracks.len() as u16, division] {
+        bytes.extend(v.to_be_bytes());
+    }
+    for track in tracks {
+        bytes.extend(b"MTrk");
+        bytes.extend((track.len() as u32).to_be_bytes());
+        bytes.extend(track);
+    }
+    bytes
+}
+
+/// A delta time as MIDI writes it (7 bits a byte, high bit set on all but the last).
+fn delta(mut ticks: u32) -> Vec<u8> {
+    let mut out = vec![(ticks & 0x7f) as u8];
+    ticks >>= 7;
+    while ticks > 0 {
+        out.insert(0, (ticks & 0x7f) as u8 | 0x80);
+        ticks >>= 7;
+    }
+    out
+}
+
+/// C4 for a quarter (480 ticks), then the end of the track, after `before`.
+fn tune(before: &[u8]) -> Vec<u8> {
+    let mut t = before.to_vec();
+    t.extend([0x00, 0x90, 60, 80]);
+    t.extend(delta(480));
+    t.extend([0x80, 60, 0, 0x00, 0xff, 0x2f, 0x00]);
+    t
+}
+
+#[test]
+fn broken_midi_is_refused_by_every_command_that_reads_it_and_odd_notes_are_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut stray = vec![0x00, 0x90, 62, 80];
+    stray.extend(delta(554_400 * 480)); // 77 hours at 120 bpm
+    stray.extend([0x80, 62, 0]);
+    let cases: [(&str, Vec<u8>, &str); 5] = [
+        ("no_tracks", smf(1, 480, &[]), "no tracks"),
+        (
+            "format2",
+            smf(2, 480, &[tune(&[]), tune(&[])]),
+            "independent sequences",
+        ),
+        ("division0", smf(0, 0, &[tune(&[])]), "0 ticks"),
+        (
+            "tempo0",
+            smf(0, 480, &[tune(&[0x00, 0xff, 0x51, 0x03, 0, 0, 0])]),
+            "a tempo of 0",
+        ),
+        ("stray", smf(0, 480, &[tune(&stray)]), "77.0 hours in"),
+    ];
+    for (name, bytes, words) in cases {
+        let file = dir.path().join(format!("{name}.mid"));
+        std::fs::write(&file, bytes).unwrap();
+        let out = dir.path().join(format!("{name}-import"));
+        assert_fails(
+            &import("midi", &[file.clone()], &out),
+            1,
+            &[&format!("{name}.mid"), words],
+        );
+        assert!(!out.exists());
+        let corpus = dir.path().join(format!("{name}-corpus"));
+        let run = tipiano(&[
+            "corpus",
+            "generate",
+            "--midi",
+            file.to_str().unwrap(),
+            "--out",
+            corpus.to_str().unwrap(),
+        ]);
+        assert_fails(&run, 1, &[&format!("{name}.mid"), words]);
+        assert!(!corpus.exists());
+    }
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| !n.ends_with(".mid"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+
+    // A note below the keyboard and one never released: imported without them, said with counts.
+    let mut odd = vec![0x00, 0x90, 20, 80, 0x60, 0x80, 20, 0, 0x00, 0x90, 64, 80];
+    odd.extend(tune(&[]));
+    let file = dir.path().join("odd.mid");
+    std::fs::write(&file, smf(0, 480, &[odd])).unwrap();
+    let out = dir.path().join("odd");
+    let run = tipiano(&[
+        "import",
+        "midi",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--period",
+        "classical",
+        "--difficulty",
+        "5",
+        "--json",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(
+        report["summary"]["skipped"]["outside_keyboard"], 1,
+        "{report}"
+    );
+    assert_eq!(report["summary"]["skipped"]["unreleased"], 1, "{report}");
+    let kept = notes::read(&Dataset::open(&out).unwrap().notes_path()).unwrap();
+    let keys: Vec<u8> = kept.iter().map(|n| n.key.midi()).collect();
+    assert_eq!(keys, [60, 64]);
+    let corpus = dir.path().join("odd-corpus");
+    let run = tipiano(&[
+        "corpus",
+        "generate",
+        "--midi",
+        file.to_str().unwrap(),
+        "--out",
+        corpus.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(
+        report["summary"]["skipped"]["outside_keyboard"], 1,
+        "{report}"
+    );
+    assert_eq!(report["summary"]["skipped"]["unreleased"], 1, "{report}");
+}
+
+#[test]
+fn broken_pig_files_are_refused_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let header = "//Version: PianoFingering_v170101";
+    let note = "0\t0.0\t0.5\tC4\t64\t80\t0\t1";
+    for (name, text, words) in [
+        ("empty", String::new(), "not a PIG file"),
+        ("headless", format!("{note}\n"), "not the header"),
+        ("no_notes", format!("{header}\n"), "without a note"),
+        (
+            "extra",
+            format!("{header}\n{note}\t9\n"),
+            "9 fields, expected 8",
+        ),
+        (
+            "finger11",
+            format!("{header}\n0\t0.0\t0.5\tC4\t64\t80\t0\t11\n"),
+            "line 2",
+        ),
+    ] {
+        let file = dir.path().join(format!("{name}_fingering.txt"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir.path().join(format!("{name}-out"));
+        assert_fails(
+            &import("pig", &[file], &out),
+            1,
+            &[&format!("{name}_fingering.txt"), words],
+        );
+        assert!(!out.exists());
+    }
+    // A byte-order mark, as some editors save, is not a fault.
+    let file = dir.path().join("bom_fingering.txt");
+    std::fs::write(&file, format!("\u{feff}{header}\n{note}\n")).unwrap();
+    let out = dir.path().join("bom-out");
+    let run = import("pig", &[file], &out);
+    assert!(run.status.success(), "{}", stderr(&run));
+}
+
 #[test]
 fn a_truncated_midi_file_stops_the_import_before_anything_is_written() {
     let dir = tempfile::tempdir().unwrap();
