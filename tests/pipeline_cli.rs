@@ -130,7 +130,14 @@ fn the_prior_reads_training_pieces_only_and_stage_1_beats_the_capture() {
     json(&tipiano(&["prior", "build", "--dataset", r, "--json"]));
     let shown = json(&tipiano(&["prior", "show", "--dataset", r, "--json"]));
     let svg = std::fs::read_to_string(shown["svg"].as_str().unwrap()).unwrap();
-    assert!(svg.starts_with("<svg") && svg.matches("<rect").count() == 4 * 5 * 88);
+    assert!(svg.starts_with("<svg") && svg.matches("<rect x").count() == 4 * 5 * 88);
+    // Read by people: every C named along the keyboard of each panel, legends in mm and frames.
+    for c in 1..=8 {
+        assert_eq!(svg.matches(&format!(">C{c}</text>")).count(), 4, "C{c}");
+    }
+    for label in [">5 mm<", ">20 mm<", ">100<", "frames (log scale)"] {
+        assert!(svg.contains(label), "{label}");
+    }
 
     let out_dir = dir.path().join("stage1");
     let synth = json(&tipiano(&[
