@@ -122,10 +122,27 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
         confidences.windows(2).all(|w| w[0] <= w[1]),
         "highest expected error first"
     );
-    // Each row's picture exists and is SVG.
+    // Each row's picture exists, is SVG, and names the sounding key (bold) and its neighbours.
     for rec in &records {
         let svg = std::fs::read_to_string(dir.path().join(&rec[14])).unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("</svg>"));
+        let key = data_schema::Key::new(rec[6].parse::<i64>().unwrap()).unwrap();
+        assert_eq!(key.name(), &rec[5]);
+        assert!(
+            svg.contains(&format!(
+                r##"font-weight="bold" fill="#000">{}</text>"##,
+                &rec[5]
+            )),
+            "{}",
+            &rec[5]
+        );
+        for near in [key.up(), key.down()].into_iter().flatten() {
+            assert!(
+                svg.contains(&format!(">{}</text>", near.name())),
+                "{}",
+                near.name()
+            );
+        }
     }
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let write = |path: &Path, edit: &dyn Fn(usize, &mut Vec<String>)| {

@@ -1,5 +1,5 @@
-//! The picture beside each queued note: the keys around it seen from above, with every
-//! fingertip of both hands at the onset frame, the proposed finger ringed green and the
+//! The picture beside each queued note: the keys around it seen from above, each named, with
+//! every fingertip of both hands at the onset frame, the proposed finger ringed green and the
 //! runner-up orange. Plain SVG, so it opens in any browser next to the spreadsheet.
 
 use crate::review_file::short;
@@ -78,6 +78,30 @@ pub fn render(
                 points.join(" ")
             );
         }
+    }
+    // Every key shown named at its front end, the sounding one in bold: a reviewer reads the
+    // neighbourhood without counting keys from the title.
+    for shape in keyboard.keys() {
+        let (min, max) = shape.outline.bounds();
+        let middle = (min.y + max.y) / 2.0;
+        if middle < y0 || middle > y1 {
+            continue;
+        }
+        let black = shape.key.is_black();
+        let (a, b) = px(middle, max.x - if black { 0.006 } else { 0.008 });
+        let (weight, colour) = if shape.key == note.key {
+            ("bold", "#000")
+        } else if black {
+            ("normal", "#fff")
+        } else {
+            ("normal", "#333")
+        };
+        let _ = writeln!(
+            svg,
+            r##"<text x="{a:.1}" y="{b:.1}" text-anchor="middle" font-size="{}" font-weight="{weight}" fill="{colour}">{}</text>"##,
+            if black { 8 } else { 10 },
+            shape.key.name()
+        );
     }
     for hand in Hand::BOTH {
         for finger in Finger::ALL {
