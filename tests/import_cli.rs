@@ -158,7 +158,7 @@ fn broken_midi_is_refused_by_every_command_that_reads_it_and_odd_notes_are_count
         std::fs::write(&file, bytes).unwrap();
         let out = dir.path().join(format!("{name}-import"));
         assert_fails(
-            &import("midi", &[file.clone()], &out),
+            &import("midi", std::slice::from_ref(&file), &out),
             1,
             &[&format!("{name}.mid"), words],
         );
