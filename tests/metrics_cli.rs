@@ -327,3 +327,58 @@ fn calibrate_reports_onset_heights_per_colour() {
     }
     assert_eq!(v["black"]["n"], 0);
 }
+
+#[test]
+fn skeleton_validity_tells_the_performer_s_hands_from_the_noisy_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("sim");
+    let r = root.to_str().unwrap();
+    let out = tipiano(&[
+        "corpus", "generate", "--out", r, "--pieces", "2", "--seed", "6",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let pose = |motion: &str, reference: &str| {
+        let out = tipiano(&[
+            "metrics",
+            "pose",
+            "--dataset",
+            r,
+            "--motion",
+            motion,
+            "--reference",
+            reference,
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        serde_json::from_str::<serde_json::Value>(&stdout(&out)).unwrap()
+    };
+    let v = pose("truth", "captured");
+    let sk = &v["skeleton"];
+    let figure = |key: &str| sk[key]["both"].as_f64().unwrap();
+    // The performer's hands keep their bones and the limits it obeys; the capture's noise
+    // (about 9 mm a joint) stretches bones and bends fingers past them.
+    assert!(figure("bone_error_mm") < 0.5, "{sk}");
+    assert!(figure("reference_bone_error_mm") > 1.0, "{sk}");
+    assert!(figure("breaking_share") < 0.005, "{sk}");
+    assert!(figure("reference_breaking_share") > 0.05, "{sk}");
+    assert_eq!(sk["by_limit"][0]["overflexed"], 0.0, "{sk}");
+    // The same pair the other way round: the figures swap sides.
+    let w = pose("captured", "truth");
+    assert_eq!(
+        w["skeleton"]["breaking_share"],
+        sk["reference_breaking_share"]
+    );
+    assert_eq!(
+        w["skeleton"]["bone_error_mm"],
+        sk["reference_bone_error_mm"]
+    );
+    let text = stdout(&tipiano(&[
+        "metrics",
+        "pose",
+        "--dataset",
+        r,
+        "--motion",
+        "captured",
+    ]));
+    assert!(text.contains("frames breaking a joint limit"), "{text}");
+}

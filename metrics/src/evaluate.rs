@@ -5,11 +5,13 @@ use crate::contact::{ContactGeometry, Thresholds};
 use crate::f1::{Level, Match, Scope, Tally, frame_tallies, note_tally};
 use crate::frames::{ScoredNote, detected, sounding};
 use crate::pose::{self, PoseTally};
+use crate::skeleton::{self, HAND_LIMITS, SkeletonSums};
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::parallel::map_pieces;
 use data_schema::tables::metadata::PieceMeta;
+use data_schema::tables::motion::Motion;
 use data_schema::tables::{fingering, notes};
-use data_schema::{DataError, Joint, PerHand};
+use data_schema::{DataError, Hand, Joint, PerHand};
 use std::collections::HashMap;
 
 /// The notes of every piece, with the dataset's best fingering where it has one (see
@@ -120,6 +122,19 @@ pub struct PiecePose {
     pub piece: PieceMeta,
     /// Per group and hand.
     pub tally: PoseTally,
+    /// Skeleton validity of the motion and of the reference, per hand, where both have all 21
+    /// joints and the captured motion gives the pianist's bones.
+    pub skeleton: Option<PieceSkeleton>,
+}
+
+/// Skeleton figures of one piece, left hand first, against the pianist's bones as the
+/// captured motion measures them ([`skeleton::hand_bones`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PieceSkeleton {
+    /// Of the motion scored.
+    pub motion: [SkeletonSums; 2],
+    /// Of the reference it is compared with.
+    pub reference: [SkeletonSums; 2],
 }
 
 /// Compares `pred` with `reference` (usually [`Dataset::reference_motion`]) on `pieces`.
@@ -133,11 +148,41 @@ pub fn pose(
     map_pieces(pieces, |piece| {
         let p = dataset.read_motion(pred, piece, &all)?;
         let r = dataset.read_motion(reference, piece, &all)?;
+        let skeleton = if p.joints().len() == Joint::COUNT && r.joints().len() == Joint::COUNT {
+            // The pianist's bones come from the captured motion: read a third time only when
+            // neither side is it.
+            let captured = match (pred, reference) {
+                (MotionSource::Captured, _) | (_, MotionSource::Captured) => None,
+                _ => Some(dataset.read_motion(&MotionSource::Captured, piece, &all)?),
+            };
+            let bones_from = match (pred, &captured) {
+                (_, Some(c)) => c,
+                (MotionSource::Captured, None) => &p,
+                _ => &r,
+            };
+            piece_skeleton(&p, &r, bones_from)
+        } else {
+            None
+        };
         Ok(PiecePose {
             piece: piece.clone(),
             tally: pose::tally(&p, &r),
+            skeleton,
         })
     })
+}
+
+fn piece_skeleton(motion: &Motion, reference: &Motion, captured: &Motion) -> Option<PieceSkeleton> {
+    let mut out = PieceSkeleton {
+        motion: [SkeletonSums::default(); 2],
+        reference: [SkeletonSums::default(); 2],
+    };
+    for hand in Hand::BOTH {
+        let bones = skeleton::hand_bones(captured, hand)?;
+        out.motion[hand.index()] = skeleton::tally(motion, hand, &bones, &HAND_LIMITS)?;
+        out.reference[hand.index()] = skeleton::tally(reference, hand, &bones, &HAND_LIMITS)?;
+    }
+    Some(out)
 }
 
 /// Heights of the annotated finger's tip at note onsets, per key colour: what the press

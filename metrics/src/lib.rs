@@ -23,6 +23,7 @@ mod frames;
 mod key_grid;
 pub mod pose;
 pub mod report;
+pub mod skeleton;
 pub mod stats;
 
 pub use f1::{Level, Match, Prf, Scope, Tally};

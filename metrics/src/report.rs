@@ -7,6 +7,7 @@ use crate::contact::Thresholds;
 use crate::evaluate::{self, F1Options, PieceF1, PiecePose};
 use crate::f1::{Level, Match, Prf, Tally};
 use crate::pose::{ByGroup, Group, PoseSums};
+use crate::skeleton::{HAND_LIMITS, Limits, SkeletonSums};
 use crate::stats::{PairedTest, Summary, paired_t_test, summarize};
 use data_schema::atomic::write_atomic;
 use data_schema::dataset::{Dataset, MotionSource};
@@ -257,10 +258,95 @@ pub struct PoseReport {
     pub pieces: usize,
     /// What it was compared with.
     pub reference: String,
+    /// Skeleton validity, where the motion and the reference have all 21 joints.
+    pub skeleton: Option<SkeletonReport>,
     /// Fingertip error, mm.
     pub tip_mm: GroupFigures,
     /// Wrist error, mm.
     pub wrist_mm: GroupFigures,
+}
+
+/// Whether the motion is a hand ([`crate::skeleton`]), beside the same figures of the
+/// reference: a share the reference itself has is no fault of the motion's.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SkeletonReport {
+    /// Mean |bone length − the pianist's| over bones and frames, mm; the pianist's bones are
+    /// the captured motion's medians.
+    pub bone_error_mm: PerHand<f64>,
+    /// The same of the reference.
+    pub reference_bone_error_mm: PerHand<f64>,
+    /// Share of frames breaking any joint limit.
+    pub breaking_share: PerHand<f64>,
+    /// The same of the reference.
+    pub reference_breaking_share: PerHand<f64>,
+    /// Shares of frames (both hands) with a joint bending backwards, flexed beyond its range,
+    /// a knuckle abducted beyond its range: the motion's, then the reference's.
+    pub by_limit: [LimitShares; 2],
+    /// The limits.
+    pub limits: Limits,
+}
+
+/// Shares of frames breaking each kind of limit.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct LimitShares {
+    /// A middle or distal joint bending backwards.
+    pub backwards: f64,
+    /// A middle or distal joint flexed beyond its range.
+    pub overflexed: f64,
+    /// A knuckle abducted beyond its range.
+    pub abducted: f64,
+}
+
+impl LimitShares {
+    fn of(sums: &SkeletonSums) -> LimitShares {
+        let share = |n: u64| n as f64 / sums.frames.max(1) as f64;
+        LimitShares {
+            backwards: share(sums.backwards),
+            overflexed: share(sums.overflexed),
+            abducted: share(sums.abducted),
+        }
+    }
+}
+
+/// Pools the skeleton figures of `scored`; `None` unless every piece has them.
+fn pool_skeleton(scored: &[PiecePose]) -> Option<SkeletonReport> {
+    let mut sums = [[SkeletonSums::default(); 2]; 2];
+    for piece in scored {
+        let s = piece.skeleton.as_ref()?;
+        for (which, hands) in [s.motion, s.reference].iter().enumerate() {
+            for hand in 0..2 {
+                sums[which][hand].add(&hands[hand]);
+            }
+        }
+    }
+    if scored.is_empty() {
+        return None;
+    }
+    let per_hand = |hands: &[SkeletonSums; 2], figure: fn(&SkeletonSums) -> f64| {
+        let mut both = hands[0];
+        both.add(&hands[1]);
+        PerHand {
+            left: figure(&hands[0]),
+            right: figure(&hands[1]),
+            both: figure(&both),
+        }
+    };
+    let both = |hands: &[SkeletonSums; 2]| {
+        let mut both = hands[0];
+        both.add(&hands[1]);
+        both
+    };
+    Some(SkeletonReport {
+        bone_error_mm: per_hand(&sums[0], SkeletonSums::bone_error_mm),
+        reference_bone_error_mm: per_hand(&sums[1], SkeletonSums::bone_error_mm),
+        breaking_share: per_hand(&sums[0], SkeletonSums::breaking_share),
+        reference_breaking_share: per_hand(&sums[1], SkeletonSums::breaking_share),
+        by_limit: [
+            LimitShares::of(&both(&sums[0])),
+            LimitShares::of(&both(&sums[1])),
+        ],
+        limits: HAND_LIMITS,
+    })
 }
 
 impl PoseReport {
@@ -302,6 +388,7 @@ pub fn pose_report(
         mpjpe_mm: error(Group::Full),
         pieces: scored.len(),
         reference: reference.label(),
+        skeleton: pool_skeleton(&scored),
         tip_mm: error(Group::Fingertips),
         wrist_mm: error(Group::Wrist),
     })

@@ -372,6 +372,58 @@ fn print_pose(result: &PoseReport) {
             cell(a.both, 2)
         );
     }
+    let Some(sk) = &result.skeleton else {
+        return;
+    };
+    outln!(
+        "skeleton, against the pianist's bones (medians of the captured motion) and the limits the performer obeys:"
+    );
+    outln!(
+        "{:<34} {:>8} {:>8} {:>8}   {:>9}",
+        "",
+        "left",
+        "right",
+        "both",
+        "reference"
+    );
+    let pct = |v: f64| format!("{:.2} %", 100.0 * v);
+    let row = |name: &str, v: &data_schema::PerHand<f64>, r: f64, f: &dyn Fn(f64) -> String| {
+        outln!(
+            "{:<34} {:>8} {:>8} {:>8}   {:>9}",
+            name,
+            f(v.left),
+            f(v.right),
+            f(v.both),
+            f(r)
+        );
+    };
+    let mm = |v: f64| format!("{v:.2}");
+    row(
+        "bone-length error, mm",
+        &sk.bone_error_mm,
+        sk.reference_bone_error_mm.both,
+        &mm,
+    );
+    row(
+        "frames breaking a joint limit",
+        &sk.breaking_share,
+        sk.reference_breaking_share.both,
+        &pct,
+    );
+    let [m, r] = &sk.by_limit;
+    outln!(
+        "  of them bending backwards {} (reference {}), flexed beyond range {} (reference {})",
+        pct(m.backwards),
+        pct(r.backwards),
+        pct(m.overflexed),
+        pct(r.overflexed)
+    );
+    outln!(
+        "MCP abduction beyond the clinical {:.0}° (not a performer limit): {} (reference {})",
+        sk.limits.mcp_abduction_deg,
+        pct(m.abducted),
+        pct(r.abducted)
+    );
 }
 
 fn print_calibration(result: &Calibration, pieces: usize) {
