@@ -159,6 +159,17 @@ fn the_prior_reads_training_pieces_only_and_stage_1_beats_the_capture() {
         "{rows:?}"
     );
     assert!(stage1["recall"].as_f64().unwrap() >= 0.99, "{rows:?}");
+    // The captured motion has 21 joints: MPJPE and skeleton validity; Stage 1 has tips only.
+    let (captured_pose, stage1_pose) = (&rows[0]["vs_reference"], &rows[1]["vs_reference"]);
+    let mpjpe = captured_pose["mpjpe_mm"].as_f64().unwrap();
+    assert!((5.0..15.0).contains(&mpjpe), "{captured_pose}");
+    let skeleton = &captured_pose["skeleton"];
+    assert!(
+        skeleton["breaking_share"].as_f64().unwrap()
+            > 10.0 * skeleton["reference_breaking_share"].as_f64().unwrap(),
+        "{skeleton}"
+    );
+    assert!(stage1_pose["mpjpe_mm"].is_null() && stage1_pose["skeleton"].is_null());
     // Fingertips only, and human-paced: speeds bounded as the truth's are.
     let test_piece = &assignment
         .iter()

@@ -207,7 +207,7 @@ pub fn print_report(report: &SynthReport, split: Split) {
     );
     let against = |label: &str| format!("vs {label}");
     outln!(
-        "{:<16} {:>6} {:>6} {:>6}  {:<22} {:>12} {:>9} {:>8} {:>9}",
+        "{:<16} {:>6} {:>6} {:>6}  {:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
         "method",
         "Prec",
         "Rec",
@@ -215,17 +215,21 @@ pub fn print_report(report: &SynthReport, split: Split) {
         "",
         "fingertip mm",
         "wrist mm",
+        "MPJPE",
         "tip acc",
-        "wrist acc"
+        "wrist acc",
+        "full acc"
     );
     let opt = |v: Option<f64>, digits: usize| v.map_or("–".into(), |v| format!("{v:.digits$}"));
     let figures = |label: String, f: &PoseFigures| {
         format!(
-            "{label:<22} {:>12} {:>9} {:>8} {:>9}",
+            "{label:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
             opt(f.tip_mm, 1),
             opt(f.wrist_mm, 1),
+            opt(f.mpjpe_mm, 1),
             opt(f.tip_accel, 2),
-            opt(f.wrist_accel, 2)
+            opt(f.wrist_accel, 2),
+            opt(f.full_accel, 2)
         )
     };
     for r in &report.rows {
@@ -249,6 +253,19 @@ pub fn print_report(report: &SynthReport, split: Split) {
         }
     }
     outln!();
+    for r in &report.rows {
+        if let Some(sk) = r.vs_reference.skeleton {
+            outln!(
+                "{} skeleton: bone-length error {:.2} mm against the pianist's, {:.2} % of frames \
+                 breaking a joint limit (the {}: {:.2} %)",
+                r.method,
+                sk.bone_error_mm,
+                100.0 * sk.breaking_share,
+                report.reference,
+                100.0 * sk.reference_breaking_share
+            );
+        }
+    }
     for (label, split) in &report.press_split {
         outln!(
             "{label} fingertip error against the {}: {:.1} mm pressing ({:.0} % of fingertip-frames), \

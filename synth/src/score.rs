@@ -39,10 +39,27 @@ pub struct PoseFigures {
     pub tip_mm: Option<f64>,
     /// Mean wrist error, mm.
     pub wrist_mm: Option<f64>,
+    /// MPJPE over all 21 joints, mm.
+    pub mpjpe_mm: Option<f64>,
     /// Fingertip acceleration ratio.
     pub tip_accel: Option<f64>,
     /// Wrist acceleration ratio.
     pub wrist_accel: Option<f64>,
+    /// Acceleration ratio of all 21 joints.
+    pub full_accel: Option<f64>,
+    /// Skeleton validity, where the motion has all 21 joints ([`metrics::skeleton`]).
+    pub skeleton: Option<SkeletonFigures>,
+}
+
+/// A 21-joint motion's skeleton validity beside its reference's.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct SkeletonFigures {
+    /// Mean bone-length error against the pianist's (the captured motion's), mm.
+    pub bone_error_mm: f64,
+    /// Share of frames breaking a joint limit the performer obeys.
+    pub breaking_share: f64,
+    /// The reference's share.
+    pub reference_breaking_share: f64,
 }
 
 impl PoseFigures {
@@ -56,8 +73,15 @@ impl PoseFigures {
         Ok(PoseFigures {
             tip_mm: pose.error_mm(Group::Fingertips).both,
             wrist_mm: pose.error_mm(Group::Wrist).both,
+            mpjpe_mm: pose.error_mm(Group::Full).both,
             tip_accel: pose.accel_ratio(Group::Fingertips).both,
             wrist_accel: pose.accel_ratio(Group::Wrist).both,
+            full_accel: pose.accel_ratio(Group::Full).both,
+            skeleton: pose.skeleton.map(|s| SkeletonFigures {
+                bone_error_mm: s.bone_error_mm.both,
+                breaking_share: s.breaking_share.both,
+                reference_breaking_share: s.reference_breaking_share.both,
+            }),
         })
     }
 }
