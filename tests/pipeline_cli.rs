@@ -170,6 +170,67 @@ fn the_prior_reads_training_pieces_only_and_stage_1_beats_the_capture() {
         "{skeleton}"
     );
     assert!(stage1_pose["mpjpe_mm"].is_null() && stage1_pose["skeleton"].is_null());
+    // One test piece: a t-test over pieces is undefined, and says so.
+    assert_eq!(rows[1]["per_piece"]["f1"]["n"], 1);
+    assert!(rows[0]["vs_baseline"]["tests"]["f1"].is_null() && rows[1]["vs_baseline"].is_null());
+    // Piece by piece over the training split: the per-piece F1 that `metrics f1 --per-piece`
+    // writes, summarised, and the captured motion's paired t-test against Stage 1
+    // recomputed here from those files.
+    let train_dir = dir.path().join("stage1-train");
+    let t = train_dir.to_str().unwrap();
+    let train = json(&tipiano(&[
+        "synth",
+        "--dataset",
+        r,
+        "--stage",
+        "1",
+        "--split",
+        "train",
+        "--out",
+        t,
+        "--json",
+    ]));
+    let rows = train["rows"].as_array().unwrap();
+    let per_piece_f1 = |motion: &str, name: &str| -> Vec<f64> {
+        let csv = dir.path().join(name);
+        let out = tipiano(&[
+            "metrics",
+            "f1",
+            "--dataset",
+            r,
+            "--split",
+            "train",
+            "--motion",
+            motion,
+            "--per-piece",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let mut reader = csv::Reader::from_path(&csv).unwrap();
+        reader
+            .records()
+            .map(|r| r.unwrap()[5].parse().unwrap())
+            .collect()
+    };
+    let (a, b) = (per_piece_f1("captured", "a.csv"), per_piece_f1(t, "b.csv"));
+    assert!(a.len() >= 3, "{} training pieces", a.len());
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let summary = &rows[0]["per_piece"]["f1"];
+    assert_eq!(summary["n"], a.len());
+    assert!(
+        (summary["mean"].as_f64().unwrap() - mean(&a)).abs() < 1e-5,
+        "{summary}"
+    );
+    let d: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x - y).collect();
+    let sd = (d.iter().map(|v| (v - mean(&d)).powi(2)).sum::<f64>() / (d.len() - 1) as f64).sqrt();
+    let t_value = mean(&d) / (sd / (d.len() as f64).sqrt());
+    let test = &rows[0]["vs_baseline"]["tests"]["f1"];
+    assert_eq!(rows[0]["vs_baseline"]["against"], "Stage 1");
+    assert!(
+        (test["t"].as_f64().unwrap() - t_value).abs() < 1e-3 * t_value.abs(),
+        "{test} against t = {t_value}"
+    );
+    assert!(test["p_value"].as_f64().unwrap() < 0.05, "{test}");
     // Fingertips only, and human-paced: speeds bounded as the truth's are.
     let test_piece = &assignment
         .iter()

@@ -260,6 +260,10 @@ pub struct PoseReport {
     pub reference: String,
     /// Skeleton validity, where the motion and the reference have all 21 joints.
     pub skeleton: Option<SkeletonReport>,
+    /// Each piece's sums, in the order of the pieces asked for (for per-piece statistics;
+    /// not part of the JSON).
+    #[serde(skip)]
+    pub per_piece: Vec<PiecePose>,
     /// Fingertip error, mm.
     pub tip_mm: GroupFigures,
     /// Wrist error, mm.
@@ -391,6 +395,7 @@ pub fn pose_report(
         skeleton: pool_skeleton(&scored),
         tip_mm: error(Group::Fingertips),
         wrist_mm: error(Group::Wrist),
+        per_piece: scored,
     })
 }
 

@@ -253,6 +253,8 @@ pub fn print_report(report: &SynthReport, split: Split) {
         }
     }
     outln!();
+    print_per_piece(report);
+    outln!();
     for r in &report.rows {
         if let Some(sk) = r.vs_reference.skeleton {
             outln!(
@@ -275,5 +277,89 @@ pub fn print_report(report: &SynthReport, split: Split) {
             100.0 * split.pressing_share,
             split.free_mm
         );
+    }
+}
+
+/// The rows piece by piece: mean ± sd and 95 % CI over the pieces, and each row's paired
+/// t-test against the baseline (Stage 1).
+fn print_per_piece(report: &SynthReport) {
+    let against = report
+        .rows
+        .iter()
+        .find_map(|r| r.vs_baseline.as_ref().map(|p| p.against.clone()));
+    outln!(
+        "per piece against the {} (mean ± sd, 95 % CI){}",
+        report.reference,
+        against
+            .as_ref()
+            .map(|a| format!("; paired t-test of each row against {a}"))
+            .unwrap_or_default()
+    );
+    outln!(
+        "{:<16} {:<13} {:>17} {:>19} {:>11} {:>9}",
+        "method",
+        "figure",
+        "mean ± sd",
+        "95 % CI",
+        "difference",
+        "p"
+    );
+    for r in &report.rows {
+        let figures = [
+            (
+                "F1",
+                r.per_piece.f1,
+                3,
+                r.vs_baseline.as_ref().map(|p| p.tests.f1),
+            ),
+            (
+                "fingertip mm",
+                r.per_piece.tip_mm,
+                1,
+                r.vs_baseline.as_ref().map(|p| p.tests.tip_mm),
+            ),
+            (
+                "wrist mm",
+                r.per_piece.wrist_mm,
+                1,
+                r.vs_baseline.as_ref().map(|p| p.tests.wrist_mm),
+            ),
+            (
+                "MPJPE mm",
+                r.per_piece.mpjpe_mm,
+                1,
+                r.vs_baseline.as_ref().map(|p| p.tests.mpjpe_mm),
+            ),
+        ];
+        for (name, summary, digits, test) in figures {
+            let Some(s) = summary else {
+                continue;
+            };
+            let (difference, p) = match test.flatten() {
+                Some(t) => (
+                    format!("{:+.digits$}", t.mean_difference),
+                    format_p(t.p_value),
+                ),
+                None => ("–".into(), "–".into()),
+            };
+            outln!(
+                "{:<16} {:<13} {:>17} {:>19} {:>11} {:>9}",
+                r.method,
+                name,
+                format!("{:.digits$} ± {:.digits$}", s.mean, s.sd),
+                format!("{:.digits$} – {:.digits$}", s.ci_low, s.ci_high),
+                difference,
+                p
+            );
+        }
+    }
+}
+
+/// A p-value as people read it: `< 0.001` below that, else three decimals.
+fn format_p(p: f64) -> String {
+    if p < 0.001 {
+        "< 0.001".into()
+    } else {
+        format!("{p:.3}")
     }
 }

@@ -228,7 +228,8 @@ pub fn run(
             .iter()
             .map(|l| (l.clone(), MotionSource::Dir(staging.dir(l)))),
     );
-    let rows = score(dataset, pieces, &motions)?;
+    // Row 0 is the captured motion, row 1 Stage 1: every other row is tested against it.
+    let rows = score(dataset, pieces, &motions, 1)?;
     staging.publish(labels.last().expect("Stage 1 at least"), &options.out)?;
     let mut press_split = vec![(Stage::One.label(), split_first)];
     if options.stage != Stage::One {

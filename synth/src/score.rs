@@ -6,7 +6,8 @@ use data_schema::tables::metadata::PieceMeta;
 use metrics::contact::Thresholds;
 use metrics::evaluate::F1Options;
 use metrics::pose::Group;
-use metrics::report::{f1_report, pose_report};
+use metrics::report::{F1Report, PoseReport, f1_report, pose_report};
+use metrics::stats::{PairedTest, Summary, paired_t_test, summarize};
 use metrics::{Level, Match, Prf};
 
 /// The thresholds and level every row is scored with: the paper's table.
@@ -23,12 +24,61 @@ pub struct MethodRow {
     pub method: String,
     /// Key-contact precision / recall / F1 ([`TABLE_OPTIONS`]).
     pub f1: Prf,
+    /// The figures piece by piece against the reference: mean ± sd and 95 % CI over pieces.
+    pub per_piece: PerPiece<Option<Summary>>,
+    /// Paired t-tests over pieces against the baseline row (Stage 1): this row minus it.
+    /// `None` for the baseline itself.
+    pub vs_baseline: Option<Paired>,
     /// Errors and acceleration ratios against the dataset's reference motion (the truth, or
     /// the capture where there is no truth).
     pub vs_reference: PoseFigures,
     /// The same against the captured motion, where the reference is the truth: what a user
     /// with real data would measure. `None` for the captured motion itself.
     pub vs_captured: Option<PoseFigures>,
+}
+
+/// Per-piece figures of one row (both hands, against the reference): key-contact F1 and the
+/// fingertip, wrist and 21-joint errors (mm); `None` where the motion lacks the joints.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct PerPiece<T> {
+    /// Key-contact F1.
+    pub f1: T,
+    /// Fingertip error, mm.
+    pub tip_mm: T,
+    /// Wrist error, mm.
+    pub wrist_mm: T,
+    /// MPJPE, mm.
+    pub mpjpe_mm: T,
+}
+
+impl<T> PerPiece<T> {
+    fn map<U>(self, mut f: impl FnMut(T) -> U) -> PerPiece<U> {
+        PerPiece {
+            f1: f(self.f1),
+            tip_mm: f(self.tip_mm),
+            wrist_mm: f(self.wrist_mm),
+            mpjpe_mm: f(self.mpjpe_mm),
+        }
+    }
+
+    fn zip<U, V>(self, other: PerPiece<U>, mut f: impl FnMut(T, U) -> V) -> PerPiece<V> {
+        PerPiece {
+            f1: f(self.f1, other.f1),
+            tip_mm: f(self.tip_mm, other.tip_mm),
+            wrist_mm: f(self.wrist_mm, other.wrist_mm),
+            mpjpe_mm: f(self.mpjpe_mm, other.mpjpe_mm),
+        }
+    }
+}
+
+/// A row against the baseline row, over the same pieces.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Paired {
+    /// The baseline's method.
+    pub against: String,
+    /// The tests; `None` where either lacks the figure or it is undefined (fewer than two
+    /// pieces, identical differences).
+    pub tests: PerPiece<Option<PairedTest>>,
 }
 
 /// Both hands' position errors and acceleration ratios against one reference; `None` where
@@ -69,35 +119,70 @@ impl PoseFigures {
         motion: &MotionSource,
         reference: &MotionSource,
     ) -> Result<PoseFigures, DataError> {
-        let pose = pose_report(dataset, pieces, motion, reference)?;
-        Ok(PoseFigures {
+        Ok(PoseFigures::of(&pose_report(
+            dataset, pieces, motion, reference,
+        )?))
+    }
+
+    fn of(pose: &PoseReport) -> PoseFigures {
+        PoseFigures {
             tip_mm: pose.error_mm(Group::Fingertips).both,
             wrist_mm: pose.error_mm(Group::Wrist).both,
             mpjpe_mm: pose.error_mm(Group::Full).both,
             tip_accel: pose.accel_ratio(Group::Fingertips).both,
             wrist_accel: pose.accel_ratio(Group::Wrist).both,
             full_accel: pose.accel_ratio(Group::Full).both,
-            skeleton: pose.skeleton.map(|s| SkeletonFigures {
+            skeleton: pose.skeleton.as_ref().map(|s| SkeletonFigures {
                 bone_error_mm: s.bone_error_mm.both,
                 breaking_share: s.breaking_share.both,
                 reference_breaking_share: s.reference_breaking_share.both,
             }),
-        })
+        }
+    }
+}
+
+/// Each piece's figures of one row, in piece order: every piece's value, or `None` when a
+/// piece lacks it.
+fn per_piece_values(contact: &F1Report, pose: &PoseReport) -> PerPiece<Option<Vec<f64>>> {
+    let error = |group: Group| -> Option<Vec<f64>> {
+        pose.per_piece
+            .iter()
+            .map(|p| p.tally.get(group).both.map(|s| s.error_mm()))
+            .collect()
+    };
+    PerPiece {
+        f1: Some(
+            contact
+                .pieces
+                .iter()
+                .map(|p| p.tallies.both.prf(TABLE_OPTIONS.level).f1)
+                .collect(),
+        ),
+        tip_mm: error(Group::Fingertips),
+        wrist_mm: error(Group::Wrist),
+        mpjpe_mm: error(Group::Full),
     }
 }
 
 /// Scores each `(label, motion)` on `pieces`: key contact with [`TABLE_OPTIONS`], and the
-/// fingertip and wrist figures of both hands against the reference and the capture.
+/// fingertip and wrist figures of both hands against the reference and the capture, pooled
+/// and piece by piece, each row tested against `motions[baseline]` over the pieces.
 pub fn score(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     motions: &[(String, MotionSource)],
+    baseline: usize,
 ) -> Result<Vec<MethodRow>, DataError> {
     let reference = dataset.reference_motion();
-    motions
+    let mut values = Vec::with_capacity(motions.len());
+    let mut rows = motions
         .iter()
         .map(|(label, source)| {
             let contact = f1_report(dataset, pieces, source, TABLE_OPTIONS, None)?;
+            let pose = pose_report(dataset, pieces, source, &reference)?;
+            let piece_values = per_piece_values(&contact, &pose);
+            let per_piece = piece_values.clone().map(|v| v.and_then(|v| summarize(&v)));
+            values.push(piece_values);
             let vs_captured = match (&reference, source) {
                 (MotionSource::Captured, _) | (_, MotionSource::Captured) => None,
                 _ => Some(PoseFigures::measure(
@@ -110,11 +195,27 @@ pub fn score(
             Ok(MethodRow {
                 method: label.clone(),
                 f1: contact.summary.both.prf,
-                vs_reference: PoseFigures::measure(dataset, pieces, source, &reference)?,
+                per_piece,
+                vs_baseline: None,
+                vs_reference: PoseFigures::of(&pose),
                 vs_captured,
             })
         })
-        .collect()
+        .collect::<Result<Vec<_>, DataError>>()?;
+    let Some(base) = values.get(baseline).cloned() else {
+        return Ok(rows);
+    };
+    for (i, (row, row_values)) in rows.iter_mut().zip(values).enumerate() {
+        if i == baseline {
+            continue;
+        }
+        let tests = row_values.zip(base.clone(), |a, b| paired_t_test(&a?, &b?));
+        row.vs_baseline = Some(Paired {
+            against: motions[baseline].0.clone(),
+            tests,
+        });
+    }
+    Ok(rows)
 }
 
 /// Fingertip error split by whether the finger presses (the frames the masking holds): the
