@@ -54,6 +54,43 @@ fn queued_corpus(dir: &Path, max: usize) -> (std::path::PathBuf, std::path::Path
     (root, queue)
 }
 
+/// The FürElise fixture release imported into `dir/fe` (zero-padded piece ids, as the
+/// release names them), extracted, and every note queued into `dir/q.csv`.
+fn queued_furelise_fixture(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let root = dir.join("fe");
+    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/furelise/release");
+    let r = root.to_str().unwrap();
+    let import = tipiano(&[
+        "import",
+        "furelise",
+        fixture.to_str().unwrap(),
+        "--out",
+        r,
+        "--period",
+        "Romantic",
+        "--difficulty",
+        "5",
+    ]);
+    assert!(import.status.success(), "{}", stderr(&import));
+    let out = tipiano(&["annot", "extract", "--dataset", r]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let queue = dir.join("q.csv");
+    let q = queue.to_str().unwrap();
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        r,
+        "--out",
+        q,
+        "--below",
+        "1.01",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    (root, queue)
+}
+
 fn json(out: &std::process::Output) -> serde_json::Value {
     assert!(out.status.success(), "{}", stderr(out));
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
@@ -562,40 +599,8 @@ fn a_review_file_edited_in_a_real_spreadsheet_program_applies() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("fe");
-    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/furelise/release");
+    let (root, queue) = queued_furelise_fixture(dir.path());
     let r = root.to_str().unwrap();
-    let import = tipiano(&[
-        "import",
-        "furelise",
-        fixture.to_str().unwrap(),
-        "--out",
-        r,
-        "--period",
-        "Romantic",
-        "--difficulty",
-        "5",
-    ]);
-    assert!(import.status.success(), "{}", stderr(&import));
-    assert!(
-        tipiano(&["annot", "extract", "--dataset", r])
-            .status
-            .success()
-    );
-    let queue = dir.path().join("q.csv");
-    let q = queue.to_str().unwrap();
-    let out = tipiano(&[
-        "annot",
-        "queue",
-        "--dataset",
-        r,
-        "--out",
-        q,
-        "--below",
-        "1.01",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
     // The reviewer's entries: another finger on the first row, a comment with a comma on the
     // third, and one a spreadsheet would take for a formula on the fourth.
     let mut reader = csv::Reader::from_path(&queue).unwrap();
@@ -672,39 +677,8 @@ fn a_review_file_that_went_through_a_spreadsheet_still_applies() {
     // Zero-padded piece ids as the FürElise release names them: a spreadsheet saves `000` as
     // `0`, and `apply` maps it back where exactly one piece has that number.
     let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("fe");
-    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/furelise/release");
+    let (root, queue) = queued_furelise_fixture(dir.path());
     let r = root.to_str().unwrap();
-    let import = tipiano(&[
-        "import",
-        "furelise",
-        fixture.to_str().unwrap(),
-        "--out",
-        r,
-        "--period",
-        "Romantic",
-        "--difficulty",
-        "5",
-    ]);
-    assert!(import.status.success(), "{}", stderr(&import));
-    assert!(
-        tipiano(&["annot", "extract", "--dataset", r])
-            .status
-            .success()
-    );
-    let queue = dir.path().join("q.csv");
-    let out = tipiano(&[
-        "annot",
-        "queue",
-        "--dataset",
-        r,
-        "--out",
-        queue.to_str().unwrap(),
-        "--below",
-        "1.01",
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
     let text = std::fs::read_to_string(&queue).unwrap();
     assert!(text.contains(",000,") && text.contains(",001,"), "{text}");
     let saved = text.replace(",000,", ",0,").replace(",001,", ",1,");

@@ -305,37 +305,14 @@ fn print_per_piece(report: &SynthReport) {
         "p"
     );
     for r in &report.rows {
-        let figures = [
-            (
-                "F1",
-                r.per_piece.f1,
-                3,
-                r.vs_baseline.as_ref().map(|p| p.tests.f1),
-            ),
-            (
-                "fingertip mm",
-                r.per_piece.tip_mm,
-                1,
-                r.vs_baseline.as_ref().map(|p| p.tests.tip_mm),
-            ),
-            (
-                "wrist mm",
-                r.per_piece.wrist_mm,
-                1,
-                r.vs_baseline.as_ref().map(|p| p.tests.wrist_mm),
-            ),
-            (
-                "MPJPE mm",
-                r.per_piece.mpjpe_mm,
-                1,
-                r.vs_baseline.as_ref().map(|p| p.tests.mpjpe_mm),
-            ),
-        ];
-        for (name, summary, digits, test) in figures {
+        let tests = r.vs_baseline.as_ref().map(|p| p.tests.named());
+        for (i, (name, summary)) in r.per_piece.named().into_iter().enumerate() {
             let Some(s) = summary else {
                 continue;
             };
-            let (difference, p) = match test.flatten() {
+            let digits = if i == 0 { 3 } else { 1 };
+            let test = tests.as_ref().and_then(|t| t[i].1);
+            let (difference, p) = match test {
                 Some(t) => (
                     format!("{:+.digits$}", t.mean_difference),
                     format_p(t.p_value),

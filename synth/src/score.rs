@@ -52,6 +52,16 @@ pub struct PerPiece<T> {
 }
 
 impl<T> PerPiece<T> {
+    /// The four, each with its name as the table prints it.
+    pub fn named(self) -> [(&'static str, T); 4] {
+        [
+            ("F1", self.f1),
+            ("fingertip mm", self.tip_mm),
+            ("wrist mm", self.wrist_mm),
+            ("MPJPE mm", self.mpjpe_mm),
+        ]
+    }
+
     fn map<U>(self, mut f: impl FnMut(T) -> U) -> PerPiece<U> {
         PerPiece {
             f1: f(self.f1),
