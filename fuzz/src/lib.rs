@@ -1,5 +1,6 @@
 //! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, review
-//! files, Parquet tables, and the model cards and ONNX graphs `--models` points at.
+//! files, Parquet tables (notes, motion, fingering), and the model cards and ONNX graphs
+//! `--models` points at.
 //!
 //! What it is not: coverage-guided (cargo-fuzz needs a nightly toolchain these machines do
 //! not have). Instead a seeded mutator works over real files — the test fixtures — so every
@@ -139,11 +140,49 @@ fn read_onnx(bytes: &[u8]) {
 
 /// A mutated `notes` table, read as every command reads one (polars, then the column checks).
 fn read_parquet(bytes: &[u8]) {
+    let path = input_file("notes.parquet", bytes);
+    let _ = data_schema::tables::notes::read(&path);
+}
+
+/// Writes `path` with `bytes` in this thread's input folder and returns the path.
+fn input_file(name: &str, bytes: &[u8]) -> PathBuf {
     INPUT.with(|dir| {
-        let path = dir.path().join("notes.parquet");
-        std::fs::write(&path, bytes).expect("the table is written");
-        let _ = data_schema::tables::notes::read(&path);
-    });
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).expect("the input is written");
+        path
+    })
+}
+
+/// A mutated `motion` table, read as a scoring command reads one (the fingertips, every other
+/// column checked from its statistics or decoded) and as `dataset check` reads it.
+fn read_motion(bytes: &[u8]) {
+    let path = input_file("motion.parquet", bytes);
+    let _ = data_schema::tables::motion::read_joints(&path, &data_schema::Joint::fingertips());
+    let _ = data_schema::tables::motion::read(&path);
+}
+
+/// A mutated `fingering` table, read as every command reads one.
+fn read_fingering(bytes: &[u8]) {
+    let path = input_file("fingering.parquet", bytes);
+    let _ = data_schema::tables::fingering::read(&path);
+}
+
+/// The table fixture `name`, and the same table rewritten by Tipiano's own writer (Polars,
+/// whose statistics the motion reader trusts): both kinds of file a reader meets.
+fn table_seeds<T>(
+    name: &str,
+    read: fn(&Path) -> Result<T, data_schema::DataError>,
+    write: impl Fn(&Path, &T) -> Result<(), data_schema::DataError>,
+) -> Vec<Vec<u8>> {
+    let fixture = fixtures().join("parquet").join(name);
+    let mut seeds: Vec<Vec<u8>> = std::fs::read(&fixture).into_iter().collect();
+    if let Ok(table) = read(&fixture) {
+        let ours = INPUT.with(|dir| dir.path().join(format!("ours-{name}")));
+        if write(&ours, &table).is_ok() {
+            seeds.extend(std::fs::read(&ours));
+        }
+    }
+    seeds
 }
 
 /// A one-piece simulated dataset, extracted, and review files of its most doubtful notes as
@@ -296,10 +335,40 @@ pub fn targets() -> Vec<Target> {
         },
         Target {
             name: "parquet",
-            seeds: files(&f.join("parquet"), "parquet"),
+            seeds: files(&f.join("parquet"), "parquet")
+                .into_iter()
+                .filter(|bytes| !is_table_seed(bytes))
+                .collect(),
             read: read_parquet,
         },
+        Target {
+            name: "motion",
+            seeds: table_seeds(
+                "motion_plain_v1.parquet",
+                data_schema::tables::motion::read,
+                data_schema::tables::motion::write,
+            ),
+            read: read_motion,
+        },
+        Target {
+            name: "fingering",
+            seeds: table_seeds(
+                "fingering_zstd_v2.parquet",
+                data_schema::tables::fingering::read,
+                |p, rows| data_schema::tables::fingering::write(p, rows),
+            ),
+            read: read_fingering,
+        },
     ]
+}
+
+/// Whether `bytes` are one of the motion or fingering fixtures (the `parquet` target keeps to
+/// `notes` tables; those two have targets of their own).
+fn is_table_seed(bytes: &[u8]) -> bool {
+    let f = fixtures().join("parquet");
+    ["motion_plain_v1.parquet", "fingering_zstd_v2.parquet"]
+        .iter()
+        .any(|name| std::fs::read(f.join(name)).is_ok_and(|b| b == bytes))
 }
 
 /// xorshift64*: small, seeded, the same on every machine.
@@ -422,6 +491,23 @@ pub fn run(target: &Target, inputs: u64, seed: u64) -> Findings {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table targets start from files their readers accept, one of each writer.
+    #[test]
+    fn the_table_seeds_are_tables_their_readers_accept() {
+        for target in targets() {
+            let read: fn(&Path) -> bool = match target.name {
+                "motion" => |p| data_schema::tables::motion::read(p).is_ok(),
+                "fingering" => |p| data_schema::tables::fingering::read(p).is_ok(),
+                _ => continue,
+            };
+            assert_eq!(target.seeds.len(), 2, "{}", target.name);
+            assert_ne!(target.seeds[0], target.seeds[1]);
+            for seed in &target.seeds {
+                assert!(read(&input_file("seed.parquet", seed)), "{}", target.name);
+            }
+        }
+    }
 
     /// The review target's seeds are files `apply` accepts, so mutations start from inputs
     /// that reach every row check rather than failing at the header.
