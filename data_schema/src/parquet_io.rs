@@ -441,6 +441,28 @@ impl Table {
             .collect()
     }
 
+    /// A nullable string column parsed row by row without copying the strings: `None` for a
+    /// null, else what `parse` makes of the text (its error names the row).
+    pub fn parse_nullable_strings<T>(
+        &self,
+        name: &str,
+        mut parse: impl FnMut(&str) -> Result<T, String>,
+    ) -> Result<Vec<Option<T>>, DataError> {
+        let column = self.column(name)?;
+        let strings = column
+            .as_materialized_series()
+            .str()
+            .map_err(|_| self.wrong_type(name, "a string column", column.dtype()))?;
+        strings
+            .iter()
+            .enumerate()
+            .map(|(row, s)| {
+                s.map(|s| parse(s).map_err(|m| self.error(row, name, m)))
+                    .transpose()
+            })
+            .collect()
+    }
+
     /// Piece ids of column `name`, parsed once per run of equal values (tables hold a piece's
     /// rows together) and shared.
     pub fn piece_ids(&self, name: &str) -> Result<Vec<crate::dataset::PieceId>, DataError> {

@@ -241,25 +241,56 @@ pub fn write(path: &Path, rows: &[NoteFingering]) -> Result<(), DataError> {
 pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
     let t = read_table(path, TABLE)?;
     let core = read_core(&t)?;
-    let confidences = t.required_floats("confidence")?;
-    let runner_ups = t.ints("runner_up")?;
+    let rest = read_rest(&t, &core)?;
     let reasons = t.strings("reason")?;
     let reviewers = t.strings("reviewer")?;
-    let passes = t.strings("pass")?;
-    let times = t.strings("reviewed_at")?;
+    let rows = core
+        .into_iter()
+        .zip(rest)
+        .zip(reasons.into_iter().zip(reviewers))
+        .map(|((c, r), (reason, reviewer))| NoteFingering {
+            piece_id: c.piece_id,
+            note_id: c.note_id,
+            code: c.code,
+            confidence: r.confidence,
+            source: c.source,
+            review: c.review,
+            runner_up: r.runner_up,
+            reason,
+            reviewer,
+            pass: r.pass,
+            reviewed_at: r.reviewed_at,
+        })
+        .collect();
+    Ok(rows)
+}
+
+/// One row's columns beyond the core, checked.
+struct RestRow {
+    confidence: f32,
+    runner_up: Option<FingeringCode>,
+    pass: Option<ReviewPass>,
+    reviewed_at: Option<Timestamp>,
+}
+
+/// The columns beyond [`read_core`]'s, each value checked — confidence in 0..=1, a runner-up
+/// that is a code, a known pass, an ISO time, and a human row saying who reviewed it, in which
+/// pass and when — without copying the free-text `reason`, so that a reader wanting only the
+/// core rows validates the whole table at little cost.
+fn read_rest(t: &Table, core: &[CoreRow]) -> Result<Vec<RestRow>, DataError> {
+    let confidences = t.required_floats("confidence")?;
+    let runner_ups = t.ints("runner_up")?;
+    let reviewers = t.parse_nullable_strings("reviewer", |_| Ok(()))?;
+    let passes = t.parse_nullable_strings("pass", |p| {
+        ReviewPass::parse(p).ok_or_else(|| format!("`{p}` is not r1, r2 or r3"))
+    })?;
+    let mut times = t.parse_nullable_strings("reviewed_at", Timestamp::parse)?;
     let code_at = |row: usize, field: &str, v: i64| {
         FingeringCode::new(v)
             .ok_or_else(|| t.error(row, field, format!("{v} is not a fingering code 0..=10")))
     };
-    let mut rows = Vec::with_capacity(t.height());
-    for (row, c) in core.into_iter().enumerate() {
-        let CoreRow {
-            piece_id,
-            note_id,
-            code,
-            source,
-            review,
-        } = c;
+    let mut rows = Vec::with_capacity(core.len());
+    for (row, c) in core.iter().enumerate() {
         let confidence = confidences[row];
         if !(0.0..=1.0).contains(&confidence) {
             return Err(t.error(row, "confidence", format!("{confidence} is outside 0..=1")));
@@ -267,21 +298,10 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
         let runner_up = runner_ups[row]
             .map(|v| code_at(row, "runner_up", v))
             .transpose()?;
-        let pass = match &passes[row] {
-            None => None,
-            Some(p) => Some(
-                ReviewPass::parse(p)
-                    .ok_or_else(|| t.error(row, "pass", format!("`{p}` is not r1, r2 or r3")))?,
-            ),
-        };
-        let reviewer = reviewers[row].clone();
-        let reviewed_at = match &times[row] {
-            None => None,
-            Some(text) => Some(Timestamp::parse(text).map_err(|m| t.error(row, "reviewed_at", m))?),
-        };
-        if source == Source::Human {
+        let (pass, reviewed_at) = (passes[row], times[row].take());
+        if c.source == Source::Human {
             for (field, missing) in [
-                ("reviewer", reviewer.is_none()),
+                ("reviewer", reviewers[row].is_none()),
                 ("pass", pass.is_none()),
                 ("reviewed_at", reviewed_at.is_none()),
             ] {
@@ -294,16 +314,9 @@ pub fn read(path: &Path) -> Result<Vec<NoteFingering>, DataError> {
                 }
             }
         }
-        rows.push(NoteFingering {
-            piece_id,
-            note_id,
-            code,
+        rows.push(RestRow {
             confidence: confidence as f32,
-            source,
-            review,
             runner_up,
-            reason: reasons[row].clone(),
-            reviewer,
             pass,
             reviewed_at,
         });
@@ -364,16 +377,10 @@ fn read_core(t: &Table) -> Result<Vec<CoreRow>, DataError> {
 /// validation for every reader, so that a consumer never accepts a table `dataset check`
 /// refuses for a column the consumer does not use.
 fn read_choice_rows(path: &Path) -> Result<Vec<CoreRow>, DataError> {
-    Ok(read(path)?
-        .into_iter()
-        .map(|r| CoreRow {
-            piece_id: r.piece_id,
-            note_id: r.note_id,
-            code: r.code,
-            source: r.source,
-            review: r.review,
-        })
-        .collect())
+    let t = read_table(path, TABLE)?;
+    let core = read_core(&t)?;
+    read_rest(&t, &core)?;
+    Ok(core)
 }
 
 text_enum! {
