@@ -108,9 +108,9 @@ struct Scenario<'a> {
 }
 
 impl Scenario<'_> {
-    /// Interrupts the command at 14 moments spread over 2 × `run`, half by SIGKILL, half by
-    /// SIGTERM; after each the files are the old or the new ones (both seen, or the moments
-    /// missed the run). How many interruptions ended the command, by signal.
+    /// Interrupts the command at 14 moments spread over 2 × `run` (the last two at 4 ×), half by
+    /// SIGKILL, half by SIGTERM; after each the files are the old or the new ones (both seen,
+    /// or the moments missed the run). How many interruptions ended the command, by signal.
     fn interrupt_at_moments_through_the_run(&self) -> [usize; 2] {
         let mut ended = [0; 2];
         let mut saw = [0; 2];
@@ -121,8 +121,15 @@ impl Scenario<'_> {
             } else {
                 Signal::Term
             };
-            // From the start to twice an undisturbed run (tests run side by side).
-            let delay = self.run.mul_f64(2.0 * f64::from(attempt / 2) / 6.0 + 0.01);
+            // From the start to twice an undisturbed run, and the last pair at four times it
+            // (tests run side by side: a loaded machine stretches the run).
+            let step = f64::from(attempt / 2);
+            let factor = if step < 6.0 {
+                2.0 * step / 6.0 + 0.01
+            } else {
+                4.0
+            };
+            let delay = self.run.mul_f64(factor);
             let (signalled, pid) = interrupt(self.args, signal, delay);
             if signalled {
                 ended[usize::from(signal == Signal::Term)] += 1;

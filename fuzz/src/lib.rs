@@ -256,19 +256,20 @@ thread_local! {
     static REVIEW: Review = Review::new().expect("the review target's dataset is built");
 }
 
+/// Who checks the review target's inputs.
+fn review_options() -> annot::apply::ApplyOptions {
+    annot::apply::ApplyOptions {
+        reviewer: "fuzz".into(),
+        pass: data_schema::tables::fingering::ReviewPass::R1,
+        at: data_schema::Timestamp::parse("2026-12-16T00:00:00Z").expect("a time"),
+    }
+}
+
 /// A mutated review file, validated against the dataset as `annot apply --check` does.
 fn read_review(bytes: &[u8]) {
+    let path = input_file("review.csv", bytes);
     REVIEW.with(|review| {
-        INPUT.with(|dir| {
-            let path = dir.path().join("review.csv");
-            std::fs::write(&path, bytes).expect("the review file is written");
-            let options = annot::apply::ApplyOptions {
-                reviewer: "fuzz".into(),
-                pass: data_schema::tables::fingering::ReviewPass::R1,
-                at: data_schema::Timestamp::parse("2026-12-16T00:00:00Z").expect("a time"),
-            };
-            let _ = annot::apply::check(&review.dataset, &review.lock, &path, &options);
-        })
+        let _ = annot::apply::check(&review.dataset, &review.lock, &path, &review_options());
     });
 }
 
@@ -514,11 +515,7 @@ mod tests {
     #[test]
     fn the_review_seeds_are_files_apply_accepts() {
         REVIEW.with(|review| {
-            let options = annot::apply::ApplyOptions {
-                reviewer: "fuzz".into(),
-                pass: data_schema::tables::fingering::ReviewPass::R1,
-                at: data_schema::Timestamp::parse("2026-12-16T00:00:00Z").unwrap(),
-            };
+            let options = review_options();
             let dir = tempfile::tempdir().unwrap();
             for (i, seed) in review.seeds.iter().enumerate() {
                 let path = dir.path().join(format!("{i}.csv"));
