@@ -24,7 +24,19 @@ fn interrupt(args: &[&str], signal: Signal, delay: Duration) -> (bool, u32) {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(delay);
+    // Wait out the delay, or less where the command ends first; an ended (reaped) child is not
+    // signalled, since its process id may already be another process's.
+    let started = Instant::now();
+    let mut ended = child.try_wait().unwrap();
+    while started.elapsed() < delay && ended.is_none() {
+        std::thread::sleep(Duration::from_millis(5));
+        ended = child.try_wait().unwrap();
+    }
+    let pid = child.id();
+    if let Some(status) = ended {
+        assert!(status.success(), "{args:?} failed by itself");
+        return (false, pid);
+    }
     match signal {
         Signal::Kill => {
             let _ = child.kill();
@@ -35,7 +47,6 @@ fn interrupt(args: &[&str], signal: Signal, delay: Duration) -> (bool, u32) {
                 .status();
         }
     }
-    let pid = child.id();
     let status = child.wait().unwrap();
     use std::os::unix::process::ExitStatusExt;
     let expected = match signal {

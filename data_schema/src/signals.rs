@@ -44,10 +44,18 @@ impl Registry {
         let paths = self.lock();
         for path in paths.values() {
             // Best effort, and quiet: a path already renamed into place no longer exists here.
-            if path.is_dir() {
-                let _ = std::fs::remove_dir_all(path);
-            } else {
-                let _ = std::fs::remove_file(path);
+            // Other threads may still be adding to a staging folder as it is removed (a file
+            // made before its maker waits here to register it), which makes one pass fail:
+            // try again until it is gone.
+            for _ in 0..10 {
+                if path.is_dir() {
+                    let _ = std::fs::remove_dir_all(path);
+                } else {
+                    let _ = std::fs::remove_file(path);
+                }
+                if std::fs::symlink_metadata(path).is_err() {
+                    break;
+                }
             }
         }
         then();
