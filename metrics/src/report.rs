@@ -326,19 +326,15 @@ fn pool_skeleton(scored: &[PiecePose]) -> Option<SkeletonReport> {
     if scored.is_empty() {
         return None;
     }
-    let per_hand = |hands: &[SkeletonSums; 2], figure: fn(&SkeletonSums) -> f64| {
-        let mut both = hands[0];
-        both.add(&hands[1]);
-        PerHand {
-            left: figure(&hands[0]),
-            right: figure(&hands[1]),
-            both: figure(&both),
-        }
-    };
     let both = |hands: &[SkeletonSums; 2]| {
         let mut both = hands[0];
         both.add(&hands[1]);
         both
+    };
+    let per_hand = |hands: &[SkeletonSums; 2], figure: fn(&SkeletonSums) -> f64| PerHand {
+        left: figure(&hands[0]),
+        right: figure(&hands[1]),
+        both: figure(&both(hands)),
     };
     Some(SkeletonReport {
         bone_error_mm: per_hand(&sums[0], SkeletonSums::bone_error_mm),
