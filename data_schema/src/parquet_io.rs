@@ -409,13 +409,18 @@ impl Table {
         Ok(out)
     }
 
-    /// A string column.
-    pub fn strings(&self, name: &str) -> Result<Vec<Option<String>>, DataError> {
+    /// Column `name`, which must be a string column.
+    fn string_column(&self, name: &str) -> Result<&StringChunked, DataError> {
         let column = self.column(name)?;
-        let strings = column
+        column
             .as_materialized_series()
             .str()
-            .map_err(|_| self.wrong_type(name, "a string column", column.dtype()))?;
+            .map_err(|_| self.wrong_type(name, "a string column", column.dtype()))
+    }
+
+    /// A string column.
+    pub fn strings(&self, name: &str) -> Result<Vec<Option<String>>, DataError> {
+        let strings = self.string_column(name)?;
         Ok(strings.iter().map(|s| s.map(str::to_string)).collect())
     }
 
@@ -426,11 +431,7 @@ impl Table {
         name: &str,
         mut parse: impl FnMut(&str) -> Result<T, String>,
     ) -> Result<Vec<T>, DataError> {
-        let column = self.column(name)?;
-        let strings = column
-            .as_materialized_series()
-            .str()
-            .map_err(|_| self.wrong_type(name, "a string column", column.dtype()))?;
+        let strings = self.string_column(name)?;
         strings
             .iter()
             .enumerate()
@@ -448,11 +449,7 @@ impl Table {
         name: &str,
         mut parse: impl FnMut(&str) -> Result<T, String>,
     ) -> Result<Vec<Option<T>>, DataError> {
-        let column = self.column(name)?;
-        let strings = column
-            .as_materialized_series()
-            .str()
-            .map_err(|_| self.wrong_type(name, "a string column", column.dtype()))?;
+        let strings = self.string_column(name)?;
         strings
             .iter()
             .enumerate()
