@@ -74,3 +74,8 @@ pub fn finish() -> Result<(), String> {
         )),
     }
 }
+
+/// A figure in a table for people: `value` to `digits` decimals, or `–` where there is none.
+pub fn figure(value: Option<f64>, digits: usize) -> String {
+    value.map_or("–".into(), |v| format!("{v:.digits$}"))
+}

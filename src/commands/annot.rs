@@ -2,7 +2,7 @@
 //! gesture boundaries and the per-frame fingering matrix.
 
 use super::{CommandResult, parse_choice, parse_pass, pieces_bar, print_json};
-use crate::output::outln;
+use crate::output::{figure, outln};
 use annot::accuracy::{self, Accuracy};
 use annot::apply::{self, ApplyOptions};
 use annot::boundaries::{self, BoundaryReport};
@@ -335,7 +335,7 @@ fn print_boundaries(report: &BoundaryReport) {
         "boundary events within ±{} frames of the truth:",
         boundaries::TOLERANCE_FRAMES
     );
-    let show = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.3}"));
+    let show = |v: Option<f64>| figure(v, 3);
     for (name, t) in [
         ("placed", hands.both.placed),
         ("lifted", hands.both.lifted),
@@ -386,7 +386,7 @@ fn print_accuracy(a: &Accuracy) {
             b.high,
             if b.high >= 1.0 { "]" } else { ")" },
             b.count.notes,
-            b.mean_confidence.map_or("–".into(), |m| format!("{m:.3}")),
+            figure(b.mean_confidence, 3),
             percent(&b.count)
         );
     }

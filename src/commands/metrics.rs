@@ -1,7 +1,7 @@
 //! `tipiano metrics …`: key-contact F1, pose errors, threshold calibration, paired comparison.
 
 use super::{CommandResult, parse_split, print_json};
-use crate::output::outln;
+use crate::output::{figure, outln};
 use clap::{Args, Subcommand, ValueEnum};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::metadata::PieceMeta;
@@ -352,8 +352,6 @@ fn print_pose(result: &PoseReport) {
         "right",
         "both"
     );
-    let cell =
-        |v: Option<f64>, digits: usize| v.map_or("–".to_string(), |v| format!("{v:.digits$}"));
     for group in Group::ALL {
         let name = match group {
             Group::Fingertips => "fingertip",
@@ -364,12 +362,12 @@ fn print_pose(result: &PoseReport) {
         outln!(
             "{:<12} {:>8} {:>8} {:>8}   {:>8} {:>8} {:>8}",
             name,
-            cell(e.left, 1),
-            cell(e.right, 1),
-            cell(e.both, 1),
-            cell(a.left, 2),
-            cell(a.right, 2),
-            cell(a.both, 2)
+            figure(e.left, 1),
+            figure(e.right, 1),
+            figure(e.both, 1),
+            figure(a.left, 2),
+            figure(a.right, 2),
+            figure(a.both, 2)
         );
     }
     let Some(sk) = &result.skeleton else {
@@ -454,7 +452,7 @@ fn print_calibration(result: &Calibration, pieces: usize) {
             f(q.p95_mm)
         );
     }
-    let m = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.2}"));
+    let m = |v: Option<f64>| figure(v, 2);
     outln!(
         "thresholds (median at onset): --thresholds white={},black={}   (paper, FürElise: -1.19 / 10.38)",
         m(result.white.median_mm),

@@ -2,7 +2,7 @@
 //! captured motion; `tipiano synth windows`: the networks' training material.
 
 use super::{CommandResult, parse_choice, parse_split, pieces_bar, print_json};
-use crate::output::outln;
+use crate::output::{figure, outln};
 use clap::{Args, Subcommand};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::Choice;
@@ -220,16 +220,15 @@ pub fn print_report(report: &SynthReport, split: Split) {
         "wrist acc",
         "full acc"
     );
-    let opt = |v: Option<f64>, digits: usize| v.map_or("–".into(), |v| format!("{v:.digits$}"));
     let figures = |label: String, f: &PoseFigures| {
         format!(
             "{label:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
-            opt(f.tip_mm, 1),
-            opt(f.wrist_mm, 1),
-            opt(f.mpjpe_mm, 1),
-            opt(f.tip_accel, 2),
-            opt(f.wrist_accel, 2),
-            opt(f.full_accel, 2)
+            figure(f.tip_mm, 1),
+            figure(f.wrist_mm, 1),
+            figure(f.mpjpe_mm, 1),
+            figure(f.tip_accel, 2),
+            figure(f.wrist_accel, 2),
+            figure(f.full_accel, 2)
         )
     };
     for r in &report.rows {
