@@ -14,52 +14,64 @@ use glam::Vec3;
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// A program of the environment variable `var` (else `default`) that `works` finds working,
+/// or `None` after saying why the caller skips — unless `required` is set to `1`, as `.ci/run`
+/// does, so that CI can never skip: then a missing program fails the test. `missing` says what
+/// is wrong, `hint` how to mend it.
+fn tool(
+    var: &str,
+    default: &str,
+    required: &str,
+    works: impl Fn(&str) -> bool,
+    missing: impl Fn(&str) -> String,
+    hint: &str,
+) -> Option<String> {
+    let program = std::env::var(var).unwrap_or_else(|_| default.into());
+    if works(&program) {
+        return Some(program);
+    }
+    let missing = missing(&program);
+    let is_required = std::env::var(required).is_ok_and(|v| v == "1");
+    assert!(!is_required, "{required}=1 but {missing}");
+    eprintln!("skipped: {missing} ({hint}, or set {var})");
+    None
+}
+
+/// Whether `program args…` runs and succeeds.
+fn succeeds(program: &str, args: &[&str]) -> bool {
+    Command::new(program)
+        .args(args)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
 /// A Python interpreter that can import every module of `modules`: `$TIPIANO_PYTHON`, else
 /// `python3`. `None` (the caller skips, saying so) when it cannot — unless
 /// `TIPIANO_REQUIRE_PYTHON=1`, which `.ci/run` sets so that CI can never skip these tests.
 pub fn python_with(modules: &[&str]) -> Option<String> {
-    let python = std::env::var("TIPIANO_PYTHON").unwrap_or_else(|_| "python3".into());
     let imports = format!("import {}", modules.join(", "));
-    let ok = Command::new(&python)
-        .args(["-c", &imports])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if ok {
-        return Some(python);
-    }
-    let required = std::env::var("TIPIANO_REQUIRE_PYTHON").is_ok_and(|v| v == "1");
-    assert!(
-        !required,
-        "TIPIANO_REQUIRE_PYTHON=1 but `{python}` cannot `{imports}`"
-    );
-    eprintln!(
-        "skipped: `{python}` cannot `{imports}` (pip install {}, or set TIPIANO_PYTHON)",
-        modules.join(" ")
-    );
-    None
+    tool(
+        "TIPIANO_PYTHON",
+        "python3",
+        "TIPIANO_REQUIRE_PYTHON",
+        |python| succeeds(python, &["-c", &imports]),
+        |python| format!("`{python}` cannot `{imports}`"),
+        &format!("pip install {}", modules.join(" ")),
+    )
 }
 
 /// A spreadsheet program that converts files headless: `$TIPIANO_SOFFICE`, else LibreOffice's
 /// `soffice`. `None` (the caller skips, saying so) when there is none — unless
 /// `TIPIANO_REQUIRE_SOFFICE=1`, which `.ci/run` sets (it installs LibreOffice).
 pub fn spreadsheet() -> Option<String> {
-    let soffice = std::env::var("TIPIANO_SOFFICE").unwrap_or_else(|_| "soffice".into());
-    let ok = Command::new(&soffice)
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if ok {
-        return Some(soffice);
-    }
-    let required = std::env::var("TIPIANO_REQUIRE_SOFFICE").is_ok_and(|v| v == "1");
-    assert!(
-        !required,
-        "TIPIANO_REQUIRE_SOFFICE=1 but `{soffice}` does not run"
-    );
-    eprintln!(
-        "skipped: no `{soffice}` (apt install libreoffice-calc-nogui, or set TIPIANO_SOFFICE)"
-    );
-    None
+    tool(
+        "TIPIANO_SOFFICE",
+        "soffice",
+        "TIPIANO_REQUIRE_SOFFICE",
+        |soffice| succeeds(soffice, &["--version"]),
+        |soffice| format!("`{soffice}` does not run"),
+        "apt install libreoffice-calc-nogui",
+    )
 }
 
 /// Runs the binary with `args`.
