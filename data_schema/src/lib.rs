@@ -28,6 +28,7 @@ pub mod atomic;
 pub mod contain;
 pub mod dataset;
 mod error;
+pub mod finger_chain;
 pub mod hand;
 pub mod joint;
 pub mod key;
