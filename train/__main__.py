@@ -10,6 +10,7 @@ weights. `--quick` runs the whole path on a few windows in about a minute.
 """
 
 import argparse
+import gc
 import json
 import os
 import shutil
@@ -18,27 +19,35 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import torch
 
 from . import data as windows_data
 from . import export, fit
-from .models import TipRefiner, WristNet
+from .models import PoseNet, TipRefiner, WristNet
 
 PRESETS = {
     # What the shipped models are trained with on 2 CPU cores (README: "Training").
     "cpu": dict(d=64, layers=3, heads=4, channels=64, blocks=6, batch=16, crop=240,
-                r1_epochs=4.0, r2_epochs=3.0, wrist_epochs=2.0, lr=1e-3, val_windows=512),
+                r1_epochs=4.0, r2_epochs=3.0, wrist_epochs=2.0, lr=1e-3, val_windows=512,
+                pose_widths=(16, 32, 64), pose_blocks=2, pose_batch=8, pose_epochs=3.0,
+                refine_epochs=2.0),
     # The size ablation (README: "Training"): the paper's Transformer and CNN widths on the same
     # crops, with as many epochs as the 45-minute budget holds on 2 cores. Never shipped.
     "large": dict(d=128, layers=4, heads=8, channels=128, blocks=6, batch=16, crop=240,
-                  r1_epochs=3.0, r2_epochs=2.0, wrist_epochs=2.0, lr=1e-3, val_windows=512),
+                  r1_epochs=3.0, r2_epochs=2.0, wrist_epochs=2.0, lr=1e-3, val_windows=512,
+                  pose_widths=(32, 64, 128), pose_blocks=2, pose_batch=8, pose_epochs=1.0,
+                  refine_epochs=1.0),
     # The paper's sizes: for a GPU (--device cuda) or a long CPU run.
     "paper": dict(d=128, layers=4, heads=8, channels=128, blocks=6, batch=16, crop=None,
-                  r1_epochs=4.0, r2_epochs=4.0, wrist_epochs=4.0, lr=5e-4, val_windows=2048),
+                  r1_epochs=4.0, r2_epochs=4.0, wrist_epochs=4.0, lr=5e-4, val_windows=2048,
+                  pose_widths=(64, 128, 256), pose_blocks=2, pose_batch=8, pose_epochs=4.0,
+                  refine_epochs=4.0),
     # The whole path on a few windows: checks, never ships.
     "quick": dict(d=32, layers=1, heads=4, channels=16, blocks=6, batch=8, crop=240,
                   r1_epochs=1.0, r2_epochs=1.0, wrist_epochs=1.0, lr=1e-3, val_windows=64,
-                  train_windows=256),
+                  pose_widths=(8, 16, 32), pose_blocks=1, pose_batch=8, pose_epochs=1.0,
+                  refine_epochs=1.0, train_windows=256),
 }
 
 
@@ -54,6 +63,9 @@ def main(argv=None):
     p.add_argument("--r2-conditioning", choices=["film", "concat"], default="film",
                    help="concat: the ablation (context concatenated to R2's input)")
     p.add_argument("--device", default="cpu", help="cpu, or cuda where there is a GPU")
+    p.add_argument("--stages", default="2,3,4", type=lambda v: v.split(","),
+                   help="which stages to train, of 2,3,4 (2 and 3 go together): the others' files "
+                        "in --out are left as they are")
     args = p.parse_args(argv)
     preset_name = "quick" if args.quick else args.preset
     preset = dict(PRESETS[preset_name])
@@ -64,23 +76,48 @@ def main(argv=None):
     device = torch.device(args.device)
     started = time.time()
 
+    args.out.mkdir(parents=True, exist_ok=True)
+    log_path = args.out / "training_log.jsonl"
+    log = open(log_path, "w")
+    provenance = base_provenance(args, preset_name, preset)
+    meta = json.loads((args.dataset / "dataset.json").read_text())
+    if meta.get("source") is None:
+        raise SystemExit("dataset.json has no source")
+    common = dict(lr=preset["lr"], rng=rng, device=device, log=log, crop=preset["crop"])
+    if "2" in args.stages or "3" in args.stages:
+        if not {"2", "3"} <= set(args.stages):
+            raise SystemExit("--stages: Stage 3 is trained on Stage 2's output: give both or neither")
+        train_tips_and_wrist(args, preset, rng, device, common, provenance)
+        gc.collect()
+        pa.default_memory_pool().release_unused()
+    if "4" in args.stages:
+        train_pose(args, preset, device, common, provenance)
+    log.close()
+    for name in ("prior.parquet", "prior.json"):
+        shutil.copyfile(args.dataset / name, args.out / name)
+    print(f"wrote {args.out} in {time.time() - started:.0f} s (log: {log_path})", file=sys.stderr)
+
+
+def read_windows(args, preset, rng, wanted):
+    """The training windows (all, or the preset's sample) and the preset's sample of the
+    validation windows, with the groups `wanted`, drawn with `rng`."""
     print(f"reading {args.windows}", file=sys.stderr)
-    splits = windows_data.load(args.windows)
-    train, val = splits.pop("train"), splits.pop("val")  # the full validation set goes below
+    splits = windows_data.load(args.windows, wanted)
+    train, val = splits.pop("train"), splits.pop("val")
     if "train_windows" in preset:
         keep = np.sort(rng.permutation(len(train))[: preset["train_windows"]])
         train = fit.subset(train, keep)
     val_keep = np.sort(rng.permutation(len(val))[: preset["val_windows"]])
     val = fit.subset(val, val_keep)
     print(f"{len(train)} training windows, {len(val)} validation windows", file=sys.stderr)
+    return train, val
+
+
+def train_tips_and_wrist(args, preset, rng, device, common, provenance):
+    """Stages 2.1, 2.2 and 3, each on the previous one's guaranteed output."""
+    train, val = read_windows(args, preset, rng, windows_data.STAGES_2_3)
     fing, ctx = train.fingering.shape[-1], train.context.shape[-1]
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    log_path = args.out / "training_log.jsonl"
-    log = open(log_path, "w")
-    common = dict(batch=preset["batch"], lr=preset["lr"], rng=rng, device=device, log=log,
-                  crop=preset["crop"])
-
+    common = dict(common, batch=preset["batch"])
     r1 = TipRefiner(fing, ctx, preset["d"], preset["layers"], preset["heads"], None)
     r1_fit = fit.train("r1", r1, fit.TipTask(prior_tips="stage1"), train, val,
                        epochs=preset["r1_epochs"], **common)
@@ -97,15 +134,47 @@ def main(argv=None):
     wrist = WristNet(fing, ctx, preset["channels"], preset["blocks"])
     wrist_fit = fit.train("wrist", wrist, fit.WristTask(), train, val,
                           epochs=preset["wrist_epochs"], **common)
-    log.close()
+    provenance = dict(provenance, train_pieces=train.pieces, val_pieces=val.pieces)
+    sample = fit.subset(val, np.arange(min(4, len(val))))
+    export.export_all(args.out, provenance, sample, [
+        ("r1", r1, r1_fit), ("r2", r2, r2_fit), ("wrist", wrist, wrist_fit)])
 
+
+def train_pose(args, preset, device, common, provenance):
+    """Stage 4.1 (the joints between the anchors, FiLM on the fingering) and Stage 4.2 (the
+    MIDI-conditioned refinement of 4.1's joints)."""
+    # Seeded on its own, so that `--stages 4` trains what the whole command trains.
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng([args.seed, 4])
+    common = dict(common, rng=rng)
+    train, val = read_windows(args, preset, rng, windows_data.STAGE_4)
+    fing, ctx = train.fingering.shape[-1], train.context.shape[-1]
+    common = dict(common, batch=preset["pose_batch"])
+    size = dict(widths=preset["pose_widths"], blocks=preset["pose_blocks"])
+    pose = PoseNet(fing, ctx, conditioning="fingering", **size)
+    pose_fit = fit.train("pose", pose, fit.PoseTask(), train, val,
+                         epochs=preset["pose_epochs"], **common)
+    for w in (train, val):
+        w.pose41 = fit.predict_pose(pose, w, device)
+    refine = PoseNet(fing, ctx, conditioning="context", **size)
+    refine_fit = fit.train("refine", refine, fit.PoseTask(refine=True), train, val,
+                           epochs=preset["refine_epochs"], **common)
+    provenance = dict(provenance, train_pieces=train.pieces, val_pieces=val.pieces)
+    # The hand Stage 4 is given when there is no captured motion (MIDI alone): the median
+    # pianist of the training windows.
+    default_bones = [round(float(b), 5) for b in np.median(train.bones[:, 0], axis=0)]
+    sample = fit.subset(val, np.arange(min(4, len(val))))
+    export.export_all(args.out, provenance, sample, [
+        ("pose", pose, pose_fit), ("pose_refine", refine, refine_fit)],
+        extra={"default_bones_m": default_bones})
+
+
+def base_provenance(args, preset_name, preset):
     kv = windows_data.windows_metadata(args.windows)
-    provenance = {
+    return {
         "dataset": windows_data.dataset_name(args.dataset),
         "splits_csv_sha256": windows_data.sha256(args.dataset / "splits.csv"),
         "windows_sha256": windows_data.sha256(args.windows),
-        "train_pieces": train.pieces,
-        "val_pieces": val.pieces,
         "target": kv.get("tipiano.target", "unknown"),
         "fingering": kv.get("tipiano.fingering", "unknown"),
         # The context's values past the 12 notes-built ones (`synth windows --embeddings`).
@@ -117,16 +186,6 @@ def main(argv=None):
         "threads": torch.get_num_threads(),
         "device": args.device,
     }
-    meta = json.loads((args.dataset / "dataset.json").read_text())
-    if meta.get("source") is None:
-        raise SystemExit("dataset.json has no source")
-    sample = fit.subset(val, np.arange(min(4, len(val))))
-    export.export_all(args.out, provenance, sample, [
-        ("r1", r1, r1_fit), ("r2", r2, r2_fit), ("wrist", wrist, wrist_fit)])
-    for name in ("prior.parquet", "prior.json"):
-        shutil.copyfile(args.dataset / name, args.out / name)
-    print(f"wrote {args.out} in {time.time() - started:.0f} s (log: {log_path})", file=sys.stderr)
-
 
 if __name__ == "__main__":
     main()

@@ -20,33 +20,47 @@ def tip_names(prefix):
     return [f"{prefix}_{f}_{a}" for f in range(1, 6) for a in "xyz"]
 
 
+# The 15 joints between the wrist and the fingertips, MANO index: synth::training::pose_joints.
+POSE_JOINTS = [4 * f + s + 1 for f in range(5) for s in range(3)]
+# What each stage's training reads: the file holds them all, memory holds only these.
+STAGES_2_3 = ("stage1", "mask", "fingering", "context", "offset", "tips", "wrist")
+STAGE_4 = ("fingering", "context", "tips", "wrist", "joints", "bones", "hand")
+# Constant over a piece and hand, so kept once a window ([N, 1, width]).
+PER_WINDOW = ("bones", "hand")
+
+
 @dataclass
 class Windows:
-    """One split's windows: every array is [N, 480, width] float32."""
+    """One split's windows: each array read is [N, 480, width] float32 ([N, 1, width] for
+    PER_WINDOW), the others None."""
 
-    stage1: np.ndarray
-    mask: np.ndarray
-    fingering: np.ndarray
-    context: np.ndarray
-    offset: np.ndarray
-    tips: np.ndarray
-    wrist: np.ndarray
     valid: np.ndarray
     pieces: list
+    stage1: np.ndarray = None
+    mask: np.ndarray = None
+    fingering: np.ndarray = None
+    context: np.ndarray = None
+    offset: np.ndarray = None
+    tips: np.ndarray = None
+    wrist: np.ndarray = None
+    joints: np.ndarray = None
+    bones: np.ndarray = None
+    hand: np.ndarray = None
 
     def __len__(self):
-        return self.stage1.shape[0]
+        return self.valid.shape[0]
 
 
-def load(path):
-    """{"train": Windows, "val": Windows} from the Parquet file at `path`."""
+def load(path, wanted=STAGES_2_3):
+    """{"train": Windows, "val": Windows} from the Parquet file at `path`, with the groups
+    `wanted`."""
     kv = windows_metadata(path)
     if kv.get("tipiano.table") != "windows":
         raise SystemExit(f"{path}: not a windows file of `tipiano synth windows`")
     schema = pq.read_schema(path)
     fing = len([n for n in schema.names if n.startswith("fing_")])
     ctx = len([n for n in schema.names if n.startswith("ctx_")])
-    groups = {
+    every = {
         "stage1": tip_names("s1"),
         "mask": [f"mask_{f}" for f in range(1, 6)],
         "fingering": names("fing", fing),
@@ -54,7 +68,15 @@ def load(path):
         "offset": [f"offset_{a}" for a in "xyz"],
         "tips": tip_names("tip"),
         "wrist": [f"wrist_{a}" for a in "xyz"],
+        "joints": [f"j{j}_{a}" for j in POSE_JOINTS for a in "xyz"],
+        "bones": names("bone", 20),
+        "hand": ["hand"],
     }
+    groups = {g: every[g] for g in wanted}
+    missing = [c for cols in groups.values() for c in cols if c not in schema.names]
+    if missing:
+        raise SystemExit(f"{path}: no column {missing[0]} (written by an older `tipiano synth "
+                         "windows`? write it again)")
     file = pq.ParquetFile(path)
     split = strings(file, "split")
     if len(split) % LEN:
@@ -70,19 +92,25 @@ def load(path):
     out = {}
     arrays = {which: {} for which in ranges}
     for group, cols in groups.items():
+        # A per-window group keeps each window's first row.
+        step = LEN if group in PER_WINDOW else 1
         for which, rows in ranges.items():
-            arrays[which][group] = np.empty((rows.stop - rows.start, len(cols)), dtype=np.float32)
+            arrays[which][group] = np.empty(((rows.stop - rows.start) // step, len(cols)),
+                                            dtype=np.float32)
         for i, c in enumerate(cols):
             column = file.read(columns=[c]).column(c).to_numpy()
+            if c == "hand":  # 0 left, 1 right -> the mirror sign the pose network takes
+                column = np.where(column == 0, -1.0, 1.0).astype(np.float32)
             for which, rows in ranges.items():
-                arrays[which][group][:, i] = column[rows]
+                arrays[which][group][:, i] = column[rows][::step]
     pieces = strings(file, "piece_id")
     valid = file.read(columns=["valid"]).column("valid").to_numpy(zero_copy_only=False)
     for which, rows in ranges.items():
-        shaped = {g: a.reshape(-1, LEN, a.shape[-1]) for g, a in arrays[which].items()}
+        shaped = {g: a.reshape(-1, 1 if g in PER_WINDOW else LEN, a.shape[-1])
+                  for g, a in arrays[which].items()}
         out[which] = Windows(valid=valid[rows].astype(np.float32).reshape(-1, LEN),
                              pieces=sorted(set(pieces[rows])), **shaped)
-    for group in ("stage1", "tips", "wrist", "fingering", "context", "offset"):
+    for group in groups:
         if not np.isfinite(getattr(out["train"], group)).all():
             raise SystemExit(f"{path}: non-finite values in the training {group}")
     # Arrow keeps freed column buffers for reuse; nothing more is read, so give them back.

@@ -8,6 +8,7 @@ import onnxruntime
 import torch
 
 from . import data as windows_data
+from . import fit
 from .fit import tensor
 from .models import POSITION_SCALE, RESIDUAL_SCALE
 
@@ -23,11 +24,30 @@ def spec(name, width, unit, meaning):
             "unit": unit, "meaning": meaning}
 
 
+POSE_POSITIONS = (f"positions in metres, piano frame (X front-back, Y along the keyboard, Z up); "
+                  f"taken relative to the wrist frame by frame, a left hand mirrored in Y, and divided "
+                  f"by {POSITION_SCALE} m inside the graph")
+POSE_JOINT_NAMES = [f"{finger}_{joint}" for finger in ("thumb", "index", "middle", "ring", "pinky")
+                    for joint in ("mcp", "pip", "dip")]
+
+
 def io_of(name, fing, ctx):
     tips = spec("tips", 15, "metres", "fingertips thumb first (x, y, z each); " + POSITIONS)
     fingering = spec("fingering", fing, "mixed", "synth::features::fingering (names in `fingering_names`)")
     context = spec("context", ctx, "mixed", "synth::features::context (names in `context_names`)"
                    + (f", then {ctx - 12} values of external embeddings" if ctx > 12 else ""))
+    if name in ("pose", "pose_refine"):
+        anchors = spec("anchors", 18, "metres", "the wrist, then the fingertips thumb first (x, y, z each), "
+                       "Stage 3's, kept by Rust exactly; " + POSE_POSITIONS)
+        bones = spec("bones", 20, "metres", "the pianist's bone lengths, the same in every frame "
+                     "(metrics::skeleton::bones order: wrist to each MCP, then along each finger)")
+        hand = spec("hand", 1, "sign", "-1 for the left hand, +1 for the right, every frame")
+        joints = spec("joints", 45, "metres", "MCP, PIP and DIP of each finger, thumb first (x, y, z each), "
+                      "in the piano frame: " + ", ".join(POSE_JOINT_NAMES))
+        if name == "pose":
+            return [anchors, bones, hand, fingering], [joints]
+        given = dict(joints, name="given", meaning="Stage 4.1's joints, as it outputs them")
+        return [anchors, bones, hand, fingering, context, given], [joints]
     if name == "wrist":
         base = spec("base", 3, "metres", "the wrist's base: centroid of the tips plus the prior's region offset")
         out = spec("residual", 3, "metres",
@@ -42,7 +62,12 @@ def io_of(name, fing, ctx):
 
 
 def sample_inputs(name, model, sample):
-    device = next(model.parameters()).device
+    if name in ("pose", "pose_refine"):
+        t = sample.valid.shape[1]
+        anchors = np.concatenate([sample.wrist, sample.tips], axis=-1)
+        common = [anchors, np.repeat(sample.bones, t, axis=1), np.repeat(sample.hand, t, axis=1),
+                  sample.fingering]
+        return common if name == "pose" else common + [sample.context, sample.pose41]
     if name == "wrist":
         tips = sample.r2
         base = tips.reshape(len(tips), -1, 5, 3).mean(axis=2) + sample.offset
@@ -75,7 +100,23 @@ class Exported4(Exported2):
         return self.model(tips, fingering, context, base)
 
 
-def export_one(out_dir, name, model, fitted, provenance, sample):
+class Exported6(Exported2):
+    def forward(self, anchors, bones, hand, fingering, context, joints):
+        return self.model(anchors, bones, hand, fingering, context, joints)
+
+
+POSE_CENTRE = ("the wrist, frame by frame (a left hand mirrored in Y); each joint starts on the "
+               "line from the wrist to its fingertip at its share of the finger's bone lengths"
+               + " (Stage 4.2: at Stage 4.1's joint)")
+POSE_LOSSES = (f"1000 * (lambda_pos * mean |dp| + lambda_vel * mean |dv|) over the 15 joints + "
+               f"1000 * lambda_bone * mean |bone length - the pianist's| over the 20 bones + "
+               f"lambda_bio * the limits' penalty (train/skeleton.py: flexion beyond the performer's "
+               f"range in cosine, zig-zags, dorsal bends); lambda_pos 1, lambda_vel 2, lambda_bone "
+               f"{fit.LAMBDA_BONE:g}, lambda_bio {fit.LAMBDA_BIO:g}; millimetres, valid frames only")
+
+
+def export_one(out_dir, name, model, fitted, provenance, sample, extra=None):
+    extra = extra or {}
     model = model.cpu().eval()
 
     fing, ctx = sample.fingering.shape[-1], sample.context.shape[-1]
@@ -83,7 +124,7 @@ def export_one(out_dir, name, model, fitted, provenance, sample):
     arrays = [np.ascontiguousarray(a, dtype=np.float32) for a in sample_inputs(name, model, sample)]
     path = out_dir / f"{name}.onnx"
     torch.backends.mha.set_fastpath_enabled(False)
-    exported = {2: Exported2, 3: Exported3, 4: Exported4}[len(inputs_spec)](model)
+    exported = {2: Exported2, 3: Exported3, 4: Exported4, 6: Exported6}[len(inputs_spec)](model)
     torch.onnx.export(
         exported, tuple(tensor(a, "cpu") for a in arrays), str(path),
         input_names=[s["name"] for s in inputs_spec], output_names=[s["name"] for s in outputs_spec],
@@ -98,18 +139,21 @@ def export_one(out_dir, name, model, fitted, provenance, sample):
         raise SystemExit(f"{path}: ONNX Runtime and PyTorch differ by {difference:g} (> {AGREEMENT:g})")
     card = {
         "model": name,
-        "stage": {"r1": "2.1", "r2": "2.2", "wrist": "3"}[name],
+        "stage": {"r1": "2.1", "r2": "2.2", "wrist": "3", "pose": "4.1", "pose_refine": "4.2"}[name],
         "file": path.name,
         "sha256": windows_data.sha256(path),
         "opset": OPSET,
         "inputs": inputs_spec,
         "outputs": outputs_spec,
         "normalisation": {"position_scale_m": POSITION_SCALE, "residual_scale_m": RESIDUAL_SCALE,
-                          "centre": "mean over the window's frames and five fingertips of `tips`"},
+                          "centre": POSE_CENTRE if name.startswith("pose")
+                          else "mean over the window's frames and five fingertips of `tips`"},
         "architecture": {"class": type(model).__name__, "parameters": sum(p.numel() for p in model.parameters()),
                          **({"conditioning": model.conditioning} if hasattr(model, "conditioning") else {})},
-        "losses": "1000 * (lambda_pos * mean |dp| + lambda_vel * mean |dv|), lambda_pos 1, lambda_vel 2, "
+        "losses": POSE_LOSSES if name.startswith("pose") else
+                  "1000 * (lambda_pos * mean |dp| + lambda_vel * mean |dv|), lambda_pos 1, lambda_vel 2, "
                   "millimetres, valid frames only, after the guarantees",
+        **extra,
         "training": {**provenance, **{k: v for k, v in fitted.items() if k != "history"},
                      "history": fitted["history"]},
         "onnx_check": {"max_abs_difference": difference, "tolerance": AGREEMENT, "windows": len(arrays[0]),
@@ -120,6 +164,6 @@ def export_one(out_dir, name, model, fitted, provenance, sample):
           f"{difference:.1e} of PyTorch)")
 
 
-def export_all(out_dir, provenance, sample, trained):
+def export_all(out_dir, provenance, sample, trained, extra=None):
     for name, model, fitted in trained:
-        export_one(out_dir, name, model, fitted, provenance, sample)
+        export_one(out_dir, name, model, fitted, provenance, sample, extra)

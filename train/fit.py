@@ -8,16 +8,19 @@ from dataclasses import fields, replace
 import numpy as np
 import torch
 
-from . import guarantees
+from . import guarantees, skeleton
 
 LAMBDA_POS = 1.0
 LAMBDA_VEL = 2.0  # the paper's lambda_vel: velocity errors are a few times smaller than position errors
+LAMBDA_BONE = 1.0  # mm of bone-length error weigh as mm of position error
+LAMBDA_BIO = 100.0  # a limit exceeded by 0.01 in cosine (about 3 degrees at 110) weighs as 1 mm
 
 
 def subset(w, index):
     """The windows `index` of `w`, with the predictions already made for them."""
-    out = replace(w, **{f.name: getattr(w, f.name)[index] for f in fields(w) if f.name != "pieces"})
-    for extra in ("r1", "r2"):
+    out = replace(w, **{f.name: getattr(w, f.name)[index] for f in fields(w)
+                        if f.name != "pieces" and getattr(w, f.name) is not None})
+    for extra in ("r1", "r2", "pose41"):
         if hasattr(w, extra):
             setattr(out, extra, getattr(w, extra)[index])
     return out
@@ -71,6 +74,49 @@ class WristTask:
         return position_loss(pred, get("wrist"), get("valid"), 1)
 
 
+class PoseTask:
+    """Stage 4: the 15 joints between the target's own wrist and fingertips (the anchors Stage
+    3 gives at synthesis time), for Stage 4.1 from the line between them, for 4.2 (`refine`)
+    from 4.1's joints (`w.pose41`)."""
+
+    def __init__(self, refine=False):
+        self.refine = refine
+
+    def loss(self, model, w, index, device, offset=0, length=None):
+        frames = slice(offset, None if length is None else offset + length)
+        get = lambda name: window_slice(w, name, index, frames, device)  # noqa: E731
+        wrist, tips, valid = get("wrist"), get("tips"), get("valid")
+        b, t = valid.shape
+        bones = tensor(w.bones[index], device).expand(b, t, -1)
+        hand = tensor(w.hand[index], device).expand(b, t, -1)
+        anchors = torch.cat([wrist, tips], dim=-1)
+        if self.refine:
+            pose = model(anchors, bones, hand, get("fingering"), get("context"), get("pose41"))
+        else:
+            pose = model(anchors, bones, hand, get("fingering"))
+        loss, pos = position_loss(pose, get("joints"), valid, 15)
+        joints = skeleton.assemble(wrist, tips, pose)
+        frames_valid = valid.sum().clamp(min=1)
+        bone = ((skeleton.lengths(joints) - bones).abs().mean(-1) * valid).sum() / frames_valid
+        bio = (skeleton.limit_penalty(joints, hand) * valid).sum() / frames_valid
+        return loss + 1000.0 * LAMBDA_BONE * bone + LAMBDA_BIO * bio, pos
+
+
+def predict_pose(model, w, device, batch=32):
+    """Stage 4.1's joints on every window of `w`, [N, 480, 45]."""
+    model.eval()
+    out = np.empty(w.joints.shape, dtype=np.float32)
+    with torch.no_grad():
+        for start in range(0, len(w), batch):
+            index = np.arange(start, min(start + batch, len(w)))
+            get = lambda name: tensor(getattr(w, name)[index], device)  # noqa: E731
+            t = w.valid.shape[1]
+            anchors = torch.cat([get("wrist"), get("tips")], dim=-1)
+            out[index] = model(anchors, get("bones").expand(-1, t, -1), get("hand").expand(-1, t, -1),
+                               get("fingering")).cpu().numpy()
+    return out
+
+
 def evaluate(model, task, w, device, batch=64):
     model.eval()
     total, pos_total, n = 0.0, 0.0, 0
@@ -107,7 +153,7 @@ def train(name, model, task, train_w, val_w, epochs, batch, lr, rng, device, log
             if crop is None:
                 loss, _ = task.loss(model, train_w, index, device)
             else:
-                offset = int(rng.integers(0, train_w.stage1.shape[1] - crop + 1))
+                offset = int(rng.integers(0, train_w.valid.shape[1] - crop + 1))
                 loss, _ = task.loss(model, train_w, index, device, offset, crop)
             opt.zero_grad()
             loss.backward()

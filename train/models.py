@@ -156,3 +156,201 @@ class WristNet(nn.Module):
         for block in self.blocks:
             h = block(h, context)
         return self.head(h).transpose(1, 2) * RESIDUAL_SCALE
+
+
+# Stage 4: the hand between its anchors ------------------------------------------------------
+
+JOINTS = 21
+# The 20 bones, parent first, in metrics::skeleton::bones order: wrist to each finger's MCP,
+# then MCP-PIP, PIP-DIP, DIP-tip (MANO: finger f's joints are 4f+1 .. 4f+4).
+BONES = [(0 if s == 0 else 4 * f + s, 4 * f + s + 1) for f in range(5) for s in range(4)]
+TIPS = [4, 8, 12, 16, 20]
+# The 15 joints Stage 4 places (synth::training::pose_joints): MCP, PIP, DIP of each finger.
+POSE_JOINTS = [4 * f + s + 1 for f in range(5) for s in range(3)]
+# Neighbouring knuckles, thumb to pinky: the palm holds them together (the paper's extra edges).
+KNUCKLE_EDGES = [(1, 5), (5, 9), (9, 13), (13, 17)]
+
+
+def partitions():
+    """ST-GCN's spatial configuration partitioning over neighbours at hop distance <= 1, the
+    wrist as the centre: [3, 21, 21] for the root (itself and neighbours as far from the wrist),
+    the centripetal and the centrifugal neighbours, normalised by each joint's degree so that
+    a joint's update is a mean over its neighbourhood (Yan et al. 2018, section 3.3)."""
+    edges = BONES + KNUCKLE_EDGES
+    adjacency = torch.eye(JOINTS)
+    for a, b in edges:
+        adjacency[a, b] = adjacency[b, a] = 1.0
+    # Hop distance from the wrist along the bones.
+    hops = [0] * JOINTS
+    for parent, child in BONES:
+        hops[child] = hops[parent] + 1
+    degree = adjacency.sum(dim=0)
+    parts = torch.zeros(3, JOINTS, JOINTS)
+    for i in range(JOINTS):  # the joint updated
+        for j in range(JOINTS):  # its neighbour
+            if adjacency[j, i] == 0:
+                continue
+            k = 0 if hops[j] == hops[i] else (1 if hops[j] < hops[i] else 2)
+            parts[k, j, i] = 1.0 / degree[i]
+    return parts
+
+
+class GraphConv(nn.Module):
+    """x [B, C, T, V] -> sum over partitions k of (W_k x) A_k."""
+
+    def __init__(self, c_in, c_out):
+        super().__init__()
+        self.register_buffer("parts", partitions(), persistent=False)
+        self.conv = nn.Conv2d(c_in, 3 * c_out, 1)
+        self.c_out = c_out
+
+    def forward(self, x):
+        b, _, t, v = x.shape
+        y = self.conv(x).reshape(b, 3, self.c_out, t, v)
+        return y[:, 0] @ self.parts[0] + y[:, 1] @ self.parts[1] + y[:, 2] @ self.parts[2]
+
+
+class GraphFilm(nn.Module):
+    """FiLM over [B, C, T, V] from a per-frame condition [B, T', width] pooled to T frames."""
+
+    def __init__(self, width, channels, hidden=32):
+        super().__init__()
+        self.mlp = nn.Sequential(nn.Linear(width, hidden), nn.GELU(), nn.Linear(hidden, 2 * channels))
+        nn.init.zeros_(self.mlp[2].weight)
+        nn.init.zeros_(self.mlp[2].bias)
+
+    def forward(self, h, condition):
+        gamma, beta = self.mlp(condition).transpose(1, 2).unsqueeze(-1).chunk(2, dim=1)
+        return h * (1.0 + gamma) + beta
+
+
+class StBlock(nn.Module):
+    """A spatial graph convolution, then a temporal convolution (kernel 9) per joint, FiLM on
+    the condition, and a residual connection (ST-GCN's unit, with FiLM added)."""
+
+    def __init__(self, channels, condition, kernel=9):
+        super().__init__()
+        self.graph = GraphConv(channels, channels)
+        self.norm1 = nn.GroupNorm(1, channels)
+        self.temporal = nn.Conv2d(channels, channels, (kernel, 1), padding=(kernel // 2, 0))
+        self.norm2 = nn.GroupNorm(1, channels)
+        self.film = GraphFilm(condition, channels)
+
+    def forward(self, h, condition):
+        y = torch.relu(self.norm1(self.graph(h)))
+        y = self.film(self.norm2(self.temporal(y)), condition)
+        return torch.relu(h + y)
+
+
+def pooled(condition, factor):
+    """[B, T, W] averaged over `factor` frames: the condition at a coarser level's rate."""
+    if factor == 1:
+        return condition
+    return nn.functional.avg_pool1d(condition.transpose(1, 2), factor).transpose(1, 2)
+
+
+class PoseNet(nn.Module):
+    """Stage 4: the 15 joints between the wrist and the fingertips (the anchors), a UNet of
+    spatio-temporal graph convolutions over the 21 joints with FiLM at every level.
+
+    Each joint starts on the straight line from the wrist to its fingertip at its share of the
+    finger's bone lengths (the pianist's, an input); the network moves it from there. Positions
+    are taken relative to the wrist, frame by frame, with a left hand mirrored across the
+    keyboard (Y) so that both hands are one problem, and divided by POSITION_SCALE.
+
+    conditioning: "fingering" (Stage 4.1, FiLM on the fingering group) or "context" (Stage 4.2,
+    the MIDI-conditioned refinement: FiLM on the fingering and the MIDI context, applied to 4.1's
+    joints, which it takes as its starting point instead of the line)."""
+
+    FEATURES = 6  # start (3), anchor (1), parent bone (1), height above the keys (1)
+
+    def __init__(self, fingering, context, widths=(16, 32, 64), blocks=2, conditioning="fingering"):
+        super().__init__()
+        self.conditioning = conditioning
+        condition = fingering + (context if conditioning == "context" else 0)
+        self.widths = list(widths)
+        self.stem = nn.Conv2d(self.FEATURES, widths[0], 1)
+        self.down = nn.ModuleList(
+            nn.ModuleList(StBlock(c, condition) for _ in range(blocks)) for c in widths)
+        self.pool = nn.ModuleList(
+            nn.Conv2d(a, b, (3, 1), stride=(2, 1), padding=(1, 0)) for a, b in zip(widths, widths[1:]))
+        self.unpool = nn.ModuleList(
+            nn.ConvTranspose2d(b, a, (2, 1), stride=(2, 1)) for a, b in zip(widths, widths[1:]))
+        self.up = nn.ModuleList(StBlock(c, condition) for c in widths[:-1])
+        self.head = nn.Conv2d(widths[0], 3, 1)
+        nn.init.zeros_(self.head.weight)
+        nn.init.zeros_(self.head.bias)
+        anchor = torch.zeros(JOINTS)
+        anchor[[0] + TIPS] = 1.0
+        self.register_buffer("anchor", anchor, persistent=False)
+        # Per joint of a finger: the bones from the wrist up to it (a tip: all four).
+        fractions = torch.zeros(JOINTS, len(BONES))
+        for f in range(5):
+            for s in range(4):
+                fractions[4 * f + s + 1, 4 * f: 4 * f + s + 1] = 1.0
+        self.register_buffer("upto", fractions, persistent=False)
+        finger_bones = torch.zeros(JOINTS, len(BONES))
+        for f in range(5):
+            finger_bones[[4 * f + s + 1 for s in range(4)], 4 * f: 4 * f + 4] = 1.0
+        self.register_buffer("finger_bones", finger_bones, persistent=False)
+        parent_bone = torch.zeros(JOINTS, len(BONES))
+        for b, (_, child) in enumerate(BONES):
+            parent_bone[child, b] = 1.0
+        self.register_buffer("parent_bone", parent_bone, persistent=False)
+        tip_of = torch.zeros(JOINTS, 5)
+        for j in range(1, JOINTS):
+            tip_of[j, (j - 1) // 4] = 1.0
+        self.register_buffer("tip_of", tip_of, persistent=False)
+        # Matrix products instead of indexed writes, which export as scatters.
+        placing = torch.zeros(JOINTS, 15)
+        for i, j in enumerate(POSE_JOINTS):
+            placing[j, i] = 1.0
+        self.register_buffer("placing", placing, persistent=False)
+
+    def line_start(self, wrist, tips, bones):
+        """Every joint on its finger's wrist-tip line at its share of the bone lengths, wrist
+        and tips where they are: [B, T, 21, 3] in metres, relative to the wrist."""
+        b, t, _ = tips.shape
+        relative_tips = tips.reshape(b, t, 5, 3) - wrist.unsqueeze(2)
+        along = self.tip_of @ relative_tips  # [B, T, 21, 3]: each joint's fingertip (wrist: 0)
+        share = (bones @ self.upto.T) / (bones @ self.finger_bones.T).clamp(min=1e-6)  # [B, T, 21]
+        return along * share.unsqueeze(-1)
+
+    def forward(self, anchors, bones, hand, fingering, context=None, joints=None):
+        """anchors [B, T, 18] (wrist, then the tips thumb first, metres), bones [B, T, 20]
+        (metres), hand [B, T, 1] (-1 left, +1 right), fingering [B, T, F], context [B, T, C]
+        (Stage 4.2), joints [B, T, 45] (Stage 4.2: 4.1's). Returns the 15 joints [B, T, 45]."""
+        wrist, tips = anchors[..., :3], anchors[..., 3:]
+        mirror = torch.cat([torch.ones_like(hand), hand, torch.ones_like(hand)], dim=-1).unsqueeze(2)
+        start = self.line_start(wrist, tips, bones)
+        if joints is not None:
+            b, t, _ = joints.shape
+            free = (self.placing.sum(dim=1)).view(1, 1, JOINTS, 1)
+            given = self.placing @ (joints.reshape(b, t, 15, 3) - wrist.unsqueeze(2))
+            start = start * (1.0 - free) + given
+        start = start * mirror
+        height = (start[..., 2] + wrist[..., 2:3]) / POSITION_SCALE
+        features = torch.cat([
+            start / POSITION_SCALE,
+            # A product, not an expand: tract's optimiser fails on a broadcast constant here.
+            torch.ones_like(height).unsqueeze(-1) * self.anchor.view(1, 1, JOINTS, 1),
+            (bones @ self.parent_bone.T).unsqueeze(-1) / POSITION_SCALE,
+            height.unsqueeze(-1),
+        ], dim=-1)  # [B, T, V, F]
+        condition = fingering if self.conditioning == "fingering" else torch.cat([fingering, context], -1)
+        h = self.stem(features.permute(0, 3, 1, 2))
+        skips = []
+        for level, blocks in enumerate(self.down):
+            c = pooled(condition, 2 ** level)
+            for block in blocks:
+                h = block(h, c)
+            if level < len(self.pool):
+                skips.append(h)
+                h = self.pool[level](h)
+        for level in reversed(range(len(self.up))):
+            h = self.unpool[level](h) + skips[level]
+            h = self.up[level](h, pooled(condition, 2 ** level))
+        residual = self.head(h).permute(0, 2, 3, 1) * RESIDUAL_SCALE  # [B, T, V, 3]
+        placed = (start + residual) * mirror + wrist.unsqueeze(2)
+        b, t = anchors.shape[:2]
+        return (self.placing.T @ placed).reshape(b, t, 45)
