@@ -3,7 +3,8 @@
     python -m train.bad_models tests/fixtures/models
 
 - `huge/`: every network proposes a residual of +0.5 m on every axis, far beyond the clamps,
-  with Y and Z moves for pressing fingers that the masking must take away;
+  with Y and Z moves for pressing fingers that the masking must take away; Stage 4's two put
+  every joint at (0.5, 0.5, 0.5) m, where no hand reaches: the anchors and bones must hold;
 - `nan/`: R2 returns NaN (R1 and the wrist are the huge ones);
 - `renamed/`: R1's graph calls its first input `positions` while its card says `tips`;
 - `embedded/`: networks for a context of 12 + 4 values (external embeddings): R1 proposes
@@ -84,6 +85,47 @@ def embedded_graph(name):
     return model_of(nodes, f"embedded_{name}", inputs, output)
 
 
+POSE_WIDTHS = {"anchors": 18, "bones": 20, "hand": 1, "fingering": 20, "context": 12, "given": 45}
+POSE_INPUTS = {"pose": ["anchors", "bones", "hand", "fingering"],
+               "pose_refine": ["anchors", "bones", "hand", "fingering", "context", "given"]}
+# A hand of the adult means (corpus/src/anthropometry.rs), metres: what the cards of trained
+# networks carry as their default hand.
+DEFAULT_BONES = [0.028, 0.046, 0.0316, 0.0314, 0.087, 0.0398, 0.0224, 0.0198, 0.084, 0.0446, 0.0263, 0.0214,
+                 0.08, 0.0414, 0.0257, 0.0213, 0.076, 0.0327, 0.0181, 0.0196]
+
+
+def pose_graph(name, value):
+    """joints = value everywhere: [batch, 480, 45] from the first column of `anchors`."""
+    inputs = [helper.make_tensor_value_info(k, TensorProto.FLOAT, ["batch", LEN, POSE_WIDTHS[k]])
+              for k in POSE_INPUTS[name]]
+    output = helper.make_tensor_value_info("joints", TensorProto.FLOAT, ["batch", LEN, 45])
+    ints = lambda n, v: helper.make_node(  # noqa: E731
+        "Constant", [], [n], value=helper.make_tensor(n, TensorProto.INT64, [1], [v]))
+    nodes = [
+        ints("starts", 0), ints("ends", 1), ints("axes", 2),
+        helper.make_node("Slice", ["anchors", "starts", "ends", "axes"], ["picked"]),
+        helper.make_node("Constant", [], ["zero"], value=helper.make_tensor("z", TensorProto.FLOAT, [], [0.0])),
+        helper.make_node("Constant", [], ["value"], value=helper.make_tensor(
+            "v", TensorProto.FLOAT, [45], [value] * 45)),
+        helper.make_node("Mul", ["picked", "zero"], ["zeros"]),
+        helper.make_node("Add", ["zeros", "value"], ["joints"]),
+    ]
+    return model_of(nodes, f"bad_{name}", inputs, output)
+
+
+def pose_card(name, why):
+    return {
+        "model": name,
+        "file": f"{name}.onnx",
+        "inputs": [{"name": k, "shape": ["batch", LEN, POSE_WIDTHS[k]], "dtype": "float32"}
+                   for k in POSE_INPUTS[name]],
+        "outputs": [{"name": "joints", "shape": ["batch", LEN, 45], "dtype": "float32"}],
+        "training": {"dataset": "none: a test fixture", "train_pieces": [], "val_pieces": [], "seed": 0},
+        "default_bones_m": DEFAULT_BONES,
+        "note": why,
+    }
+
+
 def card(name, why, widths=WIDTHS):
     return {
         "model": name,
@@ -106,6 +148,10 @@ def main(out):
     huge = "proposes +0.5 m on every axis: the clamps and the masking must hold"
     for name in INPUTS:
         write(out / "huge", name, graph(name, 0.5), huge)
+    for name in POSE_INPUTS:
+        why = "puts every joint at (0.5, 0.5, 0.5) m: the anchors and the bones must hold"
+        onnx.save(pose_graph(name, 0.5), out / "huge" / f"{name}.onnx")
+        (out / "huge" / f"{name}.json").write_text(json.dumps(pose_card(name, why), indent=2) + "\n")
     write(out / "nan", "r1", graph("r1", 0.5), huge)
     write(out / "nan", "r2", graph("r2", float(np.nan)), "returns NaN: synth must refuse it, naming the file")
     write(out / "nan", "wrist", graph("wrist", 0.5), huge)
