@@ -9,7 +9,9 @@
 use crate::rng::Rng;
 use glam::Vec3;
 
-pub use data_schema::finger_chain::Segments;
+/// Lengths of the three moving segments of a finger, metres: for fingers proximal, middle and
+/// distal phalanx (to the pad); for the thumb metacarpal, proximal and distal.
+pub type Segments = [f32; 3];
 
 /// Adult mean segment lengths in millimetres, thumb to pinky.
 const SEGMENTS_MM: [Segments; 5] = [

@@ -28,7 +28,6 @@ pub mod atomic;
 pub mod contain;
 pub mod dataset;
 mod error;
-pub mod finger_chain;
 pub mod hand;
 pub mod joint;
 pub mod key;

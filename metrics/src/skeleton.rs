@@ -1,7 +1,7 @@
 //! Whether 21-joint motion is a hand: its bone lengths against the pianist's, and its joint
 //! angles against the limits a hand keeps.
 //!
-//! The limits are those the simulated performer obeys (`data_schema::finger_chain`, as `corpus/src/performer` uses it): each
+//! The limits are those the simulated performer obeys (`corpus/src/performer/ik.rs`): each
 //! finger is a planar chain bending at its middle joint (MANO's PIP; the thumb's MCP) by θ
 //! from straight to 110° (thumb 90°), the distal joint by ⅔ θ (the tendon coupling: at most
 //! 73.3°, thumb 60°), both the same way, never backwards. A frame breaks them when a joint is

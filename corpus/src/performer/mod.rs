@@ -15,13 +15,15 @@
 //! 4. **Joints.** Knuckles are rigid in the hand frame; each finger's inner joints come from
 //!    inverse kinematics ([`ik`]) within natural flexion limits.
 
+pub mod ik;
+
 use crate::anthropometry::HandModel;
 use crate::rng::Rng;
-use data_schema::finger_chain::FingerChain;
 use data_schema::keyboard::Keyboard;
 use data_schema::units::FrameRate;
 use data_schema::{Finger, Hand, Joint, Key, Segment};
 use glam::{Vec2, Vec3};
+use ik::FingerChain;
 
 /// MANO's tip joint above the skin's contact point, metres.
 pub const PAD: f32 = 0.004;

@@ -7,15 +7,9 @@
 //! from a precomputed table by bisection; the chain is then turned about the base to point at
 //! the target with the knuckles up. Targets out of reach get the nearest reachable pose along
 //! the same line: bone lengths never change.
-//!
-//! The simulated performer (`corpus`) places its fingers with it, and Stage 4 of the synthesis
-//! (`synth`) fits the network's fingers to the pianist's bones with it.
 
+use crate::anthropometry::Segments;
 use glam::{Vec2, Vec3};
-
-/// Lengths of the three moving segments of a finger, metres: for fingers the proximal, middle
-/// and distal phalanx (to the pad); for the thumb its metacarpal, proximal and distal.
-pub type Segments = [f32; 3];
 
 /// The distal joint's flexion per unit of the middle joint's.
 const COUPLING: f32 = 2.0 / 3.0;
