@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
-# Stages 1-3 over the test split with each ONNX backend, side by side in one run: wall clock,
-# real-time factor (seconds of music per second of synthesis), peak memory, and the ratio
-# between the backends. The scoring of the table is part of every run, as a user runs it.
+# The cascade up to STAGE (default 4: all of it) over the test split with each ONNX backend,
+# side by side in one run: wall clock, real-time factor (seconds of music per second of
+# synthesis), peak memory, and the ratio between the backends. The scoring of the table is
+# part of every run, as a user runs it.
 #
-#   bench/synth_bench.sh DATASET [MODELS]     (default: the shipped models/)
+#   bench/synth_bench.sh DATASET [MODELS [STAGE]]     (default: the shipped models/, 4)
 #
 # Needs a release build, a dataset with splits and a prior (`tipiano demo` makes one in
 # tipiano-demo/), and ONNX Runtime: ORT_DYLIB_PATH, or a python whose onnxruntime wheel has it
 # ($TIPIANO_PYTHON, else python3).
 set -euo pipefail
-dataset=${1:?usage: bench/synth_bench.sh DATASET [MODELS]}
+dataset=${1:?usage: bench/synth_bench.sh DATASET [MODELS [STAGE]]}
 here=$(cd "$(dirname "$0")" && pwd)
 models=${2:-$here/../models}
+stage=${3:-4}
 tipiano="$here/../target/release/tipiano"
 python=${TIPIANO_PYTHON:-python3}
 if [ -z "${ORT_DYLIB_PATH:-}" ]; then
@@ -26,7 +28,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 declare -A wall
 for backend in onnxruntime tract; do
-  /usr/bin/time -v "$tipiano" synth --dataset "$dataset" --stage 3 --models "$models" \
+  /usr/bin/time -v "$tipiano" synth --dataset "$dataset" --stage "$stage" --models "$models" \
     --backend "$backend" --out "$work/$backend" --json >"$work/$backend.json" 2>"$work/$backend.time"
   wall[$backend]=$("$python" -c "
 import re, sys

@@ -1,6 +1,7 @@
-//! Stages 2 and 3 from the command line: the shipped models load and run, the guarantees hold
-//! against networks that try to break them, broken networks are refused by name, and tract
-//! and ONNX Runtime agree; external embeddings reach the windows and the networks.
+//! Stages 2 to 4 from the command line: the shipped models load and run, the guarantees hold
+//! against networks that try to break them (Stage 4's anchors are Stage 3's exactly), broken
+//! networks are refused by name, and tract and ONNX Runtime agree; external embeddings reach
+//! the windows and the networks.
 
 use crate::common::{assert_fails, python_with, run_python, stderr, tipiano};
 use data_schema::dataset::Dataset;
@@ -214,6 +215,58 @@ fn networks_that_push_every_tip_half_a_metre_away_are_held_to_the_guarantees() {
     );
 }
 
+/// Stage 4 networks that put every joint half a metre away, where no hand reaches: the wrist
+/// and fingertips are Stage 3's bit for bit, and the joints between are the networks'.
+#[test]
+fn stage_4_keeps_its_anchors_exactly_whatever_the_networks_say() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let piece = test_piece(&root);
+    let huge = fixture("models/huge");
+    let models = ["--models", huge.to_str().unwrap()];
+    let stage3_dir = dir.path().join("s3");
+    json(&synth(
+        &root,
+        &stage3_dir,
+        &[&["--stage", "3"][..], &models].concat(),
+    ));
+    let out = dir.path().join("s4");
+    let report = json(&synth(
+        &root,
+        &out,
+        &[&["--stage", "4"][..], &models].concat(),
+    ));
+    assert_eq!(
+        report["pose"]["bones_from_capture"], 1,
+        "{}",
+        report["pose"]
+    );
+    let (s3, s4) = (read(&stage3_dir, &piece), read(&out, &piece));
+    let far = glam::Vec3::splat(0.5);
+    for hand in Hand::BOTH {
+        for t in 0..s4.n_frames() {
+            for joint in Joint::all() {
+                let got = s4.position(hand, t, joint).unwrap();
+                if s3.joints().contains(&joint) {
+                    let want = s3.position(hand, t, joint).unwrap();
+                    assert_eq!(
+                        got.to_array(),
+                        want.to_array(),
+                        "{hand:?} frame {t} {joint}"
+                    );
+                } else {
+                    // The smoothing of a constant relative to the wrist leaves it within
+                    // millimetres of where the networks put it.
+                    assert!(
+                        got.distance(far) < 0.02,
+                        "{hand:?} frame {t} {joint}: {got}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
     let dir = tempfile::tempdir().unwrap();
@@ -320,12 +373,39 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     let dir = tempfile::tempdir().unwrap();
     let root = prepared(dir.path());
     let piece = test_piece(&root);
+    let stage3_dir = dir.path().join("s3");
+    json(&synth(&root, &stage3_dir, &["--stage", "3"]));
+    let stage3 = read(&stage3_dir, &piece);
+    assert_eq!(stage3.joints().len(), 6);
     let tract_dir = dir.path().join("tract");
-    let report = json(&synth(&root, &tract_dir, &["--stage", "3"]));
+    let report = json(&synth(&root, &tract_dir, &["--stage", "4"]));
     assert_eq!(report["backend"], "tract");
     assert!(report["models"].as_str().unwrap().ends_with("models"));
     let tract = read(&tract_dir, &piece);
-    assert_eq!(tract.joints().len(), 6);
+    assert!(tract.joints().iter().copied().eq(Joint::all()));
+    // The anchors are Stage 3's, bit for bit, whatever the networks said.
+    for hand in Hand::BOTH {
+        for t in 0..tract.n_frames() {
+            for &joint in stage3.joints() {
+                assert_eq!(
+                    tract.position(hand, t, joint).unwrap().to_array(),
+                    stage3.position(hand, t, joint).unwrap().to_array(),
+                    "{hand:?} frame {t} {joint}"
+                );
+            }
+        }
+    }
+    let rows: Vec<&str> = report["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        &rows[5..],
+        ["Stage 3", "Stage 4.1", "Stage 4.2", "Stage 4.3"]
+    );
+    assert_eq!(report["pose"]["bones_from_capture"], 1);
     let Some(python) = python_with(&["onnxruntime"]) else {
         return;
     };
@@ -342,7 +422,7 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     let out = synth_command(
         &root,
         &ort_dir,
-        &["--stage", "3", "--backend", "onnxruntime"],
+        &["--stage", "4", "--backend", "onnxruntime"],
     )
     .env("ORT_DYLIB_PATH", lib.trim())
     .output()
@@ -416,6 +496,15 @@ fn external_embeddings_reach_every_window_frame_and_the_networks() {
     assert!(
         checked.contains("window rows carry the embeddings"),
         "{checked}"
+    );
+    let pose = run_python(
+        &python,
+        "tests/embeddings_with_pyarrow.py",
+        &["pose".as_ref(), root.as_os_str(), windows.as_os_str()],
+    );
+    assert!(
+        pose.contains("carry their frame's joints and the pianist's bones"),
+        "{pose}"
     );
 
     let shipped = synth(

@@ -36,7 +36,7 @@ struct RunArgs {
     #[arg(long)]
     dataset: PathBuf,
     /// The cascade stage to run: 1 (statistical fingertips), 2 (refined fingertips), 3 (and
-    /// the wrist).
+    /// the wrist), 4 (whole hands: 21 joints).
     #[arg(long, default_value = "1", value_parser = parse_stage)]
     stage: Stage,
     /// The pieces to synthesize.
@@ -48,8 +48,8 @@ struct RunArgs {
     /// Folder for <piece>.parquet files (motion layout, the stage's joints only).
     #[arg(long)]
     out: PathBuf,
-    /// The networks' folder (r1, r2, wrist .onnx with their cards); the shipped models when
-    /// left out.
+    /// The networks' folder (r1, r2, wrist, pose, pose_refine .onnx with their cards); the
+    /// shipped models when left out.
     #[arg(long)]
     models: Option<PathBuf>,
     /// Which ONNX implementation runs the networks: tract (built in) or onnxruntime (the
@@ -266,6 +266,15 @@ pub fn print_report(report: &SynthReport, split: Split) {
                 100.0 * sk.reference_breaking_share
             );
         }
+    }
+    if let Some(pose) = &report.pose {
+        outln!(
+            "Stage 4: the pianist's bones from the captured motion for {} pieces, the networks' \
+             default hand for {}; Stage 4.3's smoothing moved the joints {:.2} mm on average",
+            pose.bones_from_capture,
+            pose.bones_default,
+            pose.smoothing_change_mm
+        );
     }
     for (label, split) in &report.press_split {
         outln!(

@@ -21,7 +21,6 @@ use data_schema::DataError;
 use data_schema::keyboard::Keyboard;
 use data_schema::units::FrameRate;
 use glam::Vec3;
-use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// Windows run through a network at once.
@@ -69,15 +68,9 @@ impl Models {
         })
     }
 
-    /// Every piece any of the networks was trained or validated on.
-    pub fn seen_pieces(&self) -> BTreeSet<String> {
+    /// The three networks, to list what they were trained on.
+    pub fn networks(&self) -> [&Network; 3] {
         [&self.r1, &self.r2, &self.wrist]
-            .iter()
-            .flat_map(|n| {
-                let t = &n.card.training;
-                t.train_pieces.iter().chain(&t.val_pieces).cloned()
-            })
-            .collect()
     }
 }
 

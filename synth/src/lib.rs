@@ -16,6 +16,7 @@ pub mod guarantees;
 pub mod inputs;
 pub mod model;
 mod onnx_names;
+pub mod pose;
 mod preflight;
 pub mod score;
 pub mod stage1;
@@ -33,7 +34,8 @@ use data_schema::{DataError, Finger, Joint};
 use glam::Vec3;
 use guarantees::Masking;
 use inputs::{Music, piece_inputs};
-use model::Backend;
+use model::{Backend, Network};
+use pose::PoseModels;
 use prior::Prior;
 use score::{MethodRow, PressSplit, score};
 use std::path::{Path, PathBuf};
@@ -47,11 +49,13 @@ pub enum Stage {
     Two,
     /// Stage 2's fingertips and the wrist ([`cascade`]).
     Three,
+    /// Stage 3's wrist and fingertips with the 15 joints between them: whole hands ([`pose`]).
+    Four,
 }
 
 impl Stage {
     /// Every stage this version runs, in cascade order.
-    pub const ALL: [Stage; 3] = [Stage::One, Stage::Two, Stage::Three];
+    pub const ALL: [Stage; 4] = [Stage::One, Stage::Two, Stage::Three, Stage::Four];
 
     /// The stage numbered `n` as the paper numbers them, if this version has it.
     pub fn from_number(n: u8) -> Option<Stage> {
@@ -64,6 +68,7 @@ impl Stage {
             Stage::One => 1,
             Stage::Two => 2,
             Stage::Three => 3,
+            Stage::Four => 4,
         }
     }
 
@@ -88,7 +93,7 @@ pub struct SynthOptions {
     pub fingering: Choice,
     /// Folder for the `<piece>.parquet` motion files.
     pub out: PathBuf,
-    /// The networks' folder (Stages 2 and 3).
+    /// The networks' folder (Stages 2 to 4).
     pub models: PathBuf,
     /// Which ONNX implementation runs them.
     pub backend: Backend,
@@ -108,7 +113,7 @@ pub struct SynthReport {
     pub out: PathBuf,
     /// Pieces synthesised.
     pub pieces: usize,
-    /// The networks used (Stages 2 and 3).
+    /// The networks used (Stages 2 to 4).
     pub models: Option<PathBuf>,
     /// Their backend.
     pub backend: Option<Backend>,
@@ -128,6 +133,20 @@ pub struct SynthReport {
     /// The fingertip error of Stage 1 and of the last fingertip stage, pressing and free
     /// frames apart, against the same reference as `rows`.
     pub press_split: Vec<(String, PressSplit)>,
+    /// Stage 4: whose bones the hands were given, and what its smoothing changed.
+    pub pose: Option<PoseSummary>,
+}
+
+/// What Stage 4 did beside its motion.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct PoseSummary {
+    /// Pieces whose hands got the pianist's bones, measured from the captured motion.
+    pub bones_from_capture: usize,
+    /// Pieces without a captured 21-joint motion, given the networks' default hand.
+    pub bones_default: usize,
+    /// Mean distance Stage 4.3's smoothing moved a joint from Stage 4.2, mm (the paper's
+    /// final smoothing: under 2 mm).
+    pub smoothing_change_mm: f64,
 }
 
 /// Synthesises `options.stage` for `pieces` from the dataset's notes, fingering and prior,
@@ -149,7 +168,7 @@ pub fn run(
     // trained with, shipped beside them. (A build stopped after its commit is the dataset's.)
     data_schema::together::settle(dataset.root())?;
     let prior_path = match options.stage {
-        Stage::Two | Stage::Three if !dataset.prior_path().exists() => {
+        Stage::Two | Stage::Three | Stage::Four if !dataset.prior_path().exists() => {
             options.models.join(data_schema::dataset::files::PRIOR)
         }
         _ => dataset.prior_path(),
@@ -160,28 +179,37 @@ pub fn run(
         if options.stage == Stage::One {
             return Err(DataError::invalid(
                 path,
-                "Stage 1 has no networks to give embeddings to: ask for --stage 2 or 3",
+                "Stage 1 has no networks to give embeddings to: ask for --stage 2, 3 or 4",
             ));
         }
         music = music.with_embeddings(&data_schema::tables::embeddings::read(path)?, pieces)?;
     }
     let mut models = match options.stage {
         Stage::One => None,
-        Stage::Two | Stage::Three => Some(Models::load(
+        Stage::Two | Stage::Three | Stage::Four => Some(Models::load(
             &options.models,
             options.backend,
             music.context_width(),
         )?),
     };
-    let leaked = match &models {
-        Some(m) => leakage(m, pieces, options.allow_leakage)?,
-        None => Vec::new(),
+    let mut pose_models = match options.stage {
+        Stage::Four => Some(PoseModels::load(
+            &options.models,
+            options.backend,
+            music.context_width(),
+        )?),
+        _ => None,
     };
+    let mut networks: Vec<&Network> = models.iter().flat_map(|m| m.networks()).collect();
+    networks.extend(pose_models.iter().flat_map(|m| m.networks()));
+    let leaked = leakage(&options.models, &networks, pieces, options.allow_leakage)?;
     let staging = Staging::beside(&options.out)?;
     let fps = dataset.info().fps;
     let keyboard = Keyboard::standard();
     let reference = dataset.reference_motion();
     let (mut split_first, mut split_last) = (PressSplit::default(), PressSplit::default());
+    let mut pose_summary = PoseSummary::default();
+    let mut pose_change = pose::SmoothingChange::default();
     for chunk in pieces.chunks(CHUNK) {
         let inputs = map_pieces(chunk, |piece| {
             Ok::<_, DataError>(piece_inputs(&music, &prior, &keyboard, piece, fps))
@@ -199,6 +227,7 @@ pub fn run(
                 }
             }
         }
+        let mut finished: Vec<[HandMotion; 2]> = Vec::new();
         if let Some(models) = models.as_mut() {
             cascade::run(
                 models,
@@ -212,15 +241,48 @@ pub fn run(
                             split_last.add(tips, &references[i][h][t], &inputs[i][h].mask[t]);
                         }
                     }
-                    staging.write_cascade(&chunk[i], hands)?;
-                    tick();
+                    staging.write_cascade(&chunk[i], &hands)?;
+                    if pose_models.is_some() {
+                        finished.push(hands);
+                    } else {
+                        tick();
+                    }
                     Ok(())
                 },
             )?;
         } else {
             chunk.iter().for_each(|_| tick());
         }
+        if let Some(pose_models) = pose_models.as_mut() {
+            let bones = map_pieces(chunk, |piece| pianist_bones(dataset, piece))?;
+            let given: Vec<pose::PoseInput> = inputs
+                .iter()
+                .zip(&finished)
+                .zip(&bones)
+                .map(|((inputs, motion), bones)| pose::PoseInput {
+                    inputs,
+                    motion,
+                    bones: bones.unwrap_or([pose_models.default_bones; 2]),
+                })
+                .collect();
+            let hands = pose::run(pose_models, &given, fps)?;
+            for ((piece, (motion, hands)), bones) in
+                chunk.iter().zip(finished.iter().zip(&hands)).zip(&bones)
+            {
+                staging.write_pose(piece, motion, hands)?;
+                pose_change.add(hands);
+                match bones {
+                    Some(_) => pose_summary.bones_from_capture += 1,
+                    None => pose_summary.bones_default += 1,
+                }
+                tick();
+            }
+        }
     }
+    let pose_summary = pose_models.as_ref().map(|_| PoseSummary {
+        smoothing_change_mm: pose_change.mean_mm(),
+        ..pose_summary
+    });
     let labels = sub_stages(options.stage);
     let mut motions = vec![("captured motion".to_string(), MotionSource::Captured)];
     motions.extend(
@@ -247,7 +309,27 @@ pub fn run(
         reference: reference.label(),
         rows,
         press_split,
+        pose: pose_summary,
     })
+}
+
+/// Both hands' bones as the piece's captured motion measures them, left first; `None` where
+/// the dataset has no captured 21-joint motion of the piece (a MIDI file alone).
+fn pianist_bones(
+    dataset: &Dataset,
+    piece: &PieceMeta,
+) -> Result<Option<[[f32; metrics::skeleton::BONES]; 2]>, DataError> {
+    if !MotionSource::Captured
+        .path(dataset, &piece.piece_id)
+        .exists()
+    {
+        return Ok(None);
+    }
+    let all: Vec<Joint> = Joint::all().collect();
+    let captured = dataset.read_motion(&MotionSource::Captured, piece, &all)?;
+    let [left, right] =
+        data_schema::Hand::BOTH.map(|h| metrics::skeleton::hand_bones(&captured, h));
+    Ok(left.zip(right).map(|(l, r)| [l, r]))
 }
 
 /// The fingertips of both hands of a reference motion, per frame, thumb first.
@@ -262,18 +344,40 @@ fn reference_tips(m: &Motion) -> [Vec<[Vec3; 5]>; 2] {
 
 /// The row labels up to `stage`, in cascade order.
 fn sub_stages(stage: Stage) -> Vec<String> {
-    let all = ["Stage 1", "Stage 2.1", "Stage 2.2", "Stage 2.3", "Stage 3"];
+    let all = [
+        "Stage 1",
+        "Stage 2.1",
+        "Stage 2.2",
+        "Stage 2.3",
+        "Stage 3",
+        "Stage 4.1",
+        "Stage 4.2",
+        "Stage 4.3",
+    ];
     let upto = match stage {
         Stage::One => 1,
         Stage::Two => 4,
         Stage::Three => 5,
+        Stage::Four => 8,
     };
     all[..upto].iter().map(|s| s.to_string()).collect()
 }
 
-/// The scored pieces the networks saw in training; an error unless `allow` says to go on.
-fn leakage(models: &Models, pieces: &[PieceMeta], allow: bool) -> Result<Vec<String>, DataError> {
-    let seen = models.seen_pieces();
+/// The scored pieces the networks (from `dir`) saw in training; an error unless `allow` says
+/// to go on.
+fn leakage(
+    dir: &Path,
+    networks: &[&Network],
+    pieces: &[PieceMeta],
+    allow: bool,
+) -> Result<Vec<String>, DataError> {
+    let seen: std::collections::BTreeSet<&String> = networks
+        .iter()
+        .flat_map(|n| {
+            let t = &n.card.training;
+            t.train_pieces.iter().chain(&t.val_pieces)
+        })
+        .collect();
     let leaked: Vec<String> = pieces
         .iter()
         .map(|p| p.piece_id.as_str().to_string())
@@ -282,7 +386,7 @@ fn leakage(models: &Models, pieces: &[PieceMeta], allow: bool) -> Result<Vec<Str
     if !leaked.is_empty() && !allow {
         let shown: Vec<&str> = leaked.iter().take(10).map(String::as_str).collect();
         return Err(DataError::invalid(
-            &models.dir,
+            dir,
             format!(
                 "the networks were trained or validated on {} of the pieces to score ({}{}): their \
                  figures would flatter them. Score another split, train on this dataset's split, \
@@ -350,8 +454,8 @@ impl Staging {
         )
     }
 
-    fn write_cascade(&self, piece: &PieceMeta, hands: [HandMotion; 2]) -> Result<(), DataError> {
-        let [l, r] = &hands;
+    fn write_cascade(&self, piece: &PieceMeta, hands: &[HandMotion; 2]) -> Result<(), DataError> {
+        let [l, r] = hands;
         self.write(
             "Stage 2.1".into(),
             piece,
@@ -372,6 +476,25 @@ impl Staging {
             piece,
             wrist_motion([&l.smoothed, &r.smoothed], [&l.wrist, &r.wrist]),
         )
+    }
+
+    fn write_pose(
+        &self,
+        piece: &PieceMeta,
+        anchors: &[HandMotion; 2],
+        hands: &[pose::HandPose; 2],
+    ) -> Result<(), DataError> {
+        let [a, b] = anchors;
+        let [l, r] = hands;
+        let sub: [(&str, [&[[Vec3; 15]]; 2]); 3] = [
+            ("Stage 4.1", [&l.first, &r.first]),
+            ("Stage 4.2", [&l.refined, &r.refined]),
+            ("Stage 4.3", [&l.smoothed, &r.smoothed]),
+        ];
+        for (label, joints) in sub {
+            self.write(label.into(), piece, pose::full_motion([a, b], joints))?;
+        }
+        Ok(())
     }
 
     /// Moves the files of `label` into `out`, each by one rename.

@@ -153,7 +153,7 @@ pub struct Training {
 /// A model card, `<name>.json` beside `<name>.onnx` (written by `python -m train`).
 #[derive(Clone, Debug, Deserialize)]
 pub struct Card {
-    /// `r1`, `r2` or `wrist`.
+    /// `r1`, `r2`, `wrist`, `pose` or `pose_refine`.
     pub model: String,
     /// The inputs, in graph order.
     pub inputs: Vec<TensorSpec>,
@@ -161,6 +161,9 @@ pub struct Card {
     pub outputs: Vec<TensorSpec>,
     /// Provenance.
     pub training: Training,
+    /// Stage 4's hand when no motion gives the pianist's: bone lengths, metres.
+    #[serde(default)]
+    pub default_bones_m: Option<Vec<f32>>,
 }
 
 /// A network ready to run, and what it expects.

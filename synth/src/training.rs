@@ -9,21 +9,28 @@
 //! `valid` (false on the padding past a short piece's end), then per frame the Stage-1 tips
 //! `s1_{f}_{x|y|z}` (metres, f = 1 thumb … 5), the press mask `mask_{f}`, the fingering group
 //! `fing_{0..20}`, the context `ctx_{0..12}` (more with external embeddings: `ctx_12` on are
-//! theirs), the wrist's region offset `offset_{x|y|z}`, and the target: `tip_{f}_{x|y|z}` and
-//! `wrist_{x|y|z}`. The file's metadata says the target, the fingering and the embeddings.
+//! theirs), the wrist's region offset `offset_{x|y|z}`, and the target: `tip_{f}_{x|y|z}`,
+//! `wrist_{x|y|z}` and, for Stage 4, the other 15 joints `j{i}_{x|y|z}` (MANO index i: each
+//! finger's MCP, PIP and DIP, [`crate::pose::pose_joints`]); last the pianist's bone lengths `bone_{0..19}`
+//! (metres, [`metrics::skeleton::bones`] order: the same on every row of a piece and hand),
+//! measured from the captured motion as metrics measure them. The file's metadata says the
+//! target, the fingering and the embeddings.
 
 use crate::features::FINGERING_WIDTH;
 
 use crate::inputs::{HandInputs, Music, piece_inputs};
+use crate::pose::pose_joints;
 use crate::window::{LEN, cut, starts};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::embeddings;
 use data_schema::tables::fingering::Choice;
 use data_schema::tables::metadata::PieceMeta;
+use data_schema::tables::motion::Motion;
 use data_schema::tables::splits::Split;
-use data_schema::{DataError, Finger, Hand, Joint, write_batches};
+use data_schema::{DataError, Hand, Joint, write_batches};
 use glam::Vec3;
+use metrics::skeleton::{BONES, hand_bones};
 use polars::prelude::{Column, DataFrame};
 use prior::Prior;
 use std::path::PathBuf;
@@ -109,19 +116,13 @@ pub fn columns(context_width: usize) -> Vec<String> {
     out.extend(axes.iter().map(|a| format!("offset_{a}")));
     out.extend(tips("tip"));
     out.extend(axes.iter().map(|a| format!("wrist_{a}")));
+    out.extend(
+        pose_joints()
+            .iter()
+            .flat_map(|j| axes.iter().map(move |a| format!("j{}_{a}", j.index()))),
+    );
+    out.extend((0..BONES).map(|b| format!("bone_{b}")));
     out
-}
-
-/// The target joints read from each motion file: the wrist, then the five tips.
-fn target_joints() -> [Joint; 6] {
-    [
-        Joint::WRIST,
-        Joint::tip(Finger::ALL[0]),
-        Joint::tip(Finger::ALL[1]),
-        Joint::tip(Finger::ALL[2]),
-        Joint::tip(Finger::ALL[3]),
-        Joint::tip(Finger::ALL[4]),
-    ]
 }
 
 /// Writes the windows of the training and validation pieces to `options.out`.
@@ -160,16 +161,28 @@ pub fn write_windows(
         .iter()
         .map(|p| (Split::Train, p))
         .chain(val.iter().map(|p| (Split::Val, p)));
+    let all: Vec<Joint> = Joint::all().collect();
     let batches = pieces.map(|(split, piece)| {
-        let target = dataset.read_motion(&source, piece, &target_joints())?;
-        if target.joints().len() < 6 {
+        let target = dataset.read_motion(&source, piece, &all)?;
+        if target.joints().len() < Joint::COUNT {
             return Err(DataError::invalid(
                 source.path(dataset, &piece.piece_id),
-                "the target motion needs the wrist and all five fingertips",
+                "the target motion needs all 21 joints of each hand (Stage 4 learns the whole hand)",
             ));
         }
+        let captured = match options.target {
+            Target::Captured => None,
+            Target::Truth => Some(dataset.read_motion(&MotionSource::Captured, piece, &all)?),
+        };
+        let bones = pianist_bones(captured.as_ref().unwrap_or(&target)).ok_or_else(|| {
+            DataError::invalid(
+                MotionSource::Captured.path(dataset, &piece.piece_id),
+                "the captured motion needs all 21 joints of each hand: the pianist's bones are \
+                 measured from it",
+            )
+        })?;
         let inputs = piece_inputs(&music, &prior, &keyboard, piece, fps);
-        let frame = piece_frame(piece, split, &inputs, &target, context_width);
+        let frame = piece_frame(piece, split, &inputs, &target, &bones, context_width);
         let windows = starts(piece.n_frames as usize).len() * 2;
         let mut c = counts.get();
         c[usize::from(split == Split::Val)] += windows;
@@ -196,12 +209,21 @@ pub fn write_windows(
     })
 }
 
+/// Both hands' bone lengths as the captured motion measures them, left first.
+fn pianist_bones(captured: &Motion) -> Option<[[f32; BONES]; 2]> {
+    Some([
+        hand_bones(captured, Hand::Left)?,
+        hand_bones(captured, Hand::Right)?,
+    ])
+}
+
 /// The rows of one piece: its windows, left hand first.
 fn piece_frame(
     piece: &PieceMeta,
     split: Split,
     inputs: &[HandInputs; 2],
-    target: &data_schema::tables::motion::Motion,
+    target: &Motion,
+    bones: &[[f32; BONES]; 2],
     context_width: usize,
 ) -> DataFrame {
     let n = piece.n_frames as usize;
@@ -210,15 +232,13 @@ fn piece_frame(
     let (mut hands, mut windows, mut ts, mut valid) = (vec![], vec![], vec![], vec![]);
     for hand in Hand::BOTH {
         let input = &inputs[hand.index()];
-        let joints = |frame: usize| {
-            let at = |j: Joint| {
-                target
-                    .position(hand, frame, j)
-                    .expect("the six target joints were checked")
-            };
-            target_joints().map(at)
+        let joints = |frame: usize| -> [Vec3; Joint::COUNT] {
+            target
+                .frame(hand, frame)
+                .try_into()
+                .expect("the 21 target joints were checked, in MANO order")
         };
-        let target_rows: Vec<[Vec3; 6]> = (0..n).map(joints).collect();
+        let target_rows: Vec<[Vec3; Joint::COUNT]> = (0..n).map(joints).collect();
         for (w, start) in starts(n).into_iter().enumerate() {
             let tips = cut(&input.tips, start);
             let mask = cut(&input.mask, start);
@@ -237,8 +257,18 @@ fn piece_frame(
                 row.extend(fing[t]);
                 row.extend(&ctx[t * context_width..][..context_width]);
                 row.extend(offset[t].to_array());
-                row.extend(goal[t][1..].iter().flat_map(|p| p.to_array()));
-                row.extend(goal[t][0].to_array());
+                row.extend(
+                    Joint::fingertips()
+                        .iter()
+                        .flat_map(|j| goal[t][j.index()].to_array()),
+                );
+                row.extend(goal[t][Joint::WRIST.index()].to_array());
+                row.extend(
+                    pose_joints()
+                        .iter()
+                        .flat_map(|j| goal[t][j.index()].to_array()),
+                );
+                row.extend(bones[hand.index()]);
                 for (column, v) in values.iter_mut().zip(row) {
                     column.push(v);
                 }

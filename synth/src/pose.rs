@@ -1,0 +1,341 @@
+//! Stage 4 over whole pieces: the 15 joints between Stage 3's wrist and fingertips.
+//!
+//! Every window (480 frames, stride 240, both hands, batched across pieces) goes through
+//! Stage 4.1 (`pose.onnx`: the STGCN over the anchors, the pianist's bones and the fingering)
+//! and Stage 4.2 (`pose_refine.onnx`: the same kind of network conditioned on the MIDI
+//! context as well, refining 4.1's joints of the same window); both are stitched with centre
+//! weighting. Stage 4.3 low-passes the joints' positions relative to the wrist, so the hand's
+//! own motion (carried by the wrist) keeps its accelerations and only the network's jitter
+//! goes. The anchors are never the networks': the motion written holds Stage 3's wrist and
+//! fingertips exactly, whatever the networks return.
+//!
+//! Tried and dropped: fitting each finger to the pianist's bones after the smoothing (the
+//! knuckle at its bone's length from the wrist, the finger the planar chain of its bones to
+//! the fixed tip, distal flexion ⅔ of the middle joint's). On three test pieces it took the
+//! bone-length error from 1.19 mm to 0.04 mm but moved the joints 4.2 mm from the network's,
+//! raised the MPJPE against the truth from 12.8 to 14.0 mm, and broke a joint limit in 10.1 % of
+//! frames instead of 0.35 %: where a tip lies beyond the finger's reach from its knuckle, the
+//! gap lands on one bone and bends it past its range.
+
+use crate::cascade::HandMotion;
+use crate::features::FINGERING_WIDTH;
+use crate::inputs::HandInputs;
+use crate::model::{Backend, Network};
+use crate::window::{LEN, LowPass, Stitcher, cut, starts};
+use data_schema::tables::motion::Motion;
+use data_schema::units::FrameRate;
+use data_schema::{DataError, Finger, Hand, Joint, Segment};
+use glam::Vec3;
+use metrics::skeleton::BONES;
+use std::path::Path;
+
+/// Windows run through a network at once.
+const BATCH: usize = 16;
+/// Stage 4.3's cut-off for the joints relative to the wrist, Hz.
+pub const POSE_CUTOFF_HZ: f64 = 6.0;
+
+/// The 15 joints Stage 4 places, in MANO order: each finger's MCP, PIP and DIP (the order of
+/// the networks' `joints` and of the windows file's `j{i}_*` columns).
+pub fn pose_joints() -> [Joint; 15] {
+    std::array::from_fn(|i| Joint::of(Finger::ALL[i / 3], Segment::ALL[i % 3]))
+}
+
+/// The two networks of Stage 4 and the hand they assume when no motion gives the pianist's.
+pub struct PoseModels {
+    pose: Network,
+    refine: Network,
+    /// The median training pianist's bones, metres ([`metrics::skeleton::bones`] order).
+    pub default_bones: [f32; BONES],
+}
+
+impl PoseModels {
+    /// Reads `dir/{pose,pose_refine}.onnx` with their cards, on `backend`, for a context
+    /// `context_width` values wide.
+    pub fn load(
+        dir: &Path,
+        backend: Backend,
+        context_width: usize,
+    ) -> Result<PoseModels, DataError> {
+        let (anchors, bones, hand, fing, ctx) = (
+            ("anchors", 18),
+            ("bones", BONES),
+            ("hand", 1),
+            ("fingering", FINGERING_WIDTH),
+            ("context", context_width),
+        );
+        let joints = ("joints", 45);
+        let pose = Network::load(dir, "pose", backend, &[anchors, bones, hand, fing], joints)?;
+        let refine = Network::load(
+            dir,
+            "pose_refine",
+            backend,
+            &[anchors, bones, hand, fing, ctx, ("given", 45)],
+            joints,
+        )?;
+        let card = dir.join("pose.json");
+        let default_bones = match pose.card.default_bones_m.as_deref() {
+            Some(b) if b.len() == BONES && b.iter().all(|l| l.is_finite() && *l > 0.0) => {
+                std::array::from_fn(|i| b[i])
+            }
+            _ => {
+                return Err(DataError::invalid(
+                    &card,
+                    format!("needs `default_bones_m`: {BONES} positive bone lengths in metres"),
+                ));
+            }
+        };
+        Ok(PoseModels {
+            pose,
+            refine,
+            default_bones,
+        })
+    }
+
+    /// The two networks, to list what they were trained on.
+    pub fn networks(&self) -> [&Network; 2] {
+        [&self.pose, &self.refine]
+    }
+}
+
+/// One hand's 15 joints after each sub-stage.
+pub struct HandPose {
+    /// Stage 4.1.
+    pub first: Vec<[Vec3; 15]>,
+    /// Stage 4.2.
+    pub refined: Vec<[Vec3; 15]>,
+    /// Stage 4.3: 4.2 smoothed relative to the wrist.
+    pub smoothed: Vec<[Vec3; 15]>,
+}
+
+/// What Stage 4 reads of one piece: its inputs, Stage 3's motion and the pianist's bones, each
+/// left hand first.
+pub struct PoseInput<'a> {
+    /// The notes' features.
+    pub inputs: &'a [HandInputs; 2],
+    /// Stage 3's anchors.
+    pub motion: &'a [HandMotion; 2],
+    /// Bone lengths, metres.
+    pub bones: [[f32; BONES]; 2],
+}
+
+struct Job {
+    piece: usize,
+    hand: usize,
+    start: usize,
+}
+
+/// Runs Stage 4 on `pieces`; returns each piece's two hands, left first.
+pub fn run(
+    models: &mut PoseModels,
+    pieces: &[PoseInput],
+    fps: FrameRate,
+) -> Result<Vec<[HandPose; 2]>, DataError> {
+    let jobs: Vec<Job> = pieces
+        .iter()
+        .enumerate()
+        .flat_map(|(piece, p)| {
+            (0..2).flat_map(move |hand| {
+                starts(p.motion[hand].wrist.len())
+                    .into_iter()
+                    .map(move |start| Job { piece, hand, start })
+            })
+        })
+        .collect();
+    let mut stitched: Vec<[(Stitcher<45>, Stitcher<45>); 2]> = pieces
+        .iter()
+        .map(|p| {
+            std::array::from_fn(|h| {
+                let n = p.motion[h].wrist.len();
+                (Stitcher::new(n), Stitcher::new(n))
+            })
+        })
+        .collect();
+    for batch in jobs.chunks(BATCH) {
+        let (first, refined) = run_batch(models, pieces, batch)?;
+        for (w, job) in batch.iter().enumerate() {
+            let rows = |values: &[f32]| -> Vec<[f32; 45]> {
+                (0..LEN)
+                    .map(|t| std::array::from_fn(|k| values[(w * LEN + t) * 45 + k]))
+                    .collect()
+            };
+            let s = &mut stitched[job.piece][job.hand];
+            s.0.add(job.start, &rows(&first));
+            s.1.add(job.start, &rows(&refined));
+        }
+    }
+    let lp = LowPass::new(POSE_CUTOFF_HZ, fps.fps());
+    Ok(stitched
+        .into_iter()
+        .zip(pieces)
+        .map(|(hands, p)| {
+            let mut hands = hands.into_iter();
+            std::array::from_fn(|h| {
+                let (first, refined) = hands.next().expect("two hands");
+                let joints = |rows: Vec<[f32; 45]>| -> Vec<[Vec3; 15]> {
+                    rows.iter()
+                        .map(|r| {
+                            std::array::from_fn(|j| Vec3::new(r[3 * j], r[3 * j + 1], r[3 * j + 2]))
+                        })
+                        .collect()
+                };
+                let refined = joints(refined.finish());
+                let smoothed = smooth(&refined, &p.motion[h].wrist, &lp);
+                HandPose {
+                    first: joints(first.finish()),
+                    refined,
+                    smoothed,
+                }
+            })
+        })
+        .collect())
+}
+
+/// The joints' positions relative to the wrist, low-passed, added back to the wrist.
+fn smooth(joints: &[[Vec3; 15]], wrist: &[Vec3], lp: &LowPass) -> Vec<[Vec3; 15]> {
+    let series: Vec<Vec<f32>> = (0..45)
+        .map(|k| {
+            let relative: Vec<f32> = joints
+                .iter()
+                .zip(wrist)
+                .map(|(j, w)| (j[k / 3] - *w)[k % 3])
+                .collect();
+            lp.filter(&relative)
+        })
+        .collect();
+    wrist
+        .iter()
+        .enumerate()
+        .map(|(t, w)| {
+            std::array::from_fn(|j| {
+                *w + Vec3::new(series[3 * j][t], series[3 * j + 1][t], series[3 * j + 2][t])
+            })
+        })
+        .collect()
+}
+
+/// Stage 4.1 and 4.2 on one batch of windows: their outputs, `batch × 480 × 45` each.
+fn run_batch(
+    models: &mut PoseModels,
+    pieces: &[PoseInput],
+    batch: &[Job],
+) -> Result<(Vec<f32>, Vec<f32>), DataError> {
+    let n = batch.len();
+    let window = |f: &dyn Fn(&PoseInput, usize, usize) -> Vec<f32>| -> Vec<f32> {
+        batch
+            .iter()
+            .flat_map(|j| f(&pieces[j.piece], j.hand, j.start))
+            .collect()
+    };
+    let anchors = window(&|p, h, s| {
+        let m = &p.motion[h];
+        let wrist = cut(&m.wrist, s);
+        let tips = cut(&m.smoothed, s);
+        wrist
+            .iter()
+            .zip(&tips)
+            .flat_map(|(w, t)| std::iter::once(*w).chain(t.iter().copied()))
+            .flat_map(|v| v.to_array())
+            .collect()
+    });
+    let bones = window(&|p, h, _| p.bones[h].repeat(LEN));
+    let hand = window(&|_, h, _| {
+        let sign = match Hand::BOTH[h] {
+            Hand::Left => -1.0,
+            Hand::Right => 1.0,
+        };
+        vec![sign; LEN]
+    });
+    let fingering = window(&|p, h, s| cut(&p.inputs[h].fingering, s).concat());
+    let context = window(&|p, h, s| p.inputs[h].context.window(s));
+    let first = models.pose.run(
+        n,
+        vec![
+            anchors.clone(),
+            bones.clone(),
+            hand.clone(),
+            fingering.clone(),
+        ],
+    )?;
+    let refined = models.refine.run(
+        n,
+        vec![anchors, bones, hand, fingering, context, first.clone()],
+    )?;
+    Ok((first, refined))
+}
+
+/// Full 21-joint motion: Stage 3's wrist and fingertips exactly, `pose`'s joints between.
+pub fn full_motion(anchors: [&HandMotion; 2], pose: [&[[Vec3; 15]]; 2]) -> Motion {
+    let placed = pose_joints();
+    let [left, right] = [0, 1].map(|h| {
+        let m = anchors[h];
+        let mut rows = Vec::with_capacity(m.wrist.len() * Joint::COUNT);
+        for (t, joints) in pose[h].iter().enumerate() {
+            let mut frame = [Vec3::ZERO; Joint::COUNT];
+            frame[Joint::WRIST.index()] = m.wrist[t];
+            for (f, tip) in Joint::fingertips().into_iter().enumerate() {
+                frame[tip.index()] = m.smoothed[t][f];
+            }
+            for (j, p) in placed.iter().zip(joints) {
+                frame[j.index()] = *p;
+            }
+            rows.extend(frame);
+        }
+        rows
+    });
+    Motion::new(Joint::all().collect(), left, right).expect("21 joints per frame")
+}
+
+/// How far Stage 4.3's smoothing moved the joints from Stage 4.2, summed over pieces.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SmoothingChange {
+    sum_m: f64,
+    joints: u64,
+}
+
+impl SmoothingChange {
+    /// Adds one piece's hands.
+    pub fn add(&mut self, hands: &[HandPose; 2]) {
+        for h in hands {
+            for (p, q) in h.refined.iter().flatten().zip(h.smoothed.iter().flatten()) {
+                self.sum_m += f64::from(p.distance(*q));
+                self.joints += 1;
+            }
+        }
+    }
+
+    /// The mean distance a joint moved, mm.
+    pub fn mean_mm(&self) -> f64 {
+        1000.0 * self.sum_m / self.joints.max(1) as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pose_joints_are_every_joint_but_the_wrist_and_the_tips_in_mano_order() {
+        let idx: Vec<usize> = pose_joints().iter().map(|j| j.index()).collect();
+        let expected: Vec<usize> = (1..=20).filter(|i| i % 4 != 0).collect();
+        assert_eq!(idx, expected);
+    }
+
+    #[test]
+    fn smoothing_keeps_a_still_hand_moving_with_its_wrist() {
+        let lp = LowPass::new(POSE_CUTOFF_HZ, 59.94);
+        // The wrist jumps 5 cm at frame 50; the joints move with it, rigidly.
+        let wrist: Vec<Vec3> = (0..100)
+            .map(|t| Vec3::new(0.0, if t < 50 { 0.0 } else { 0.05 }, 0.1))
+            .collect();
+        let joints: Vec<[Vec3; 15]> = wrist
+            .iter()
+            .map(|w| std::array::from_fn(|j| *w + Vec3::new(0.01 * j as f32, 0.0, 0.0)))
+            .collect();
+        let out = smooth(&joints, &wrist, &lp);
+        for (a, b) in out.iter().zip(&joints) {
+            for (p, q) in a.iter().zip(b) {
+                assert!(p.distance(*q) < 1e-6, "{p} vs {q}");
+            }
+        }
+    }
+}
