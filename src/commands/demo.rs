@@ -1,6 +1,7 @@
-//! `tipiano demo`: the paper's first loop end to end on the embedded simulated corpus —
-//! generate, extract fingering, split, build the prior, synthesize Stage 1 for the test
-//! split, and score it beside the captured motion. Every number printed is computed here.
+//! `tipiano demo`: the paper's loop end to end on the embedded simulated corpus — generate,
+//! extract fingering, split, build the prior, run the whole cascade with the shipped networks
+//! on a few test pieces, and score every stage beside the captured motion. Every number
+//! printed is computed here.
 //!
 //! Each step is the one library call its own command makes (`corpus generate`, `annot
 //! extract`, `split`, `prior build`, `synth`), so the demo runs exactly what a user would type.
@@ -22,13 +23,19 @@ use std::path::PathBuf;
 use std::time::Instant;
 use synth::{Stage, SynthOptions};
 
+/// The default corpus' size: the one the shipped networks were trained on (with seed 0).
+const DEFAULT_PIECES: usize = 153;
+/// Test pieces the demo runs the whole cascade on: the first of the split, the same on every
+/// machine, few enough for the demo to stay within three minutes on two cores.
+const CASCADE_PIECES: usize = 2;
+
 #[derive(Args)]
 pub struct DemoArgs {
     /// Folder to write everything into (must not exist yet).
     #[arg(long, default_value = "tipiano-demo")]
     out: PathBuf,
     /// Pieces to generate (the full corpus has 153).
-    #[arg(long, default_value_t = 153)]
+    #[arg(long, default_value_t = DEFAULT_PIECES)]
     pieces: usize,
     /// Seed of the corpus and the split.
     #[arg(long, default_value_t = 0)]
@@ -136,17 +143,35 @@ pub fn run(args: DemoArgs) -> CommandResult {
     bar.finish_and_clear();
     super::prior::print_summary(&built.prior.summary(None));
 
-    step(5, "synthesizing Stage-1 fingertips for the test split");
+    // The shipped networks were trained on the default corpus: its test pieces are new to them.
+    // Another corpus reuses the same piece names for other music, which the networks' record
+    // of what they saw cannot tell apart, so it gets Stage 1 only.
+    let default_corpus = args.pieces == DEFAULT_PIECES && args.seed == 0;
     let test = dataset.pieces(Some(Split::Test))?;
-    let stage1_dir = args.out.join("stage1");
-    let bar = pieces_bar("stage 1", test.len());
+    let (stage, pieces) = if default_corpus {
+        step(
+            5,
+            &format!(
+                "synthesizing the whole cascade (Stages 1–4) for {CASCADE_PIECES} test pieces"
+            ),
+        );
+        (Stage::Four, test[..CASCADE_PIECES.min(test.len())].to_vec())
+    } else {
+        step(
+            5,
+            "synthesizing Stage-1 fingertips for the test split (the shipped networks know only the default corpus)",
+        );
+        (Stage::One, test)
+    };
+    let motion_dir = args.out.join(format!("stage{}", stage.number()));
+    let bar = pieces_bar("synthesis", pieces.len());
     let synthesised = synth::run(
         &dataset,
-        &test,
+        &pieces,
         &SynthOptions {
-            stage: Stage::One,
+            stage,
             fingering: Choice::Best,
-            out: stage1_dir.clone(),
+            out: motion_dir.clone(),
             models: std::path::PathBuf::from(synth::SHIPPED_MODELS),
             backend: synth::model::Backend::Tract,
             masking: synth::guarantees::Masking::On,
@@ -159,6 +184,16 @@ pub fn run(args: DemoArgs) -> CommandResult {
 
     step(6, "scoring");
     print_report(&synthesised, Split::Test);
+    if default_corpus {
+        outln!();
+        outln!(
+            "these are {} of the {} test pieces; the whole test split: tipiano synth --dataset {} \
+             --stage 4 --out synth-stage4",
+            pieces.len(),
+            dataset.pieces(Some(Split::Test))?.len(),
+            args.out.display()
+        );
+    }
     outln!();
     outln!("done in {:.0} s. Written:", started.elapsed().as_secs_f64());
     for (what, path) in [
@@ -166,7 +201,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
         ("fingering (rule)", dataset.fingering_path()),
         ("splits", dataset.splits_path()),
         ("prior", dataset.prior_path()),
-        ("Stage-1 motion", stage1_dir),
+        (&format!("Stage-{} motion", stage.number()), motion_dir),
     ] {
         outln!("  {what:<18} {}", path.display());
     }
