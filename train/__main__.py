@@ -51,6 +51,13 @@ PRESETS = {
 }
 
 
+def stages(text):
+    chosen = text.split(",")
+    if not chosen or any(s not in ("2", "3", "4") for s in chosen):
+        raise argparse.ArgumentTypeError(f"`{text}`: a comma-separated choice of 2, 3, 4")
+    return chosen
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m train", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -63,7 +70,7 @@ def main(argv=None):
     p.add_argument("--r2-conditioning", choices=["film", "concat"], default="film",
                    help="concat: the ablation (context concatenated to R2's input)")
     p.add_argument("--device", default="cpu", help="cpu, or cuda where there is a GPU")
-    p.add_argument("--stages", default="2,3,4", type=lambda v: v.split(","),
+    p.add_argument("--stages", default="2,3,4", type=stages,
                    help="which stages to train, of 2,3,4 (2 and 3 go together): the others' files "
                         "in --out are left as they are")
     args = p.parse_args(argv)
@@ -78,7 +85,7 @@ def main(argv=None):
 
     args.out.mkdir(parents=True, exist_ok=True)
     log_path = args.out / "training_log.jsonl"
-    log = open(log_path, "w")
+    log = open_log(log_path, args.stages)
     provenance = base_provenance(args, preset_name, preset)
     meta = json.loads((args.dataset / "dataset.json").read_text())
     if meta.get("source") is None:
@@ -96,6 +103,23 @@ def main(argv=None):
     for name in ("prior.parquet", "prior.json"):
         shutil.copyfile(args.dataset / name, args.out / name)
     print(f"wrote {args.out} in {time.time() - started:.0f} s (log: {log_path})", file=sys.stderr)
+
+
+NETWORKS = {"2": ("r1", "r2"), "3": ("wrist",), "4": ("pose", "refine")}
+
+
+def open_log(path, stages):
+    """The log, keeping the rows of the networks this run does not train (`--stages`), so that
+    the folder's log stays the record of every network in it."""
+    retrained = {n for s in stages for n in NETWORKS[s]}
+    kept = []
+    if path.exists():
+        kept = [line for line in path.read_text().splitlines()
+                if line and json.loads(line)["network"] not in retrained]
+    log = open(path, "w")
+    for line in kept:
+        log.write(line + "\n")
+    return log
 
 
 def read_windows(args, preset, rng, wanted):
