@@ -488,24 +488,18 @@ fn external_embeddings_reach_every_window_frame_and_the_networks() {
         "--json",
     ]));
     assert_eq!(written["context_width"], 16, "{written}");
-    let checked = run_python(
-        &python,
-        "tests/embeddings_with_pyarrow.py",
-        &["check".as_ref(), root.as_os_str(), windows.as_os_str()],
-    );
-    assert!(
-        checked.contains("window rows carry the embeddings"),
-        "{checked}"
-    );
-    let pose = run_python(
-        &python,
-        "tests/embeddings_with_pyarrow.py",
-        &["pose".as_ref(), root.as_os_str(), windows.as_os_str()],
-    );
-    assert!(
-        pose.contains("carry their frame's joints and the pianist's bones"),
-        "{pose}"
-    );
+    // The embeddings frame by frame; Stage 4's joints and the pianist's bones row by row.
+    for (mode, says) in [
+        ("check", "window rows carry the embeddings"),
+        ("pose", "carry their frame's joints and the pianist's bones"),
+    ] {
+        let checked = run_python(
+            &python,
+            "tests/embeddings_with_pyarrow.py",
+            &[mode.as_ref(), root.as_os_str(), windows.as_os_str()],
+        );
+        assert!(checked.contains(says), "{checked}");
+    }
 
     let shipped = synth(
         &root,
