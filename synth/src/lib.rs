@@ -1,7 +1,9 @@
 //! Hand-motion synthesis from MIDI notes and fingering: the paper's cascade ([`Stage`]).
 //! Stage 1 puts the fingertips where the position prior says ([`stage1`]); Stages 2 and 3
 //! refine them and add the wrist through three networks run from ONNX files ([`cascade`],
-//! [`model`]), with the geometric guarantees applied in Rust after each ([`guarantees`]).
+//! [`model`]), with the geometric guarantees applied in Rust after each ([`guarantees`]);
+//! Stage 4 places the 15 joints between Stage 3's wrist and fingertips, which it keeps
+//! exactly, through two more ([`pose`]).
 //! The output is a motion file per piece with the joints the stage has (the others absent),
 //! which `metrics f1` and `metrics pose` read like any motion.
 //!
