@@ -85,6 +85,16 @@ fn pressing(root: &Path, piece: &str, hand: Hand) -> Vec<[bool; 5]> {
     synth::features::press_mask(&press_spans(hand, &presses, dataset.info().fps, n), n)
 }
 
+/// The table's row labels, in order.
+fn methods(report: &serde_json::Value) -> Vec<&str> {
+    report["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect()
+}
+
 fn test_piece(root: &Path) -> String {
     let dataset = Dataset::open(root).unwrap();
     let test = dataset.pieces(Some(Split::Test)).unwrap();
@@ -106,12 +116,7 @@ fn networks_that_push_every_tip_half_a_metre_away_are_held_to_the_guarantees() {
         &out,
         &["--stage", "3", "--models", huge.to_str().unwrap()],
     ));
-    let labels: Vec<&str> = report["rows"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["method"].as_str().unwrap())
-        .collect();
+    let labels = methods(&report);
     assert_eq!(
         labels,
         [
@@ -395,12 +400,7 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
             }
         }
     }
-    let rows: Vec<&str> = report["rows"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["method"].as_str().unwrap())
-        .collect();
+    let rows = methods(&report);
     assert_eq!(
         &rows[5..],
         ["Stage 3", "Stage 4.1", "Stage 4.2", "Stage 4.3"]

@@ -20,7 +20,7 @@ def tip_names(prefix):
     return [f"{prefix}_{f}_{a}" for f in range(1, 6) for a in "xyz"]
 
 
-# The 15 joints between the wrist and the fingertips, MANO index: synth::training::pose_joints.
+# The 15 joints between the wrist and the fingertips, MANO index: synth::pose::pose_joints.
 POSE_JOINTS = [4 * f + s + 1 for f in range(5) for s in range(3)]
 # What each stage's training reads: the file holds them all, memory holds only these.
 STAGES_2_3 = ("stage1", "mask", "fingering", "context", "offset", "tips", "wrist")

@@ -15,6 +15,8 @@ import math
 import torch
 from torch import nn
 
+from .data import POSE_JOINTS
+
 POSITION_SCALE = 0.05  # metres: a hand spans a few of these
 RESIDUAL_SCALE = 0.01  # metres: the last layer speaks in centimetres
 WINDOW = 480  # frames: synth/src/window.rs
@@ -165,8 +167,6 @@ JOINTS = 21
 # then MCP-PIP, PIP-DIP, DIP-tip (MANO: finger f's joints are 4f+1 .. 4f+4).
 BONES = [(0 if s == 0 else 4 * f + s, 4 * f + s + 1) for f in range(5) for s in range(4)]
 TIPS = [4, 8, 12, 16, 20]
-# The 15 joints Stage 4 places (synth::training::pose_joints): MCP, PIP, DIP of each finger.
-POSE_JOINTS = [4 * f + s + 1 for f in range(5) for s in range(3)]
 # Neighbouring knuckles, thumb to pinky: the palm holds them together (the paper's extra edges).
 KNUCKLE_EDGES = [(1, 5), (5, 9), (9, 13), (13, 17)]
 

@@ -148,6 +148,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
     // of what they saw cannot tell apart, so it gets Stage 1 only.
     let default_corpus = args.pieces == DEFAULT_PIECES && args.seed == 0;
     let test = dataset.pieces(Some(Split::Test))?;
+    let test_pieces = test.len();
     let (stage, pieces) = if default_corpus {
         step(
             5,
@@ -190,7 +191,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
             "these are {} of the {} test pieces; the whole test split: tipiano synth --dataset {} \
              --stage 4 --out synth-stage4",
             pieces.len(),
-            dataset.pieces(Some(Split::Test))?.len(),
+            test_pieces,
             args.out.display()
         );
     }

@@ -329,9 +329,7 @@ fn pianist_bones(
     }
     let all: Vec<Joint> = Joint::all().collect();
     let captured = dataset.read_motion(&MotionSource::Captured, piece, &all)?;
-    let [left, right] =
-        data_schema::Hand::BOTH.map(|h| metrics::skeleton::hand_bones(&captured, h));
-    Ok(left.zip(right).map(|(l, r)| [l, r]))
+    Ok(pose::pianist_bones(&captured))
 }
 
 /// The fingertips of both hands of a reference motion, per frame, thumb first.

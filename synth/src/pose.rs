@@ -26,7 +26,7 @@ use data_schema::tables::motion::Motion;
 use data_schema::units::FrameRate;
 use data_schema::{DataError, Finger, Hand, Joint, Segment};
 use glam::Vec3;
-use metrics::skeleton::BONES;
+use metrics::skeleton::{BONES, hand_bones};
 use std::path::Path;
 
 /// Windows run through a network at once.
@@ -38,6 +38,15 @@ pub const POSE_CUTOFF_HZ: f64 = 6.0;
 /// the networks' `joints` and of the windows file's `j{i}_*` columns).
 pub fn pose_joints() -> [Joint; 15] {
     std::array::from_fn(|i| Joint::of(Finger::ALL[i / 3], Segment::ALL[i % 3]))
+}
+
+/// Both hands' bone lengths as the captured motion measures them ([`hand_bones`]), left first;
+/// `None` without all 21 joints.
+pub fn pianist_bones(captured: &Motion) -> Option<[[f32; BONES]; 2]> {
+    Some([
+        hand_bones(captured, Hand::Left)?,
+        hand_bones(captured, Hand::Right)?,
+    ])
 }
 
 /// The two networks of Stage 4 and the hand they assume when no motion gives the pianist's.

@@ -19,7 +19,7 @@
 use crate::features::FINGERING_WIDTH;
 
 use crate::inputs::{HandInputs, Music, piece_inputs};
-use crate::pose::pose_joints;
+use crate::pose::{pianist_bones, pose_joints};
 use crate::window::{LEN, cut, starts};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
@@ -30,7 +30,7 @@ use data_schema::tables::motion::Motion;
 use data_schema::tables::splits::Split;
 use data_schema::{DataError, Hand, Joint, write_batches};
 use glam::Vec3;
-use metrics::skeleton::{BONES, hand_bones};
+use metrics::skeleton::BONES;
 use polars::prelude::{Column, DataFrame};
 use prior::Prior;
 use std::path::PathBuf;
@@ -207,14 +207,6 @@ pub fn write_windows(
         rows,
         context_width,
     })
-}
-
-/// Both hands' bone lengths as the captured motion measures them, left first.
-fn pianist_bones(captured: &Motion) -> Option<[[f32; BONES]; 2]> {
-    Some([
-        hand_bones(captured, Hand::Left)?,
-        hand_bones(captured, Hand::Right)?,
-    ])
 }
 
 /// The rows of one piece: its windows, left hand first.
