@@ -309,6 +309,41 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
         1,
         &["corrupt/r2.onnx", "not a usable ONNX model"],
     );
+    // Stage 4 from a folder with Stages 2–3 only, then with a pose card that lacks the hand
+    // it gives a dataset without captured motion.
+    let stage4 = |models: &Path| {
+        synth(
+            &root,
+            &out,
+            &["--stage", "4", "--models", models.to_str().unwrap()],
+        )
+    };
+    let no_pose = dir.path().join("no-pose");
+    std::fs::create_dir(&no_pose).unwrap();
+    for name in ["r1", "r2", "wrist"] {
+        for ext in ["json", "onnx"] {
+            let file = format!("{name}.{ext}");
+            std::fs::copy(fixture(&format!("models/huge/{file}")), no_pose.join(&file)).unwrap();
+        }
+    }
+    assert_fails(&stage4(&no_pose), 1, &["no-pose/pose.json"]);
+    for name in ["pose", "pose_refine"] {
+        for ext in ["json", "onnx"] {
+            let file = format!("{name}.{ext}");
+            std::fs::copy(fixture(&format!("models/huge/{file}")), no_pose.join(&file)).unwrap();
+        }
+    }
+    let card = no_pose.join("pose.json");
+    let mut fields: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&card).unwrap()).unwrap();
+    fields.as_object_mut().unwrap().remove("default_bones_m");
+    std::fs::write(&card, fields.to_string()).unwrap();
+    assert_fails(
+        &stage4(&no_pose),
+        1,
+        &["no-pose/pose.json", "default_bones_m"],
+    );
+    assert!(!out.exists(), "nothing written");
     // An input name holding a NUL byte: ort-tract would abort the process on it (a panic
     // across its C boundary), so it is refused before ort sees the file.
     let nul = dir.path().join("nul");
