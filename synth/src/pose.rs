@@ -4,8 +4,8 @@
 //! Stage 4.1 (`pose.onnx`: the STGCN over the anchors, the pianist's bones and the fingering)
 //! and Stage 4.2 (`pose_refine.onnx`: the same kind of network conditioned on the MIDI
 //! context as well, refining 4.1's joints of the same window); both are stitched with centre
-//! weighting. Stage 4.3 low-passes the joints' positions relative to the wrist, so the hand's
-//! own motion (carried by the wrist) keeps its accelerations and only the network's jitter
+//! weighting. Stage 4.3 low-passes each joint's offset from the line between the wrist and its
+//! fingertip, so the anchors' own motion keeps its accelerations and only the network's jitter
 //! goes. The anchors are never the networks': the motion written holds Stage 3's wrist and
 //! fingertips exactly, whatever the networks return.
 //!
@@ -31,7 +31,7 @@ use std::path::Path;
 
 /// Windows run through a network at once.
 const BATCH: usize = 16;
-/// Stage 4.3's cut-off for the joints relative to the wrist, Hz.
+/// Stage 4.3's cut-off for the joints' offsets from the anchors' line, Hz.
 pub const POSE_CUTOFF_HZ: f64 = 6.0;
 
 /// The 15 joints Stage 4 places, in MANO order: each finger's MCP, PIP and DIP (the order of
@@ -112,7 +112,7 @@ pub struct HandPose {
     pub first: Vec<[Vec3; 15]>,
     /// Stage 4.2.
     pub refined: Vec<[Vec3; 15]>,
-    /// Stage 4.3: 4.2 smoothed relative to the wrist.
+    /// Stage 4.3: 4.2 smoothed relative to the anchors ([`smooth`]).
     pub smoothed: Vec<[Vec3; 15]>,
 }
 
@@ -188,7 +188,8 @@ pub fn run(
                         .collect()
                 };
                 let refined = joints(refined.finish());
-                let smoothed = smooth(&refined, &p.motion[h].wrist, &lp);
+                let m = &p.motion[h];
+                let smoothed = smooth(&refined, &m.wrist, &m.smoothed, &p.bones[h], &lp);
                 HandPose {
                     first: joints(first.finish()),
                     refined,
@@ -199,24 +200,49 @@ pub fn run(
         .collect())
 }
 
-/// The joints' positions relative to the wrist, low-passed, added back to the wrist.
-fn smooth(joints: &[[Vec3; 15]], wrist: &[Vec3], lp: &LowPass) -> Vec<[Vec3; 15]> {
+/// Where each of a finger's joints sits along the line from the wrist to its tip, as a share
+/// of the finger's length in `bones` (knuckle, middle, distal joint), for the five fingers.
+fn chain_shares(bones: &[f32; BONES]) -> [[f32; 3]; 5] {
+    std::array::from_fn(|f| {
+        let b = &bones[4 * f..4 * f + 4];
+        let total = b.iter().sum::<f32>().max(f32::EPSILON);
+        [
+            b[0] / total,
+            (b[0] + b[1]) / total,
+            (b[0] + b[1] + b[2]) / total,
+        ]
+    })
+}
+
+/// Stage 4.3: each joint's offset from its place on the line between the two anchors it hangs
+/// between (the wrist and its finger's tip, at its share of the finger's length), low-passed,
+/// added back to that place. The anchors' own motion, a tip stopping on its key while the wrist
+/// travels, reaches each joint unfiltered in proportion to how near it is; only the network's
+/// jitter goes. (Low-passing relative to the wrist alone, as first shipped, moved the distal
+/// joint against its fixed tip and bent fingers past their range: 1.27 % of frames against
+/// 4.2's 0.30 % on the test split.)
+fn smooth(
+    joints: &[[Vec3; 15]],
+    wrist: &[Vec3],
+    tips: &[[Vec3; 5]],
+    bones: &[f32; BONES],
+    lp: &LowPass,
+) -> Vec<[Vec3; 15]> {
+    let shares = chain_shares(bones);
+    let on_line = |t: usize, j: usize| wrist[t].lerp(tips[t][j / 3], shares[j / 3][j % 3]);
     let series: Vec<Vec<f32>> = (0..45)
         .map(|k| {
-            let relative: Vec<f32> = joints
-                .iter()
-                .zip(wrist)
-                .map(|(j, w)| (j[k / 3] - *w)[k % 3])
+            let offsets: Vec<f32> = (0..joints.len())
+                .map(|t| (joints[t][k / 3] - on_line(t, k / 3))[k % 3])
                 .collect();
-            lp.filter(&relative)
+            lp.filter(&offsets)
         })
         .collect();
-    wrist
-        .iter()
-        .enumerate()
-        .map(|(t, w)| {
+    (0..joints.len())
+        .map(|t| {
             std::array::from_fn(|j| {
-                *w + Vec3::new(series[3 * j][t], series[3 * j + 1][t], series[3 * j + 2][t])
+                on_line(t, j)
+                    + Vec3::new(series[3 * j][t], series[3 * j + 1][t], series[3 * j + 2][t])
             })
         })
         .collect()
@@ -329,21 +355,51 @@ mod tests {
         assert_eq!(idx, expected);
     }
 
+    /// A hand of straight fingers along X: bones of 1 cm each, so the joints lie on the
+    /// wrist–tip line at shares ¼, ½, ¾.
+    fn straight_hand(wrist: Vec3, tip_shift: Vec3) -> ([Vec3; 15], [Vec3; 5]) {
+        let tips =
+            std::array::from_fn(|f| wrist + Vec3::new(0.04, 0.02 * f as f32, 0.0) + tip_shift);
+        let joints = std::array::from_fn(|j| wrist.lerp(tips[j / 3], (j % 3 + 1) as f32 / 4.0));
+        (joints, tips)
+    }
+
     #[test]
-    fn smoothing_keeps_a_still_hand_moving_with_its_wrist() {
+    fn smoothing_passes_the_anchors_own_motion_through() {
         let lp = LowPass::new(POSE_CUTOFF_HZ, 59.94);
-        // The wrist jumps 5 cm at frame 50; the joints move with it, rigidly.
-        let wrist: Vec<Vec3> = (0..100)
-            .map(|t| Vec3::new(0.0, if t < 50 { 0.0 } else { 0.05 }, 0.1))
+        // The wrist jumps 5 cm at frame 50 and the tips jump 2 cm down at frame 70: joints
+        // that stay on their fingers' lines follow both steps exactly, unfiltered.
+        let frames: Vec<_> = (0..100)
+            .map(|t| {
+                let wrist = Vec3::new(0.0, if t < 50 { 0.0 } else { 0.05 }, 0.1);
+                let press = Vec3::new(0.0, 0.0, if t < 70 { 0.0 } else { -0.02 });
+                let (joints, tips) = straight_hand(wrist, press);
+                (wrist, tips, joints)
+            })
             .collect();
-        let joints: Vec<[Vec3; 15]> = wrist
-            .iter()
-            .map(|w| std::array::from_fn(|j| *w + Vec3::new(0.01 * j as f32, 0.0, 0.0)))
-            .collect();
-        let out = smooth(&joints, &wrist, &lp);
+        let wrist: Vec<Vec3> = frames.iter().map(|f| f.0).collect();
+        let tips: Vec<[Vec3; 5]> = frames.iter().map(|f| f.1).collect();
+        let joints: Vec<[Vec3; 15]> = frames.iter().map(|f| f.2).collect();
+        let out = smooth(&joints, &wrist, &tips, &[0.01; BONES], &lp);
         for (a, b) in out.iter().zip(&joints) {
             for (p, q) in a.iter().zip(b) {
                 assert!(p.distance(*q) < 1e-6, "{p} vs {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn smoothing_removes_a_networks_jitter_around_the_anchors() {
+        let lp = LowPass::new(POSE_CUTOFF_HZ, 59.94);
+        let wrist = vec![Vec3::new(0.0, 0.0, 0.1); 200];
+        let (still, tip) = straight_hand(wrist[0], Vec3::ZERO);
+        // Every joint 1 mm off its place, alternating frame by frame (30 Hz).
+        let jitter = |t: usize| Vec3::Z * if t.is_multiple_of(2) { 0.001 } else { -0.001 };
+        let joints: Vec<[Vec3; 15]> = (0..200).map(|t| still.map(|j| j + jitter(t))).collect();
+        let out = smooth(&joints, &wrist, &vec![tip; 200], &[0.01; BONES], &lp);
+        for frame in &out[20..180] {
+            for (p, q) in frame.iter().zip(&still) {
+                assert!(p.distance(*q) < 1e-4, "{p} vs {q}");
             }
         }
     }
