@@ -161,15 +161,33 @@ fn the_prior_reads_training_pieces_only_and_stage_1_beats_the_capture() {
     assert!(stage1["recall"].as_f64().unwrap() >= 0.99, "{rows:?}");
     // The captured motion has 21 joints: MPJPE and skeleton validity; Stage 1 has tips only.
     let (captured_pose, stage1_pose) = (&rows[0]["vs_reference"], &rows[1]["vs_reference"]);
-    let mpjpe = captured_pose["mpjpe_mm"].as_f64().unwrap();
-    assert!((5.0..15.0).contains(&mpjpe), "{captured_pose}");
+    let hands =
+        |figure: &serde_json::Value| ["left", "right", "both"].map(|h| figure[h].as_f64().unwrap());
+    let [left, right, both] = hands(&captured_pose["mpjpe_mm"]);
+    assert!((5.0..15.0).contains(&both), "{captured_pose}");
+    // Each hand's figure is its own, and both hands' is their pooled mean, between them.
+    assert!(
+        left != right && left.min(right) <= both && both <= left.max(right),
+        "{captured_pose}"
+    );
+    for row in &rows[..2] {
+        let [l, r, b] = ["f1_left", "f1_right", "f1"].map(|k| row[k]["recall"].as_f64().unwrap());
+        assert!(l.min(r) <= b && b <= l.max(r), "{row}");
+    }
     let skeleton = &captured_pose["skeleton"];
     assert!(
-        skeleton["breaking_share"].as_f64().unwrap()
-            > 10.0 * skeleton["reference_breaking_share"].as_f64().unwrap(),
+        skeleton["breaking_share"]["both"].as_f64().unwrap()
+            > 10.0
+                * skeleton["reference_breaking_share"]["both"]
+                    .as_f64()
+                    .unwrap(),
         "{skeleton}"
     );
-    assert!(stage1_pose["mpjpe_mm"].is_null() && stage1_pose["skeleton"].is_null());
+    assert!(
+        stage1_pose["mpjpe_mm"]["both"].is_null()
+            && stage1_pose["mpjpe_mm"]["left"].is_null()
+            && stage1_pose["skeleton"].is_null()
+    );
     // One test piece: a t-test over pieces is undefined, and says so.
     assert_eq!(rows[1]["per_piece"]["f1"]["n"], 1);
     assert!(rows[0]["vs_baseline"]["tests"]["f1"].is_null() && rows[1]["vs_baseline"].is_null());

@@ -7,6 +7,8 @@ use clap::{Args, Subcommand};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::Choice;
 use data_schema::tables::splits::Split;
+use metrics::Prf;
+use metrics::report::GroupFigures;
 use std::path::PathBuf;
 use synth::guarantees::Masking;
 use synth::model::Backend;
@@ -206,48 +208,41 @@ pub fn print_report(report: &SynthReport, split: Split) {
         report.pieces
     );
     let against = |label: &str| format!("vs {label}");
-    outln!(
-        "{:<16} {:>6} {:>6} {:>6}  {:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
-        "method",
-        "Prec",
-        "Rec",
-        "F1",
-        "",
-        "fingertip mm",
-        "wrist mm",
-        "MPJPE",
-        "tip acc",
-        "wrist acc",
-        "full acc"
-    );
-    let figures = |label: String, f: &PoseFigures| {
-        format!(
-            "{label:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
-            figure(f.tip_mm, 1),
-            figure(f.wrist_mm, 1),
-            figure(f.mpjpe_mm, 1),
-            figure(f.tip_accel, 2),
-            figure(f.wrist_accel, 2),
-            figure(f.full_accel, 2)
-        )
-    };
+    outln!("{}", table_header(""));
     for r in &report.rows {
         outln!(
-            "{:<16} {:>6.3} {:>6.3} {:>6.3}  {}",
+            "{:<16} {}  {}",
             r.method,
-            r.f1.precision,
-            r.f1.recall,
-            r.f1.f1,
-            figures(against(&report.reference), &r.vs_reference)
+            prf(Some(r.f1)),
+            figures(against(&report.reference), &r.vs_reference, Choose::Both)
         );
         if let Some(captured) = &r.vs_captured {
             outln!(
-                "{:<16} {:>6} {:>6} {:>6}  {}",
+                "{:<16} {}  {}",
                 "",
-                "",
-                "",
-                "",
-                figures(against(&MotionSource::Captured.label()), captured)
+                prf(None),
+                figures(
+                    against(&MotionSource::Captured.label()),
+                    captured,
+                    Choose::Both
+                )
+            );
+        }
+    }
+    outln!();
+    outln!("by hand, against the {}", report.reference);
+    outln!("{}", table_header("hand"));
+    for r in &report.rows {
+        let hands = [
+            ("left", r.f1_left, Choose::Left),
+            ("right", r.f1_right, Choose::Right),
+        ];
+        for (i, (hand, f1, choose)) in hands.into_iter().enumerate() {
+            let method = if i == 0 { r.method.as_str() } else { "" };
+            outln!(
+                "{method:<16} {}  {}",
+                prf(f1),
+                figures(hand.into(), &r.vs_reference, choose)
             );
         }
     }
@@ -257,13 +252,18 @@ pub fn print_report(report: &SynthReport, split: Split) {
     for r in &report.rows {
         if let Some(sk) = r.vs_reference.skeleton {
             outln!(
-                "{} skeleton: bone-length error {:.2} mm against the pianist's, {:.2} % of frames \
-                 breaking a joint limit (the {}: {:.2} %)",
+                "{} skeleton: bone-length error {:.2} mm against the pianist's (left {:.2}, right \
+                 {:.2}), {:.2} % of frames breaking a joint limit (left {:.2}, right {:.2}; the {}: \
+                 {:.2} %)",
                 r.method,
-                sk.bone_error_mm,
-                100.0 * sk.breaking_share,
+                sk.bone_error_mm.both,
+                sk.bone_error_mm.left,
+                sk.bone_error_mm.right,
+                100.0 * sk.breaking_share.both,
+                100.0 * sk.breaking_share.left,
+                100.0 * sk.breaking_share.right,
                 report.reference,
-                100.0 * sk.reference_breaking_share
+                100.0 * sk.reference_breaking_share.both
             );
         }
     }
@@ -286,6 +286,57 @@ pub fn print_report(report: &SynthReport, split: Split) {
             split.free_mm
         );
     }
+}
+
+/// Which of a per-hand figure a table line shows.
+#[derive(Clone, Copy)]
+enum Choose {
+    Left,
+    Right,
+    Both,
+}
+
+/// The table's column heads; `label` heads the column that says what a line is against.
+fn table_header(label: &str) -> String {
+    format!(
+        "{:<16} {:>6} {:>6} {:>6}  {label:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
+        "method",
+        "Prec",
+        "Rec",
+        "F1",
+        "fingertip mm",
+        "wrist mm",
+        "MPJPE",
+        "tip acc",
+        "wrist acc",
+        "full acc"
+    )
+}
+
+/// Precision, recall and F1 as the table's first three columns (blank for `None`).
+fn prf(value: Option<Prf>) -> String {
+    match value {
+        Some(p) => format!("{:>6.3} {:>6.3} {:>6.3}", p.precision, p.recall, p.f1),
+        None => format!("{:>6} {:>6} {:>6}", "", "", ""),
+    }
+}
+
+/// One line's position and acceleration figures, `label` before them.
+fn figures(label: String, f: &PoseFigures, choose: Choose) -> String {
+    let pick = |v: &GroupFigures| match choose {
+        Choose::Left => v.left,
+        Choose::Right => v.right,
+        Choose::Both => v.both,
+    };
+    format!(
+        "{label:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
+        figure(pick(&f.tip_mm), 1),
+        figure(pick(&f.wrist_mm), 1),
+        figure(pick(&f.mpjpe_mm), 1),
+        figure(pick(&f.tip_accel), 2),
+        figure(pick(&f.wrist_accel), 2),
+        figure(pick(&f.full_accel), 2)
+    )
 }
 
 /// The rows piece by piece: mean ± sd and 95 % CI over the pieces, and each row's paired

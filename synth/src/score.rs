@@ -1,12 +1,12 @@
 //! Scoring a stage's output beside other motions: the rows of the paper's table.
 
-use data_schema::DataError;
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::metadata::PieceMeta;
+use data_schema::{DataError, PerHand};
 use metrics::contact::Thresholds;
 use metrics::evaluate::F1Options;
 use metrics::pose::Group;
-use metrics::report::{F1Report, PoseReport, f1_report, pose_report};
+use metrics::report::{F1Report, GroupFigures, PoseReport, f1_report, pose_report};
 use metrics::stats::{PairedTest, Summary, paired_t_test, summarize};
 use metrics::{Level, Match, Prf};
 
@@ -22,8 +22,12 @@ pub const TABLE_OPTIONS: F1Options = F1Options {
 pub struct MethodRow {
     /// `captured motion`, `Stage 1`.
     pub method: String,
-    /// Key-contact precision / recall / F1 ([`TABLE_OPTIONS`]).
+    /// Key-contact precision / recall / F1 of both hands ([`TABLE_OPTIONS`]).
     pub f1: Prf,
+    /// The left hand's; `None` where some note's hand is unknown (as in `metrics f1`).
+    pub f1_left: Option<Prf>,
+    /// The right hand's; `None` as for the left.
+    pub f1_right: Option<Prf>,
     /// The figures piece by piece against the reference: mean ± sd and 95 % CI over pieces.
     pub per_piece: PerPiece<Option<Summary>>,
     /// Paired t-tests over pieces against the baseline row (Stage 1): this row minus it.
@@ -91,22 +95,22 @@ pub struct Paired {
     pub tests: PerPiece<Option<PairedTest>>,
 }
 
-/// Both hands' position errors and acceleration ratios against one reference; `None` where
-/// the motion lacks the joints.
+/// Position errors and acceleration ratios against one reference, for each hand and both;
+/// `None` where the motion lacks the joints.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct PoseFigures {
     /// Mean fingertip error, mm.
-    pub tip_mm: Option<f64>,
+    pub tip_mm: GroupFigures,
     /// Mean wrist error, mm.
-    pub wrist_mm: Option<f64>,
+    pub wrist_mm: GroupFigures,
     /// MPJPE over all 21 joints, mm.
-    pub mpjpe_mm: Option<f64>,
+    pub mpjpe_mm: GroupFigures,
     /// Fingertip acceleration ratio.
-    pub tip_accel: Option<f64>,
+    pub tip_accel: GroupFigures,
     /// Wrist acceleration ratio.
-    pub wrist_accel: Option<f64>,
+    pub wrist_accel: GroupFigures,
     /// Acceleration ratio of all 21 joints.
-    pub full_accel: Option<f64>,
+    pub full_accel: GroupFigures,
     /// Skeleton validity, where the motion has all 21 joints ([`metrics::skeleton`]).
     pub skeleton: Option<SkeletonFigures>,
 }
@@ -115,11 +119,11 @@ pub struct PoseFigures {
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct SkeletonFigures {
     /// Mean bone-length error against the pianist's (the captured motion's), mm.
-    pub bone_error_mm: f64,
+    pub bone_error_mm: PerHand<f64>,
     /// Share of frames breaking a joint limit the performer obeys.
-    pub breaking_share: f64,
+    pub breaking_share: PerHand<f64>,
     /// The reference's share.
-    pub reference_breaking_share: f64,
+    pub reference_breaking_share: PerHand<f64>,
 }
 
 impl PoseFigures {
@@ -136,16 +140,16 @@ impl PoseFigures {
 
     fn of(pose: &PoseReport) -> PoseFigures {
         PoseFigures {
-            tip_mm: pose.error_mm(Group::Fingertips).both,
-            wrist_mm: pose.error_mm(Group::Wrist).both,
-            mpjpe_mm: pose.error_mm(Group::Full).both,
-            tip_accel: pose.accel_ratio(Group::Fingertips).both,
-            wrist_accel: pose.accel_ratio(Group::Wrist).both,
-            full_accel: pose.accel_ratio(Group::Full).both,
+            tip_mm: *pose.error_mm(Group::Fingertips),
+            wrist_mm: *pose.error_mm(Group::Wrist),
+            mpjpe_mm: *pose.error_mm(Group::Full),
+            tip_accel: *pose.accel_ratio(Group::Fingertips),
+            wrist_accel: *pose.accel_ratio(Group::Wrist),
+            full_accel: *pose.accel_ratio(Group::Full),
             skeleton: pose.skeleton.as_ref().map(|s| SkeletonFigures {
-                bone_error_mm: s.bone_error_mm.both,
-                breaking_share: s.breaking_share.both,
-                reference_breaking_share: s.reference_breaking_share.both,
+                bone_error_mm: s.bone_error_mm,
+                breaking_share: s.breaking_share,
+                reference_breaking_share: s.reference_breaking_share,
             }),
         }
     }
@@ -205,6 +209,8 @@ pub fn score(
             Ok(MethodRow {
                 method: label.clone(),
                 f1: contact.summary.both.prf,
+                f1_left: contact.summary.left.map(|s| s.prf),
+                f1_right: contact.summary.right.map(|s| s.prf),
                 per_piece,
                 vs_baseline: None,
                 vs_reference: PoseFigures::of(&pose),
