@@ -126,13 +126,16 @@ def read_windows(args, preset, rng, wanted):
     """The training windows (all, or the preset's sample) and the preset's sample of the
     validation windows, with the groups `wanted`, drawn with `rng`."""
     print(f"reading {args.windows}", file=sys.stderr)
-    splits = windows_data.load(args.windows, wanted)
-    train, val = splits.pop("train"), splits.pop("val")
-    if "train_windows" in preset:
-        keep = np.sort(rng.permutation(len(train))[: preset["train_windows"]])
-        train = fit.subset(train, keep)
-    val_keep = np.sort(rng.permutation(len(val))[: preset["val_windows"]])
-    val = fit.subset(val, val_keep)
+
+    def choose(counts):
+        keep = {}
+        if "train_windows" in preset:
+            keep["train"] = np.sort(rng.permutation(counts["train"])[: preset["train_windows"]])
+        keep["val"] = np.sort(rng.permutation(counts["val"])[: preset["val_windows"]])
+        return keep
+
+    splits = windows_data.load(args.windows, wanted, choose)
+    train, val = splits["train"], splits["val"]
     print(f"{len(train)} training windows, {len(val)} validation windows", file=sys.stderr)
     return train, val
 
@@ -178,16 +181,15 @@ def train_pose(args, preset, device, common, provenance):
     pose = PoseNet(fing, ctx, conditioning="fingering", **size)
     pose_fit = fit.train("pose", pose, fit.PoseTask(), train, val,
                          epochs=preset["pose_epochs"], **common)
-    for w in (train, val):
-        w.pose41 = fit.predict_pose(pose, w, device)
     refine = PoseNet(fing, ctx, conditioning="context", **size)
-    refine_fit = fit.train("refine", refine, fit.PoseTask(refine=True), train, val,
+    refine_fit = fit.train("refine", refine, fit.PoseTask(first=pose), train, val,
                            epochs=preset["refine_epochs"], **common)
     provenance = dict(provenance, train_pieces=train.pieces, val_pieces=val.pieces)
     # The hand Stage 4 is given when there is no captured motion (MIDI alone): the median
     # pianist of the training windows.
     default_bones = [round(float(b), 5) for b in np.median(train.bones[:, 0], axis=0)]
     sample = fit.subset(val, np.arange(min(4, len(val))))
+    sample.pose41 = fit.predict_pose(pose, sample, device)
     export.export_all(args.out, provenance, sample, [
         ("pose", pose, pose_fit), ("pose_refine", refine, refine_fit)],
         extra={"default_bones_m": default_bones})

@@ -51,9 +51,11 @@ class Windows:
         return self.valid.shape[0]
 
 
-def load(path, wanted=STAGES_2_3):
+def load(path, wanted=STAGES_2_3, choose=None):
     """{"train": Windows, "val": Windows} from the Parquet file at `path`, with the groups
-    `wanted`."""
+    `wanted`. `choose`, given each split's number of windows, may return the (sorted) windows
+    to keep of each, None for all: only those are held, so that a sample of the validation
+    split costs no more memory than itself."""
     kv = windows_metadata(path)
     if kv.get("tipiano.table") != "windows":
         raise SystemExit(f"{path}: not a windows file of `tipiano synth windows`")
@@ -89,26 +91,36 @@ def load(path, wanted=STAGES_2_3):
             raise SystemExit(f"{path}: the {which} rows are not whole, consecutive windows")
         ranges[which] = slice(rows[0], rows[-1] + 1) if len(rows) else slice(0, 0)
     del split
+    counts = {which: (rows.stop - rows.start) // LEN for which, rows in ranges.items()}
+    chosen = (choose or (lambda _: {}))(counts)
+    keep = {which: chosen.get(which) if chosen.get(which) is not None else np.arange(n)
+            for which, n in counts.items()}
+
+    def windows_of(column, which):
+        """The kept windows' rows of `column`, [windows, 480]."""
+        return column[ranges[which]].reshape(-1, LEN)[keep[which]]
+
     out = {}
     arrays = {which: {} for which in ranges}
     for group, cols in groups.items():
-        # A per-window group keeps each window's first row.
-        step = LEN if group in PER_WINDOW else 1
-        for which, rows in ranges.items():
-            arrays[which][group] = np.empty(((rows.stop - rows.start) // step, len(cols)),
-                                            dtype=np.float32)
+        for which in ranges:
+            rows = len(keep[which]) * (1 if group in PER_WINDOW else LEN)
+            arrays[which][group] = np.empty((rows, len(cols)), dtype=np.float32)
         for i, c in enumerate(cols):
             column = file.read(columns=[c]).column(c).to_numpy()
             if c == "hand":  # 0 left, 1 right -> the mirror sign the pose network takes
                 column = np.where(column == 0, -1.0, 1.0).astype(np.float32)
-            for which, rows in ranges.items():
-                arrays[which][group][:, i] = column[rows][::step]
+            for which in ranges:
+                # A per-window group keeps each window's first row.
+                kept = windows_of(column, which)
+                arrays[which][group][:, i] = (kept[:, 0] if group in PER_WINDOW else kept).reshape(-1)
     pieces = strings(file, "piece_id")
     valid = file.read(columns=["valid"]).column("valid").to_numpy(zero_copy_only=False)
     for which, rows in ranges.items():
         shaped = {g: a.reshape(-1, 1 if g in PER_WINDOW else LEN, a.shape[-1])
                   for g, a in arrays[which].items()}
-        out[which] = Windows(valid=valid[rows].astype(np.float32).reshape(-1, LEN),
+        # The split's pieces, all of them: what the networks were shown or validated against.
+        out[which] = Windows(valid=windows_of(valid, which).astype(np.float32),
                              pieces=sorted(set(pieces[rows])), **shaped)
     for group in groups:
         if not np.isfinite(getattr(out["train"], group)).all():

@@ -20,7 +20,7 @@ def subset(w, index):
     """The windows `index` of `w`, with the predictions already made for them."""
     out = replace(w, **{f.name: getattr(w, f.name)[index] for f in fields(w)
                         if f.name != "pieces" and getattr(w, f.name) is not None})
-    for extra in ("r1", "r2", "pose41"):
+    for extra in ("r1", "r2"):
         if hasattr(w, extra):
             setattr(out, extra, getattr(w, extra)[index])
     return out
@@ -76,11 +76,14 @@ class WristTask:
 
 class PoseTask:
     """Stage 4: the 15 joints between the target's own wrist and fingertips (the anchors Stage
-    3 gives at synthesis time), for Stage 4.1 from the line between them, for 4.2 (`refine`)
-    from 4.1's joints (`w.pose41`)."""
+    3 gives at synthesis time); for Stage 4.1 from the line between them, for 4.2 from the
+    joints 4.1 (`first`) gives on the same frames, as Rust runs both on the same window.
 
-    def __init__(self, refine=False):
-        self.refine = refine
+    4.1's joints are made batch by batch, not kept for every window: for the full corpus they
+    were a gigabyte, which put training over its 4 GiB."""
+
+    def __init__(self, first=None):
+        self.first = first
 
     def loss(self, model, w, index, device, offset=0, length=None):
         frames = slice(offset, None if length is None else offset + length)
@@ -90,10 +93,12 @@ class PoseTask:
         bones = tensor(w.bones[index], device).expand(b, t, -1)
         hand = tensor(w.hand[index], device).expand(b, t, -1)
         anchors = torch.cat([wrist, tips], dim=-1)
-        if self.refine:
-            pose = model(anchors, bones, hand, get("fingering"), get("context"), get("pose41"))
+        fingering = get("fingering")
+        if self.first is not None:
+            given = first_joints(self.first, anchors, bones, hand, fingering)
+            pose = model(anchors, bones, hand, fingering, get("context"), given)
         else:
-            pose = model(anchors, bones, hand, get("fingering"))
+            pose = model(anchors, bones, hand, fingering)
         loss, pos = position_loss(pose, get("joints"), valid, 15)
         joints = skeleton.assemble(wrist, tips, pose)
         frames_valid = valid.sum().clamp(min=1)
@@ -102,18 +107,26 @@ class PoseTask:
         return loss + 1000.0 * LAMBDA_BONE * bone + LAMBDA_BIO * bio, pos
 
 
-def predict_pose(model, w, device, batch=32):
-    """Stage 4.1's joints on every window of `w`, [N, 480, 45]."""
-    model.eval()
-    out = np.empty(w.joints.shape, dtype=np.float32)
+def first_joints(first, anchors, bones, hand, fingering):
+    """Stage 4.1's joints, without gradient (4.1 is trained before 4.2 and stays as it is)."""
+    was_training = first.training
+    first.eval()
     with torch.no_grad():
-        for start in range(0, len(w), batch):
-            index = np.arange(start, min(start + batch, len(w)))
-            get = lambda name: tensor(getattr(w, name)[index], device)  # noqa: E731
-            t = w.valid.shape[1]
-            anchors = torch.cat([get("wrist"), get("tips")], dim=-1)
-            out[index] = model(anchors, get("bones").expand(-1, t, -1), get("hand").expand(-1, t, -1),
-                               get("fingering")).cpu().numpy()
+        out = first(anchors, bones, hand, fingering)
+    first.train(was_training)
+    return out
+
+
+def predict_pose(model, w, device, batch=32):
+    """Stage 4.1's joints on every window of `w`, [N, 480, 45] (for the export's sample)."""
+    out = np.empty(w.joints.shape, dtype=np.float32)
+    for start in range(0, len(w), batch):
+        index = np.arange(start, min(start + batch, len(w)))
+        get = lambda name: tensor(getattr(w, name)[index], device)  # noqa: E731
+        t = w.valid.shape[1]
+        anchors = torch.cat([get("wrist"), get("tips")], dim=-1)
+        out[index] = first_joints(model, anchors, get("bones").expand(-1, t, -1),
+                                  get("hand").expand(-1, t, -1), get("fingering")).cpu().numpy()
     return out
 
 
@@ -170,7 +183,7 @@ def train(name, model, task, train_w, val_w, epochs, batch, lr, rng, device, log
                 print(f"\r{name:<6} [{bar:<30}] {step}/{total_steps} loss {running / count:7.3f}"
                       f"  eta {eta:5.0f} s", end="", file=sys.stderr, flush=True)
         epoch += 1
-        val_loss, val_pos = evaluate(model, task, val_w, device)
+        val_loss, val_pos = evaluate(model, task, val_w, device, batch)
         row = {"network": name, "epoch": epoch, "steps": step, "train_loss": running / max(count, 1),
                "val_loss": val_loss, "val_position_mm": val_pos,
                "seconds": round(time.time() - started, 1)}
