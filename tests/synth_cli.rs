@@ -601,3 +601,38 @@ fn external_embeddings_reach_every_window_frame_and_the_networks() {
         "{shifted} of {total} tip-frames moved 10 mm in X"
     );
 }
+
+#[test]
+fn windows_refuse_a_captured_motion_without_the_whole_hand_naming_its_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let dataset = Dataset::open(&root).unwrap();
+    let piece = dataset.pieces(Some(Split::Train)).unwrap()[0]
+        .piece_id
+        .as_str()
+        .to_string();
+    // A capture of the fingertips alone (as some rigs record): Stage 1's output of the piece.
+    let tips = dir.path().join("tips");
+    json(&synth(&root, &tips, &["--stage", "1", "--split", "train"]));
+    assert!(read(&tips, &piece).joints().len() < Joint::COUNT);
+    let captured = root.join("motion").join(format!("{piece}.parquet"));
+    std::fs::copy(tips.join(format!("{piece}.parquet")), &captured).unwrap();
+    let windows = dir.path().join("windows.parquet");
+    let out = tipiano(&[
+        "synth",
+        "windows",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--out",
+        windows.to_str().unwrap(),
+    ]);
+    assert_fails(
+        &out,
+        1,
+        &[
+            captured.to_str().unwrap(),
+            "needs all 21 joints of each hand",
+        ],
+    );
+    assert!(!windows.exists());
+}
