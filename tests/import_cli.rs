@@ -1,7 +1,7 @@
 //! `tipiano import midi|pig` and `corpus generate --midi` on real files
 //! (`tests/fixtures/`, see `tests/fixtures/NOTICE.md`).
 
-use crate::common::{assert_fails, stderr, tipiano};
+use crate::common::{assert_fails, copy_dir, stderr, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::{fingering, notes, pedal};
 use data_schema::{Finger, FingeringCode, Hand};
@@ -373,20 +373,6 @@ fn import_furelise(src: &Path, out: &Path, extra: &[&str]) -> std::process::Outp
     }
     args.extend(extra);
     tipiano(&args)
-}
-
-/// A copy of `from` at `to`, to change one file of a fixture.
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for entry in std::fs::read_dir(from).unwrap() {
-        let path = entry.unwrap().path();
-        let target = to.join(path.file_name().unwrap());
-        if path.is_dir() {
-            copy_dir(&path, &target);
-        } else {
-            std::fs::copy(&path, &target).unwrap();
-        }
-    }
 }
 
 fn f1_of(dataset: &Path) -> f64 {

@@ -3,7 +3,7 @@
 //! networks are refused by name, and tract and ONNX Runtime agree; external embeddings reach
 //! the windows and the networks.
 
-use crate::common::{assert_fails, python_with, run_python, stderr, tipiano};
+use crate::common::{assert_fails, copy_dir, python_with, run_python, stderr, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::Split;
@@ -441,6 +441,63 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
         ["Stage 3", "Stage 4.1", "Stage 4.2", "Stage 4.3"]
     );
     assert_eq!(report["pose"]["bones_from_capture"], 1);
+
+    // Without a capture of the piece (MIDI alone), the hand is the networks' default one:
+    // the joints come out nearer its bones than those made for the pianist's, the anchors
+    // are the same, and the rows against a capture are gone.
+    let bare = dir.path().join("bare");
+    copy_dir(&root, &bare);
+    std::fs::remove_file(bare.join("motion").join(format!("{piece}.parquet"))).unwrap();
+    let default_dir = dir.path().join("default-hand");
+    let default_report = json(&synth(&bare, &default_dir, &["--stage", "4"]));
+    assert_eq!(default_report["pose"]["bones_default"], 1);
+    assert_eq!(default_report["pose"]["bones_from_capture"], 0);
+    let rows = methods(&default_report);
+    assert_eq!(rows.first(), Some(&"Stage 1"), "{rows:?}");
+    assert!(
+        default_report["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|r| r["vs_captured"].is_null())
+    );
+    let card: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("models/pose.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    let default_bones: Vec<f32> = card["default_bones_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b.as_f64().unwrap() as f32)
+        .collect();
+    let from_default = read(&default_dir, &piece);
+    let off_default = |m: &Motion| -> f32 {
+        Hand::BOTH
+            .iter()
+            .flat_map(|&h| metrics::skeleton::hand_bones(m, h).unwrap())
+            .zip(default_bones.iter().cycle())
+            .map(|(b, d)| (b - d).abs())
+            .sum()
+    };
+    assert!(
+        off_default(&from_default) < off_default(&tract),
+        "{} vs {}",
+        off_default(&from_default),
+        off_default(&tract)
+    );
+    for hand in Hand::BOTH {
+        for &joint in stage3.joints() {
+            for t in 0..tract.n_frames() {
+                assert_eq!(
+                    from_default.position(hand, t, joint),
+                    tract.position(hand, t, joint)
+                );
+            }
+        }
+    }
+
     let Some(python) = python_with(&["onnxruntime"]) else {
         return;
     };

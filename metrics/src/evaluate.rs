@@ -128,7 +128,8 @@ pub struct PiecePose {
 }
 
 /// Skeleton figures of one piece, left hand first, against the pianist's bones as the
-/// captured motion measures them ([`skeleton::hand_bones`]).
+/// captured motion measures them ([`skeleton::hand_bones`]), or the reference where the piece
+/// has no capture.
 #[derive(Clone, Copy, Debug)]
 pub struct PieceSkeleton {
     /// Of the motion scored.
@@ -150,9 +151,12 @@ pub fn pose(
         let r = dataset.read_motion(reference, piece, &all)?;
         let skeleton = if p.joints().len() == Joint::COUNT && r.joints().len() == Joint::COUNT {
             // The pianist's bones come from the captured motion: read a third time only when
-            // neither side is it.
+            // neither side is it. A piece without a capture (synthesised from MIDI alone) is
+            // measured against the reference's bones.
+            let captured_path = MotionSource::Captured.path(dataset, &piece.piece_id);
             let captured = match (pred, reference) {
                 (MotionSource::Captured, _) | (_, MotionSource::Captured) => None,
+                _ if !captured_path.exists() => None,
                 _ => Some(dataset.read_motion(&MotionSource::Captured, piece, &all)?),
             };
             let bones_from = match (pred, &captured) {

@@ -207,14 +207,17 @@ pub fn print_report(report: &SynthReport, split: Split) {
         "{split} split, {} pieces; frame-level key contact, Disklavier thresholds (−1.19 / +10.38 mm)",
         report.pieces
     );
-    let against = |label: &str| format!("vs {label}");
+    let against = match &report.reference {
+        Some(reference) => format!("vs {reference}"),
+        None => "no reference motion".into(),
+    };
     outln!("{}", table_header(""));
     for r in &report.rows {
         outln!(
             "{:<16} {}  {}",
             r.method,
             prf(Some(r.f1)),
-            figures(against(&report.reference), &r.vs_reference, Choose::Both)
+            figures(against.clone(), r.vs_reference.as_ref(), Choose::Both)
         );
         if let Some(captured) = &r.vs_captured {
             outln!(
@@ -222,15 +225,18 @@ pub fn print_report(report: &SynthReport, split: Split) {
                 "",
                 prf(None),
                 figures(
-                    against(&MotionSource::Captured.label()),
-                    captured,
+                    format!("vs {}", MotionSource::Captured.label()),
+                    Some(captured),
                     Choose::Both
                 )
             );
         }
     }
     outln!();
-    outln!("by hand, against the {}", report.reference);
+    match &report.reference {
+        Some(reference) => outln!("by hand, against the {reference}"),
+        None => outln!("by hand"),
+    }
     outln!("{}", table_header("hand"));
     for r in &report.rows {
         let hands = [
@@ -242,15 +248,16 @@ pub fn print_report(report: &SynthReport, split: Split) {
             outln!(
                 "{method:<16} {}  {}",
                 prf(f1),
-                figures(hand.into(), &r.vs_reference, choose)
+                figures(hand.into(), r.vs_reference.as_ref(), choose)
             );
         }
     }
     outln!();
     print_per_piece(report);
     outln!();
+    let reference = report.reference.as_deref().unwrap_or_default();
     for r in &report.rows {
-        if let Some(sk) = r.vs_reference.skeleton {
+        if let Some(sk) = r.vs_reference.and_then(|f| f.skeleton) {
             outln!(
                 "{} skeleton: bone-length error {:.2} mm against the pianist's (left {:.2}, right \
                  {:.2}), {:.2} % of frames breaking a joint limit (left {:.2}, right {:.2}; the {}: \
@@ -262,7 +269,7 @@ pub fn print_report(report: &SynthReport, split: Split) {
                 100.0 * sk.breaking_share.both,
                 100.0 * sk.breaking_share.left,
                 100.0 * sk.breaking_share.right,
-                report.reference,
+                reference,
                 100.0 * sk.reference_breaking_share.both
             );
         }
@@ -280,7 +287,7 @@ pub fn print_report(report: &SynthReport, split: Split) {
         outln!(
             "{label} fingertip error against the {}: {:.1} mm pressing ({:.0} % of fingertip-frames), \
              {:.1} mm free",
-            report.reference,
+            reference,
             split.pressing_mm,
             100.0 * split.pressing_share,
             split.free_mm
@@ -321,21 +328,24 @@ fn prf(value: Option<Prf>) -> String {
     }
 }
 
-/// One line's position and acceleration figures, `label` before them.
-fn figures(label: String, f: &PoseFigures, choose: Choose) -> String {
-    let pick = |v: &GroupFigures| match choose {
-        Choose::Left => v.left,
-        Choose::Right => v.right,
-        Choose::Both => v.both,
+/// One line's position and acceleration figures, `label` before them (dashes for `None`).
+fn figures(label: String, f: Option<&PoseFigures>, choose: Choose) -> String {
+    let pick = |of: fn(&PoseFigures) -> &GroupFigures| {
+        let v = of(f?);
+        match choose {
+            Choose::Left => v.left,
+            Choose::Right => v.right,
+            Choose::Both => v.both,
+        }
     };
     format!(
         "{label:<22} {:>12} {:>9} {:>6} {:>8} {:>9} {:>8}",
-        figure(pick(&f.tip_mm), 1),
-        figure(pick(&f.wrist_mm), 1),
-        figure(pick(&f.mpjpe_mm), 1),
-        figure(pick(&f.tip_accel), 2),
-        figure(pick(&f.wrist_accel), 2),
-        figure(pick(&f.full_accel), 2)
+        figure(pick(|f| &f.tip_mm), 1),
+        figure(pick(|f| &f.wrist_mm), 1),
+        figure(pick(|f| &f.mpjpe_mm), 1),
+        figure(pick(|f| &f.tip_accel), 2),
+        figure(pick(|f| &f.wrist_accel), 2),
+        figure(pick(|f| &f.full_accel), 2)
     )
 }
 
@@ -347,8 +357,12 @@ fn print_per_piece(report: &SynthReport) {
         .iter()
         .find_map(|r| r.vs_baseline.as_ref().map(|p| p.against.clone()));
     outln!(
-        "per piece against the {} (mean ± sd, 95 % CI){}",
-        report.reference,
+        "per piece{} (mean ± sd, 95 % CI){}",
+        report
+            .reference
+            .as_ref()
+            .map(|r| format!(" against the {r}"))
+            .unwrap_or_default(),
         against
             .as_ref()
             .map(|a| format!("; paired t-test of each row against {a}"))

@@ -128,8 +128,10 @@ pub struct SynthReport {
     /// Pieces scored that the networks were trained or validated on (only with
     /// `--allow-leakage`): their rows flatter the networks.
     pub leaked: Vec<String>,
-    /// What the rows' `vs_reference` figures are measured against: `truth` or `captured`.
-    pub reference: String,
+    /// What the rows' `vs_reference` figures are measured against: the ground truth, else the
+    /// captured motion; `None` where the dataset has neither for every piece (a MIDI file
+    /// alone), and the rows are key contact only.
+    pub reference: Option<String>,
     /// The captured motion and each stage up to the asked one, scored on those pieces.
     pub rows: Vec<MethodRow>,
     /// The fingertip error of Stage 1 and of the last fingertip stage, pressing and free
@@ -208,7 +210,11 @@ pub fn run(
     let staging = Staging::beside(&options.out)?;
     let fps = dataset.info().fps;
     let keyboard = Keyboard::standard();
-    let reference = dataset.reference_motion();
+    let captured = every_piece_has(dataset, pieces, &MotionSource::Captured);
+    let reference = match dataset.reference_motion() {
+        MotionSource::Captured if !captured => None,
+        r => Some(r),
+    };
     let (mut split_first, mut split_last) = (PressSplit::default(), PressSplit::default());
     let mut pose_summary = PoseSummary::default();
     let mut pose_change = pose::SmoothingChange::default();
@@ -216,14 +222,17 @@ pub fn run(
         let inputs = map_pieces(chunk, |piece| {
             Ok::<_, DataError>(piece_inputs(&music, &prior, &keyboard, piece, fps))
         })?;
-        let references = map_pieces(chunk, |piece| {
-            let m = dataset.read_motion(&reference, piece, &stage1::tip_joints())?;
-            Ok::<_, DataError>(reference_tips(&m))
-        })?;
+        let references = match &reference {
+            Some(reference) => map_pieces(chunk, |piece| {
+                let m = dataset.read_motion(reference, piece, &stage1::tip_joints())?;
+                Ok::<_, DataError>(Some(reference_tips(&m)))
+            })?,
+            None => vec![None; chunk.len()],
+        };
         for ((piece, input), reference) in chunk.iter().zip(&inputs).zip(&references) {
             let tips = |h: usize| input[h].tips.clone();
             staging.write(Stage::One.label(), piece, tip_motion([tips(0), tips(1)]))?;
-            for (hand, reference) in input.iter().zip(reference) {
+            for (hand, reference) in input.iter().zip(reference.iter().flatten()) {
                 for ((tips, mask), truth) in hand.tips.iter().zip(&hand.mask).zip(reference) {
                     split_first.add(tips, truth, mask);
                 }
@@ -239,8 +248,12 @@ pub fn run(
                 &keyboard,
                 |i, hands| {
                     for (h, hand) in hands.iter().enumerate() {
-                        for (t, tips) in hand.smoothed.iter().enumerate() {
-                            split_last.add(tips, &references[i][h][t], &inputs[i][h].mask[t]);
+                        for (reference, t) in references[i].iter().zip(0..hand.smoothed.len()) {
+                            split_last.add(
+                                &hand.smoothed[t],
+                                &reference[h][t],
+                                &inputs[i][h].mask[t],
+                            );
                         }
                     }
                     staging.write_cascade(&chunk[i], &hands)?;
@@ -286,18 +299,32 @@ pub fn run(
         ..pose_summary
     });
     let labels = sub_stages(options.stage);
-    let mut motions = vec![("captured motion".to_string(), MotionSource::Captured)];
+    let mut motions = Vec::new();
+    if captured {
+        motions.push(("captured motion".to_string(), MotionSource::Captured));
+    }
+    // Every row is tested against Stage 1's.
+    let baseline = motions.len();
     motions.extend(
         labels
             .iter()
             .map(|l| (l.clone(), MotionSource::Dir(staging.dir(l)))),
     );
-    // Row 0 is the captured motion, row 1 Stage 1: every other row is tested against it.
-    let rows = score(dataset, pieces, &motions, 1)?;
+    let rows = score(
+        dataset,
+        pieces,
+        &motions,
+        baseline,
+        reference.as_ref(),
+        captured,
+    )?;
     staging.publish(labels.last().expect("Stage 1 at least"), &options.out)?;
-    let mut press_split = vec![(Stage::One.label(), split_first)];
-    if options.stage != Stage::One {
-        press_split.push(("Stage 2.3".to_string(), split_last));
+    let mut press_split = Vec::new();
+    if reference.is_some() {
+        press_split.push((Stage::One.label(), split_first));
+        if options.stage != Stage::One {
+            press_split.push(("Stage 2.3".to_string(), split_last));
+        }
     }
     Ok(SynthReport {
         out: options.out.clone(),
@@ -308,11 +335,18 @@ pub fn run(
         masking: options.masking,
         embeddings: options.embeddings.clone(),
         leaked,
-        reference: reference.label(),
+        reference: reference.map(|r| r.label()),
         rows,
         press_split,
         pose: pose_summary,
     })
+}
+
+/// Whether every piece of `pieces` has a motion file from `source`.
+fn every_piece_has(dataset: &Dataset, pieces: &[PieceMeta], source: &MotionSource) -> bool {
+    pieces
+        .iter()
+        .all(|p| source.path(dataset, &p.piece_id).exists())
 }
 
 /// Both hands' bones as the piece's captured motion measures them, left first; `None` where

@@ -34,8 +34,8 @@ pub struct MethodRow {
     /// `None` for the baseline itself.
     pub vs_baseline: Option<Paired>,
     /// Errors and acceleration ratios against the dataset's reference motion (the truth, or
-    /// the capture where there is no truth).
-    pub vs_reference: PoseFigures,
+    /// the capture where there is no truth); `None` without either (a MIDI file alone).
+    pub vs_reference: Option<PoseFigures>,
     /// The same against the captured motion, where the reference is the truth: what a user
     /// with real data would measure. `None` for the captured motion itself.
     pub vs_captured: Option<PoseFigures>,
@@ -156,10 +156,11 @@ impl PoseFigures {
 }
 
 /// Each piece's figures of one row, in piece order: every piece's value, or `None` when a
-/// piece lacks it.
-fn per_piece_values(contact: &F1Report, pose: &PoseReport) -> PerPiece<Option<Vec<f64>>> {
+/// piece lacks it (or there is no reference to measure errors against).
+fn per_piece_values(contact: &F1Report, pose: Option<&PoseReport>) -> PerPiece<Option<Vec<f64>>> {
     let error = |group: Group| -> Option<Vec<f64>> {
-        pose.per_piece
+        pose?
+            .per_piece
             .iter()
             .map(|p| p.tally.get(group).both.map(|s| s.error_mm()))
             .collect()
@@ -179,26 +180,33 @@ fn per_piece_values(contact: &F1Report, pose: &PoseReport) -> PerPiece<Option<Ve
 }
 
 /// Scores each `(label, motion)` on `pieces`: key contact with [`TABLE_OPTIONS`], and the
-/// fingertip and wrist figures of both hands against the reference and the capture, pooled
-/// and piece by piece, each row tested against `motions[baseline]` over the pieces.
+/// fingertip and wrist figures of each hand against `reference` and (where the reference is
+/// the truth) the capture, where every piece has one (`captured`), pooled and piece by piece,
+/// each row tested against `motions[baseline]` over the pieces. Without a reference, key
+/// contact alone.
 pub fn score(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     motions: &[(String, MotionSource)],
     baseline: usize,
+    reference: Option<&MotionSource>,
+    captured: bool,
 ) -> Result<Vec<MethodRow>, DataError> {
-    let reference = dataset.reference_motion();
     let mut values = Vec::with_capacity(motions.len());
     let mut rows = motions
         .iter()
         .map(|(label, source)| {
             let contact = f1_report(dataset, pieces, source, TABLE_OPTIONS, None)?;
-            let pose = pose_report(dataset, pieces, source, &reference)?;
-            let piece_values = per_piece_values(&contact, &pose);
+            let pose = match reference {
+                Some(reference) => Some(pose_report(dataset, pieces, source, reference)?),
+                None => None,
+            };
+            let piece_values = per_piece_values(&contact, pose.as_ref());
             let per_piece = piece_values.clone().map(|v| v.and_then(|v| summarize(&v)));
             values.push(piece_values);
-            let vs_captured = match (&reference, source) {
-                (MotionSource::Captured, _) | (_, MotionSource::Captured) => None,
+            let vs_captured = match (reference, source) {
+                _ if !captured => None,
+                (None | Some(MotionSource::Captured), _) | (_, MotionSource::Captured) => None,
                 _ => Some(PoseFigures::measure(
                     dataset,
                     pieces,
@@ -213,7 +221,7 @@ pub fn score(
                 f1_right: contact.summary.right.map(|s| s.prf),
                 per_piece,
                 vs_baseline: None,
-                vs_reference: PoseFigures::of(&pose),
+                vs_reference: pose.as_ref().map(PoseFigures::of),
                 vs_captured,
             })
         })

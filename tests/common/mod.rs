@@ -234,3 +234,17 @@ pub fn assert_fails(out: &Output, code: i32, expected: &[&str]) {
         assert!(err.contains(e), "`{e}` not in:\n{err}");
     }
 }
+
+/// A copy of `from` at `to`, to change one file of a fixture.
+pub fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let path = entry.unwrap().path();
+        let target = to.join(path.file_name().unwrap());
+        if path.is_dir() {
+            copy_dir(&path, &target);
+        } else {
+            std::fs::copy(&path, &target).unwrap();
+        }
+    }
+}
