@@ -441,6 +441,16 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
         ["Stage 3", "Stage 4.1", "Stage 4.2", "Stage 4.3"]
     );
     assert_eq!(report["pose"]["bones_from_capture"], 1);
+    // Stage 1's and Stage 2.3's tips scored on the same frames, pressing and free apart: the
+    // refinement keeps the pressing ones (masking) and brings the free ones nearer the truth.
+    let split = |i: usize, field: &str| report["press_split"][i][1][field].as_f64().unwrap();
+    assert_eq!(report["press_split"][1][0], "Stage 2.3");
+    assert_eq!(split(0, "pressing_share"), split(1, "pressing_share"));
+    assert!(
+        split(1, "free_mm") < split(0, "free_mm"),
+        "{}",
+        report["press_split"]
+    );
 
     // Without a capture of the piece (MIDI alone), the hand is the networks' default one:
     // the joints come out nearer its bones than those made for the pianist's, the anchors

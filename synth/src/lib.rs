@@ -247,13 +247,11 @@ pub fn run(
                 options.masking,
                 &keyboard,
                 |i, hands| {
-                    for (h, hand) in hands.iter().enumerate() {
-                        for (reference, t) in references[i].iter().zip(0..hand.smoothed.len()) {
-                            split_last.add(
-                                &hand.smoothed[t],
-                                &reference[h][t],
-                                &inputs[i][h].mask[t],
-                            );
+                    if let Some(reference) = &references[i] {
+                        for (h, hand) in hands.iter().enumerate() {
+                            for (t, tips) in hand.smoothed.iter().enumerate() {
+                                split_last.add(tips, &reference[h][t], &inputs[i][h].mask[t]);
+                            }
                         }
                     }
                     staging.write_cascade(&chunk[i], &hands)?;
