@@ -260,12 +260,12 @@ fn stage_4_keeps_its_anchors_exactly_whatever_the_networks_say() {
                         "{hand:?} frame {t} {joint}"
                     );
                 } else {
-                    // The smoothing of a constant relative to the wrist leaves it within
-                    // millimetres of where the networks put it.
-                    assert!(
-                        got.distance(far) < 0.02,
-                        "{hand:?} frame {t} {joint}: {got}"
-                    );
+                    // Stage 4.3 smooths each joint's offset from its wrist-to-tip line, so
+                    // the anchors' quick moves pass through to a joint the networks hold
+                    // still; here the huge tip networks jump the tips by up to their 80 mm
+                    // clamp, and the joints stay within 10 cm of the networks' point (35 cm
+                    // above the keys, far from every anchor).
+                    assert!(got.distance(far) < 0.1, "{hand:?} frame {t} {joint}: {got}");
                 }
             }
         }
