@@ -75,3 +75,58 @@ fn a_bad_pig_line_names_file_line_and_field() {
     assert_eq!(missing.status.code(), Some(1));
     assert!(stderr(&missing).contains("none.txt"));
 }
+
+fn performance(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/performances")
+        .join(name)
+}
+
+/// `corpus hands --json` on `files`: the overall rate and each file's.
+fn hands_rates(files: &[PathBuf]) -> (f64, Vec<f64>) {
+    let mut args = vec!["corpus".to_string(), "hands".into(), "--json".into()];
+    args.extend(files.iter().map(|f| f.display().to_string()));
+    let out = tipiano(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rate = |r: &serde_json::Value| r["rate"].as_f64().unwrap();
+    let files = v["files"].as_array().unwrap().iter().map(rate).collect();
+    (rate(&v["overall"]), files)
+}
+
+#[test]
+fn hands_are_assigned_as_the_pianist_and_the_editor_played_them() {
+    // The one-track Mozart performance is the hand-labelled one without its track names:
+    // every note the same (onset, key), so scoring the labelled file scores the raw one.
+    let notes = |name: &str| -> Vec<(i64, u8)> {
+        let mut n: Vec<_> = import::midi::read(&performance(name))
+            .unwrap()
+            .notes
+            .iter()
+            .map(|n| ((n.onset_s * 1000.0).round() as i64, n.key.midi()))
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(
+        notes("mozart_k265_var1_raw.mid"),
+        notes("mozart_k265_var1_hands.mid")
+    );
+    let (mozart, _) = hands_rates(&[performance("mozart_k265_var1_hands.mid")]);
+    assert!(mozart >= 0.95, "Mozart K.265: {mozart}");
+    let (beringer, per_file) = hands_rates(&beringer());
+    assert!(beringer >= 0.95, "Beringer's studies: {beringer}");
+    assert!(per_file.iter().all(|&r| r > 0.8), "{per_file:?}");
+    // Für Elise is not a goal: a left-hand arpeggio climbing into the right hand's range.
+    let (elise, _) = hands_rates(&[performance("fuer_elise_hands.mid")]);
+    assert!(elise > 0.9, "Für Elise: {elise}");
+
+    let raw = performance("mozart_k265_var1_raw.mid");
+    let out = tipiano(&["corpus", "hands", raw.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(
+        err.contains("mozart_k265_var1_raw.mid") && err.contains("named for no hand"),
+        "{err}"
+    );
+}

@@ -11,8 +11,8 @@ use crate::midi_out;
 use crate::music::{PieceSpec, PlayedNote, compose, ms, perform};
 use crate::noise::{NoiseModel, demand_factors};
 use crate::performer::{HandPerformer, Press};
-use crate::planner::{PlanNote, plan};
 use crate::rng::Rng;
+use ::fingering::planner::{PlanNote, plan};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
@@ -135,7 +135,7 @@ fn templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataError> {
 }
 
 /// One piece per MIDI file: its notes rounded to whole milliseconds (so the MIDI file written
-/// back holds them exactly), hands from the track names or else split at middle C, difficulty
+/// back holds them exactly), hands from the track names or else from `fingering::hands`, difficulty
 /// estimated from the note rate (2 notes a second: level 2; each 1.2 more: one level up).
 fn midi_templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataError> {
     let mut taken = std::collections::HashSet::new();
@@ -148,19 +148,23 @@ fn midi_templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataErr
             if performance.notes.is_empty() {
                 return Err(DataError::invalid(path, "no notes on the 88 keys"));
             }
+            // Notes whose track names no hand get the hand the search gives them.
+            let assigned = if performance.notes.iter().all(|n| n.hand.is_some()) {
+                Vec::new()
+            } else {
+                let plain: Vec<PlanNote> = performance.notes.iter().map(PlanNote::from).collect();
+                ::fingering::hands::assign(&plain)
+            };
             let mut notes: Vec<PlayedNote> = performance
                 .notes
                 .iter()
-                .map(|n| PlayedNote {
+                .enumerate()
+                .map(|(i, n)| PlayedNote {
                     onset_s: ms(n.onset_s),
                     offset_s: ms(n.offset_s).max(ms(n.onset_s) + 0.001),
                     key: n.key,
                     velocity: n.velocity,
-                    hand: n.hand.unwrap_or(if n.key >= data_schema::Key::C4 {
-                        Hand::Right
-                    } else {
-                        Hand::Left
-                    }),
+                    hand: n.hand.unwrap_or_else(|| assigned[i]),
                 })
                 .collect();
             notes.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));

@@ -4,7 +4,7 @@
 //!
 //! A simulated piece goes through the same stages a real recording has behind it: music is
 //! composed from textures real repertoire uses ([`music`]), fingered by a planner that
-//! minimises biomechanical cost ([`planner`]), played by a pianist with published hand
+//! minimises biomechanical cost (`fingering::planner`), played by a pianist with published hand
 //! dimensions ([`anthropometry`], [`performer`]), and captured with the errors markerless
 //! capture makes ([`noise`]). Unlike real capture it keeps the true motion, fingering and
 //! gestures ([`gestures`]) beside the captured motion, so every later stage can be scored.
@@ -18,5 +18,4 @@ pub mod midi_out;
 pub mod music;
 pub mod noise;
 pub mod performer;
-pub mod planner;
 pub mod rng;

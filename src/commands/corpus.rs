@@ -5,8 +5,10 @@ use crate::output::outln;
 use clap::Subcommand;
 use corpus::generate::{CorpusOptions, generate};
 use corpus::noise::NoiseModel;
-use corpus::planner::{Agreement, agreement_with_pig};
+use data_schema::PerHand;
 use data_schema::tables::metadata::Period;
+use fingering::Agreement;
+use fingering::planner::agreement_with_pig;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -32,7 +34,8 @@ pub enum CorpusCommand {
         #[arg(long, default_value = "furelise")]
         noise: String,
         /// Simulate performances of these real MIDI files instead of composing pieces (one piece
-        /// per file; hands from `Right Hand` / `Left Hand` tracks, else split at middle C).
+        /// per file; hands from `Right Hand` / `Left Hand` tracks, else assigned as `corpus
+        /// hands` measures it).
         #[arg(long, num_args = 1..)]
         midi: Vec<PathBuf>,
         /// The period to record for `--midi` pieces.
@@ -52,11 +55,31 @@ pub enum CorpusCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Take the hands away from files that say who plays what, assign them again as
+    /// `corpus generate --midi` does for a one-track file, and report how often the
+    /// assignment is the files' (per file and overall).
+    Hands {
+        /// MIDI files with `Right Hand` / `Left Hand` tracks, or PIG files.
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<PathBuf>,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(command: CorpusCommand) -> CommandResult {
     match command {
-        CorpusCommand::Plan { pig, json } => plan(&pig, json),
+        CorpusCommand::Plan { pig, json } => print_agreement(
+            &agreement_with_pig(&pig)?,
+            json,
+            "general match rate against the files' fingering (best published PIG models: 64–68 %)",
+        ),
+        CorpusCommand::Hands { files, json } => print_agreement(
+            &fingering::hands::agreement_with_files(&files)?,
+            json,
+            "share of the notes assigned the hand the file gives them",
+        ),
         CorpusCommand::Generate {
             midi,
             period,
@@ -119,14 +142,14 @@ struct Generated<'a> {
     summary: corpus::generate::Summary,
 }
 
-/// `corpus plan --json`.
+/// `corpus plan --json`, `corpus hands --json`.
 #[derive(serde::Serialize)]
-struct Plan {
+struct AgreementReport {
     files: Vec<FileAgreement>,
     overall: Overall,
 }
 
-/// The planner against every file together.
+/// Every file together.
 #[derive(serde::Serialize)]
 struct Overall {
     left: Agreement,
@@ -144,10 +167,14 @@ struct FileAgreement {
     rate: Option<f64>,
 }
 
-fn plan(files: &[PathBuf], json: bool) -> CommandResult {
-    let result = agreement_with_pig(files)?;
-    let rows: Vec<FileAgreement> = result
-        .files
+/// Each file's agreement and all of them together, as a table or JSON; `says` what the
+/// rate is.
+fn print_agreement(
+    files: &[(PathBuf, PerHand<Agreement>)],
+    json: bool,
+    says: &str,
+) -> CommandResult {
+    let rows: Vec<FileAgreement> = files
         .iter()
         .map(|(path, a)| FileAgreement {
             file: path.display().to_string(),
@@ -156,10 +183,15 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
             rate: a.both.rate(),
         })
         .collect();
-    let total = result.overall;
+    let mut total = PerHand::<Agreement>::default();
+    for (_, a) in files {
+        total.left.add(a.left);
+        total.right.add(a.right);
+        total.both.add(a.both);
+    }
     let overall = total.both;
     if json {
-        return print_json(&Plan {
+        return print_json(&AgreementReport {
             files: rows,
             overall: Overall {
                 left: total.left,
@@ -183,7 +215,7 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
         "right",
         "both"
     );
-    for (r, (_, a)) in rows.iter().zip(&result.files) {
+    for (r, (_, a)) in rows.iter().zip(files) {
         outln!(
             "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
             r.file,
@@ -201,7 +233,7 @@ fn plan(files: &[PathBuf], json: bool) -> CommandResult {
         pct(&total.right),
         pct(&overall)
     );
-    outln!("general match rate against the files' fingering (best published PIG models: 64–68 %)");
+    outln!("{says}");
     Ok(())
 }
 

@@ -12,6 +12,7 @@
 //!
 //! Intervals are in semitones and mirrored for the left hand, so one table serves both hands.
 
+use crate::Agreement;
 use data_schema::{DataError, Finger, Hand, Key, PerHand};
 use std::path::PathBuf;
 
@@ -24,6 +25,26 @@ pub struct PlanNote {
     pub onset_s: f64,
     /// Key-up time, seconds.
     pub offset_s: f64,
+}
+
+impl From<&import::pig::PigNote> for PlanNote {
+    fn from(n: &import::pig::PigNote) -> PlanNote {
+        PlanNote {
+            key: n.key,
+            onset_s: n.onset_s,
+            offset_s: n.offset_s,
+        }
+    }
+}
+
+impl From<&import::midi::MidiNote> for PlanNote {
+    fn from(n: &import::midi::MidiNote) -> PlanNote {
+        PlanNote {
+            key: n.key,
+            onset_s: n.onset_s,
+            offset_s: n.offset_s,
+        }
+    }
 }
 
 /// Notes whose onsets lie this close belong to one chord.
@@ -283,6 +304,43 @@ pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
     fingers
 }
 
+/// Plans the notes of each PIG file and counts how often the plan is the file's fingering
+/// (the general match rate of the PIG literature), file by file.
+pub fn agreement_with_pig(
+    files: &[PathBuf],
+) -> Result<Vec<(PathBuf, PerHand<Agreement>)>, DataError> {
+    files
+        .iter()
+        .map(|path| {
+            let notes: Vec<_> = import::pig::read(path)?
+                .iter()
+                .map(|n| (n.hand, PlanNote::from(n), n.finger))
+                .collect();
+            Ok((path.clone(), agreement(&notes)))
+        })
+        .collect()
+}
+
+/// Plans each hand of `notes` (`(hand, note, reference finger)`) and counts the agreement with
+/// the reference, per hand and for both.
+pub fn agreement(notes: &[(Hand, PlanNote, Finger)]) -> PerHand<Agreement> {
+    let [left, right] = Hand::BOTH.map(|hand| {
+        let mine: Vec<&(Hand, PlanNote, Finger)> = notes.iter().filter(|n| n.0 == hand).collect();
+        let planned = plan(hand, &mine.iter().map(|n| n.1).collect::<Vec<_>>());
+        Agreement {
+            matched: planned
+                .iter()
+                .zip(&mine)
+                .filter(|(p, n)| **p == n.2)
+                .count(),
+            notes: mine.len(),
+        }
+    });
+    let mut both = left;
+    both.add(right);
+    PerHand { left, right, both }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -335,83 +393,4 @@ mod tests {
         let slow = plan(Hand::Right, &line(&[64, 64, 64], 0.6));
         assert!(slow.windows(2).all(|w| w[0] == w[1]), "{slow:?}");
     }
-}
-
-/// How often the planner agrees with a reference fingering.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct Agreement {
-    /// Notes whose planned finger is the reference's (the pressing finger of a substitution).
-    pub matched: usize,
-    /// Notes compared.
-    pub notes: usize,
-}
-
-impl Agreement {
-    /// The general match rate, 0..=1 (`None` without notes).
-    pub fn rate(&self) -> Option<f64> {
-        (self.notes > 0).then(|| self.matched as f64 / self.notes as f64)
-    }
-
-    /// Both counts added.
-    pub fn add(&mut self, other: Agreement) {
-        self.matched += other.matched;
-        self.notes += other.notes;
-    }
-}
-
-/// Plans each hand of `notes` (`(hand, note, reference finger)`) and counts the agreement with
-/// the reference, per hand and for both.
-pub fn agreement(notes: &[(Hand, PlanNote, Finger)]) -> PerHand<Agreement> {
-    let [left, right] = Hand::BOTH.map(|hand| {
-        let mine: Vec<&(Hand, PlanNote, Finger)> = notes.iter().filter(|n| n.0 == hand).collect();
-        let planned = plan(hand, &mine.iter().map(|n| n.1).collect::<Vec<_>>());
-        Agreement {
-            matched: planned
-                .iter()
-                .zip(&mine)
-                .filter(|(p, n)| **p == n.2)
-                .count(),
-            notes: mine.len(),
-        }
-    });
-    let mut both = left;
-    both.add(right);
-    PerHand { left, right, both }
-}
-
-/// The planner against the expert fingering of PIG files: per file, and over all of them.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PigAgreement {
-    /// Each file with its agreement.
-    pub files: Vec<(PathBuf, PerHand<Agreement>)>,
-    /// Every file together.
-    pub overall: PerHand<Agreement>,
-}
-
-/// Plans the notes of each PIG file and counts how often the plan is the file's fingering
-/// (the general match rate of the PIG literature).
-pub fn agreement_with_pig(files: &[PathBuf]) -> Result<PigAgreement, DataError> {
-    let mut result = PigAgreement {
-        files: Vec::new(),
-        overall: PerHand::default(),
-    };
-    for path in files {
-        let notes: Vec<_> = import::pig::read(path)?
-            .iter()
-            .map(|n| {
-                let note = PlanNote {
-                    key: n.key,
-                    onset_s: n.onset_s,
-                    offset_s: n.offset_s,
-                };
-                (n.hand, note, n.finger)
-            })
-            .collect();
-        let found = agreement(&notes);
-        result.overall.left.add(found.left);
-        result.overall.right.add(found.right);
-        result.overall.both.add(found.both);
-        result.files.push((path.clone(), found));
-    }
-    Ok(result)
 }
