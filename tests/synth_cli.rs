@@ -9,6 +9,7 @@ use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::Split;
 use data_schema::{Finger, Hand, Joint};
 use std::path::{Path, PathBuf};
+use synth::inputs::FingeringFrom;
 use synth::stage1::{Press, press_spans};
 
 fn fixture(path: &str) -> PathBuf {
@@ -78,8 +79,8 @@ fn pressing(root: &Path, piece: &str, hand: Hand) -> Vec<[bool; 5]> {
         .into_iter()
         .find(|p| p.piece_id.as_str() == piece)
         .unwrap();
-    let music =
-        synth::inputs::Music::read(&dataset, data_schema::tables::fingering::Choice::Best).unwrap();
+    let best = FingeringFrom::Dataset(data_schema::tables::fingering::Choice::Best);
+    let music = synth::inputs::Music::read(&dataset, best).unwrap();
     let presses: Vec<Press> = music.presses(&meta.piece_id).to_vec();
     let n = meta.n_frames as usize;
     synth::features::press_mask(&press_spans(hand, &presses, dataset.info().fps, n), n)
@@ -702,4 +703,55 @@ fn windows_refuse_a_captured_motion_without_the_whole_hand_naming_its_file() {
         ],
     );
     assert!(!windows.exists());
+}
+
+#[test]
+fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
+    // Beringer's fingerings imported as the truth: notes, hands and experts' fingers, no
+    // motion at all (so the rows are key contact alone).
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("pig");
+    let r = root.to_str().unwrap();
+    let files = [
+        "scales_c_major_fingering.txt",
+        "scales_e_major_fingering.txt",
+        "broken_chords_a_minor_fingering.txt",
+    ]
+    .map(|f| fixture(&format!("beringer/{f}")).display().to_string());
+    let mut import = vec!["import", "pig", "--out", r, "--period", "Classical"];
+    import.extend(["--difficulty", "3"]);
+    import.extend(files.iter().map(String::as_str));
+    for args in [import, vec!["split", "--dataset", r, "--ratios", "1/1/1"]] {
+        let out = tipiano(&args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    }
+    let piece = test_piece(&root);
+    let report = json(&synth(
+        &root,
+        &dir.path().join("auto"),
+        &["--stage", "2", "--fingering", "auto"],
+    ));
+    assert_eq!(report["fingering"], "auto");
+    assert!(report["reference"].is_null());
+    assert_eq!(methods(&report)[0], "Stage 1");
+    for row in report["rows"].as_array().unwrap() {
+        assert!(row["vs_reference"].is_null(), "{row}");
+        assert!(row["f1"]["f1"].as_f64().unwrap() > 0.99, "{row}");
+    }
+    // The planner's agreement with the experts, as `corpus plan` counts it on the same file.
+    let agreement = &report["fingering_vs_truth"];
+    let plan = tipiano(&[
+        "corpus",
+        "plan",
+        "--json",
+        "--pig",
+        &fixture(&format!("beringer/{piece}.txt"))
+            .display()
+            .to_string(),
+    ]);
+    let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
+    assert_eq!(agreement["notes"], plan["overall"]["notes"]);
+    assert_eq!(agreement["matched"], plan["overall"]["matched"]);
+    let rate = agreement["matched"].as_f64().unwrap() / agreement["notes"].as_f64().unwrap();
+    assert!((0.3..0.95).contains(&rate), "{agreement}");
 }

@@ -37,6 +37,16 @@ impl From<&import::pig::PigNote> for PlanNote {
     }
 }
 
+impl From<&data_schema::tables::notes::Note> for PlanNote {
+    fn from(n: &data_schema::tables::notes::Note) -> PlanNote {
+        PlanNote {
+            key: n.key,
+            onset_s: n.onset_s,
+            offset_s: n.offset_s,
+        }
+    }
+}
+
 impl From<&import::midi::MidiNote> for PlanNote {
     fn from(n: &import::midi::MidiNote) -> PlanNote {
         PlanNote {

@@ -21,6 +21,7 @@ use prior::build::{BuildOptions, build_into, training_pieces};
 use split::{Ratios, SplitOptions};
 use std::path::PathBuf;
 use std::time::Instant;
+use synth::inputs::FingeringFrom;
 use synth::{Stage, SynthOptions};
 
 /// The default corpus' size: the one the shipped networks were trained on (with seed 0).
@@ -171,7 +172,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
         &pieces,
         &SynthOptions {
             stage,
-            fingering: Choice::Best,
+            fingering: FingeringFrom::Dataset(Choice::Best),
             out: motion_dir.clone(),
             models: std::path::PathBuf::from(synth::SHIPPED_MODELS),
             backend: synth::model::Backend::Tract,

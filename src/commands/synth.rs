@@ -11,6 +11,7 @@ use metrics::Prf;
 use metrics::report::GroupFigures;
 use std::path::PathBuf;
 use synth::guarantees::Masking;
+use synth::inputs::FingeringFrom;
 use synth::model::Backend;
 use synth::score::PoseFigures;
 use synth::training::{Target, WindowsOptions};
@@ -44,9 +45,10 @@ struct RunArgs {
     /// The pieces to synthesize.
     #[arg(long, default_value = "test", value_parser = parse_split)]
     split: Split,
-    /// Which fingering drives the fingers: best, truth, rule, human.
-    #[arg(long, default_value = "best", value_parser = parse_choice)]
-    fingering: Choice,
+    /// Which fingering drives the fingers: best, truth, rule, human (the dataset's tables), or
+    /// auto (the planner on the notes alone, as for a MIDI file nobody fingered).
+    #[arg(long, default_value = "best", value_parser = parse_fingering_from)]
+    fingering: FingeringFrom,
     /// Folder for <piece>.parquet files (motion layout, the stage's joints only).
     #[arg(long)]
     out: PathBuf,
@@ -198,15 +200,34 @@ fn windows(args: WindowsArgs) -> CommandResult {
     Ok(())
 }
 
+/// `--fingering`: one of the dataset's choices, or `auto`.
+fn parse_fingering_from(text: &str) -> Result<FingeringFrom, String> {
+    if text == "auto" {
+        return Ok(FingeringFrom::Auto);
+    }
+    Choice::parse(text)
+        .map(FingeringFrom::Dataset)
+        .ok_or_else(|| format!("`{text}` is not best, human, rule, truth or auto"))
+}
+
 /// The report as the paper's table: key contact and the figures against the reference, then
 /// (where the reference is the truth) against the captured motion, then Stage 1's and the
 /// last fingertip stage's error on pressing and free frames.
 pub fn print_report(report: &SynthReport, split: Split) {
     outln!();
     outln!(
-        "{split} split, {} pieces; frame-level key contact, Disklavier thresholds (−1.19 / +10.38 mm)",
-        report.pieces
+        "{split} split, {} pieces, fingering {}; frame-level key contact, Disklavier thresholds \
+         (−1.19 / +10.38 mm)",
+        report.pieces,
+        report.fingering.as_str()
     );
+    if let Some(a) = report.fingering_vs_truth {
+        outln!(
+            "the planner's fingering: {:.1} % of {} notes as the truth",
+            100.0 * a.rate().unwrap_or(0.0),
+            a.notes
+        );
+    }
     let against = match &report.reference {
         Some(reference) => format!("vs {reference}"),
         None => "no reference motion".into(),

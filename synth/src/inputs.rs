@@ -8,15 +8,102 @@ use crate::window::{LEN, LowPass};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::embeddings::Embeddings;
-use data_schema::tables::fingering::{self, Choice};
+use data_schema::tables::fingering::Choice;
 use data_schema::tables::metadata::PieceMeta;
-use data_schema::tables::{notes, pedal};
+use data_schema::tables::{self, notes, pedal};
 use data_schema::units::FrameRate;
-use data_schema::{DataError, Hand, Key};
+use data_schema::{DataError, FingeringCode, Hand, Key};
+use fingering::planner::PlanNote;
 use glam::Vec3;
 use prior::{Prior, region_of};
 use std::collections::HashMap;
 use std::sync::Arc;
+
+/// Where synthesis takes its fingering from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FingeringFrom {
+    /// The dataset's tables, as `choice` reads them (annotated, extracted, or the truth).
+    Dataset(Choice),
+    /// The fingering planner on the notes alone, hands from the notes where they say and else
+    /// assigned (`fingering::hands`): what a user with nothing but a MIDI file has.
+    Auto,
+}
+
+impl FingeringFrom {
+    /// `best`, `truth`, … or `auto`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FingeringFrom::Dataset(choice) => choice.as_str(),
+            FingeringFrom::Auto => "auto",
+        }
+    }
+}
+
+impl serde::Serialize for FingeringFrom {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+/// A note's finger, as one of [`FingeringFrom`]'s sources gives it.
+type CodeOf = Box<dyn Fn(&notes::Note) -> Option<FingeringCode>>;
+
+/// Each note's finger as the planner gives it, by piece and note id.
+fn planned(all: &[notes::Note]) -> HashMap<(PieceId, u32), FingeringCode> {
+    let mut by_piece: HashMap<&PieceId, Vec<&notes::Note>> = HashMap::new();
+    for n in all {
+        by_piece.entry(&n.piece_id).or_default().push(n);
+    }
+    let mut out = HashMap::new();
+    for (piece, notes) in by_piece {
+        let plain: Vec<PlanNote> = notes.iter().map(|&n| PlanNote::from(n)).collect();
+        let assigned = if notes.iter().all(|n| n.hand.is_some()) {
+            Vec::new()
+        } else {
+            fingering::hands::assign(&plain)
+        };
+        let hand_of = |i: usize| notes[i].hand.unwrap_or_else(|| assigned[i]);
+        for hand in Hand::BOTH {
+            let mine: Vec<usize> = (0..notes.len()).filter(|&i| hand_of(i) == hand).collect();
+            let fingers =
+                fingering::planner::plan(hand, &mine.iter().map(|&i| plain[i]).collect::<Vec<_>>());
+            for (&i, finger) in mine.iter().zip(fingers) {
+                out.insert(
+                    (piece.clone(), notes[i].note_id),
+                    FingeringCode::of(hand, finger),
+                );
+            }
+        }
+    }
+    out
+}
+
+/// How often the planner's fingering ([`FingeringFrom::Auto`]) is the truth's, over the notes
+/// of `pieces` that have a true finger; `None` where none has.
+pub fn auto_vs_truth(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+) -> Result<Option<fingering::Agreement>, DataError> {
+    let wanted: std::collections::HashSet<&PieceId> = pieces.iter().map(|p| &p.piece_id).collect();
+    let all: Vec<notes::Note> = notes::read(&dataset.notes_path())?
+        .into_iter()
+        .filter(|n| wanted.contains(&n.piece_id))
+        .collect();
+    let truth = tables::fingering::chosen(dataset, Choice::Truth)?;
+    let auto = planned(&all);
+    let mut out = fingering::Agreement::default();
+    for n in &all {
+        if let Some(true_code) = truth.get(&n.piece_id, n.note_id) {
+            out.add(fingering::Agreement {
+                matched: usize::from(
+                    auto.get(&(n.piece_id.clone(), n.note_id)) == Some(&true_code),
+                ),
+                notes: 1,
+            });
+        }
+    }
+    Ok((out.notes > 0).then_some(out))
+}
 
 /// The notes of every piece with the chosen fingering, the sustain pedal, and the external
 /// embeddings where the user gives them.
@@ -33,12 +120,23 @@ struct PieceEmbeddings {
 }
 
 impl Music {
-    /// Reads the dataset's notes, the `choice` fingering and `pedal.parquet` (none when absent).
-    pub fn read(dataset: &Dataset, choice: Choice) -> Result<Music, DataError> {
-        let codes = fingering::chosen(dataset, choice)?;
+    /// Reads the dataset's notes, the fingering `from` says and `pedal.parquet` (none when
+    /// absent).
+    pub fn read(dataset: &Dataset, from: FingeringFrom) -> Result<Music, DataError> {
+        let all = notes::read(&dataset.notes_path())?;
+        let code_of: CodeOf = match from {
+            FingeringFrom::Dataset(choice) => {
+                let codes = tables::fingering::chosen(dataset, choice)?;
+                Box::new(move |n| codes.get(&n.piece_id, n.note_id))
+            }
+            FingeringFrom::Auto => {
+                let codes = planned(&all);
+                Box::new(move |n| codes.get(&(n.piece_id.clone(), n.note_id)).copied())
+            }
+        };
         let mut presses: HashMap<PieceId, Vec<Press>> = HashMap::new();
-        for n in notes::read(&dataset.notes_path())? {
-            if let Some(code) = codes.get(&n.piece_id, n.note_id) {
+        for n in &all {
+            if let Some(code) = code_of(n) {
                 presses.entry(n.piece_id.clone()).or_default().push(Press {
                     key: n.key,
                     onset_s: n.onset_s,

@@ -29,13 +29,12 @@ use cascade::{HandMotion, Models};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
 use data_schema::parallel::map_pieces;
-use data_schema::tables::fingering::Choice;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::{DataError, Finger, Joint};
 use glam::Vec3;
 use guarantees::Masking;
-use inputs::{Music, piece_inputs};
+use inputs::{FingeringFrom, Music, piece_inputs};
 use model::{Backend, Network};
 use pose::PoseModels;
 use prior::Prior;
@@ -92,7 +91,7 @@ pub struct SynthOptions {
     /// The stage whose output is written.
     pub stage: Stage,
     /// Which fingering drives the fingers.
-    pub fingering: Choice,
+    pub fingering: FingeringFrom,
     /// Folder for the `<piece>.parquet` motion files.
     pub out: PathBuf,
     /// The networks' folder (Stages 2 to 4).
@@ -139,6 +138,10 @@ pub struct SynthReport {
     pub press_split: Vec<(String, PressSplit)>,
     /// Stage 4: whose bones the hands were given, and what its smoothing changed.
     pub pose: Option<PoseSummary>,
+    /// The fingering that drove the fingers.
+    pub fingering: FingeringFrom,
+    /// With `auto`: how often the planner's finger is the truth's, where the dataset has one.
+    pub fingering_vs_truth: Option<fingering::Agreement>,
 }
 
 /// What Stage 4 did beside its motion.
@@ -337,6 +340,11 @@ pub fn run(
         rows,
         press_split,
         pose: pose_summary,
+        fingering: options.fingering,
+        fingering_vs_truth: match options.fingering {
+            FingeringFrom::Auto => inputs::auto_vs_truth(dataset, pieces)?,
+            FingeringFrom::Dataset(_) => None,
+        },
     })
 }
 
