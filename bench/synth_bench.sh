@@ -8,7 +8,8 @@
 #
 # Needs a release build, a dataset with splits and a prior (`tipiano demo` makes one in
 # tipiano-demo/), and ONNX Runtime: ORT_DYLIB_PATH, or a python whose onnxruntime wheel has it
-# ($TIPIANO_PYTHON, else python3).
+# ($TIPIANO_PYTHON, else python3). With BENCH_REPORTS=DIR each backend's `--json` report (the
+# table) is kept there as BACKEND.json.
 set -euo pipefail
 dataset=${1:?usage: bench/synth_bench.sh DATASET [MODELS [STAGE]]}
 here=$(cd "$(dirname "$0")" && pwd)
@@ -37,6 +38,9 @@ m = re.search(r'Elapsed \(wall clock\) time.*: (?:(\d+):)?(\d+):([\d.]+)', t)
 h, mi, s = m.groups()
 print(int(h or 0) * 3600 + int(mi) * 60 + float(s))")
   peak=$(grep 'Maximum resident' "$work/$backend.time" | awk '{print $6}')
+  if [ -n "${BENCH_REPORTS:-}" ]; then
+    mkdir -p "$BENCH_REPORTS" && cp "$work/$backend.json" "$BENCH_REPORTS/$backend.json"
+  fi
   "$python" -c "print(f'$backend: {${wall[$backend]}:.1f} s for {$music:.0f} s of music = {$music / ${wall[$backend]}:.1f}x real time, peak RSS {$peak / 1024:.0f} MB')"
 done
 "$python" -c "print(f'tract / ONNX Runtime wall clock: {${wall[tract]} / ${wall[onnxruntime]}:.2f}')"

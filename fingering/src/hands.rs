@@ -18,7 +18,7 @@
 //! Measured with `tipiano corpus hands` (`fingering/README.md`).
 
 use crate::Agreement;
-use crate::planner::PlanNote;
+use crate::planner::{PlanNote, onset_groups};
 use data_schema::{DataError, Hand, PerHand};
 use std::path::{Path, PathBuf};
 
@@ -50,23 +50,7 @@ struct History {
 
 /// The hand of each of `notes` (in their order).
 pub fn assign(notes: &[PlanNote]) -> Vec<Hand> {
-    let mut order: Vec<usize> = (0..notes.len()).collect();
-    order.sort_by(|&a, &b| {
-        notes[a]
-            .onset_s
-            .total_cmp(&notes[b].onset_s)
-            .then(notes[a].key.cmp(&notes[b].key))
-    });
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for i in order {
-        match groups.last_mut() {
-            Some(g) if notes[i].onset_s - notes[g[0]].onset_s < GROUP_S => g.push(i),
-            _ => groups.push(vec![i]),
-        }
-    }
-    for g in &mut groups {
-        g.sort_by_key(|&i| notes[i].key);
-    }
+    let groups = onset_groups(notes, GROUP_S, usize::MAX);
     // The search: one layer of histories per group, each pointing at its parent.
     let mut layers: Vec<Vec<History>> = vec![vec![History {
         cost: 0.0,

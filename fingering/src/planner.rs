@@ -210,8 +210,8 @@ fn assignments(hand: Hand, m: usize) -> Vec<Vec<u8>> {
 }
 
 /// Notes grouped into chords: indices into the input, each group ascending by key, groups in
-/// onset order, at most five notes to a group.
-fn groups(notes: &[PlanNote]) -> Vec<Vec<usize>> {
+/// onset order; a group takes notes starting within `window_s` of its first, at most `most`.
+pub(crate) fn onset_groups(notes: &[PlanNote], window_s: f64, most: usize) -> Vec<Vec<usize>> {
     let mut order: Vec<usize> = (0..notes.len()).collect();
     order.sort_by(|&a, &b| {
         notes[a]
@@ -222,7 +222,7 @@ fn groups(notes: &[PlanNote]) -> Vec<Vec<usize>> {
     let mut out: Vec<Vec<usize>> = Vec::new();
     for i in order {
         match out.last_mut() {
-            Some(g) if notes[i].onset_s - notes[g[0]].onset_s < CHORD_WINDOW_S && g.len() < 5 => {
+            Some(g) if notes[i].onset_s - notes[g[0]].onset_s < window_s && g.len() < most => {
                 g.push(i)
             }
             _ => out.push(vec![i]),
@@ -236,7 +236,8 @@ fn groups(notes: &[PlanNote]) -> Vec<Vec<usize>> {
 
 /// The planned finger of every note of `notes`, all played by `hand`, in input order.
 pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
-    let groups = groups(notes);
+    // At most five notes to a chord: one hand's fingers.
+    let groups = onset_groups(notes, CHORD_WINDOW_S, 5);
     let mut fingers = vec![Finger::Thumb; notes.len()];
     if groups.is_empty() {
         return fingers;
