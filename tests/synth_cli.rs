@@ -733,7 +733,37 @@ fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
     ));
     assert_eq!(report["fingering"], "auto");
     assert!(report["reference"].is_null());
-    assert_eq!(methods(&report)[0], "Stage 1");
+    // The annotated fingering's rows, then the planner's.
+    assert_eq!(
+        methods(&report),
+        [
+            "Stage 1",
+            "Stage 2.1",
+            "Stage 2.2",
+            "Stage 2.3",
+            "Stage 1 (auto)",
+            "Stage 2.1 (auto)",
+            "Stage 2.2 (auto)",
+            "Stage 2.3 (auto)"
+        ]
+    );
+    assert_eq!(
+        report["rows"][5]["vs_baseline"]["against"],
+        "Stage 1 (auto)"
+    );
+    // The annotated run's motion went to a staging folder, gone now; --out has the planner's.
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".tipiano-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    assert!(
+        dir.path()
+            .join("auto")
+            .join(format!("{piece}.parquet"))
+            .exists()
+    );
     for row in report["rows"].as_array().unwrap() {
         assert!(row["vs_reference"].is_null(), "{row}");
         assert!(row["f1"]["f1"].as_f64().unwrap() > 0.99, "{row}");

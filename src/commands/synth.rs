@@ -46,7 +46,8 @@ struct RunArgs {
     #[arg(long, default_value = "test", value_parser = parse_split)]
     split: Split,
     /// Which fingering drives the fingers: best, truth, rule, human (the dataset's tables), or
-    /// auto (the planner on the notes alone, as for a MIDI file nobody fingered).
+    /// auto (the planner on the notes alone, as for a MIDI file nobody fingered: the table
+    /// then has its rows beside those of the annotated fingering, and --out its motion).
     #[arg(long, default_value = "best", value_parser = parse_fingering_from)]
     fingering: FingeringFrom,
     /// Folder for <piece>.parquet files (motion layout, the stage's joints only).
@@ -147,7 +148,13 @@ fn synthesise(args: RunArgs) -> CommandResult {
         allow_leakage: args.allow_leakage,
         embeddings: args.embeddings,
     };
-    let bar = pieces_bar("synthesising", pieces.len());
+    // With auto fingering the cascade runs twice: on the annotated fingering, then the planner's.
+    let runs = if options.fingering == FingeringFrom::Auto {
+        2
+    } else {
+        1
+    };
+    let bar = pieces_bar("synthesising", runs * pieces.len());
     let report = synth::run(&dataset, &pieces, &options, || bar.inc(1))?;
     bar.finish_and_clear();
     if args.json {
@@ -215,11 +222,14 @@ fn parse_fingering_from(text: &str) -> Result<FingeringFrom, String> {
 /// last fingertip stage's error on pressing and free frames.
 pub fn print_report(report: &SynthReport, split: Split) {
     outln!();
+    let fingering = match report.fingering {
+        FingeringFrom::Auto => "best and the planner's (rows marked (auto))".to_string(),
+        from => from.as_str().to_string(),
+    };
     outln!(
-        "{split} split, {} pieces, fingering {}; frame-level key contact, Disklavier thresholds \
-         (−1.19 / +10.38 mm)",
-        report.pieces,
-        report.fingering.as_str()
+        "{split} split, {} pieces, fingering {fingering}; frame-level key contact, Disklavier \
+         thresholds (−1.19 / +10.38 mm)",
+        report.pieces
     );
     if let Some(a) = report.fingering_vs_truth {
         outln!(

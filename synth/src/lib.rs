@@ -29,6 +29,7 @@ use cascade::{HandMotion, Models};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
 use data_schema::parallel::map_pieces;
+use data_schema::tables::fingering::Choice;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::{DataError, Finger, Joint};
@@ -159,11 +160,59 @@ pub struct PoseSummary {
 /// Synthesises `options.stage` for `pieces` from the dataset's notes, fingering and prior,
 /// writes it to `options.out` and scores it and every earlier stage beside the captured
 /// motion. Everything is written to a staging folder first: on any error `out` is untouched.
+///
+/// With [`FingeringFrom::Auto`] the cascade runs twice, on the annotated fingering (`best`)
+/// and on the planner's, and the report holds both sets of rows, the planner's labelled
+/// `(auto)` (the paper's table sets Tipiano_auto beside Tipiano); `out` gets the planner's
+/// motion. `tick` is called once a piece each time.
 pub fn run(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     options: &SynthOptions,
     tick: impl Fn() + Sync,
+) -> Result<SynthReport, DataError> {
+    if options.fingering != FingeringFrom::Auto {
+        return run_once(dataset, pieces, options, &tick);
+    }
+    let beside = data_schema::staging::folder_beside(&options.out, ".tipiano-annotated-")?;
+    let annotated_options = SynthOptions {
+        fingering: FingeringFrom::Dataset(Choice::Best),
+        out: beside.path().join("motion"),
+        ..options.clone()
+    };
+    let annotated = run_once(dataset, pieces, &annotated_options, &tick)?;
+    let mut auto = run_once(dataset, pieces, options, &tick)?;
+    let auto_label = |label: &str| format!("{label} (auto)");
+    let first_stage = auto
+        .rows
+        .iter()
+        .position(|r| r.method == Stage::One.label())
+        .expect("Stage 1 is always a row");
+    let auto_rows = auto.rows.split_off(first_stage).into_iter().map(|mut r| {
+        r.method = auto_label(&r.method);
+        if let Some(paired) = r.vs_baseline.as_mut() {
+            paired.against = auto_label(&paired.against);
+        }
+        r
+    });
+    auto.rows = annotated.rows.into_iter().chain(auto_rows).collect();
+    let auto_splits = std::mem::take(&mut auto.press_split)
+        .into_iter()
+        .map(|(label, split)| (auto_label(&label), split));
+    auto.press_split = annotated
+        .press_split
+        .into_iter()
+        .chain(auto_splits)
+        .collect();
+    Ok(auto)
+}
+
+/// [`run`] with one fingering.
+fn run_once(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    options: &SynthOptions,
+    tick: &(impl Fn() + Sync),
 ) -> Result<SynthReport, DataError> {
     if pieces.is_empty() {
         return Err(DataError::invalid(
