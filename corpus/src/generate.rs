@@ -149,12 +149,9 @@ fn midi_templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataErr
                 return Err(DataError::invalid(path, "no notes on the 88 keys"));
             }
             // Notes whose track names no hand get the hand the search gives them.
-            let assigned = if performance.notes.iter().all(|n| n.hand.is_some()) {
-                Vec::new()
-            } else {
-                let plain: Vec<PlanNote> = performance.notes.iter().map(PlanNote::from).collect();
-                ::fingering::hands::assign(&plain)
-            };
+            let plain: Vec<PlanNote> = performance.notes.iter().map(PlanNote::from).collect();
+            let named: Vec<Option<Hand>> = performance.notes.iter().map(|n| n.hand).collect();
+            let hands = ::fingering::hands::complete(&named, &plain);
             let mut notes: Vec<PlayedNote> = performance
                 .notes
                 .iter()
@@ -164,7 +161,7 @@ fn midi_templates(options: &CorpusOptions) -> Result<Vec<PieceTemplate>, DataErr
                     offset_s: ms(n.offset_s).max(ms(n.onset_s) + 0.001),
                     key: n.key,
                     velocity: n.velocity,
-                    hand: n.hand.unwrap_or_else(|| assigned[i]),
+                    hand: hands[i],
                 })
                 .collect();
             notes.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));

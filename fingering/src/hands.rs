@@ -90,6 +90,20 @@ pub fn assign(notes: &[PlanNote]) -> Vec<Hand> {
     hands
 }
 
+/// Each note's hand: `named[i]` where its source names it, else the one [`assign`] gives it
+/// (the search runs only when some note has no hand).
+pub fn complete(named: &[Option<Hand>], notes: &[PlanNote]) -> Vec<Hand> {
+    if let Some(all) = named.iter().copied().collect::<Option<Vec<Hand>>>() {
+        return all;
+    }
+    let assigned = assign(notes);
+    named
+        .iter()
+        .zip(assigned)
+        .map(|(n, a)| n.unwrap_or(a))
+        .collect()
+}
+
 /// `h` after a group of `pitches` (ascending) at `at` s, the lowest `split` to the left hand;
 /// `None` where a hand would hold more than five notes.
 fn step(h: &History, parent: usize, split: usize, pitches: &[i32], at: f64) -> Option<History> {
@@ -245,6 +259,19 @@ mod tests {
         let hands: Vec<Hand> = played.iter().map(|(h, _)| *h).collect();
         assert_eq!(assign(&notes), hands);
         assert_eq!(agreement(&played).both.rate(), Some(1.0));
+    }
+
+    #[test]
+    fn named_hands_are_kept_and_only_the_others_assigned() {
+        let notes = [note(40, 0.0), note(76, 0.0), note(72, 0.5)];
+        // The source says the low note is the right hand's (a crossing): that stands.
+        let named = [Some(Hand::Right), None, None];
+        assert_eq!(
+            complete(&named, &notes),
+            [Hand::Right, Hand::Right, Hand::Right]
+        );
+        let all = [Some(Hand::Left); 3];
+        assert_eq!(complete(&all, &notes), [Hand::Left; 3]);
     }
 
     #[test]

@@ -57,14 +57,10 @@ fn planned(all: &[notes::Note]) -> HashMap<(PieceId, u32), FingeringCode> {
     let mut out = HashMap::new();
     for (piece, notes) in by_piece {
         let plain: Vec<PlanNote> = notes.iter().map(|&n| PlanNote::from(n)).collect();
-        let assigned = if notes.iter().all(|n| n.hand.is_some()) {
-            Vec::new()
-        } else {
-            fingering::hands::assign(&plain)
-        };
-        let hand_of = |i: usize| notes[i].hand.unwrap_or_else(|| assigned[i]);
+        let named: Vec<Option<Hand>> = notes.iter().map(|n| n.hand).collect();
+        let hands = fingering::hands::complete(&named, &plain);
         for hand in Hand::BOTH {
-            let mine: Vec<usize> = (0..notes.len()).filter(|&i| hand_of(i) == hand).collect();
+            let mine: Vec<usize> = (0..notes.len()).filter(|&i| hands[i] == hand).collect();
             let fingers =
                 fingering::planner::plan(hand, &mine.iter().map(|&i| plain[i]).collect::<Vec<_>>());
             for (&i, finger) in mine.iter().zip(fingers) {
