@@ -769,7 +769,7 @@ fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
         assert!(row["f1"]["f1"].as_f64().unwrap() > 0.99, "{row}");
     }
     // The planner's agreement with the experts, as `corpus plan` counts it on the same file.
-    let agreement = &report["fingering_vs_truth"];
+    let agreement = &report["auto_fingering"]["vs_truth"];
     let plan = tipiano(&[
         "corpus",
         "plan",
@@ -784,4 +784,9 @@ fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
     assert_eq!(agreement["matched"], plan["overall"]["matched"]);
     let rate = agreement["matched"].as_f64().unwrap() / agreement["notes"].as_f64().unwrap();
     assert!((0.3..0.95).contains(&rate), "{agreement}");
+    // A scale, one note at a time in each hand: nothing held by one finger, nothing stretched.
+    let playable = &report["auto_fingering"]["playability"];
+    assert_eq!(playable["notes"], agreement["notes"]);
+    assert_eq!(playable["finger_on_two_keys"], 0, "{playable}");
+    assert_eq!(playable["beyond_reach"], 0, "{playable}");
 }

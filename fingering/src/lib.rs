@@ -7,6 +7,7 @@
 
 pub mod hands;
 pub mod planner;
+pub mod playability;
 
 /// How often a guess (the planner's finger, the assigned hand) agrees with a reference.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]

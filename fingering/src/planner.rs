@@ -63,7 +63,7 @@ const CHORD_WINDOW_S: f64 = 0.03;
 /// Parncutt's span table for the right hand: for the finger pair (lower, higher) the interval in
 /// semitones from the lower finger's key to the higher finger's key:
 /// MinPrac, MinComf, MinRel, MaxRel, MaxComf, MaxPrac.
-fn spans(lo: u8, hi: u8) -> [i32; 6] {
+pub(crate) fn spans(lo: u8, hi: u8) -> [i32; 6] {
     match (lo, hi) {
         (1, 2) => [-5, -3, 1, 5, 8, 10],
         (1, 3) => [-4, -2, 3, 7, 10, 12],
@@ -93,7 +93,7 @@ fn span_cost(lo: u8, hi: u8, s: i32) -> (f64, f64) {
 }
 
 /// Interval from `a` to `b` as the right hand sees it (the left hand's is mirrored).
-fn interval(hand: Hand, a: Key, b: Key) -> i32 {
+pub(crate) fn interval(hand: Hand, a: Key, b: Key) -> i32 {
     let d = b.index() as i32 - a.index() as i32;
     if hand == Hand::Right { d } else { -d }
 }

@@ -231,11 +231,20 @@ pub fn print_report(report: &SynthReport, split: Split) {
          thresholds (−1.19 / +10.38 mm)",
         report.pieces
     );
-    if let Some(a) = report.fingering_vs_truth {
+    if let Some(auto) = report.auto_fingering {
+        let p = auto.playability;
         outln!(
-            "the planner's fingering: {:.1} % of {} notes as the truth",
-            100.0 * a.rate().unwrap_or(0.0),
-            a.notes
+            "the planner's fingering: {}; over its {} notes, {} pairs of keys held at once by one \
+             finger and {} pairs held beyond their fingers' reach",
+            auto.vs_truth
+                .map_or("no truth to compare with".into(), |a| format!(
+                    "{:.1} % of {} notes as the truth",
+                    100.0 * a.rate().unwrap_or(0.0),
+                    a.notes
+                )),
+            p.notes,
+            p.finger_on_two_keys,
+            p.beyond_reach
         );
     }
     let against = match &report.reference {

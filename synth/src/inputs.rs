@@ -14,6 +14,7 @@ use data_schema::tables::{self, notes, pedal};
 use data_schema::units::FrameRate;
 use data_schema::{DataError, FingeringCode, Hand, Key};
 use fingering::planner::PlanNote;
+use fingering::playability::Playability;
 use glam::Vec3;
 use prior::{Prior, region_of};
 use std::collections::HashMap;
@@ -48,21 +49,24 @@ impl serde::Serialize for FingeringFrom {
 /// A note's finger, as one of [`FingeringFrom`]'s sources gives it.
 type CodeOf = Box<dyn Fn(&notes::Note) -> Option<FingeringCode>>;
 
-/// Each note's finger as the planner gives it, by piece and note id.
-fn planned(all: &[notes::Note]) -> HashMap<(PieceId, u32), FingeringCode> {
+/// Each note's finger as the planner gives it, by piece and note id, and how playable that
+/// fingering is ([`fingering::playability`]).
+fn planned(all: &[notes::Note]) -> (HashMap<(PieceId, u32), FingeringCode>, Playability) {
     let mut by_piece: HashMap<&PieceId, Vec<&notes::Note>> = HashMap::new();
     for n in all {
         by_piece.entry(&n.piece_id).or_default().push(n);
     }
     let mut out = HashMap::new();
+    let mut playable = Playability::default();
     for (piece, notes) in by_piece {
         let plain: Vec<PlanNote> = notes.iter().map(|&n| PlanNote::from(n)).collect();
         let named: Vec<Option<Hand>> = notes.iter().map(|n| n.hand).collect();
         let hands = fingering::hands::complete(&named, &plain);
         for hand in Hand::BOTH {
             let mine: Vec<usize> = (0..notes.len()).filter(|&i| hands[i] == hand).collect();
-            let fingers =
-                fingering::planner::plan(hand, &mine.iter().map(|&i| plain[i]).collect::<Vec<_>>());
+            let played: Vec<PlanNote> = mine.iter().map(|&i| plain[i]).collect();
+            let fingers = fingering::planner::plan(hand, &played);
+            playable.add(fingering::playability::check(hand, &played, &fingers));
             for (&i, finger) in mine.iter().zip(fingers) {
                 out.insert(
                     (piece.clone(), notes[i].note_id),
@@ -71,22 +75,27 @@ fn planned(all: &[notes::Note]) -> HashMap<(PieceId, u32), FingeringCode> {
             }
         }
     }
-    out
+    (out, playable)
 }
 
-/// How often the planner's fingering ([`FingeringFrom::Auto`]) is the truth's, over the notes
-/// of `pieces` that have a true finger; `None` where none has.
-pub fn auto_vs_truth(
-    dataset: &Dataset,
-    pieces: &[PieceMeta],
-) -> Result<Option<fingering::Agreement>, DataError> {
+/// The planner's fingering of some pieces, judged.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct AutoFingering {
+    /// How often it is the truth's, over the notes with a true finger; `None` where none has.
+    pub vs_truth: Option<fingering::Agreement>,
+    /// Whether a hand can play it as written.
+    pub playability: Playability,
+}
+
+/// [`FingeringFrom::Auto`]'s fingering of `pieces`, against the truth's and for playability.
+pub fn auto_fingering(dataset: &Dataset, pieces: &[PieceMeta]) -> Result<AutoFingering, DataError> {
     let wanted: std::collections::HashSet<&PieceId> = pieces.iter().map(|p| &p.piece_id).collect();
     let all: Vec<notes::Note> = notes::read(&dataset.notes_path())?
         .into_iter()
         .filter(|n| wanted.contains(&n.piece_id))
         .collect();
     let truth = tables::fingering::chosen(dataset, Choice::Truth)?;
-    let auto = planned(&all);
+    let (auto, playability) = planned(&all);
     let mut out = fingering::Agreement::default();
     for n in &all {
         if let Some(true_code) = truth.get(&n.piece_id, n.note_id) {
@@ -98,7 +107,10 @@ pub fn auto_vs_truth(
             });
         }
     }
-    Ok((out.notes > 0).then_some(out))
+    Ok(AutoFingering {
+        vs_truth: (out.notes > 0).then_some(out),
+        playability,
+    })
 }
 
 /// The notes of every piece with the chosen fingering, the sustain pedal, and the external
@@ -126,7 +138,7 @@ impl Music {
                 Box::new(move |n| codes.get(&n.piece_id, n.note_id))
             }
             FingeringFrom::Auto => {
-                let codes = planned(&all);
+                let (codes, _) = planned(&all);
                 Box::new(move |n| codes.get(&(n.piece_id.clone(), n.note_id)).copied())
             }
         };

@@ -141,8 +141,9 @@ pub struct SynthReport {
     pub pose: Option<PoseSummary>,
     /// The fingering that drove the fingers.
     pub fingering: FingeringFrom,
-    /// With `auto`: how often the planner's finger is the truth's, where the dataset has one.
-    pub fingering_vs_truth: Option<fingering::Agreement>,
+    /// With `auto`: how often the planner's finger is the truth's (where the dataset has one),
+    /// and whether its fingering is playable.
+    pub auto_fingering: Option<inputs::AutoFingering>,
 }
 
 /// What Stage 4 did beside its motion.
@@ -390,8 +391,8 @@ fn run_once(
         press_split,
         pose: pose_summary,
         fingering: options.fingering,
-        fingering_vs_truth: match options.fingering {
-            FingeringFrom::Auto => inputs::auto_vs_truth(dataset, pieces)?,
+        auto_fingering: match options.fingering {
+            FingeringFrom::Auto => Some(inputs::auto_fingering(dataset, pieces)?),
             FingeringFrom::Dataset(_) => None,
         },
     })

@@ -1,0 +1,103 @@
+//! Whether a hand can play a fingering as written: no finger on two keys at once, and no two
+//! keys held together further apart than their fingers reach.
+//!
+//! The reach is Parncutt et al.'s (1997) practical span for the finger pair (the planner's
+//! table, `MinPrac`..`MaxPrac`): beyond it a pianist would have to move the hand, which two
+//! keys held down at once do not allow.
+
+use crate::planner::{PlanNote, interval, spans};
+use data_schema::{Finger, Hand};
+
+/// What [`check`] found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Playability {
+    /// Notes checked.
+    pub notes: usize,
+    /// Pairs of notes sounding together on one finger (different keys).
+    pub finger_on_two_keys: usize,
+    /// Pairs of notes sounding together whose keys lie beyond their fingers' practical span.
+    pub beyond_reach: usize,
+}
+
+impl Playability {
+    /// Both counts added.
+    pub fn add(&mut self, other: Playability) {
+        self.notes += other.notes;
+        self.finger_on_two_keys += other.finger_on_two_keys;
+        self.beyond_reach += other.beyond_reach;
+    }
+}
+
+/// Checks `fingers` (one per note) on `notes`, all played by `hand`.
+pub fn check(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Playability {
+    let mut order: Vec<usize> = (0..notes.len()).collect();
+    order.sort_by(|&a, &b| notes[a].onset_s.total_cmp(&notes[b].onset_s));
+    let mut out = Playability {
+        notes: notes.len(),
+        ..Playability::default()
+    };
+    for (k, &a) in order.iter().enumerate() {
+        // Every later note that starts before `a` is released sounds with it.
+        for &b in order[k + 1..]
+            .iter()
+            .take_while(|&&b| notes[b].onset_s < notes[a].offset_s)
+        {
+            let (fa, fb) = (fingers[a].number(), fingers[b].number());
+            if fa == fb {
+                out.finger_on_two_keys += usize::from(notes[a].key != notes[b].key);
+                continue;
+            }
+            let (lo, hi) = if fa < fb { (a, b) } else { (b, a) };
+            let [min_prac, .., max_prac] = spans(fa.min(fb), fa.max(fb));
+            let span = interval(hand, notes[lo].key, notes[hi].key);
+            out.beyond_reach += usize::from(span < min_prac || span > max_prac);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use data_schema::Key;
+
+    fn held(midi: i64, onset_s: f64, offset_s: f64) -> PlanNote {
+        PlanNote {
+            key: Key::from_midi(midi).unwrap(),
+            onset_s,
+            offset_s,
+        }
+    }
+
+    #[test]
+    fn a_triad_under_thumb_middle_and_pinky_is_playable() {
+        let notes = [held(60, 0.0, 1.0), held(64, 0.0, 1.0), held(67, 0.0, 1.0)];
+        let fingers = [Finger::Thumb, Finger::Middle, Finger::Pinky];
+        let found = check(Hand::Right, &notes, &fingers);
+        assert_eq!((found.finger_on_two_keys, found.beyond_reach), (0, 0));
+        // The left hand plays the same triad pinky to thumb: reversed, it is the same hand.
+        let left = [Finger::Pinky, Finger::Middle, Finger::Thumb];
+        assert_eq!(check(Hand::Left, &notes, &left).beyond_reach, 0);
+        // The right hand with its fingers the left hand's way round is not: the pinky cannot
+        // be below the middle finger or the thumb, though the thumb may sit a third under the
+        // middle finger (Parncutt's MinPrac of −4 for that pair).
+        assert_eq!(check(Hand::Right, &notes, &left).beyond_reach, 2);
+    }
+
+    #[test]
+    fn one_finger_on_two_held_keys_and_a_twelfth_are_caught() {
+        // A held C under the thumb while the thumb takes D: a finger on two keys.
+        let notes = [held(60, 0.0, 1.0), held(62, 0.5, 1.5)];
+        let thumbs = [Finger::Thumb, Finger::Thumb];
+        assert_eq!(check(Hand::Right, &notes, &thumbs).finger_on_two_keys, 1);
+        // Released first, the same fingering is a plain repetition of the thumb.
+        let legato = [held(60, 0.0, 0.5), held(62, 0.5, 1.5)];
+        assert_eq!(check(Hand::Right, &legato, &thumbs).finger_on_two_keys, 0);
+        // C4 and G5 together (19 semitones) are beyond thumb and pinky (15 at most).
+        let wide = [held(60, 0.0, 1.0), held(79, 0.0, 1.0)];
+        assert_eq!(
+            check(Hand::Right, &wide, &[Finger::Thumb, Finger::Pinky]).beyond_reach,
+            1
+        );
+    }
+}
