@@ -5,7 +5,7 @@
 #   bench/train_determinism.sh WINDOWS.parquet DATASET [SEED]
 #
 # Needs the trainer's environment (train/requirements.txt) as $TIPIANO_TRAIN_PYTHON, else
-# python3. About a minute on 2 cores.
+# python3. About a minute on 2 cores (4 minutes beside a full training run).
 set -euo pipefail
 windows=${1:?usage: bench/train_determinism.sh WINDOWS.parquet DATASET [SEED]}
 dataset=${2:?usage: bench/train_determinism.sh WINDOWS.parquet DATASET [SEED]}
@@ -21,7 +21,7 @@ for run in a b; do
   grep '^wrote' "$work/$run.log"
 done
 status=0
-for name in r1 r2 wrist; do
+for name in r1 r2 wrist pose pose_refine; do
   a=$(sha256sum "$work/a/$name.onnx" | cut -d' ' -f1)
   b=$(sha256sum "$work/b/$name.onnx" | cut -d' ' -f1)
   if [ "$a" = "$b" ]; then
