@@ -49,37 +49,8 @@ impl serde::Serialize for FingeringFrom {
 /// A note's finger, as one of [`FingeringFrom`]'s sources gives it.
 type CodeOf = Box<dyn Fn(&notes::Note) -> Option<FingeringCode>>;
 
-/// Each note's finger as the planner gives it, by piece and note id, and how playable that
-/// fingering is ([`fingering::playability`]).
-fn planned(all: &[notes::Note]) -> (HashMap<(PieceId, u32), FingeringCode>, Playability) {
-    let mut by_piece: HashMap<&PieceId, Vec<&notes::Note>> = HashMap::new();
-    for n in all {
-        by_piece.entry(&n.piece_id).or_default().push(n);
-    }
-    let mut out = HashMap::new();
-    let mut playable = Playability::default();
-    for (piece, notes) in by_piece {
-        let plain: Vec<PlanNote> = notes.iter().map(|&n| PlanNote::from(n)).collect();
-        let named: Vec<Option<Hand>> = notes.iter().map(|n| n.hand).collect();
-        let hands = fingering::hands::complete(&named, &plain);
-        for hand in Hand::BOTH {
-            let mine: Vec<usize> = (0..notes.len()).filter(|&i| hands[i] == hand).collect();
-            let played: Vec<PlanNote> = mine.iter().map(|&i| plain[i]).collect();
-            let fingers = fingering::planner::plan(hand, &played);
-            playable.add(fingering::playability::check(hand, &played, &fingers));
-            for (&i, finger) in mine.iter().zip(fingers) {
-                out.insert(
-                    (piece.clone(), notes[i].note_id),
-                    FingeringCode::of(hand, finger),
-                );
-            }
-        }
-    }
-    (out, playable)
-}
-
 /// The planner's fingering of some pieces, judged.
-#[derive(Clone, Copy, Debug, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
 pub struct AutoFingering {
     /// How often it is the truth's, over the notes with a true finger; `None` where none has.
     pub vs_truth: Option<fingering::Agreement>,
@@ -87,36 +58,68 @@ pub struct AutoFingering {
     pub playability: Playability,
 }
 
-/// [`FingeringFrom::Auto`]'s fingering of `pieces`, against the truth's and for playability.
-pub fn auto_fingering(dataset: &Dataset, pieces: &[PieceMeta]) -> Result<AutoFingering, DataError> {
-    let wanted: std::collections::HashSet<&PieceId> = pieces.iter().map(|p| &p.piece_id).collect();
-    let all: Vec<notes::Note> = notes::read(&dataset.notes_path())?
-        .into_iter()
-        .filter(|n| wanted.contains(&n.piece_id))
-        .collect();
-    let truth = tables::fingering::chosen(dataset, Choice::Truth)?;
-    let (auto, playability) = planned(&all);
-    let mut out = fingering::Agreement::default();
-    for n in &all {
-        if let Some(true_code) = truth.get(&n.piece_id, n.note_id) {
-            out.add(fingering::Agreement {
-                matched: usize::from(
-                    auto.get(&(n.piece_id.clone(), n.note_id)) == Some(&true_code),
-                ),
-                notes: 1,
-            });
+impl AutoFingering {
+    /// Both judgements added.
+    fn add(&mut self, other: AutoFingering) {
+        self.playability.add(other.playability);
+        if let Some(theirs) = other.vs_truth {
+            self.vs_truth.get_or_insert_default().add(theirs);
         }
     }
-    Ok(AutoFingering {
-        vs_truth: (out.notes > 0).then_some(out),
-        playability,
-    })
+}
+
+/// Each note's finger as the planner gives it, by piece and note id, and each piece's
+/// fingering judged against `truth` and for playability ([`fingering::playability`]).
+fn planned(
+    all: &[notes::Note],
+    truth: &tables::fingering::Fingerings,
+) -> (
+    HashMap<(PieceId, u32), FingeringCode>,
+    HashMap<PieceId, AutoFingering>,
+) {
+    let mut by_piece: HashMap<&PieceId, Vec<&notes::Note>> = HashMap::new();
+    for n in all {
+        by_piece.entry(&n.piece_id).or_default().push(n);
+    }
+    let mut out = HashMap::new();
+    let mut judged = HashMap::new();
+    for (piece, notes) in by_piece {
+        let plain: Vec<PlanNote> = notes.iter().map(|&n| PlanNote::from(n)).collect();
+        let named: Vec<Option<Hand>> = notes.iter().map(|n| n.hand).collect();
+        let hands = fingering::hands::complete(&named, &plain);
+        let mut judgement = AutoFingering::default();
+        for hand in Hand::BOTH {
+            let mine: Vec<usize> = (0..notes.len()).filter(|&i| hands[i] == hand).collect();
+            let played: Vec<PlanNote> = mine.iter().map(|&i| plain[i]).collect();
+            let fingers = fingering::planner::plan(hand, &played);
+            judgement
+                .playability
+                .add(fingering::playability::check(hand, &played, &fingers));
+            for (&i, finger) in mine.iter().zip(fingers) {
+                let code = FingeringCode::of(hand, finger);
+                if let Some(true_code) = truth.get(piece, notes[i].note_id) {
+                    judgement
+                        .vs_truth
+                        .get_or_insert_default()
+                        .add(fingering::Agreement {
+                            matched: usize::from(code == true_code),
+                            notes: 1,
+                        });
+                }
+                out.insert((piece.clone(), notes[i].note_id), code);
+            }
+        }
+        judged.insert(piece.clone(), judgement);
+    }
+    (out, judged)
 }
 
 /// The notes of every piece with the chosen fingering, the sustain pedal, and the external
 /// embeddings where the user gives them.
 pub struct Music {
     presses: HashMap<PieceId, Vec<Press>>,
+    /// With [`FingeringFrom::Auto`]: each piece's planned fingering, judged.
+    auto: Option<HashMap<PieceId, AutoFingering>>,
     pedal: HashMap<PieceId, Vec<(f64, u8)>>,
     embeddings: Option<PieceEmbeddings>,
 }
@@ -132,13 +135,16 @@ impl Music {
     /// absent).
     pub fn read(dataset: &Dataset, from: FingeringFrom) -> Result<Music, DataError> {
         let all = notes::read(&dataset.notes_path())?;
+        let mut auto = None;
         let code_of: CodeOf = match from {
             FingeringFrom::Dataset(choice) => {
                 let codes = tables::fingering::chosen(dataset, choice)?;
                 Box::new(move |n| codes.get(&n.piece_id, n.note_id))
             }
             FingeringFrom::Auto => {
-                let (codes, _) = planned(&all);
+                let truth = tables::fingering::chosen(dataset, Choice::Truth)?;
+                let (codes, judged) = planned(&all, &truth);
+                auto = Some(judged);
                 Box::new(move |n| codes.get(&(n.piece_id.clone(), n.note_id)).copied())
             }
         };
@@ -165,9 +171,23 @@ impl Music {
         }
         Ok(Music {
             presses,
+            auto,
             pedal: pedal_by,
             embeddings: None,
         })
+    }
+
+    /// With [`FingeringFrom::Auto`]: the planner's fingering of `pieces`, against the truth's
+    /// (where the dataset has one) and for playability; `None` for the dataset's fingerings.
+    pub fn auto_fingering(&self, pieces: &[PieceMeta]) -> Option<AutoFingering> {
+        let judged = self.auto.as_ref()?;
+        let mut out = AutoFingering::default();
+        for p in pieces {
+            if let Some(j) = judged.get(&p.piece_id) {
+                out.add(*j);
+            }
+        }
+        Some(out)
     }
 
     /// Adds `embeddings` to every frame's context, after the notes-built values. Each of

@@ -391,10 +391,7 @@ fn run_once(
         press_split,
         pose: pose_summary,
         fingering: options.fingering,
-        auto_fingering: match options.fingering {
-            FingeringFrom::Auto => Some(inputs::auto_fingering(dataset, pieces)?),
-            FingeringFrom::Dataset(_) => None,
-        },
+        auto_fingering: music.auto_fingering(pieces),
     })
 }
 
