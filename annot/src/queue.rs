@@ -8,7 +8,7 @@ use data_schema::atomic::write_atomic;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::lock::WriteLock;
-use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
+use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
 use data_schema::{DataError, FingeringCode, Joint};
@@ -91,7 +91,7 @@ pub fn select(
             .collect();
         for (i, note) in list.iter().enumerate() {
             let Some(f) = codes[i] else { continue };
-            let automatic = matches!(f.source, Source::Rule | Source::Model);
+            let automatic = f.source.is_automatic();
             // A proposal of no finger (code 0) has nothing for a reviewer to check against.
             let doubtful = automatic && f.code.get() > 0 && f64::from(f.confidence) < options.below;
             let disputed = options.pass != ReviewPass::R1

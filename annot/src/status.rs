@@ -3,7 +3,7 @@
 use crate::audit::{self, Decision};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::lock::WriteLock;
-use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
+use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState};
 use data_schema::{DataError, FingeringCode, Missing};
 use std::collections::{BTreeMap, HashMap, HashSet};
 
@@ -109,9 +109,7 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         match r.review {
             ReviewState::Queued => c.queued += 1,
             ReviewState::Conflict => c.conflicts += 1,
-            ReviewState::Unreviewed if matches!(r.source, Source::Rule | Source::Model) => {
-                c.automatic += 1
-            }
+            ReviewState::Unreviewed if r.source.is_automatic() => c.automatic += 1,
             _ => {}
         }
     }

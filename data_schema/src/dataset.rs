@@ -148,6 +148,9 @@ pub mod files {
     pub const MOTION_DIR: &str = "motion";
     /// Ground-truth motion, one file per piece.
     pub const TRUTH_DIR: &str = "truth";
+    /// Motion synthesised from the notes (`tipiano synth --midi`), one file per piece: apart
+    /// from `motion/`, which is what a capture recorded.
+    pub const SYNTHESIZED_DIR: &str = "synthesized";
     /// Per-frame fingering matrices, one file per piece.
     pub const FRAMES_DIR: &str = "frames";
     /// MIDI, one file per piece.
@@ -163,16 +166,19 @@ pub enum MotionSource {
     Captured,
     /// `truth/` (simulated ground truth).
     Truth,
+    /// `synthesized/` (what `tipiano synth --midi` made of the notes).
+    Synthesized,
     /// A folder of `<piece>.parquet` files in the motion layout (a prediction).
     Dir(PathBuf),
 }
 
 impl MotionSource {
-    /// `captured`, `truth`, or a folder path.
+    /// `captured`, `truth`, `synthesized`, or a folder path.
     pub fn parse(text: &str) -> MotionSource {
         match text {
             "captured" => MotionSource::Captured,
             "truth" => MotionSource::Truth,
+            "synthesized" => MotionSource::Synthesized,
             path => MotionSource::Dir(PathBuf::from(path)),
         }
     }
@@ -182,6 +188,10 @@ impl MotionSource {
         match self {
             MotionSource::Captured => dataset.motion_path(piece),
             MotionSource::Truth => dataset.truth_path(piece),
+            MotionSource::Synthesized => dataset
+                .root()
+                .join(files::SYNTHESIZED_DIR)
+                .join(format!("{piece}.parquet")),
             MotionSource::Dir(dir) => dir.join(format!("{piece}.parquet")),
         }
     }
@@ -191,6 +201,7 @@ impl MotionSource {
         match self {
             MotionSource::Captured => "captured motion".into(),
             MotionSource::Truth => "ground truth".into(),
+            MotionSource::Synthesized => "synthesized motion".into(),
             MotionSource::Dir(dir) => dir.display().to_string(),
         }
     }

@@ -29,7 +29,7 @@ pub enum AnnotCommand {
         /// The dataset folder.
         #[arg(long)]
         dataset: PathBuf,
-        /// Motion to extract from: captured, truth (to check the rules), or a folder.
+        /// Motion to extract from: captured, truth (to check the rules), synthesized, or a folder.
         #[arg(long, default_value = "captured")]
         motion: String,
         /// Print as JSON.

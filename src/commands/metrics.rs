@@ -41,13 +41,13 @@ pub enum MetricsCommand {
     Calibrate {
         #[command(flatten)]
         common: Common,
-        /// Motion to read heights from: captured, truth, or a folder.
+        /// Motion to read heights from: captured, truth, synthesized, or a folder.
         #[arg(long, default_value = "captured")]
         motion: String,
     },
     /// Paired t-test of per-piece F1 between two motions on the same pieces.
     Compare {
-        /// First motion: captured, truth, or a folder of <piece>.parquet files.
+        /// First motion: captured, truth, synthesized (`synth --midi`), or a folder of <piece>.parquet files.
         a: String,
         /// Second motion.
         b: String,
@@ -91,7 +91,7 @@ pub struct Scoring {
 pub struct F1Args {
     #[command(flatten)]
     scoring: Scoring,
-    /// Motion to score: captured, truth, or a folder of <piece>.parquet files.
+    /// Motion to score: captured, truth, synthesized (`synth --midi`), or a folder of <piece>.parquet files.
     #[arg(long, default_value = "captured")]
     motion: String,
     /// Also write one row per piece to this CSV file.

@@ -114,8 +114,18 @@ text_enum! {
     Source { /// Known by construction (simulated corpora, expert PIG files).
         Truth = "truth", /// The rule-based extractor.
         Rule = "rule", /// A learned model.
-        Model = "model", /// A pianist, through a review file.
+        Model = "model", /// The fingering planner on the notes alone (`synth --midi`, nobody's
+        /// annotation).
+        Auto = "auto", /// A pianist, through a review file.
         Human = "human" }
+}
+
+impl Source {
+    /// Whether a program proposed the finger (the extractor, a model, the planner): what a
+    /// reviewer may overrule, ranked below a review and above the truth by [`Choice::Best`].
+    pub fn is_automatic(self) -> bool {
+        matches!(self, Source::Rule | Source::Model | Source::Auto)
+    }
 }
 
 text_enum! {
@@ -436,7 +446,7 @@ pub fn chosen(dataset: &crate::dataset::Dataset, choice: Choice) -> Result<Finge
     let annotated = read_if(&dataset.fingering_path())?;
     let rank = |r: &CoreRow| -> Option<u8> {
         let reviewed = r.source == Source::Human && r.review == ReviewState::Reviewed;
-        let automatic = matches!(r.source, Source::Rule | Source::Model);
+        let automatic = r.source.is_automatic();
         match choice {
             Choice::Human => reviewed.then_some(0),
             Choice::Rule => (r.source == Source::Rule).then_some(0),
