@@ -167,26 +167,39 @@ pub fn import_midi(
     meta: &ImportMeta,
 ) -> Result<ImportSummary, DataError> {
     // Read everything first: a bad file must stop the import before anything is written.
-    let performances: Vec<midi::MidiPerformance> = files
-        .iter()
-        .map(|f| midi::read(f))
-        .collect::<Result<_, _>>()?;
+    let performances = read_midi(files)?;
     build_dataset(out, info(DataSource::Midi, files), |dataset| {
-        let mut taken = HashSet::new();
-        let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
-        let mut skipped = midi::Skipped::default();
-        for (path, perf) in files.iter().zip(&performances) {
-            let id = piece_id_for(path, &mut taken);
-            let end = perf.notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
-            metas.push(piece_meta(&id, path, meta, end)?);
-            all_notes.extend(perf.note_rows(&id));
-            events.extend(perf.pedal_rows(&id));
-            skipped.add(perf.skipped);
-            let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
-            data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
-        }
-        write_performances(dataset, &metas, &all_notes, &events, skipped)
+        write_midi(dataset, files, &performances, meta)
     })
+}
+
+/// Every file of `files` read as a performance, or the first one's error.
+pub fn read_midi(files: &[PathBuf]) -> Result<Vec<midi::MidiPerformance>, DataError> {
+    files.iter().map(|f| midi::read(f)).collect()
+}
+
+/// Writes `performances` (read from `files`) into the new `dataset` as [`import_midi`] does:
+/// for a command that builds a dataset of its own around them (`synth --midi`).
+pub fn write_midi(
+    dataset: &data_schema::dataset::Dataset,
+    files: &[PathBuf],
+    performances: &[midi::MidiPerformance],
+    meta: &ImportMeta,
+) -> Result<ImportSummary, DataError> {
+    let mut taken = HashSet::new();
+    let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
+    let mut skipped = midi::Skipped::default();
+    for (path, perf) in files.iter().zip(performances) {
+        let id = piece_id_for(path, &mut taken);
+        let end = perf.notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
+        metas.push(piece_meta(&id, path, meta, end)?);
+        all_notes.extend(perf.note_rows(&id));
+        events.extend(perf.pedal_rows(&id));
+        skipped.add(perf.skipped);
+        let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
+        data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
+    }
+    write_performances(dataset, &metas, &all_notes, &events, skipped)
 }
 
 /// `tipiano import pig`: notes and their expert fingering (`source = truth`). A substitution

@@ -20,7 +20,8 @@ pub mod pig;
 pub mod plausibility;
 
 pub use dataset::{
-    ImportMeta, ImportSummary, PIECES_META_COLUMNS, PiecesMeta, export_pig, import_midi, import_pig,
+    ImportMeta, ImportSummary, PIECES_META_COLUMNS, PiecesMeta, export_pig, import_midi,
+    import_pig, read_midi, write_midi,
 };
 pub use furelise::{FureliseOptions, import_furelise};
 
