@@ -21,3 +21,4 @@ mod prior_pandas_agreement;
 mod pyarrow_interop;
 mod quantile_numpy_agreement;
 mod synth_cli;
+mod synth_midi_cli;

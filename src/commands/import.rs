@@ -68,7 +68,7 @@ pub enum ImportCommand {
     },
 }
 
-fn parse_difficulty(text: &str) -> Result<Difficulty, String> {
+pub fn parse_difficulty(text: &str) -> Result<Difficulty, String> {
     text.parse::<u8>()
         .ok()
         .and_then(Difficulty::new)

@@ -6,10 +6,12 @@ use crate::output::{figure, outln};
 use clap::{Args, Subcommand};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::Choice;
+use data_schema::tables::metadata::{Difficulty, Period};
 use data_schema::tables::splits::Split;
 use metrics::Prf;
 use metrics::report::GroupFigures;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use synth::from_midi::{MidiFingering, MidiOptions};
 use synth::guarantees::Masking;
 use synth::inputs::FingeringFrom;
 use synth::model::Backend;
@@ -36,21 +38,36 @@ enum SynthCommand {
 #[derive(Args)]
 struct RunArgs {
     /// The dataset folder (with prior.parquet from `tipiano prior build`).
-    #[arg(long)]
-    dataset: PathBuf,
+    #[arg(long, required_unless_present = "midi")]
+    dataset: Option<PathBuf>,
+    /// A MIDI file instead of a dataset: imported (hands from track names, else assigned),
+    /// fingered, synthesised, and written with its motion as a one-piece dataset in --out
+    /// (motion in `synthesized/`: `--motion synthesized` for the other commands).
+    #[arg(long, conflicts_with_all = ["dataset", "split", "no_masking", "allow_leakage", "embeddings"])]
+    midi: Option<PathBuf>,
     /// The cascade stage to run: 1 (statistical fingertips), 2 (refined fingertips), 3 (and
-    /// the wrist), 4 (whole hands: 21 joints).
-    #[arg(long, default_value = "1", value_parser = parse_stage)]
-    stage: Stage,
+    /// the wrist), 4 (whole hands: 21 joints). Default: 1 for a dataset, 4 for --midi.
+    #[arg(long, value_parser = parse_stage)]
+    stage: Option<Stage>,
     /// The pieces to synthesize.
     #[arg(long, default_value = "test", value_parser = parse_split)]
     split: Split,
-    /// Which fingering drives the fingers: best, truth, rule, human (the dataset's tables), or
-    /// auto (the planner on the notes alone, as for a MIDI file nobody fingered: the table
-    /// then has its rows beside those of the annotated fingering, and --out its motion).
-    #[arg(long, default_value = "best", value_parser = parse_fingering_from)]
-    fingering: FingeringFrom,
-    /// Folder for <piece>.parquet files (motion layout, the stage's joints only).
+    /// Which fingering drives the fingers. With --dataset: best, truth, rule, human (the
+    /// dataset's tables), or auto (the planner on the notes alone, as for a MIDI file nobody
+    /// fingered: the table then has its rows beside those of the annotated fingering, and
+    /// --out its motion). With --midi: auto (the default), a PIG file (.pig, .txt) or a CSV
+    /// file (.csv: onset_s, pitch, finger 1–10), matched to the notes by pitch and onset.
+    #[arg(long)]
+    fingering: Option<String>,
+    /// With --midi: the piece's musical period for the metadata (else Classical stands in,
+    /// which dataset.json says; synthesis reads neither).
+    #[arg(long, value_parser = super::corpus::parse_period, requires_all = ["midi", "difficulty"])]
+    period: Option<Period>,
+    /// With --midi: its Henle difficulty 1..=9 (else 5 stands in).
+    #[arg(long, value_parser = super::import::parse_difficulty, requires_all = ["midi", "period"])]
+    difficulty: Option<Difficulty>,
+    /// Folder for <piece>.parquet files (motion layout, the stage's joints only); with --midi,
+    /// the dataset folder to create (new, or empty).
     #[arg(long)]
     out: PathBuf,
     /// The networks' folder (r1, r2, wrist, pose, pose_refine .onnx with their cards); the
@@ -130,15 +147,25 @@ pub fn run(args: SynthArgs) -> CommandResult {
 }
 
 fn synthesise(args: RunArgs) -> CommandResult {
-    let dataset = Dataset::open(&args.dataset)?;
+    let models = args
+        .models
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(synth::SHIPPED_MODELS));
+    let dataset = match (&args.dataset, &args.midi) {
+        (_, Some(midi)) => return from_midi(midi, &args, models),
+        (Some(dataset), None) => Dataset::open(dataset)?,
+        (None, None) => return Err("give --dataset or --midi".into()),
+    };
     let pieces = dataset.pieces(Some(args.split))?;
+    let fingering = match &args.fingering {
+        Some(text) => parse_fingering_from(text)?,
+        None => FingeringFrom::Dataset(Choice::Best),
+    };
     let options = SynthOptions {
-        stage: args.stage,
-        fingering: args.fingering,
+        stage: args.stage.unwrap_or(Stage::One),
+        fingering,
         out: args.out,
-        models: args
-            .models
-            .unwrap_or_else(|| PathBuf::from(synth::SHIPPED_MODELS)),
+        models,
         backend: args.backend,
         masking: if args.no_masking {
             Masking::Off
@@ -174,6 +201,65 @@ fn synthesise(args: RunArgs) -> CommandResult {
         );
     }
     print_report(&report, args.split);
+    Ok(())
+}
+
+/// `synth --midi`: the one-piece dataset, its summary and its table.
+fn from_midi(midi: &Path, args: &RunArgs, models: PathBuf) -> CommandResult {
+    let fingering = match &args.fingering {
+        Some(text) => MidiFingering::parse(text)?,
+        None => MidiFingering::Auto,
+    };
+    let options = MidiOptions {
+        midi: midi.to_path_buf(),
+        fingering,
+        period: args.period.zip(args.difficulty),
+        stage: args.stage.unwrap_or(Stage::Four),
+        models,
+        backend: args.backend,
+        out: args.out.clone(),
+    };
+    let bar = pieces_bar("synthesising", 1);
+    let report = synth::from_midi::run(&options, || bar.inc(1))?;
+    bar.finish_and_clear();
+    if args.json {
+        return print_json(&report);
+    }
+    let i = &report.import;
+    outln!(
+        "wrote {} (piece {}): {} notes, {} pedal events; {} notes the keyboard could not take left out",
+        report.dataset.display(),
+        report.piece,
+        i.notes,
+        i.pedal_events,
+        i.skipped.left_out()
+    );
+    outln!(
+        "  hands: {} notes from the file's track names, {} assigned",
+        report.hands_from_file,
+        report.hands_assigned
+    );
+    let p = report.playability;
+    outln!(
+        "  fingering {}: over its {} notes, {} pairs of keys held at once by one finger, {} pairs \
+         held beyond their fingers' reach",
+        report.fingering,
+        p.notes,
+        p.finger_on_two_keys,
+        p.beyond_reach
+    );
+    if report.metadata_stand_in {
+        outln!(
+            "  period and difficulty not given: {} / {} stand in (--period, --difficulty)",
+            synth::from_midi::STAND_IN.0,
+            synth::from_midi::STAND_IN.1
+        );
+    }
+    outln!(
+        "  motion: {} (as `--motion synthesized` for the other commands)",
+        report.synth.out.display()
+    );
+    print_report(&report.synth, Split::Test);
     Ok(())
 }
 
@@ -247,10 +333,11 @@ pub fn print_report(report: &SynthReport, split: Split) {
             p.beyond_reach
         );
     }
-    let against = match &report.reference {
-        Some(reference) => format!("vs {reference}"),
-        None => "no reference motion".into(),
+    let Some(reference) = &report.reference else {
+        print_key_contact(report);
+        return;
     };
+    let against = format!("vs {reference}");
     outln!("{}", table_header(""));
     for r in &report.rows {
         outln!(
@@ -273,10 +360,7 @@ pub fn print_report(report: &SynthReport, split: Split) {
         }
     }
     outln!();
-    match &report.reference {
-        Some(reference) => outln!("by hand, against the {reference}"),
-        None => outln!("by hand"),
-    }
+    outln!("by hand, against the {reference}");
     outln!("{}", table_header("hand"));
     for r in &report.rows {
         let hands = [
@@ -295,7 +379,6 @@ pub fn print_report(report: &SynthReport, split: Split) {
     outln!();
     print_per_piece(report);
     outln!();
-    let reference = report.reference.as_deref().unwrap_or_default();
     for r in &report.rows {
         if let Some(sk) = r.vs_reference.and_then(|f| f.skeleton) {
             outln!(
@@ -314,15 +397,7 @@ pub fn print_report(report: &SynthReport, split: Split) {
             );
         }
     }
-    if let Some(pose) = &report.pose {
-        outln!(
-            "Stage 4: the pianist's bones from the captured motion for {} pieces, the networks' \
-             default hand for {}; Stage 4.3's smoothing moved the joints {:.2} mm on average",
-            pose.bones_from_capture,
-            pose.bones_default,
-            pose.smoothing_change_mm
-        );
-    }
+    print_pose(report);
     for (label, split) in &report.press_split {
         outln!(
             "{label} fingertip error against the {}: {:.1} mm pressing ({:.0} % of fingertip-frames), \
@@ -331,6 +406,48 @@ pub fn print_report(report: &SynthReport, split: Split) {
             split.pressing_mm,
             100.0 * split.pressing_share,
             split.free_mm
+        );
+    }
+}
+
+/// The table where there is no motion to compare with (a MIDI file alone, fingering files):
+/// key contact for both hands and each, and the per-piece test where there are pieces to test.
+fn print_key_contact(report: &SynthReport) {
+    outln!(
+        "no reference motion: key contact only\n{:<16} {:>6} {:>6} {:>6}  {:>7} {:>8}",
+        "method",
+        "Prec",
+        "Rec",
+        "F1",
+        "F1 left",
+        "F1 right"
+    );
+    let f1 = |f: Option<Prf>| f.map_or("–".to_string(), |f| format!("{:.3}", f.f1));
+    for r in &report.rows {
+        outln!(
+            "{:<16} {}  {:>7} {:>8}",
+            r.method,
+            prf(Some(r.f1)),
+            f1(r.f1_left),
+            f1(r.f1_right)
+        );
+    }
+    if report.pieces > 1 {
+        outln!();
+        print_per_piece(report);
+    }
+    print_pose(report);
+}
+
+/// What Stage 4 did beside its motion, where it ran.
+fn print_pose(report: &SynthReport) {
+    if let Some(pose) = &report.pose {
+        outln!(
+            "Stage 4: the pianist's bones from the captured motion for {} pieces, the networks' \
+             default hand for {}; Stage 4.3's smoothing moved the joints {:.2} mm on average",
+            pose.bones_from_capture,
+            pose.bones_default,
+            pose.smoothing_change_mm
         );
     }
 }

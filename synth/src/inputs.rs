@@ -70,7 +70,7 @@ impl AutoFingering {
 
 /// Each note's finger as the planner gives it, by piece and note id, and each piece's
 /// fingering judged against `truth` and for playability ([`fingering::playability`]).
-fn planned(
+pub(crate) fn planned(
     all: &[notes::Note],
     truth: &tables::fingering::Fingerings,
 ) -> (

@@ -14,6 +14,7 @@
 
 pub mod cascade;
 pub mod features;
+pub mod from_midi;
 pub mod guarantees;
 pub mod inputs;
 pub mod model;

@@ -1,0 +1,369 @@
+//! `tipiano synth --midi`: a MIDI file alone to hands. The file is imported as `import midi`
+//! imports it (tempo map, pedal, hands from track names), fingered (the planner, with hands
+//! assigned where the file names none, or a fingering file), and synthesised with the
+//! networks' own prior; all of it lands as a one-piece dataset that every other command reads:
+//! notes, fingering (`source = auto` for the planner's), the piece in the test split, the
+//! prior, the standard keyboard's meshes (the keys it was played on), and the motion in `synthesized/` (`--motion synthesized`), apart from `motion/`,
+//! which only ever holds what a capture recorded.
+//!
+//! All or nothing: the dataset is built in a staging folder and renamed into place at the end.
+
+use crate::guarantees::Masking;
+use crate::inputs::{FingeringFrom, planned};
+use crate::model::Backend;
+use crate::{Stage, SynthOptions, SynthReport};
+use data_schema::dataset::{DataSource, DatasetInfo, files};
+use data_schema::tables::csv_io;
+use data_schema::tables::fingering::{self as fingering_table, Choice, NoteFingering, Source};
+use data_schema::tables::metadata::{Difficulty, Period};
+use data_schema::tables::notes::{self, Note};
+use data_schema::tables::splits::{self, Split};
+use data_schema::units::FrameRate;
+use data_schema::{DataError, FingeringCode, Hand, Key};
+use fingering::planner::PlanNote;
+use fingering::playability::Playability;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// How far a fingering file's onset may lie from the MIDI note it fingers, seconds: a frame
+/// and a half, more than the rounding of any file's times, less than any two strikes of one
+/// key.
+pub const ONSET_TOLERANCE_S: f64 = 0.025;
+
+/// The period and difficulty written for a piece when the caller gives none: the dataset's
+/// metadata needs both, and nothing in synthesis reads them (`dataset.json` says they stand in).
+pub const STAND_IN: (Period, u8) = (Period::Classical, 5);
+
+/// Where the notes' fingers come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MidiFingering {
+    /// The planner on the notes alone, hands assigned where the file names none.
+    Auto,
+    /// A PIG file (`.pig`, `.txt`): each note's hand and finger, by onset and pitch.
+    Pig(PathBuf),
+    /// A CSV file with the columns `onset_s`, `pitch` (MIDI number) and `finger` (1–5 left,
+    /// 6–10 right, thumb first), a row per note.
+    Csv(PathBuf),
+}
+
+impl MidiFingering {
+    /// `auto`, or a fingering file by its extension.
+    pub fn parse(text: &str) -> Result<MidiFingering, String> {
+        if text == "auto" {
+            return Ok(MidiFingering::Auto);
+        }
+        let path = PathBuf::from(text);
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("pig" | "txt") => Ok(MidiFingering::Pig(path)),
+            Some("csv") => Ok(MidiFingering::Csv(path)),
+            _ => Err(format!(
+                "`{text}`: give auto, a PIG file (.pig, .txt) or a CSV file (.csv: onset_s, pitch, finger)"
+            )),
+        }
+    }
+
+    /// `auto`, or the file.
+    fn label(&self) -> String {
+        match self {
+            MidiFingering::Auto => "auto".into(),
+            MidiFingering::Pig(path) | MidiFingering::Csv(path) => path.display().to_string(),
+        }
+    }
+}
+
+/// What `synth --midi` is asked.
+#[derive(Clone, Debug)]
+pub struct MidiOptions {
+    /// The performance.
+    pub midi: PathBuf,
+    /// Its fingering.
+    pub fingering: MidiFingering,
+    /// Musical period and Henle level for the metadata, if the caller knows them.
+    pub period: Option<(Period, Difficulty)>,
+    /// The stage whose motion is written.
+    pub stage: Stage,
+    /// The networks (and the prior shipped beside them).
+    pub models: PathBuf,
+    /// Which ONNX implementation runs them.
+    pub backend: Backend,
+    /// The dataset folder to create (new, or empty).
+    pub out: PathBuf,
+}
+
+/// What `synth --midi` did.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct MidiReport {
+    /// The dataset written.
+    pub dataset: PathBuf,
+    /// Its one piece.
+    pub piece: String,
+    /// What the import read of the file.
+    pub import: import::ImportSummary,
+    /// Notes whose hand the file's track names gave.
+    pub hands_from_file: usize,
+    /// Notes whose hand was assigned (`fingering::hands`), or taken from the fingering file.
+    pub hands_assigned: usize,
+    /// `auto`, or the fingering file.
+    pub fingering: String,
+    /// Whether a hand can play that fingering as written.
+    pub playability: Playability,
+    /// Whether the metadata's period and difficulty are [`STAND_IN`]s.
+    pub metadata_stand_in: bool,
+    /// The synthesis, scored on key contact (there is no motion to compare with).
+    pub synth: SynthReport,
+}
+
+/// Imports `options.midi`, fingers it, synthesises `options.stage` and writes the one-piece
+/// dataset `options.out`, all or nothing. `tick` is called once the piece is synthesised.
+pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, DataError> {
+    let files = [options.midi.clone()];
+    // Every outside file is read before anything is written.
+    let performances = import::read_midi(&files)?;
+    let given = match &options.fingering {
+        MidiFingering::Auto => None,
+        MidiFingering::Pig(path) => Some(read_pig(path)?),
+        MidiFingering::Csv(path) => Some(read_csv(path)?),
+    };
+    let (period, difficulty) = options.period.unwrap_or((
+        STAND_IN.0,
+        Difficulty::new(STAND_IN.1).expect("a Henle level"),
+    ));
+    let meta = import::ImportMeta::Same { period, difficulty };
+    let info = info(options);
+    data_schema::staging::build_dataset(&options.out, info, |dataset| {
+        let imported = import::write_midi(dataset, &files, &performances, &meta)?;
+        let all = notes::read(&dataset.notes_path())?;
+        let pieces = dataset.pieces(None)?;
+        let piece = pieces[0].piece_id.clone();
+        if all.is_empty() {
+            return Err(DataError::invalid(
+                &options.midi,
+                "has no note the keyboard can play: nothing to synthesise",
+            ));
+        }
+        let codes = match (&given, &options.fingering) {
+            (Some(given), MidiFingering::Pig(path) | MidiFingering::Csv(path)) => {
+                matched(&all, given, path, &options.midi)?
+            }
+            _ => planned(&all, &Default::default())
+                .0
+                .into_iter()
+                .map(|((_, note), code)| (note, code))
+                .collect(),
+        };
+        let source = match options.fingering {
+            MidiFingering::Auto => Source::Auto,
+            _ => Source::Truth,
+        };
+        let rows: Vec<NoteFingering> = all
+            .iter()
+            .map(|n| NoteFingering {
+                source,
+                ..NoteFingering::truth(piece.clone(), n.note_id, codes[&n.note_id])
+            })
+            .collect();
+        fingering_table::write(&dataset.fingering_path(), &rows)?;
+        splits::write(&dataset.splits_path(), &[(piece.clone(), Split::Test)])?;
+        // The keyboard the motion was made for (synthesis plays the standard one), so that
+        // key contact and pictures are judged on the same keys.
+        data_schema::mesh::PianoMesh::standard()
+            .write_dir(&dataset.root().join(files::PIANO_DIR))?;
+        for name in [files::PRIOR, "prior.json"] {
+            let from = options.models.join(name);
+            let bytes = std::fs::read(&from).map_err(|e| DataError::file(&from, e))?;
+            data_schema::atomic::write_bytes_atomic(&dataset.root().join(name), &bytes)?;
+        }
+        let synth = crate::run(
+            dataset,
+            &pieces,
+            &SynthOptions {
+                stage: options.stage,
+                fingering: FingeringFrom::Dataset(Choice::Best),
+                out: dataset.root().join(files::SYNTHESIZED_DIR),
+                models: options.models.clone(),
+                backend: options.backend,
+                masking: Masking::On,
+                allow_leakage: false,
+                embeddings: None,
+            },
+            &tick,
+        )?;
+        let hands_from_file = all.iter().filter(|n| n.hand.is_some()).count();
+        Ok(MidiReport {
+            dataset: options.out.clone(),
+            piece: piece.to_string(),
+            import: imported,
+            hands_from_file,
+            hands_assigned: all.len() - hands_from_file,
+            fingering: options.fingering.label(),
+            playability: playability(&all, &codes),
+            metadata_stand_in: options.period.is_none(),
+            synth: SynthReport {
+                out: options.out.join(files::SYNTHESIZED_DIR),
+                ..synth
+            },
+        })
+    })
+}
+
+/// `dataset.json`: a MIDI import, with how its motion and fingering were made.
+fn info(options: &MidiOptions) -> DatasetInfo {
+    let mut info = DatasetInfo::new("midi synthesis", FrameRate::FURELISE, DataSource::Midi);
+    let p = &mut info.provenance;
+    p.insert(
+        "importer".into(),
+        format!("tipiano {} synth --midi", env!("CARGO_PKG_VERSION")).into(),
+    );
+    p.insert(
+        "files".into(),
+        vec![options.midi.display().to_string()].into(),
+    );
+    p.insert("fingering".into(), options.fingering.label().into());
+    p.insert("stage".into(), options.stage.number().into());
+    p.insert("models".into(), options.models.display().to_string().into());
+    p.insert(
+        "backend".into(),
+        serde_json::to_value(options.backend).expect("a name"),
+    );
+    if options.period.is_none() {
+        p.insert(
+            "period_and_difficulty".into(),
+            format!(
+                "not given: {} / {} stand in (synthesis reads neither)",
+                STAND_IN.0, STAND_IN.1
+            )
+            .into(),
+        );
+    }
+    info
+}
+
+/// A note's finger as a fingering file gives it, with where the file says it.
+struct GivenFinger {
+    /// `line 12`, `note 7`: for errors.
+    place: String,
+    onset_s: f64,
+    key: Key,
+    code: FingeringCode,
+}
+
+fn read_pig(path: &Path) -> Result<Vec<GivenFinger>, DataError> {
+    Ok(import::pig::read(path)?
+        .into_iter()
+        .map(|n| GivenFinger {
+            place: format!("note {}", n.id),
+            onset_s: n.onset_s,
+            key: n.key,
+            code: FingeringCode::of(n.hand, n.finger),
+        })
+        .collect())
+}
+
+fn read_csv(path: &Path) -> Result<Vec<GivenFinger>, DataError> {
+    let table = csv_io::read(path, &["onset_s", "pitch", "finger"])?;
+    table
+        .records
+        .iter()
+        .map(|(line, record)| {
+            let onset_s: f64 = table.parse(*line, record, "onset_s", "a time in seconds")?;
+            if !onset_s.is_finite() || onset_s < 0.0 {
+                return Err(table.error(*line, "onset_s", format!("{onset_s} is not a time ≥ 0")));
+            }
+            let pitch: i64 = table.parse(*line, record, "pitch", "a MIDI pitch")?;
+            let key =
+                Key::from_midi(pitch).map_err(|e| table.error(*line, "pitch", e.to_string()))?;
+            let finger: i64 = table.parse(*line, record, "finger", "a finger 1–10")?;
+            let code = FingeringCode::new(finger)
+                .filter(|c| c.assignment().is_some())
+                .ok_or_else(|| {
+                    table.error(
+                        *line,
+                        "finger",
+                        format!("{finger} is not a finger: 1–5 left hand, 6–10 right, thumb first"),
+                    )
+                })?;
+            Ok(GivenFinger {
+                place: format!("line {line}"),
+                onset_s,
+                key,
+                code,
+            })
+        })
+        .collect()
+}
+
+/// Each note's finger from `given`: the entry on its key nearest its onset, within
+/// [`ONSET_TOLERANCE_S`], each entry used once. A note without one, or an entry without a
+/// note, is an error naming it: a fingering of another performance must not drive this one.
+fn matched(
+    all: &[Note],
+    given: &[GivenFinger],
+    file: &Path,
+    midi: &Path,
+) -> Result<HashMap<u32, FingeringCode>, DataError> {
+    let mut by_key: HashMap<Key, Vec<usize>> = HashMap::new();
+    for (i, g) in given.iter().enumerate() {
+        by_key.entry(g.key).or_default().push(i);
+    }
+    let mut used = vec![false; given.len()];
+    let mut codes = HashMap::new();
+    let mut order: Vec<&Note> = all.iter().collect();
+    order.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
+    for n in order {
+        let nearest = by_key
+            .get(&n.key)
+            .into_iter()
+            .flatten()
+            .filter(|&&i| !used[i] && (given[i].onset_s - n.onset_s).abs() <= ONSET_TOLERANCE_S)
+            .min_by(|&&a, &&b| {
+                let d = |i: usize| (given[i].onset_s - n.onset_s).abs();
+                d(a).total_cmp(&d(b))
+            })
+            .copied();
+        let Some(i) = nearest else {
+            return Err(DataError::invalid(
+                file,
+                format!(
+                    "has no finger for the {} at {:.3} s of {} (none on that key within {} ms \
+                     of its onset): the file must finger every note of this performance",
+                    n.key.name(),
+                    n.onset_s,
+                    midi.display(),
+                    ONSET_TOLERANCE_S * 1000.0
+                ),
+            ));
+        };
+        used[i] = true;
+        codes.insert(n.note_id, given[i].code);
+    }
+    if let Some(i) = used.iter().position(|u| !u) {
+        let g = &given[i];
+        return Err(DataError::invalid(
+            file,
+            format!(
+                "{}: a finger for a {} at {:.3} s, a note {} does not have",
+                g.place,
+                g.key.name(),
+                g.onset_s,
+                midi.display()
+            ),
+        ));
+    }
+    Ok(codes)
+}
+
+/// [`fingering::playability`] of `codes` on the notes, each hand apart.
+fn playability(all: &[Note], codes: &HashMap<u32, FingeringCode>) -> Playability {
+    let mut out = Playability::default();
+    for hand in Hand::BOTH {
+        let (played, fingers): (Vec<PlanNote>, Vec<_>) = all
+            .iter()
+            .filter_map(|n| match codes[&n.note_id].assignment() {
+                Some((h, finger)) if h == hand => Some((PlanNote::from(n), finger)),
+                _ => None,
+            })
+            .unzip();
+        out.add(fingering::playability::check(hand, &played, &fingers));
+    }
+    out
+}

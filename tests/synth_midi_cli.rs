@@ -1,0 +1,213 @@
+//! `tipiano synth --midi`: a MIDI file alone to a one-piece dataset with whole hands, on the
+//! three real performances; the notes checked against mido's reading of the same files, the
+//! motion's key contact against `metrics f1`, fingering files matched note for note and refused
+//! where they do not fit the performance.
+
+use crate::common::{assert_fails, python_with, run_python, stderr, tipiano};
+use data_schema::Joint;
+use data_schema::dataset::Dataset;
+use data_schema::tables::fingering::{self, Source};
+use data_schema::tables::{motion, notes};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+fn performance(file: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/performances")
+        .join(file)
+}
+
+/// `tipiano synth --midi FILE --out OUT --json extra…`, which must succeed: its report.
+fn synth_midi(file: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["synth", "--midi", file.to_str().unwrap()];
+    args.extend(["--out", out.to_str().unwrap(), "--json"]);
+    args.extend(extra);
+    let run = tipiano(&args);
+    assert!(run.status.success(), "{args:?}: {}", stderr(&run));
+    serde_json::from_slice(&run.stdout).expect("JSON on stdout")
+}
+
+/// `(onset in ms, pitch)` → fingering code, for one dataset's one piece.
+fn codes_by_note(root: &Path) -> HashMap<(i64, u8), u8> {
+    let dataset = Dataset::open(root).unwrap();
+    let all = notes::read(&dataset.notes_path()).unwrap();
+    let rows = fingering::read(&dataset.fingering_path()).unwrap();
+    let code: HashMap<u32, u8> = rows.iter().map(|r| (r.note_id, r.code.get())).collect();
+    all.iter()
+        .map(|n| {
+            let at = ((n.onset_s * 1000.0).round() as i64, n.key.midi());
+            (at, code[&n.note_id])
+        })
+        .collect()
+}
+
+/// Pairs of notes of different keys sounding at once under the same finger of the same hand.
+fn one_finger_on_two_keys(root: &Path) -> u64 {
+    let codes = codes_by_note(root);
+    let dataset = Dataset::open(root).unwrap();
+    let all = notes::read(&dataset.notes_path()).unwrap();
+    let code = |n: &notes::Note| codes[&((n.onset_s * 1000.0).round() as i64, n.key.midi())];
+    let mut pairs = 0;
+    for a in &all {
+        for b in &all {
+            let overlap = a.onset_s < b.onset_s && b.onset_s < a.offset_s;
+            pairs += u64::from(overlap && a.key != b.key && code(a) == code(b));
+        }
+    }
+    pairs
+}
+
+#[test]
+fn three_real_performances_become_datasets_with_whole_hands() {
+    let python = python_with(&["mido", "pyarrow"]);
+    let dir = tempfile::tempdir().unwrap();
+    for (file, hands_named) in [
+        ("mozart_k265_var1_raw.mid", false),
+        ("mozart_k265_var1_hands.mid", true),
+        ("fuer_elise_hands.mid", true),
+    ] {
+        let midi = performance(file);
+        let out = dir.path().join(file);
+        let report = synth_midi(&midi, &out, &[]);
+        let piece = report["piece"].as_str().unwrap().to_string();
+        let notes = report["import"]["notes"].as_u64().unwrap();
+        // Hands from the track names where the file has them, else every note assigned.
+        let (named, assigned) = (&report["hands_from_file"], &report["hands_assigned"]);
+        if hands_named {
+            assert_eq!(named.as_u64(), Some(notes), "{file}");
+        } else {
+            assert_eq!(assigned.as_u64(), Some(notes), "{file}");
+        }
+        // The dataset is whole and every other command reads it.
+        let check = tipiano(&["dataset", "check", out.to_str().unwrap()]);
+        assert!(check.status.success(), "{file}: {}", stderr(&check));
+        // Every note of the file, as an independent reader reads it.
+        if let Some(python) = &python {
+            let checked = run_python(
+                python,
+                "tests/notes_with_mido.py",
+                &[midi.as_os_str(), out.as_os_str(), piece.as_ref()],
+            );
+            assert_eq!(checked.trim(), notes.to_string(), "{file}");
+        }
+        // The planner's fingering for every note, marked as such, and playable.
+        let dataset = Dataset::open(&out).unwrap();
+        let rows = fingering::read(&dataset.fingering_path()).unwrap();
+        assert_eq!(rows.len() as u64, notes);
+        assert!(rows.iter().all(|r| r.source == Source::Auto));
+        assert_eq!(report["fingering"], "auto");
+        // Its playability as reported: every pair of different keys one finger holds at
+        // once, counted here from the written tables. None in Mozart; Für Elise has a few
+        // (the planner does not yet see keys held from before the previous chord).
+        let playable = &report["playability"];
+        assert_eq!(playable["notes"].as_u64(), Some(notes));
+        let on_two_keys = one_finger_on_two_keys(&out);
+        assert_eq!(playable["finger_on_two_keys"], on_two_keys, "{file}");
+        if file.starts_with("mozart") {
+            assert_eq!(on_two_keys, 0, "{file}");
+        }
+        // Whole hands for the whole piece, on the networks' default hand (no capture).
+        let meta = &dataset.pieces(None).unwrap()[0];
+        let motion =
+            motion::read(&dataset.root().join(format!("synthesized/{piece}.parquet"))).unwrap();
+        assert!(motion.joints().iter().copied().eq(Joint::all()));
+        assert_eq!(motion.n_frames(), meta.n_frames as usize);
+        assert!(
+            !dataset.root().join("motion").exists(),
+            "no capture claimed"
+        );
+        assert_eq!(report["synth"]["pose"]["bones_default"], 1);
+        // Its key contact, as `metrics f1` scores the written motion: the table's last row.
+        let rows = report["synth"]["rows"].as_array().unwrap();
+        let last = rows.last().unwrap();
+        assert_eq!(last["method"], "Stage 4.3");
+        let f1 = tipiano(&[
+            "metrics",
+            "f1",
+            "--dataset",
+            out.to_str().unwrap(),
+            "--motion",
+            "synthesized",
+            "--json",
+        ]);
+        assert!(f1.status.success(), "{}", stderr(&f1));
+        let f1: serde_json::Value = serde_json::from_slice(&f1.stdout).unwrap();
+        let scored = f1["summary"]["both"]["f1"].as_f64().unwrap();
+        assert_eq!(scored, last["f1"]["f1"].as_f64().unwrap(), "{file}: {f1}");
+        assert!(scored > 0.95, "{file}: key contact F1 {scored}");
+    }
+}
+
+#[test]
+fn a_fingering_file_fingers_the_notes_it_matches_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    // The two-track Mozart's planned fingering, as a PIG file, fingers the one-track file of
+    // the same performance (every onset and key the same) note for note.
+    let hands = dir.path().join("hands");
+    synth_midi(
+        &performance("mozart_k265_var1_hands.mid"),
+        &hands,
+        &["--stage", "1"],
+    );
+    let pig = dir.path().join("planned.pig");
+    let export = tipiano(&[
+        "export",
+        "pig",
+        "--dataset",
+        hands.to_str().unwrap(),
+        "--piece",
+        "mozart_k265_var1_hands",
+        "--out",
+        pig.to_str().unwrap(),
+    ]);
+    assert!(export.status.success(), "{}", stderr(&export));
+    let raw = dir.path().join("raw");
+    let report = synth_midi(
+        &performance("mozart_k265_var1_raw.mid"),
+        &raw,
+        &["--stage", "1", "--fingering", pig.to_str().unwrap()],
+    );
+    assert_eq!(report["fingering"], pig.display().to_string());
+    assert_eq!(codes_by_note(&raw), codes_by_note(&hands));
+    let rows = fingering::read(&Dataset::open(&raw).unwrap().fingering_path()).unwrap();
+    assert!(rows.iter().all(|r| r.source == Source::Truth));
+
+    // A CSV with a finger that does not exist: its line and field, and no dataset.
+    let csv = dir.path().join("eleven.csv");
+    std::fs::write(&csv, "onset_s,pitch,finger\n0.5,60,3\n0.7,62,11\n").unwrap();
+    let bad = dir.path().join("bad");
+    let midi = performance("mozart_k265_var1_raw.mid");
+    let args = |fingering: &Path| {
+        tipiano(&[
+            "synth",
+            "--midi",
+            midi.to_str().unwrap(),
+            "--fingering",
+            fingering.to_str().unwrap(),
+            "--out",
+            bad.to_str().unwrap(),
+        ])
+    };
+    assert_fails(&args(&csv), 1, &["eleven.csv", "line 3", "finger", "11"]);
+    assert!(!bad.exists());
+    // A well-formed CSV of other notes: the first note it does not finger, and no dataset.
+    std::fs::write(&csv, "onset_s,pitch,finger\n0.5,60,3\n").unwrap();
+    assert_fails(&args(&csv), 1, &["eleven.csv", "has no finger for the"]);
+    assert!(!bad.exists());
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".tipiano-"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    // A dataset is never written over.
+    let again = tipiano(&[
+        "synth",
+        "--midi",
+        midi.to_str().unwrap(),
+        "--out",
+        raw.to_str().unwrap(),
+    ]);
+    assert_fails(&again, 1, &["not empty"]);
+    assert_eq!(codes_by_note(&raw), codes_by_note(&hands));
+}
