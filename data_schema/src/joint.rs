@@ -87,6 +87,15 @@ impl Joint {
         ))
     }
 
+    /// The joint this one hangs from in MANO's tree: the previous joint of its finger, the
+    /// wrist for a knuckle (MCP), `None` for the wrist.
+    pub fn parent(self) -> Option<Joint> {
+        match self.part()? {
+            (_, Segment::Mcp) => Some(Joint::WRIST),
+            _ => Some(Joint(self.0 - 1)),
+        }
+    }
+
     /// Whether this is one of the five fingertips.
     pub fn is_tip(self) -> bool {
         matches!(self.part(), Some((_, Segment::Tip)))

@@ -27,13 +27,8 @@ pub const BONES: usize = 20;
 /// The 20 bones, parent joint first: wrist to each knuckle, then along each finger.
 pub fn bones() -> [(Joint, Joint); BONES] {
     let mut out = [(Joint::WRIST, Joint::WRIST); BONES];
-    for (f, finger) in Finger::ALL.into_iter().enumerate() {
-        let mut parent = Joint::WRIST;
-        for (s, segment) in Segment::ALL.into_iter().enumerate() {
-            let child = Joint::of(finger, segment);
-            out[f * 4 + s] = (parent, child);
-            parent = child;
-        }
+    for (slot, child) in out.iter_mut().zip(Joint::all().skip(1)) {
+        *slot = (child.parent().expect("only the wrist has none"), child);
     }
     out
 }
