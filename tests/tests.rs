@@ -12,6 +12,7 @@ mod cli;
 mod corpus_cli;
 mod errors_cli;
 mod f1_numpy_agreement;
+mod gltf_cli;
 mod import_cli;
 mod interrupted_cli;
 mod metrics_cli;

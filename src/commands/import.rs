@@ -4,6 +4,7 @@ use super::corpus::parse_period;
 use super::{CommandResult, pieces_bar, print_json};
 use crate::output::outln;
 use clap::Subcommand;
+use data_schema::dataset::MotionSource;
 use data_schema::tables::metadata::{Difficulty, Period};
 use import::{FureliseOptions, ImportMeta, ImportSummary, Input, PiecesMeta};
 use std::path::{Path, PathBuf};
@@ -157,20 +158,89 @@ pub enum ExportCommand {
         #[arg(long)]
         force: bool,
     },
+    /// One piece as a binary glTF file (.glb) for Blender, three.js and any glTF viewer: both
+    /// hands' joints and bones animated at the motion's frame rate, the 88 keys going down and
+    /// up with the notes; a second --motion stands beside the first with keys of its own.
+    Gltf {
+        /// The dataset.
+        #[arg(long)]
+        dataset: PathBuf,
+        /// The piece to export.
+        #[arg(long)]
+        piece: String,
+        /// The motion to show: captured, truth, synthesized (`synth --midi`), or a folder of
+        /// <piece>.parquet files; give it twice to show two side by side.
+        #[arg(long, default_value = "captured", num_args = 1, action = clap::ArgAction::Append)]
+        motion: Vec<String>,
+        /// The .glb file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace `--out` if it exists.
+        #[arg(long)]
+        force: bool,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn export(command: ExportCommand) -> CommandResult {
-    let ExportCommand::Pig {
-        dataset,
-        piece,
-        out,
-        force,
-    } = command;
+    let (dataset, piece, out, force) = match command {
+        ExportCommand::Pig {
+            dataset,
+            piece,
+            out,
+            force,
+        } => (dataset, piece, out, force),
+        ExportCommand::Gltf {
+            dataset,
+            piece,
+            motion,
+            out,
+            force,
+            json,
+        } => return export_gltf(&dataset, &piece, &motion, &out, force, json),
+    };
     super::refuse_to_replace(&out, force)?;
     let dataset = data_schema::dataset::Dataset::open(&dataset)?;
     let piece =
         data_schema::dataset::PieceId::new(&piece).map_err(|m| format!("--piece {piece}: {m}"))?;
     let n = import::export_pig(&dataset, &piece, &out)?;
     outln!("wrote {n} notes of {piece} to {}", out.display());
+    Ok(())
+}
+
+fn export_gltf(
+    dataset: &Path,
+    piece: &str,
+    motions: &[String],
+    out: &Path,
+    force: bool,
+    json: bool,
+) -> CommandResult {
+    super::refuse_to_replace(out, force)?;
+    let dataset = data_schema::dataset::Dataset::open(dataset)?;
+    let piece =
+        data_schema::dataset::PieceId::new(piece).map_err(|m| format!("--piece {piece}: {m}"))?;
+    let sources: Vec<MotionSource> = motions.iter().map(|m| MotionSource::parse(m)).collect();
+    let summary = scene::gltf::export(&dataset, &piece, &sources, out)?;
+    if json {
+        return print_json(&summary);
+    }
+    outln!(
+        "wrote {} ({:.1} MB): {} over {:.1} s, {} joints animated, {} notes on the keys",
+        out.display(),
+        summary.bytes as f64 / 1e6,
+        summary.motions.join(" beside "),
+        summary.duration_s,
+        summary.joints,
+        summary.notes
+    );
+    if summary.bridged_joint_frames > 0 {
+        outln!(
+            "  {} joint-frames without a position held where the joint last was",
+            summary.bridged_joint_frames
+        );
+    }
     Ok(())
 }

@@ -74,6 +74,28 @@ pub fn spreadsheet() -> Option<String> {
     )
 }
 
+/// Node.js with the packages of `scene/js/` installed (`npm ci` there): `$TIPIANO_NODE`, else
+/// `node`. `None` (the caller skips, saying so) when either is missing — unless
+/// `TIPIANO_REQUIRE_NODE=1`, which `.ci/run` sets (it runs `npm ci`).
+pub fn node_with(package: &str) -> Option<String> {
+    let installed = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scene/js/node_modules")
+        .join(package);
+    tool(
+        "TIPIANO_NODE",
+        "node",
+        "TIPIANO_REQUIRE_NODE",
+        |node| succeeds(node, &["--version"]) && installed.exists(),
+        |node| {
+            format!(
+                "`{node}` does not run, or {} is not installed",
+                installed.display()
+            )
+        },
+        "install Node.js, then `npm ci` in scene/js",
+    )
+}
+
 /// Runs the binary with `args`.
 pub fn tipiano(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tipiano"))
