@@ -37,7 +37,7 @@ enum Command {
     /// Real data into the dataset layout: MIDI performances, PIG fingering files.
     #[command(subcommand)]
     Import(commands::import::ImportCommand),
-    /// Datasets out to other formats: PIG fingering files.
+    /// Datasets out to other formats: PIG fingering files, glTF scenes.
     #[command(subcommand)]
     Export(commands::import::ExportCommand),
     /// Fingering annotation: extraction, review queues, applying reviews, gesture boundaries.
@@ -56,6 +56,9 @@ enum Command {
     /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
     #[command(subcommand)]
     Metrics(commands::metrics::MetricsCommand),
+    /// One piece as a self-contained web page: keys lit as they sound, both hands, play,
+    /// scrub, speed, fingering over the fingertips, two motions side by side or overlaid.
+    View(commands::view::ViewArgs),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
         Command::Synth(args) => commands::synth::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Metrics(command) => commands::metrics::run(command),
+        Command::View(args) => commands::view::run(args),
     };
     let printed = output::finish();
     match result {

@@ -23,3 +23,4 @@ mod pyarrow_interop;
 mod quantile_numpy_agreement;
 mod synth_cli;
 mod synth_midi_cli;
+mod view_cli;

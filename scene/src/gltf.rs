@@ -79,14 +79,7 @@ pub fn export(
             format!("give one or two motions to show, not {}", motions.len()),
         ));
     }
-    let meta = dataset
-        .pieces(None)?
-        .into_iter()
-        .find(|p| &p.piece_id == piece)
-        .ok_or_else(|| {
-            DataError::invalid(dataset.metadata_path(), format!("no piece {piece}"))
-                .in_field("piece_id")
-        })?;
+    let meta = crate::piece_meta(dataset, piece)?;
     let shown: Vec<(String, Motion)> = motions
         .iter()
         .map(|source| {

@@ -1,7 +1,8 @@
 //! A piece's hands and keys as something to look at. [`gltf`] writes them as one binary glTF
 //! file (both hands' joints and bones animated at the motion's frame rate, the 88 keys going
 //! down and up with the notes, a second motion beside the first) that Blender, three.js and
-//! every glTF viewer open.
+//! every glTF viewer open; [`view`] writes them as one self-contained web page that plays them
+//! back (three.js, vendored).
 //!
 //! Everything is read in the piano frame of the dataset contract (metres, X front–back, Y
 //! along the keyboard, Z up) and written in glTF's Y-up frame as the key meshes' OBJ files are:
@@ -11,8 +12,24 @@
 mod glb;
 pub mod gltf;
 mod shapes;
+pub mod view;
 
+use data_schema::DataError;
+use data_schema::dataset::{Dataset, PieceId};
+use data_schema::tables::metadata::PieceMeta;
 use glam::Vec3;
+
+/// The metadata of `piece`, or an error naming it.
+pub(crate) fn piece_meta(dataset: &Dataset, piece: &PieceId) -> Result<PieceMeta, DataError> {
+    dataset
+        .pieces(None)?
+        .into_iter()
+        .find(|p| &p.piece_id == piece)
+        .ok_or_else(|| {
+            DataError::invalid(dataset.metadata_path(), format!("no piece {piece}"))
+                .in_field("piece_id")
+        })
+}
 
 /// A point of the piano frame in glTF's Y-up frame.
 pub(crate) fn y_up(p: Vec3) -> [f32; 3] {

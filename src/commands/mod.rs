@@ -11,6 +11,7 @@ pub mod piano;
 pub mod prior;
 pub mod split;
 pub mod synth;
+pub mod view;
 
 use data_schema::Missing;
 

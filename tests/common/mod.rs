@@ -96,6 +96,20 @@ pub fn node_with(package: &str) -> Option<String> {
     )
 }
 
+/// A headless Chromium: `$TIPIANO_CHROMIUM`, else Debian's `chromium`. `None` (the caller
+/// skips, saying so) when there is none — unless `TIPIANO_REQUIRE_CHROMIUM=1`, which `.ci/run`
+/// sets (it installs the package).
+pub fn chromium() -> Option<String> {
+    tool(
+        "TIPIANO_CHROMIUM",
+        "chromium",
+        "TIPIANO_REQUIRE_CHROMIUM",
+        |chromium| succeeds(chromium, &["--version"]),
+        |chromium| format!("`{chromium}` does not run"),
+        "apt install chromium",
+    )
+}
+
 /// Runs the binary with `args`.
 pub fn tipiano(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tipiano"))

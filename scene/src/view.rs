@@ -1,0 +1,215 @@
+//! `tipiano view`: one piece as a self-contained web page. The page holds three.js (vendored
+//! from the npm registry, `scene/vendor/three/`, as data: modules of an import map), the viewer
+//! (`viewer/viewer.js`) and the piece's data as JSON: the keys' boxes, the notes with their
+//! fingering, and each motion's joints frame by frame as little-endian int16 in units of
+//! [`UNIT_M`], base64. Nothing is fetched when it is viewed, so it opens from a file, a mail or
+//! a review folder.
+//!
+//! Size: 2.1 MB of three.js, then about 340 bytes per frame and motion (42 joints × 3 × 2 bytes,
+//! base64): 3.2 MB for a minute of two-handed motion at 59.94 fps, 9 MB for Für Elise (156 s).
+
+use base64::Engine;
+use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::tables::fingering::{self, Choice};
+use data_schema::tables::motion::{self, Motion};
+use data_schema::tables::notes;
+use data_schema::{DataError, Hand};
+use std::path::{Path, PathBuf};
+
+/// The motion's unit in the page: 0.1 mm, so that int16 spans ±3.2 m around the keyboard's
+/// origin, far beyond any hand over it, at a precision no eye can see.
+pub const UNIT_M: f32 = 1e-4;
+
+/// What the page writes for a joint with no position in a frame; the viewer holds it where it
+/// last was.
+const MISSING: i16 = i16::MIN;
+
+const PAGE: &str = include_str!("viewer/page.html");
+const VIEWER: &str = include_str!("viewer/viewer.js");
+const THREE_CORE: &str = include_str!("../vendor/three/three.core.js");
+const THREE_MODULE: &str = include_str!("../vendor/three/three.module.js");
+const ORBIT_CONTROLS: &str = include_str!("../vendor/three/OrbitControls.js");
+/// How three.js's module build names its core, renamed to a bare specifier the import map can
+/// point at (a relative one cannot be resolved from a data: module).
+const CORE_IMPORT: &str = "from './three.core.js'";
+
+/// What a page holds.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PageSummary {
+    /// The file.
+    pub out: PathBuf,
+    /// The piece.
+    pub piece: String,
+    /// Each motion shown.
+    pub motions: Vec<String>,
+    /// Frames of the longest motion.
+    pub frames: usize,
+    /// Notes on the keys.
+    pub notes: usize,
+    /// Joint positions outside the page's range (±3.2 m), written as missing.
+    pub out_of_range: usize,
+    /// Bytes written.
+    pub bytes: usize,
+}
+
+#[derive(serde::Serialize)]
+struct PageKey {
+    name: String,
+    black: bool,
+    x: [f32; 2],
+    y: [f32; 2],
+    top: f32,
+    travel: f32,
+}
+
+#[derive(serde::Serialize)]
+struct PageMotion {
+    label: String,
+    frames: usize,
+    joints: Vec<usize>,
+    scale: f32,
+    data: String,
+}
+
+#[derive(serde::Serialize)]
+struct PageData {
+    piece: String,
+    frame_s: f64,
+    duration_s: f64,
+    keys: Vec<PageKey>,
+    /// `[key index, onset s, offset s, fingering code]`.
+    notes: Vec<(usize, f64, f64, u8)>,
+    motions: Vec<PageMotion>,
+}
+
+/// Writes `piece` of `dataset` with each of `motions` (one or two) as a page at `out`,
+/// atomically; the notes are lit by the hand `fingering` gives them.
+pub fn page(
+    dataset: &Dataset,
+    piece: &PieceId,
+    motions: &[MotionSource],
+    fingering: Choice,
+    out: &Path,
+) -> Result<PageSummary, DataError> {
+    if motions.is_empty() || motions.len() > 2 {
+        return Err(DataError::invalid(
+            out,
+            format!("give one or two motions to show, not {}", motions.len()),
+        ));
+    }
+    let meta = crate::piece_meta(dataset, piece)?;
+    let keyboard = dataset.piano()?.keyboard()?;
+    let keys = keyboard
+        .keys()
+        .iter()
+        .map(|shape| {
+            let (min, max) = shape.outline.bounds();
+            PageKey {
+                name: shape.key.name(),
+                black: shape.key.is_black(),
+                x: [min.x, max.x],
+                y: [min.y, max.y],
+                top: shape.top_z,
+                travel: shape.travel,
+            }
+        })
+        .collect();
+    let codes = fingering::chosen(dataset, fingering)?;
+    let notes: Vec<(usize, f64, f64, u8)> = notes::read(&dataset.notes_path())?
+        .into_iter()
+        .filter(|n| &n.piece_id == piece)
+        .map(|n| {
+            let code = codes.get(piece, n.note_id).map_or(0, |c| c.get());
+            (n.key.index(), n.onset_s, n.offset_s, code)
+        })
+        .collect();
+    let mut out_of_range = 0;
+    let mut shown = Vec::new();
+    for source in motions {
+        let m = motion::read(&source.path(dataset, piece))?;
+        let (data, outside) = encode(&m);
+        out_of_range += outside;
+        shown.push(PageMotion {
+            label: source.label(),
+            frames: m.n_frames(),
+            joints: m.joints().iter().map(|j| j.index()).collect(),
+            scale: UNIT_M,
+            data,
+        });
+    }
+    let fps = dataset.info().fps;
+    let data = PageData {
+        piece: piece.to_string(),
+        frame_s: f64::from(fps.den) / f64::from(fps.num),
+        duration_s: meta.duration_s,
+        keys,
+        notes,
+        motions: shown,
+    };
+    let json = serde_json::to_string(&data).expect("plain data serialises");
+    // Inside a <script> element no `</script` may appear: `<` escaped is the same JSON.
+    let json = json.replace('<', "\\u003c");
+    let html = PAGE
+        .replace("{{TITLE}}", &format!("{piece} — tipiano view"))
+        .replace("{{IMPORTMAP}}", &import_map())
+        .replace("{{VIEWER}}", VIEWER)
+        .replace("{{DATA}}", &json);
+    data_schema::atomic::write_bytes_atomic(out, html.as_bytes())?;
+    Ok(PageSummary {
+        out: out.to_path_buf(),
+        piece: piece.to_string(),
+        motions: data.motions.iter().map(|m| m.label.clone()).collect(),
+        frames: data.motions.iter().map(|m| m.frames).max().unwrap_or(0),
+        notes: data.notes.len(),
+        out_of_range,
+        bytes: html.len(),
+    })
+}
+
+/// The import map: `three`, its core, and the orbit controls, each a data: module.
+fn import_map() -> String {
+    assert_eq!(
+        THREE_MODULE.matches(CORE_IMPORT).count(),
+        2,
+        "three.module.js imports its core as this version did: check scene/js/vendor.sh's copy"
+    );
+    let module = THREE_MODULE.replace(CORE_IMPORT, "from 'three-core'");
+    let data = |js: &str| {
+        format!(
+            "data:text/javascript;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(js)
+        )
+    };
+    serde_json::json!({
+        "imports": {
+            "three": data(&module),
+            "three-core": data(THREE_CORE),
+            "three/addons/controls/OrbitControls.js": data(ORBIT_CONTROLS),
+        }
+    })
+    .to_string()
+}
+
+/// The motion frame by frame, left hand then right, its joints in order, as int16 of
+/// [`UNIT_M`], base64; and how many positions lay beyond int16's range (written missing).
+fn encode(m: &Motion) -> (String, usize) {
+    let mut bytes = Vec::with_capacity(m.n_frames() * 2 * m.joints().len() * 6);
+    let mut outside = 0;
+    for t in 0..m.n_frames() {
+        for hand in Hand::BOTH {
+            for p in m.frame(hand, t) {
+                let units = p.to_array().map(|v| (v / UNIT_M).round());
+                let fits = units.iter().all(|u| u.is_finite() && u.abs() < 32767.0);
+                outside += usize::from(p.is_finite() && !fits);
+                for u in units {
+                    let value = if fits { u as i16 } else { MISSING };
+                    bytes.extend_from_slice(&value.to_le_bytes());
+                }
+            }
+        }
+    }
+    (
+        base64::engine::general_purpose::STANDARD.encode(bytes),
+        outside,
+    )
+}

@@ -1,0 +1,60 @@
+//! `tipiano view`: one piece as a self-contained web page to watch.
+
+use super::{CommandResult, parse_choice, print_json};
+use crate::output::outln;
+use clap::Args;
+use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::tables::fingering::Choice;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct ViewArgs {
+    /// The dataset.
+    #[arg(long)]
+    dataset: PathBuf,
+    /// The piece to show.
+    #[arg(long)]
+    piece: String,
+    /// The motion to show: captured, truth, synthesized (`synth --midi`), or a folder of
+    /// <piece>.parquet files; give it twice to show two, side by side or overlaid.
+    #[arg(long, default_value = "captured", num_args = 1, action = clap::ArgAction::Append)]
+    motion: Vec<String>,
+    /// Which fingering lights the keys and numbers the fingers: best, human, rule, truth.
+    #[arg(long, default_value = "best", value_parser = parse_choice)]
+    fingering: Choice,
+    /// The .html file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    force: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: ViewArgs) -> CommandResult {
+    super::refuse_to_replace(&args.out, args.force)?;
+    let dataset = Dataset::open(&args.dataset)?;
+    let piece = PieceId::new(&args.piece).map_err(|m| format!("--piece {}: {m}", args.piece))?;
+    let sources: Vec<MotionSource> = args.motion.iter().map(|m| MotionSource::parse(m)).collect();
+    let summary = scene::view::page(&dataset, &piece, &sources, args.fingering, &args.out)?;
+    if args.json {
+        return print_json(&summary);
+    }
+    outln!(
+        "wrote {} ({:.1} MB): {}, {} frames, {} notes; open it in a browser (FILE.html#t=12.5 opens at 12.5 s)",
+        args.out.display(),
+        summary.bytes as f64 / 1e6,
+        summary.motions.join(" and "),
+        summary.frames,
+        summary.notes
+    );
+    if summary.out_of_range > 0 {
+        outln!(
+            "  {} joint positions beyond ±3.2 m of the keyboard's origin shown as missing",
+            summary.out_of_range
+        );
+    }
+    Ok(())
+}
