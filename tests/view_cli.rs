@@ -1,7 +1,8 @@
 //! `tipiano view` in a real browser: headless Chromium (software WebGL, flags pinned below)
 //! opens the page at a time given in its link, the page's state says it holds 88 keys and 42
 //! joints per motion and lights exactly the keys that sound then, and its screenshot matches the
-//! committed reference by a named measure.
+//! committed reference by a named measure. `annot queue --view` links every queued note to its
+//! moment in its piece's page.
 
 use crate::common::{chromium, stderr, tipiano};
 use data_schema::dataset::Dataset;
@@ -197,4 +198,81 @@ fn the_page_plays_the_piece_in_a_real_browser() {
         moved > MOST_DIFFERENCE,
         "12 s is only {moved:.2} from the 5 s reference"
     );
+}
+
+#[test]
+fn a_review_queue_links_each_note_to_its_moment_in_the_piece_s_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("sim");
+    let r = root.to_str().unwrap();
+    let midi = fixture("performances/mozart_k265_var1_hands.mid");
+    let queue = dir.path().join("r1.csv");
+    let q = queue.to_str().unwrap();
+    for args in [
+        vec![
+            "corpus",
+            "generate",
+            "--out",
+            r,
+            "--seed",
+            "2",
+            "--midi",
+            midi.to_str().unwrap(),
+        ],
+        vec!["annot", "extract", "--dataset", r],
+        vec![
+            "annot",
+            "queue",
+            "--dataset",
+            r,
+            "--out",
+            q,
+            "--max",
+            "10",
+            "--view",
+        ],
+    ] {
+        let out = tipiano(&args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    }
+    let pictures = dir.path().join("r1_pictures");
+    let index = std::fs::read_to_string(pictures.join("index.html")).unwrap();
+    // One link a queued note, in the review file's order, a second before its onset.
+    let mut reader = csv::Reader::from_path(&queue).unwrap();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 10);
+    let links: Vec<&str> = index
+        .split("<a href=\"")
+        .skip(1)
+        .filter(|l| l.contains(".html#t="))
+        .collect();
+    assert_eq!(links.len(), rows.len());
+    for (row, link) in rows.iter().zip(&links) {
+        let onset: f64 = row[3].parse().unwrap();
+        let expected = format!("{}.html#t={:.2}", &row[1], (onset - 1.0).max(0.0));
+        assert!(link.starts_with(&expected), "{link} for {expected}");
+        assert!(pictures.join(format!("{}.html", &row[1])).exists());
+    }
+    // The review file is what it always was: `annot apply --check` reads it.
+    let check = tipiano(&[
+        "annot",
+        "apply",
+        q,
+        "--dataset",
+        r,
+        "--reviewer",
+        "ana",
+        "--check",
+    ]);
+    assert!(check.status.success(), "{}", stderr(&check));
+
+    let Some(browser) = chromium() else { return };
+    let link = links[0].split('"').next().unwrap();
+    let (page, at) = link.split_once("#t=").unwrap();
+    let at: f64 = at.parse().unwrap();
+    let shown = state(&browser, &pictures.join(page), at);
+    let fps = Dataset::open(&root).unwrap().info().fps;
+    let frame_s = f64::from(fps.den) / f64::from(fps.num);
+    assert_eq!(shown["frame"], (at / frame_s).round() as u64, "{shown}");
+    assert_eq!(shown["joints"], serde_json::json!([42]));
 }

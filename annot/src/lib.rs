@@ -26,3 +26,4 @@ pub mod queue;
 pub mod review_file;
 mod sequence;
 pub mod status;
+pub mod views;

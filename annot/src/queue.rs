@@ -26,6 +26,9 @@ pub struct QueueOptions {
     pub max: Option<usize>,
     /// Only these pieces (all when empty).
     pub pieces: Vec<PieceId>,
+    /// Also a viewer page per queued piece among the pictures, and an index linking each
+    /// queued note to its moment in the page ([`crate::views`]).
+    pub views: bool,
 }
 
 /// One queued note.
@@ -149,6 +152,8 @@ pub struct QueueReport {
     pub file: PathBuf,
     /// Its pictures.
     pub pictures: PathBuf,
+    /// With [`QueueOptions::views`]: the pages written.
+    pub views: Option<crate::views::ViewsSummary>,
 }
 
 /// Chooses the notes to review in `options.pass` ([`select`], leaving out the notes the audit
@@ -167,11 +172,19 @@ pub fn queue(
         .map(|d| (d.piece_id, d.note_id))
         .collect();
     let queue = select(dataset, options, &decided)?;
-    write(dataset, lock, &dataset.pieces(None)?, &queue, out)?;
+    let views = write(
+        dataset,
+        lock,
+        &dataset.pieces(None)?,
+        &queue,
+        options.views,
+        out,
+    )?;
     Ok(QueueReport {
         notes: queue.notes.len(),
         file: out.to_path_buf(),
         pictures: pictures_dir(out),
+        views,
     })
 }
 
@@ -185,7 +198,8 @@ pub fn pictures_dir(csv: &Path) -> PathBuf {
 }
 
 /// Writes the review file `out` (refusing to replace an existing one: it may hold a
-/// reviewer's work), a picture per row, and marks the queued notes `queued` in
+/// reviewer's work), a picture per row (with `views`, a page per piece and their index), and
+/// marks the queued notes `queued` in
 /// `fingering.parquet`. All of it or, on any error, none: the pictures are drawn in a staging
 /// folder first, and what was put in place is taken away again if a later step fails, so that
 /// the next `queue` does not find a review file of a queue that never was.
@@ -194,8 +208,9 @@ pub fn write(
     _lock: &WriteLock,
     pieces: &[PieceMeta],
     queue: &Queue,
+    views: bool,
     out: &Path,
-) -> Result<(), DataError> {
+) -> Result<Option<crate::views::ViewsSummary>, DataError> {
     if out.exists() {
         return Err(DataError::invalid(
             out,
@@ -205,6 +220,11 @@ pub fn write(
     let pictures = pictures_dir(out);
     let staging = data_schema::staging::folder_beside(&pictures, ".tipiano-staging-")?;
     draw_pictures(dataset, pieces, queue, staging.path())?;
+    let views = if views {
+        Some(crate::views::write(dataset, queue, staging.path())?)
+    } else {
+        None
+    };
     let published = publish_pictures(&staging, &pictures)?;
     let written = write_review_file(queue, &pictures, out).and_then(|()| {
         mark_queued(dataset, queue).inspect_err(|_| {
@@ -214,7 +234,7 @@ pub fn write(
     if written.is_err() {
         published.undo();
     }
-    written
+    written.map(|()| views)
 }
 
 /// Draws the picture of every queued note into `dir`.
@@ -349,7 +369,7 @@ fn write_review_file(queue: &Queue, pictures: &Path, out: &Path) -> Result<(), D
     })
 }
 
-fn picture_name(q: &QueuedNote) -> String {
+pub(crate) fn picture_name(q: &QueuedNote) -> String {
     format!("{}_{}.svg", q.note.piece_id, q.note.note_id)
 }
 

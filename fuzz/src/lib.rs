@@ -225,6 +225,7 @@ impl Review {
             below: 1.0,
             max: Some(30),
             pieces: Vec::new(),
+            views: false,
         };
         queue(&dataset, &lock, &options, &file)?;
         let plain = std::fs::read(&file).map_err(|e| data_schema::DataError::file(&file, e))?;

@@ -6,7 +6,8 @@
 //! a review folder.
 //!
 //! Size: 2.1 MB of three.js, then about 340 bytes per frame and motion (42 joints × 3 × 2 bytes,
-//! base64): 3.2 MB for a minute of two-handed motion at 59.94 fps, 9 MB for Für Elise (156 s).
+//! base64): 3.3 MB for a minute of two-handed motion at 59.94 fps; 6.1 MB measured for Für Elise
+//! (156 s, 1040 notes).
 
 use base64::Engine;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};

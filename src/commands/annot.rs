@@ -58,6 +58,11 @@ pub enum AnnotCommand {
         /// Only these pieces.
         #[arg(long, num_args = 1..)]
         pieces: Vec<String>,
+        /// Also a viewer page per queued piece among the pictures (as `tipiano view` writes
+        /// it: the captured motion, fingers numbered by the proposals) and `index.html` there,
+        /// linking each queued note to its page a second before its onset.
+        #[arg(long)]
+        view: bool,
     },
     /// Apply a reviewed queue file: every row is validated first (nothing is applied if any
     /// row is wrong); decisions are recorded as source = human and in the audit log.
@@ -145,6 +150,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             max,
             below,
             pieces,
+            view,
         } => {
             let dataset = Dataset::open(&dataset)?;
             let pieces = pieces
@@ -156,6 +162,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 below,
                 max,
                 pieces,
+                views: view,
             };
             let lock = WriteLock::acquire(&dataset, "tipiano annot queue")?;
             let report = queue::queue(&dataset, &lock, &options, &out)?;
@@ -165,6 +172,15 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 report.file.display(),
                 report.pictures.display()
             );
+            if let Some(views) = report.views {
+                outln!(
+                    "  {} viewer pages, {:.1} MB in all (largest {:.1} MB): open {}",
+                    views.pages,
+                    views.bytes as f64 / 1e6,
+                    views.largest_bytes as f64 / 1e6,
+                    report.pictures.join(annot::views::INDEX).display()
+                );
+            }
             Ok(())
         }
         AnnotCommand::Apply {
