@@ -58,6 +58,16 @@ def stages(text):
     return chosen
 
 
+def widths(text):
+    try:
+        chosen = tuple(int(w) for w in text.split(","))
+    except ValueError:
+        chosen = ()
+    if len(chosen) != 3 or any(w < 1 for w in chosen):
+        raise argparse.ArgumentTypeError(f"`{text}`: three positive channel counts, e.g. 8,16,32")
+    return chosen
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m train", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -73,9 +83,14 @@ def main(argv=None):
     p.add_argument("--stages", default="2,3,4", type=stages,
                    help="which stages to train, of 2,3,4 (2 and 3 go together): the others' files "
                         "in --out are left as they are")
+    p.add_argument("--pose-widths", type=widths,
+                   help="Stage 4's UNet channels per level instead of the preset's (the width "
+                        "ablation, README: \"Ablations\"); the card records them")
     args = p.parse_args(argv)
     preset_name = "quick" if args.quick else args.preset
     preset = dict(PRESETS[preset_name])
+    if args.pose_widths is not None:
+        preset["pose_widths"] = args.pose_widths
 
     torch.manual_seed(args.seed)
     torch.use_deterministic_algorithms(True)
