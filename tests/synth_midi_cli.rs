@@ -116,6 +116,12 @@ fn three_real_performances_become_datasets_with_whole_hands() {
             !dataset.root().join("motion").exists(),
             "no capture claimed"
         );
+        // The report names the files where they are now, not where they were staged.
+        for (field, expected) in [("out", "synthesized"), ("prior", "prior.parquet")] {
+            let named = PathBuf::from(report["synth"][field].as_str().unwrap());
+            assert_eq!(named, out.join(expected));
+            assert!(named.exists(), "{}", named.display());
+        }
         assert_eq!(report["synth"]["pose"]["bones_default"], 1);
         // Its key contact, as `metrics f1` scores the written motion: the table's last row.
         let rows = report["synth"]["rows"].as_array().unwrap();

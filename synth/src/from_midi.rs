@@ -198,8 +198,10 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
             fingering: options.fingering.label(),
             playability: playability(&all, &codes),
             metadata_stand_in: options.period.is_none(),
+            // Where the files are once the staging folder is in place.
             synth: SynthReport {
                 out: options.out.join(files::SYNTHESIZED_DIR),
+                prior: options.out.join(files::PRIOR),
                 ..synth
             },
         })
