@@ -12,7 +12,7 @@ use crate::music::{PieceSpec, PlayedNote, compose, ms, perform};
 use crate::noise::{NoiseModel, demand_factors};
 use crate::performer::{HandPerformer, Press};
 use crate::rng::Rng;
-use ::fingering::planner::{PlanNote, plan};
+use ::fingering::planner::{HeldKeys, PlanNote, plan_holding};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
@@ -448,7 +448,11 @@ pub fn finger_and_fit(played: &mut [PlayedNote], keyboard: &Keyboard) -> Vec<Fin
                 offset_s: played[i].offset_s,
             })
             .collect();
-        for (&i, f) in mine.iter().zip(plan(hand, &plan_notes)) {
+        // The simulated pianist lets go of a key as its finger moves on (below), so only the
+        // previous chord's keys can hold a finger: planned so, the corpus stays as its
+        // networks were trained on.
+        let planned = plan_holding(hand, &plan_notes, HeldKeys::PreviousChord);
+        for (&i, f) in mine.iter().zip(planned) {
             fingers[i] = f;
         }
         let mut last: [Option<usize>; 5] = [None; 5];

@@ -8,7 +8,9 @@
 //! Timing, which Parncutt's model lacks, enters where it matters: the same finger may move to
 //! another key, and the hand may leap beyond its span, only when there is time to get there;
 //! a fast repeated note prefers a change of finger. Chords take fingers in keyboard order (the
-//! left hand's pinky lowest), scored by the spans between adjacent chord fingers.
+//! left hand's pinky lowest), scored by the spans between adjacent chord fingers. A finger
+//! holding a key does not take another: every key still held when a chord starts, along the
+//! best way into each state ([`HeldKeys`]).
 //!
 //! Intervals are in semitones and mirrored for the left hand, so one table serves both hands.
 
@@ -234,8 +236,29 @@ pub(crate) fn onset_groups(notes: &[PlanNote], window_s: f64, most: usize) -> Ve
     out
 }
 
-/// The planned finger of every note of `notes`, all played by `hand`, in input order.
+/// Which keys still held keep their finger from the next notes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeldKeys {
+    /// Those of the previous chord only: the simulated pianist (`corpus`), who lets go of a key
+    /// as soon as its finger moves on and so holds nothing longer, and whose plans the default
+    /// corpus — and the networks trained on it — were made with. Kept as it was for them.
+    PreviousChord,
+    /// Every key still held, however many chords ago it was struck (a bass note held under a
+    /// melody, an arpeggio left sounding): what a performance from a MIDI file asks.
+    All,
+}
+
+/// A finger holding a key cannot take another: the cost of asking it to.
+const FINGER_HOLDING: f64 = 20.0;
+
+/// The planned finger of every note of `notes`, all played by `hand`, in input order, with
+/// every held key keeping its finger ([`HeldKeys::All`]).
 pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
+    plan_holding(hand, notes, HeldKeys::All)
+}
+
+/// [`plan`], with the held keys `held` says kept from the next notes.
+pub fn plan_holding(hand: Hand, notes: &[PlanNote], held: HeldKeys) -> Vec<Finger> {
     // At most five notes to a chord: one hand's fingers.
     let groups = onset_groups(notes, CHORD_WINDOW_S, 5);
     let mut fingers = vec![Finger::Thumb; notes.len()];
@@ -243,6 +266,10 @@ pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
         return fingers;
     }
     let options: Vec<Vec<Vec<u8>>> = groups.iter().map(|g| assignments(hand, g.len())).collect();
+    let longest_s = notes
+        .iter()
+        .map(|n| n.offset_s - n.onset_s)
+        .fold(0.0, f64::max);
     let keys = |g: usize| -> Vec<Key> { groups[g].iter().map(|&i| notes[i].key).collect() };
     // Viterbi: cost[g][s] = least cost of groups 0..=g with group g fingered by option s.
     let mut cost: Vec<Vec<f64>> = Vec::with_capacity(groups.len());
@@ -262,11 +289,28 @@ pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
         let prev_onset = notes[prev[0]].onset_s;
         let mut row = Vec::with_capacity(options[g].len());
         let mut from = Vec::with_capacity(options[g].len());
+        // With every held key: per state of the previous chord, the fingers still holding a
+        // key at this onset along the best way into that state.
+        let holding: Vec<Vec<(u8, Key)>> = match held {
+            HeldKeys::PreviousChord => Vec::new(),
+            HeldKeys::All => (0..options[g - 1].len())
+                .map(|s| holding_at(notes, &groups, &options, &back, g, s, longest_s))
+                .collect(),
+        };
         for fb in &options[g] {
             let own = group_cost(hand, &next_keys, fb);
             let mut best = (f64::INFINITY, 0);
             for (s, fa) in options[g - 1].iter().enumerate() {
                 let mut t = 0.0;
+                if let Some(holding) = holding.get(s) {
+                    for (j, &b) in next.iter().enumerate() {
+                        t += FINGER_HOLDING
+                            * holding
+                                .iter()
+                                .filter(|&&(f, k)| f == fb[j] && k != notes[b].key)
+                                .count() as f64;
+                    }
+                }
                 for (j, &b) in next.iter().enumerate() {
                     // Pair each new note with the previous note nearest in finger number.
                     let (i, &f_prev) = fa
@@ -275,8 +319,13 @@ pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
                         .min_by_key(|(_, f)| (**f as i32 - fb[j] as i32).abs())
                         .unwrap();
                     let a = prev[i];
-                    let held = notes[a].offset_s > onset + 0.02;
-                    let gap = if held { 0.0 } else { onset - notes[a].offset_s };
+                    let sounding = is_held(&notes[a], onset);
+                    let held_pair = sounding && held == HeldKeys::PreviousChord;
+                    let gap = if sounding {
+                        0.0
+                    } else {
+                        onset - notes[a].offset_s
+                    };
                     let mut c = step_cost(
                         hand,
                         f_prev,
@@ -286,8 +335,9 @@ pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
                         gap,
                         onset - prev_onset,
                     );
-                    if held && f_prev == fb[j] && notes[a].key != notes[b].key {
-                        c += 20.0; // that finger is still holding its key
+                    // (With every held key, `holding` has counted this one already.)
+                    if held_pair && f_prev == fb[j] && notes[a].key != notes[b].key {
+                        c += FINGER_HOLDING;
                     }
                     t += c;
                 }
@@ -313,6 +363,41 @@ pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
         s = back[g][s];
     }
     fingers
+}
+
+/// Whether `note` still sounds at `onset`: released more than 20 ms after it (a legato overlap
+/// shorter than that is the key coming up as the next goes down).
+pub(crate) fn is_held(note: &PlanNote, onset: f64) -> bool {
+    note.offset_s > onset + 0.02
+}
+
+/// The fingers (and keys) still holding at group `g`'s onset, struck in the groups before it,
+/// on the best way into state `s` of group `g − 1` (followed back through `back`); groups
+/// further back than the longest note cannot hold anything.
+fn holding_at(
+    notes: &[PlanNote],
+    groups: &[Vec<usize>],
+    options: &[Vec<Vec<u8>>],
+    back: &[Vec<usize>],
+    g: usize,
+    s: usize,
+    longest_s: f64,
+) -> Vec<(u8, Key)> {
+    let onset = notes[groups[g][0]].onset_s;
+    let mut out = Vec::new();
+    let (mut k, mut state) = (g - 1, s);
+    loop {
+        for (j, &i) in groups[k].iter().enumerate() {
+            if is_held(&notes[i], onset) {
+                out.push((options[k][state][j], notes[i].key));
+            }
+        }
+        if k == 0 || notes[groups[k][0]].onset_s < onset - longest_s {
+            return out;
+        }
+        state = back[k][state];
+        k -= 1;
+    }
 }
 
 /// Plans the notes of each PIG file and counts how often the plan is the file's fingering
@@ -395,6 +480,36 @@ mod tests {
             .collect();
         assert_eq!(numbers(&plan(Hand::Right, &chord)), [1, 3, 5]);
         assert_eq!(numbers(&plan(Hand::Left, &chord)), [5, 3, 1]);
+    }
+
+    #[test]
+    fn a_bass_note_held_under_an_arpeggio_keeps_its_finger() {
+        // Für Elise's left hand as Cancino-Chacón played it (tests/fixtures/performances/,
+        // 24.6–29.3 s): the E–D♯ turn this edition gives it, then A2 held while E3 and A3
+        // follow, the A2 still down at A3.
+        let note = |p: i64, onset_s: f64, offset_s: f64| PlanNote {
+            key: Key::from_midi(p).unwrap(),
+            onset_s,
+            offset_s,
+        };
+        let notes = [
+            note(64, 24.600, 24.659),
+            note(76, 24.827, 24.871),
+            note(75, 25.569, 25.819),
+            note(76, 25.806, 25.917),
+            note(75, 26.395, 26.602),
+            note(76, 26.595, 26.807),
+            note(45, 28.691, 29.317),
+            note(52, 28.965, 29.319),
+            note(57, 29.186, 29.295),
+        ];
+        let fingers = plan(Hand::Left, &notes);
+        let found = crate::playability::check(Hand::Left, &notes, &fingers);
+        assert_eq!(found.finger_on_two_keys, 0, "{fingers:?}");
+        // The simulated pianist, looking back one chord only, gives A3 the held A2's finger
+        // (and would let go of the A2 as that finger moves on).
+        let simulated = plan_holding(Hand::Left, &notes, HeldKeys::PreviousChord);
+        assert_eq!(simulated[8], simulated[6], "{simulated:?}");
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! table, `MinPrac`..`MaxPrac`): beyond it a pianist would have to move the hand, which two
 //! keys held down at once do not allow.
 
-use crate::planner::{PlanNote, interval, spans};
+use crate::planner::{PlanNote, interval, is_held, spans};
 use data_schema::{Finger, Hand};
 
 /// What [`check`] found.
@@ -37,10 +37,13 @@ pub fn check(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Playability 
         ..Playability::default()
     };
     for (k, &a) in order.iter().enumerate() {
-        // Every later note that starts before `a` is released sounds with it.
+        // Every later note that starts while `a` is held sounds with it: a release less than
+        // 20 ms after the next strike is the key coming up as the next goes down (a finger
+        // sliding off a black key to the white one beside it, the key's own lag), as the
+        // planner counts it.
         for &b in order[k + 1..]
             .iter()
-            .take_while(|&&b| notes[b].onset_s < notes[a].offset_s)
+            .take_while(|&&b| is_held(&notes[a], notes[b].onset_s))
         {
             let (fa, fb) = (fingers[a].number(), fingers[b].number());
             if fa == fb {
@@ -82,6 +85,17 @@ mod tests {
         // be below the middle finger or the thumb, though the thumb may sit a third under the
         // middle finger (Parncutt's MinPrac of −4 for that pair).
         assert_eq!(check(Hand::Right, &notes, &left).beyond_reach, 2);
+    }
+
+    #[test]
+    fn a_key_coming_up_as_the_next_goes_down_is_not_two_keys_held() {
+        // A pinky sliding from D♯ to E: the D♯ is released 10 ms after the E is struck.
+        let slide = [held(75, 0.0, 0.21), held(76, 0.2, 0.4)];
+        let pinky = [Finger::Pinky, Finger::Pinky];
+        assert_eq!(check(Hand::Right, &slide, &pinky).finger_on_two_keys, 0);
+        // Held 100 ms into the next note, it is.
+        let held_on = [held(75, 0.0, 0.3), held(76, 0.2, 0.4)];
+        assert_eq!(check(Hand::Right, &held_on, &pinky).finger_on_two_keys, 1);
     }
 
     #[test]
