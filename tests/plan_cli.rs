@@ -30,8 +30,9 @@ fn the_planner_agrees_with_beringer_about_as_often_as_published_models_agree_wit
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["overall"]["notes"], 3276);
     let rate = v["overall"]["rate"].as_f64().unwrap();
-    // Published PIG models reach 64–68 %; a planner that ignored the music would sit near 20 %.
-    assert!((0.6..0.9).contains(&rate), "overall match rate {rate}");
+    // 81.5 % measured, the same leave-one-file-out (fingering/README.md); published PIG models
+    // reach 64–68 % on other music; a planner that ignored the music would sit near 20 %.
+    assert!((0.8..0.9).contains(&rate), "overall match rate {rate}");
     // The E major scale (thumb on E and A / B) is the textbook case the planner must get.
     let e_major = v["files"]
         .as_array()

@@ -12,7 +12,7 @@ use crate::music::{PieceSpec, PlayedNote, compose, ms, perform};
 use crate::noise::{NoiseModel, demand_factors};
 use crate::performer::{HandPerformer, Press};
 use crate::rng::Rng;
-use ::fingering::planner::{HeldKeys, PlanNote, plan_holding};
+use ::fingering::planner::{PlanNote, Rules, plan_with};
 use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
@@ -448,10 +448,9 @@ pub fn finger_and_fit(played: &mut [PlayedNote], keyboard: &Keyboard) -> Vec<Fin
                 offset_s: played[i].offset_s,
             })
             .collect();
-        // The simulated pianist lets go of a key as its finger moves on (below), so only the
-        // previous chord's keys can hold a finger: planned so, the corpus stays as its
-        // networks were trained on.
-        let planned = plan_holding(hand, &plan_notes, HeldKeys::PreviousChord);
+        // The simulated pianist's own rules (it lets go of a key as its finger moves on,
+        // below): the corpus stays as its networks were trained on.
+        let planned = plan_with(hand, &plan_notes, Rules::Simulated);
         for (&i, f) in mine.iter().zip(planned) {
             fingers[i] = f;
         }

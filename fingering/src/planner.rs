@@ -1,16 +1,21 @@
 //! The fingering planner: for one hand's notes, the finger sequence of least biomechanical cost,
-//! found exactly by dynamic programming (Viterbi) over onset groups.
+//! found by dynamic programming (Viterbi) over onset groups.
 //!
 //! The cost follows Parncutt et al. (1997), "An ergonomic model of keyboard fingering": finger
 //! pair span limits (practical, comfortable, relaxed), weak fingers, three-to-four, four on
-//! black, thumb and fifth finger on black keys, thumb-under and finger-over crossings. Rules
-//! that need three notes (position changes) are left out so the search stays first-order.
-//! Timing, which Parncutt's model lacks, enters where it matters: the same finger may move to
-//! another key, and the hand may leap beyond its span, only when there is time to get there;
-//! a fast repeated note prefers a change of finger. Chords take fingers in keyboard order (the
-//! left hand's pinky lowest), scored by the spans between adjacent chord fingers. A finger
-//! holding a key does not take another: every key still held when a chord starts, along the
-//! best way into each state ([`HeldKeys`]).
+//! black, thumb and fifth finger on black keys, thumb-under and finger-over crossings, and the
+//! rules on three notes (position-change count and size, three-four-five). Timing, which
+//! Parncutt's model lacks, enters where it matters: the same finger may move to another key,
+//! and the hand may leap beyond its span, only when there is time to get there; a fast repeated
+//! note prefers a change of finger. Chords take fingers in keyboard order (the left hand's
+//! pinky lowest), scored by the spans between adjacent chord fingers. A finger holding a key
+//! does not take another: every key still held when a chord starts counts.
+//!
+//! The search's states are one chord's fingers, so what reaches further back — the first of
+//! three notes, keys held from chords before the previous one — is read along the best way into
+//! each state: exact for pairs, the usual Viterbi approximation beyond them. [`Rules`] says
+//! which rules apply: all of them for users, the simulated pianist's older set (pairs only) for
+//! the corpus, whose networks were trained on it.
 //!
 //! Intervals are in semitones and mirrored for the left hand, so one table serves both hands.
 
@@ -100,9 +105,24 @@ pub(crate) fn interval(hand: Hand, a: Key, b: Key) -> i32 {
     if hand == Hand::Right { d } else { -d }
 }
 
-/// Cost of playing `b` with finger `fb` after `a` with finger `fa`; `gap_s` is the time from
-/// `a`'s release (or onset, if held) to `b`'s onset, `ioi_s` the inter-onset interval.
-fn step_cost(hand: Hand, fa: u8, a: Key, fb: u8, b: Key, gap_s: f64, ioi_s: f64) -> f64 {
+/// The time a step has.
+#[derive(Clone, Copy)]
+struct Timing {
+    /// From the previous note's release (or onset, if held) to the next one's onset, seconds.
+    gap_s: f64,
+    /// Between the two onsets, seconds.
+    ioi_s: f64,
+}
+
+/// Cost of playing `b` with finger `fb` after `a` with finger `fa`.
+fn step_cost(
+    hand: Hand,
+    (fa, a): (u8, Key),
+    (fb, b): (u8, Key),
+    timing: Timing,
+    rules: Rules,
+) -> f64 {
+    let Timing { gap_s, ioi_s } = timing;
     // With time to spare the hand simply moves: leaps and same-finger shifts cost less.
     let time = (gap_s / 0.3).clamp(0.0, 1.0);
     let d = interval(hand, a, b);
@@ -110,7 +130,7 @@ fn step_cost(hand: Hand, fa: u8, a: Key, fb: u8, b: Key, gap_s: f64, ioi_s: f64)
         return if d == 0 {
             if ioi_s < 0.12 { 1.5 } else { 0.0 }
         } else {
-            (6.0 + 0.5 * d.abs() as f64) * (1.0 - 0.7 * time)
+            (rules.same_finger() + 0.5 * d.abs() as f64) * (1.0 - 0.7 * time)
         };
     }
     let mut cost = if d == 0 {
@@ -236,29 +256,49 @@ pub(crate) fn onset_groups(notes: &[PlanNote], window_s: f64, most: usize) -> Ve
     out
 }
 
-/// Which keys still held keep their finger from the next notes.
+/// Which of the planner's rules apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum HeldKeys {
-    /// Those of the previous chord only: the simulated pianist (`corpus`), who lets go of a key
-    /// as soon as its finger moves on and so holds nothing longer, and whose plans the default
-    /// corpus — and the networks trained on it — were made with. Kept as it was for them.
-    PreviousChord,
-    /// Every key still held, however many chords ago it was struck (a bass note held under a
-    /// melody, an arpeggio left sounding): what a performance from a MIDI file asks.
-    All,
+pub enum Rules {
+    /// The simulated pianist's (`corpus`), as the default corpus — and the networks trained on
+    /// it — were made: pairs of notes only, a finger kept off the next notes only by the keys
+    /// of the previous chord (this pianist lets go of a key as soon as its finger moves on),
+    /// and a finger moving legato to another key costing [`SAME_FINGER_SIMULATED`].
+    Simulated,
+    /// Every rule: every key still held keeps its finger, however many chords ago it was
+    /// struck (a bass note under a melody); Parncutt's three-note rules ([`triple_cost`]); a
+    /// finger moving legato to another key costing [`SAME_FINGER`].
+    Full,
 }
+
+impl Rules {
+    /// What a finger moving to another key with no time between costs at least.
+    fn same_finger(self) -> f64 {
+        match self {
+            Rules::Simulated => SAME_FINGER_SIMULATED,
+            Rules::Full => SAME_FINGER,
+        }
+    }
+}
+
+/// A finger moving legato to another key, as the simulated pianist weighs it.
+pub const SAME_FINGER_SIMULATED: f64 = 6.0;
+
+/// A finger moving legato to another key, in [`Rules::Full`]: fitted on Beringer's studies
+/// (the only parameter fitted there), chosen as 14 by every fold of a leave-one-file-out run
+/// over 6, 10, 14 and 20 (fingering/README.md has the figures).
+pub const SAME_FINGER: f64 = 14.0;
 
 /// A finger holding a key cannot take another: the cost of asking it to.
 const FINGER_HOLDING: f64 = 20.0;
 
-/// The planned finger of every note of `notes`, all played by `hand`, in input order, with
-/// every held key keeping its finger ([`HeldKeys::All`]).
+/// The planned finger of every note of `notes`, all played by `hand`, in input order, by every
+/// rule ([`Rules::Full`]).
 pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
-    plan_holding(hand, notes, HeldKeys::All)
+    plan_with(hand, notes, Rules::Full)
 }
 
-/// [`plan`], with the held keys `held` says kept from the next notes.
-pub fn plan_holding(hand: Hand, notes: &[PlanNote], held: HeldKeys) -> Vec<Finger> {
+/// [`plan`] by `rules`.
+pub fn plan_with(hand: Hand, notes: &[PlanNote], rules: Rules) -> Vec<Finger> {
     // At most five notes to a chord: one hand's fingers.
     let groups = onset_groups(notes, CHORD_WINDOW_S, 5);
     let mut fingers = vec![Finger::Thumb; notes.len()];
@@ -291,9 +331,9 @@ pub fn plan_holding(hand: Hand, notes: &[PlanNote], held: HeldKeys) -> Vec<Finge
         let mut from = Vec::with_capacity(options[g].len());
         // With every held key: per state of the previous chord, the fingers still holding a
         // key at this onset along the best way into that state.
-        let holding: Vec<Vec<(u8, Key)>> = match held {
-            HeldKeys::PreviousChord => Vec::new(),
-            HeldKeys::All => (0..options[g - 1].len())
+        let holding: Vec<Vec<(u8, Key)>> = match rules {
+            Rules::Simulated => Vec::new(),
+            Rules::Full => (0..options[g - 1].len())
                 .map(|s| holding_at(notes, &groups, &options, &back, g, s, longest_s))
                 .collect(),
         };
@@ -320,26 +360,39 @@ pub fn plan_holding(hand: Hand, notes: &[PlanNote], held: HeldKeys) -> Vec<Finge
                         .unwrap();
                     let a = prev[i];
                     let sounding = is_held(&notes[a], onset);
-                    let held_pair = sounding && held == HeldKeys::PreviousChord;
+                    let held_pair = sounding && rules == Rules::Simulated;
                     let gap = if sounding {
                         0.0
                     } else {
                         onset - notes[a].offset_s
                     };
+                    let timing = Timing {
+                        gap_s: gap,
+                        ioi_s: onset - prev_onset,
+                    };
                     let mut c = step_cost(
                         hand,
-                        f_prev,
-                        notes[a].key,
-                        fb[j],
-                        notes[b].key,
-                        gap,
-                        onset - prev_onset,
+                        (f_prev, notes[a].key),
+                        (fb[j], notes[b].key),
+                        timing,
+                        rules,
                     );
                     // (With every held key, `holding` has counted this one already.)
                     if held_pair && f_prev == fb[j] && notes[a].key != notes[b].key {
                         c += FINGER_HOLDING;
                     }
                     t += c;
+                }
+                if rules == Rules::Full && g >= 2 && prev.len() == 1 && next.len() == 1 {
+                    let before = &groups[g - 2];
+                    if before.len() == 1 {
+                        let f1 = options[g - 2][back[g - 1][s]][0];
+                        t += triple_cost(
+                            hand,
+                            [f1, fa[0], fb[0]],
+                            [notes[before[0]].key, notes[prev[0]].key, notes[next[0]].key],
+                        );
+                    }
                 }
                 let total = cost[g - 1][s] + t / next.len() as f64;
                 if total < best.0 {
@@ -363,6 +416,40 @@ pub fn plan_holding(hand: Hand, notes: &[PlanNote], held: HeldKeys) -> Vec<Finge
         s = back[g][s];
     }
     fingers
+}
+
+/// Parncutt et al.'s (1997) rules on three consecutive notes of one hand, fingers `f` on keys
+/// `k`: position-change count (2 for a full change of hand position, 1 for a half: the first
+/// and third notes span more or less than their fingers' comfortable span; full when the middle
+/// finger is the thumb, the middle key lies between and the span is beyond the practical one),
+/// position-change size (the semitones beyond the comfortable span), and three-four-five (1
+/// when fingers 3, 4 and 5 follow each other in any order). A finger on the first and the third
+/// key spans nothing: any interval between them is a change.
+fn triple_cost(hand: Hand, f: [u8; 3], k: [Key; 3]) -> f64 {
+    let mut cost = 0.0;
+    let (lo, hi, s) = if f[0] <= f[2] {
+        (f[0], f[2], interval(hand, k[0], k[2]))
+    } else {
+        (f[2], f[0], interval(hand, k[2], k[0]))
+    };
+    let [min_prac, min_comf, .., max_comf, max_prac] =
+        if lo == hi { [0; 6] } else { spans(lo, hi) };
+    let beyond_comf = (min_comf - s).max(0) + (s - max_comf).max(0);
+    if beyond_comf > 0 {
+        let between = {
+            let (a, b, c) = (k[0].index(), k[1].index(), k[2].index());
+            (a < b && b < c) || (c < b && b < a)
+        };
+        let full = f[1] == 1 && between && (s < min_prac || s > max_prac);
+        cost += if full { 2.0 } else { 1.0 };
+        cost += beyond_comf as f64;
+    }
+    let mut sorted = f;
+    sorted.sort_unstable();
+    if sorted == [3, 4, 5] {
+        cost += 1.0;
+    }
+    cost
 }
 
 /// Whether `note` still sounds at `onset`: released more than 20 ms after it (a legato overlap
@@ -469,6 +556,20 @@ mod tests {
     }
 
     #[test]
+    fn a_two_octave_scale_crosses_the_thumb_once_a_group_not_every_other_note() {
+        // Parncutt's three-note rules see the hand's position change at each crossing; on
+        // pairs alone, thumb and index taking turns (1 2 1 2 …) looked cheaper.
+        let up = line(
+            &[60, 62, 64, 65, 67, 69, 71, 72, 74, 76, 77, 79, 81, 83, 84],
+            0.125,
+        );
+        let textbook = [1, 2, 3, 1, 2, 3, 4, 1, 2, 3, 1, 2, 3, 4, 5];
+        assert_eq!(numbers(&plan(Hand::Right, &up)), textbook);
+        let pairs_only = numbers(&plan_with(Hand::Right, &up, Rules::Simulated));
+        assert_ne!(pairs_only, textbook);
+    }
+
+    #[test]
     fn chords_take_fingers_in_keyboard_order() {
         let chord: Vec<PlanNote> = [60u8, 64, 67]
             .iter()
@@ -508,7 +609,7 @@ mod tests {
         assert_eq!(found.finger_on_two_keys, 0, "{fingers:?}");
         // The simulated pianist, looking back one chord only, gives A3 the held A2's finger
         // (and would let go of the A2 as that finger moves on).
-        let simulated = plan_holding(Hand::Left, &notes, HeldKeys::PreviousChord);
+        let simulated = plan_with(Hand::Left, &notes, Rules::Simulated);
         assert_eq!(simulated[8], simulated[6], "{simulated:?}");
     }
 
