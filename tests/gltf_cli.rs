@@ -2,7 +2,7 @@
 //! by the Khronos validator and read back: the nodes, a joint's track frame by frame, a key
 //! down exactly while its note sounds.
 
-use crate::common::{assert_fails, node_with, stderr, tipiano};
+use crate::common::{assert_fails, mozart_corpus, node_with, stderr, tipiano};
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::tables::{motion, notes};
 use data_schema::{Hand, Joint};
@@ -67,21 +67,8 @@ fn track(root: &json::Root, bin: &[u8], node: json::Index<json::Node>) -> (Vec<f
 #[test]
 fn a_piece_exports_as_a_valid_gltf_whose_joints_and_keys_move_as_the_data_say() {
     let dir = tempfile::tempdir().unwrap();
-    let root_dir = dir.path().join("sim");
-    let midi = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/performances/mozart_k265_var1_hands.mid");
+    let root_dir = mozart_corpus(dir.path());
     let r = root_dir.to_str().unwrap();
-    let generate = tipiano(&[
-        "corpus",
-        "generate",
-        "--out",
-        r,
-        "--seed",
-        "2",
-        "--midi",
-        midi.to_str().unwrap(),
-    ]);
-    assert!(generate.status.success(), "{}", stderr(&generate));
     let piece = "mozart_k265_var1_hands";
     let glb = dir.path().join("piece.glb");
     let g = glb.to_str().unwrap();

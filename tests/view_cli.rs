@@ -4,7 +4,7 @@
 //! committed reference by a named measure. `annot queue --view` links every queued note to its
 //! moment in its piece's page.
 
-use crate::common::{chromium, stderr, tipiano};
+use crate::common::{chromium, mozart_corpus, stderr, tipiano};
 use data_schema::dataset::Dataset;
 use data_schema::tables::notes;
 use std::collections::BTreeSet;
@@ -102,20 +102,8 @@ fn difference(a: &[f64], b: &[f64]) -> f64 {
 #[test]
 fn the_page_plays_the_piece_in_a_real_browser() {
     let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("sim");
+    let root = mozart_corpus(dir.path());
     let r = root.to_str().unwrap();
-    let midi = fixture("performances/mozart_k265_var1_hands.mid");
-    let generate = tipiano(&[
-        "corpus",
-        "generate",
-        "--out",
-        r,
-        "--seed",
-        "2",
-        "--midi",
-        midi.to_str().unwrap(),
-    ]);
-    assert!(generate.status.success(), "{}", stderr(&generate));
     let page = dir.path().join("page.html");
     let p = page.to_str().unwrap();
     let piece = "mozart_k265_var1_hands";
@@ -203,22 +191,11 @@ fn the_page_plays_the_piece_in_a_real_browser() {
 #[test]
 fn a_review_queue_links_each_note_to_its_moment_in_the_piece_s_page() {
     let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("sim");
+    let root = mozart_corpus(dir.path());
     let r = root.to_str().unwrap();
-    let midi = fixture("performances/mozart_k265_var1_hands.mid");
     let queue = dir.path().join("r1.csv");
     let q = queue.to_str().unwrap();
     for args in [
-        vec![
-            "corpus",
-            "generate",
-            "--out",
-            r,
-            "--seed",
-            "2",
-            "--midi",
-            midi.to_str().unwrap(),
-        ],
         vec!["annot", "extract", "--dataset", r],
         vec![
             "annot",

@@ -4,7 +4,6 @@ use super::corpus::parse_period;
 use super::{CommandResult, pieces_bar, print_json};
 use crate::output::outln;
 use clap::Subcommand;
-use data_schema::dataset::MotionSource;
 use data_schema::tables::metadata::{Difficulty, Period};
 use import::{FureliseOptions, ImportMeta, ImportSummary, Input, PiecesMeta};
 use std::path::{Path, PathBuf};
@@ -162,16 +161,8 @@ pub enum ExportCommand {
     /// hands' joints and bones animated at the motion's frame rate, the 88 keys going down and
     /// up with the notes; a second --motion stands beside the first with keys of its own.
     Gltf {
-        /// The dataset.
-        #[arg(long)]
-        dataset: PathBuf,
-        /// The piece to export.
-        #[arg(long)]
-        piece: String,
-        /// The motion to show: captured, truth, synthesized (`synth --midi`), or a folder of
-        /// <piece>.parquet files; give it twice to show two side by side.
-        #[arg(long, default_value = "captured", num_args = 1, action = clap::ArgAction::Append)]
-        motion: Vec<String>,
+        #[command(flatten)]
+        shown: super::view::Shown,
         /// The .glb file to write.
         #[arg(long)]
         out: PathBuf,
@@ -193,13 +184,11 @@ pub fn export(command: ExportCommand) -> CommandResult {
             force,
         } => (dataset, piece, out, force),
         ExportCommand::Gltf {
-            dataset,
-            piece,
-            motion,
+            shown,
             out,
             force,
             json,
-        } => return export_gltf(&dataset, &piece, &motion, &out, force, json),
+        } => return export_gltf(&shown, &out, force, json),
     };
     super::refuse_to_replace(&out, force)?;
     let dataset = data_schema::dataset::Dataset::open(&dataset)?;
@@ -210,19 +199,9 @@ pub fn export(command: ExportCommand) -> CommandResult {
     Ok(())
 }
 
-fn export_gltf(
-    dataset: &Path,
-    piece: &str,
-    motions: &[String],
-    out: &Path,
-    force: bool,
-    json: bool,
-) -> CommandResult {
+fn export_gltf(shown: &super::view::Shown, out: &Path, force: bool, json: bool) -> CommandResult {
     super::refuse_to_replace(out, force)?;
-    let dataset = data_schema::dataset::Dataset::open(dataset)?;
-    let piece =
-        data_schema::dataset::PieceId::new(piece).map_err(|m| format!("--piece {piece}: {m}"))?;
-    let sources: Vec<MotionSource> = motions.iter().map(|m| MotionSource::parse(m)).collect();
+    let (dataset, piece, sources) = shown.open()?;
     let summary = scene::gltf::export(&dataset, &piece, &sources, out)?;
     if json {
         return print_json(&summary);

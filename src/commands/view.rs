@@ -7,8 +7,9 @@ use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::tables::fingering::Choice;
 use std::path::PathBuf;
 
+/// The piece and the motions a picture of it shows (`view`, `export gltf`).
 #[derive(Args)]
-pub struct ViewArgs {
+pub struct Shown {
     /// The dataset.
     #[arg(long)]
     dataset: PathBuf,
@@ -16,9 +17,28 @@ pub struct ViewArgs {
     #[arg(long)]
     piece: String,
     /// The motion to show: captured, truth, synthesized (`synth --midi`), or a folder of
-    /// <piece>.parquet files; give it twice to show two, side by side or overlaid.
+    /// <piece>.parquet files; give it twice to show two side by side.
     #[arg(long, default_value = "captured", num_args = 1, action = clap::ArgAction::Append)]
     motion: Vec<String>,
+}
+
+impl Shown {
+    /// The dataset opened, the piece's id checked, the motions named.
+    pub fn open(
+        &self,
+    ) -> Result<(Dataset, PieceId, Vec<MotionSource>), Box<dyn std::error::Error>> {
+        let dataset = Dataset::open(&self.dataset)?;
+        let piece =
+            PieceId::new(&self.piece).map_err(|m| format!("--piece {}: {m}", self.piece))?;
+        let sources = self.motion.iter().map(|m| MotionSource::parse(m)).collect();
+        Ok((dataset, piece, sources))
+    }
+}
+
+#[derive(Args)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    shown: Shown,
     /// Which fingering lights the keys and numbers the fingers: best, human, rule, truth.
     #[arg(long, default_value = "best", value_parser = parse_choice)]
     fingering: Choice,
@@ -35,9 +55,7 @@ pub struct ViewArgs {
 
 pub fn run(args: ViewArgs) -> CommandResult {
     super::refuse_to_replace(&args.out, args.force)?;
-    let dataset = Dataset::open(&args.dataset)?;
-    let piece = PieceId::new(&args.piece).map_err(|m| format!("--piece {}: {m}", args.piece))?;
-    let sources: Vec<MotionSource> = args.motion.iter().map(|m| MotionSource::parse(m)).collect();
+    let (dataset, piece, sources) = args.shown.open()?;
     let summary = scene::view::page(&dataset, &piece, &sources, args.fingering, &args.out)?;
     if args.json {
         return print_json(&summary);

@@ -110,6 +110,27 @@ pub fn chromium() -> Option<String> {
     )
 }
 
+/// The simulated performance of the real Mozart K.265 (`mozart_k265_var1_hands.mid`, two
+/// tracks), corpus seed 2, as a dataset in `dir/sim`: captured motion, truth, notes, meshes.
+pub fn mozart_corpus(dir: &Path) -> std::path::PathBuf {
+    let root = dir.join("sim");
+    let midi = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/performances/mozart_k265_var1_hands.mid");
+    let r = root.to_str().unwrap();
+    let generate = tipiano(&[
+        "corpus",
+        "generate",
+        "--out",
+        r,
+        "--seed",
+        "2",
+        "--midi",
+        midi.to_str().unwrap(),
+    ]);
+    assert!(generate.status.success(), "{}", stderr(&generate));
+    root
+}
+
 /// Runs the binary with `args`.
 pub fn tipiano(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tipiano"))
