@@ -74,7 +74,11 @@ pub fn write(dataset: &Dataset, queue: &Queue, dir: &Path) -> Result<ViewsSummar
             n.note_id,
             n.onset_s,
             n.key.name(),
-            q.fingering.code.get(),
+            q.fingering
+                .code
+                .assignment()
+                .map(|(hand, finger)| format!("{}{}", hand.letter(), finger.number()))
+                .unwrap_or_default(),
             q.fingering.confidence,
             picture_name(q),
         ));
