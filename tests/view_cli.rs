@@ -46,10 +46,15 @@ fn page_url(page: &Path, at_s: f64) -> String {
 
 /// The page's `#tipiano-state` after it has loaded at `at_s`.
 fn state(browser: &str, page: &Path, at_s: f64) -> serde_json::Value {
+    state_at(browser, &page_url(page, at_s))
+}
+
+/// The page's `#tipiano-state` after `url` has loaded.
+fn state_at(browser: &str, url: &str) -> serde_json::Value {
     let out = Command::new(browser)
         .args(FLAGS)
         .arg("--dump-dom")
-        .arg(page_url(page, at_s))
+        .arg(url)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
@@ -168,6 +173,15 @@ fn the_page_plays_the_piece_in_a_real_browser() {
         shown["fingers"].as_u64().unwrap() >= 1,
         "a finger number over a pressing tip: {shown}"
     );
+
+    // Overlaid, the two motions share one keyboard.
+    let overlaid = state_at(
+        &browser,
+        &format!("{}&layout=overlay", page_url(&page, at_s)),
+    );
+    assert_eq!(overlaid["layout"], "overlay", "{overlaid}");
+    assert_eq!(overlaid["keys"], 88);
+    assert_eq!(overlaid["lit"], shown["lit"]);
 
     // The picture at 5 s against the committed reference; the measure sees the hands move.
     let shot = screenshot(&browser, &page, 5.0, &dir.path().join("t5.png"));

@@ -61,7 +61,7 @@ pub fn run(args: ViewArgs) -> CommandResult {
         return print_json(&summary);
     }
     outln!(
-        "wrote {} ({:.1} MB): {}, {} frames, {} notes; open it in a browser (FILE.html#t=12.5 opens at 12.5 s)",
+        "wrote {} ({:.1} MB): {}, {} frames, {} notes; open it in a browser (FILE.html#t=12.5 opens at 12.5 s, &layout=overlay overlays two motions)",
         args.out.display(),
         summary.bytes as f64 / 1e6,
         summary.motions.join(" and "),

@@ -234,7 +234,14 @@ function seekSeconds(seconds) {
   startFrame = current;
   render();
 }
+// `#t=12.5` opens at 12.5 s; `&layout=overlay` (or `side`) lays two motions so.
 function fromHash() {
+  const l = /(?:^|[#&])layout=(side|overlay)/.exec(location.hash);
+  if (l && motions.length > 1 && l[1] !== layout) {
+    layout = l[1];
+    document.getElementById('layout').value = layout;
+    place();
+  }
   const m = /(?:^|[#&])t=([0-9.]+)/.exec(location.hash);
   if (m) seekSeconds(parseFloat(m[1]));
 }
