@@ -141,15 +141,21 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
                 "has no note the keyboard can play: nothing to synthesise",
             ));
         }
-        let codes = match (&given, &options.fingering) {
+        // The planner judges its fingering as it plans; a file's is judged here.
+        let (codes, playable) = match (&given, &options.fingering) {
             (Some(given), MidiFingering::Pig(path) | MidiFingering::Csv(path)) => {
-                matched(&all, given, path, &options.midi)?
+                let codes = matched(&all, given, path, &options.midi)?;
+                let playable = playability(&all, &codes);
+                (codes, playable)
             }
-            _ => planned(&all, &Default::default())
-                .0
-                .into_iter()
-                .map(|((_, note), code)| (note, code))
-                .collect(),
+            _ => {
+                let (codes, judged) = planned(&all, &Default::default());
+                let codes = codes
+                    .into_iter()
+                    .map(|((_, note), code)| (note, code))
+                    .collect();
+                (codes, judged[&piece].playability)
+            }
         };
         let source = match options.fingering {
             MidiFingering::Auto => Source::Auto,
@@ -196,7 +202,7 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
             hands_from_file,
             hands_assigned: all.len() - hands_from_file,
             fingering: options.fingering.label(),
-            playability: playability(&all, &codes),
+            playability: playable,
             metadata_stand_in: options.period.is_none(),
             // Where the files are once the staging folder is in place.
             synth: SynthReport {
@@ -354,7 +360,7 @@ fn matched(
     Ok(codes)
 }
 
-/// [`fingering::playability`] of `codes` on the notes, each hand apart.
+/// [`fingering::playability`] of a fingering file's `codes` on the notes, each hand apart.
 fn playability(all: &[Note], codes: &HashMap<u32, FingeringCode>) -> Playability {
     let mut out = Playability::default();
     for hand in Hand::BOTH {
