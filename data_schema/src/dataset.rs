@@ -188,10 +188,7 @@ impl MotionSource {
         match self {
             MotionSource::Captured => dataset.motion_path(piece),
             MotionSource::Truth => dataset.truth_path(piece),
-            MotionSource::Synthesized => dataset
-                .root()
-                .join(files::SYNTHESIZED_DIR)
-                .join(format!("{piece}.parquet")),
+            MotionSource::Synthesized => dataset.synthesized_path(piece),
             MotionSource::Dir(dir) => dir.join(format!("{piece}.parquet")),
         }
     }
@@ -361,6 +358,13 @@ impl Dataset {
     pub fn truth_path(&self, piece: &PieceId) -> PathBuf {
         self.root
             .join(files::TRUTH_DIR)
+            .join(format!("{piece}.parquet"))
+    }
+
+    /// `synthesized/<piece>.parquet`.
+    pub fn synthesized_path(&self, piece: &PieceId) -> PathBuf {
+        self.root
+            .join(files::SYNTHESIZED_DIR)
             .join(format!("{piece}.parquet"))
     }
 
