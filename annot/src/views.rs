@@ -41,15 +41,10 @@ pub fn write(dataset: &Dataset, queue: &Queue, dir: &Path) -> Result<ViewsSummar
         bytes: 0,
         largest_bytes: 0,
     };
+    let pages = scene::view::Pages::read(dataset, Choice::Best)?;
     for piece in pieces {
         let out = dir.join(page_name(piece));
-        let page = scene::view::page(
-            dataset,
-            piece,
-            &[MotionSource::Captured],
-            Choice::Best,
-            &out,
-        )?;
+        let page = pages.write(piece, &[MotionSource::Captured], &out)?;
         summary.pages += 1;
         summary.bytes += page.bytes;
         summary.largest_bytes = summary.largest_bytes.max(page.bytes);

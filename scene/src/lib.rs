@@ -21,14 +21,19 @@ use glam::Vec3;
 
 /// The metadata of `piece`, or an error naming it.
 pub(crate) fn piece_meta(dataset: &Dataset, piece: &PieceId) -> Result<PieceMeta, DataError> {
-    dataset
-        .pieces(None)?
-        .into_iter()
-        .find(|p| &p.piece_id == piece)
-        .ok_or_else(|| {
-            DataError::invalid(dataset.metadata_path(), format!("no piece {piece}"))
-                .in_field("piece_id")
-        })
+    find_piece(dataset, &dataset.pieces(None)?, piece).cloned()
+}
+
+/// `piece` among `pieces` (the dataset's), or an error naming it.
+pub(crate) fn find_piece<'p>(
+    dataset: &Dataset,
+    pieces: &'p [PieceMeta],
+    piece: &PieceId,
+) -> Result<&'p PieceMeta, DataError> {
+    pieces.iter().find(|p| &p.piece_id == piece).ok_or_else(|| {
+        DataError::invalid(dataset.metadata_path(), format!("no piece {piece}"))
+            .in_field("piece_id")
+    })
 }
 
 /// A point of the piano frame in glTF's Y-up frame.

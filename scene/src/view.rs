@@ -12,9 +12,11 @@
 use base64::Engine;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::tables::fingering::{self, Choice};
+use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::notes;
 use data_schema::{DataError, Hand};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// The motion's unit in the page: 0.1 mm, so that int16 spans ±3.2 m around the keyboard's
@@ -73,98 +75,124 @@ struct PageMotion {
 }
 
 #[derive(serde::Serialize)]
-struct PageData {
+struct PageData<'p> {
     piece: String,
     frame_s: f64,
     duration_s: f64,
-    keys: Vec<PageKey>,
+    keys: &'p [PageKey],
     /// `[key index, onset s, offset s, fingering code]`.
-    notes: Vec<(usize, f64, f64, u8)>,
+    notes: &'p [(usize, f64, f64, u8)],
     motions: Vec<PageMotion>,
 }
 
-/// Writes `piece` of `dataset` with each of `motions` (one or two) as a page at `out`,
-/// atomically; the notes are lit by the hand `fingering` gives them.
-pub fn page(
-    dataset: &Dataset,
-    piece: &PieceId,
-    motions: &[MotionSource],
-    fingering: Choice,
-    out: &Path,
-) -> Result<PageSummary, DataError> {
-    if motions.is_empty() || motions.len() > 2 {
-        return Err(DataError::invalid(
-            out,
-            format!("give one or two motions to show, not {}", motions.len()),
-        ));
-    }
-    let meta = crate::piece_meta(dataset, piece)?;
-    let keyboard = dataset.piano()?.keyboard()?;
-    let keys = keyboard
-        .keys()
-        .iter()
-        .map(|shape| {
-            let (min, max) = shape.outline.bounds();
-            PageKey {
-                name: shape.key.name(),
-                black: shape.key.is_black(),
-                x: [min.x, max.x],
-                y: [min.y, max.y],
-                top: shape.top_z,
-                travel: shape.travel,
-            }
+/// What every page of one dataset shares, read once however many pages are written (a review
+/// queue writes one per queued piece): the pieces, the keys, each piece's notes with their
+/// fingering, and the import map with three.js.
+pub struct Pages<'d> {
+    dataset: &'d Dataset,
+    pieces: Vec<PieceMeta>,
+    keys: Vec<PageKey>,
+    /// By piece: `[key index, onset s, offset s, fingering code]`.
+    notes: HashMap<PieceId, Vec<(usize, f64, f64, u8)>>,
+    import_map: String,
+}
+
+impl<'d> Pages<'d> {
+    /// Reads what the pages of `dataset` share; the notes are lit by the hand `fingering` gives
+    /// them.
+    pub fn read(dataset: &'d Dataset, fingering: Choice) -> Result<Pages<'d>, DataError> {
+        let keys = dataset
+            .piano()?
+            .keyboard()?
+            .keys()
+            .iter()
+            .map(|shape| {
+                let (min, max) = shape.outline.bounds();
+                PageKey {
+                    name: shape.key.name(),
+                    black: shape.key.is_black(),
+                    x: [min.x, max.x],
+                    y: [min.y, max.y],
+                    top: shape.top_z,
+                    travel: shape.travel,
+                }
+            })
+            .collect();
+        let codes = fingering::chosen(dataset, fingering)?;
+        let mut notes: HashMap<PieceId, Vec<(usize, f64, f64, u8)>> = HashMap::new();
+        for n in notes::read(&dataset.notes_path())? {
+            let code = codes.get(&n.piece_id, n.note_id).map_or(0, |c| c.get());
+            notes
+                .entry(n.piece_id)
+                .or_default()
+                .push((n.key.index(), n.onset_s, n.offset_s, code));
+        }
+        Ok(Pages {
+            dataset,
+            pieces: dataset.pieces(None)?,
+            keys,
+            notes,
+            import_map: import_map(),
         })
-        .collect();
-    let codes = fingering::chosen(dataset, fingering)?;
-    let notes: Vec<(usize, f64, f64, u8)> = notes::read(&dataset.notes_path())?
-        .into_iter()
-        .filter(|n| &n.piece_id == piece)
-        .map(|n| {
-            let code = codes.get(piece, n.note_id).map_or(0, |c| c.get());
-            (n.key.index(), n.onset_s, n.offset_s, code)
-        })
-        .collect();
-    let mut out_of_range = 0;
-    let mut shown = Vec::new();
-    for source in motions {
-        let m = motion::read(&source.path(dataset, piece))?;
-        let (data, outside) = encode(&m);
-        out_of_range += outside;
-        shown.push(PageMotion {
-            label: source.label(),
-            frames: m.n_frames(),
-            joints: m.joints().iter().map(|j| j.index()).collect(),
-            scale: UNIT_M,
-            data,
-        });
     }
-    let fps = dataset.info().fps;
-    let data = PageData {
-        piece: piece.to_string(),
-        frame_s: f64::from(fps.den) / f64::from(fps.num),
-        duration_s: meta.duration_s,
-        keys,
-        notes,
-        motions: shown,
-    };
-    let json = serde_json::to_string(&data).expect("plain data serialises");
-    // Inside a <script> element no `</script` may appear: `<` escaped is the same JSON.
-    let json = json.replace('<', "\\u003c");
-    let html = PAGE
-        .replace("{{TITLE}}", &format!("{piece} — tipiano view"))
-        .replace("{{IMPORTMAP}}", &import_map())
-        .replace("{{VIEWER}}", VIEWER)
-        .replace("{{DATA}}", &json);
-    data_schema::atomic::write_bytes_atomic(out, html.as_bytes())?;
-    Ok(PageSummary {
-        out: out.to_path_buf(),
-        piece: piece.to_string(),
-        motions: data.motions.iter().map(|m| m.label.clone()).collect(),
-        frames: data.motions.iter().map(|m| m.frames).max().unwrap_or(0),
-        notes: data.notes.len(),
-        out_of_range,
-        bytes: html.len(),
-    })
+
+    /// Writes `piece` with each of `motions` (one or two) as a page at `out`, atomically.
+    pub fn write(
+        &self,
+        piece: &PieceId,
+        motions: &[MotionSource],
+        out: &Path,
+    ) -> Result<PageSummary, DataError> {
+        if motions.is_empty() || motions.len() > 2 {
+            return Err(DataError::invalid(
+                out,
+                format!("give one or two motions to show, not {}", motions.len()),
+            ));
+        }
+        let dataset = self.dataset;
+        let meta = crate::find_piece(dataset, &self.pieces, piece)?;
+        let mut out_of_range = 0;
+        let mut shown = Vec::new();
+        for source in motions {
+            let m = motion::read(&source.path(dataset, piece))?;
+            let (data, outside) = encode(&m);
+            out_of_range += outside;
+            shown.push(PageMotion {
+                label: source.label(),
+                frames: m.n_frames(),
+                joints: m.joints().iter().map(|j| j.index()).collect(),
+                scale: UNIT_M,
+                data,
+            });
+        }
+        let fps = dataset.info().fps;
+        let data = PageData {
+            piece: piece.to_string(),
+            frame_s: f64::from(fps.den) / f64::from(fps.num),
+            duration_s: meta.duration_s,
+            keys: &self.keys,
+            notes: self.notes.get(piece).map(Vec::as_slice).unwrap_or_default(),
+            motions: shown,
+        };
+        let json = serde_json::to_string(&data).expect("plain data serialises");
+        // Inside a <script> element no `</script` may appear: `<` escaped is the same JSON.
+        let json = json.replace('<', "\\u003c");
+        let html = PAGE
+            .replace("{{TITLE}}", &format!("{piece} — tipiano view"))
+            .replace("{{IMPORTMAP}}", &self.import_map)
+            .replace("{{VIEWER}}", VIEWER)
+            .replace("{{DATA}}", &json);
+        data_schema::atomic::write_bytes_atomic(out, html.as_bytes())?;
+        Ok(PageSummary {
+            out: out.to_path_buf(),
+            piece: piece.to_string(),
+            motions: data.motions.iter().map(|m| m.label.clone()).collect(),
+            frames: data.motions.iter().map(|m| m.frames).max().unwrap_or(0),
+            notes: data.notes.len(),
+            out_of_range,
+            bytes: html.len(),
+        })
+    }
 }
 
 /// The import map: `three`, its core, and the orbit controls, each a data: module.

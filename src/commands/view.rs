@@ -56,7 +56,8 @@ pub struct ViewArgs {
 pub fn run(args: ViewArgs) -> CommandResult {
     super::refuse_to_replace(&args.out, args.force)?;
     let (dataset, piece, sources) = args.shown.open()?;
-    let summary = scene::view::page(&dataset, &piece, &sources, args.fingering, &args.out)?;
+    let summary =
+        scene::view::Pages::read(&dataset, args.fingering)?.write(&piece, &sources, &args.out)?;
     if args.json {
         return print_json(&summary);
     }
