@@ -3,7 +3,9 @@
 //! networks are refused by name, and tract and ONNX Runtime agree; external embeddings reach
 //! the windows and the networks.
 
-use crate::common::{assert_fails, copy_dir, python_with, run_python, stderr, tipiano};
+use crate::common::{
+    assert_fails, copy_dir, python_with, run_python, staging_left_in, stderr, tipiano,
+};
 use data_schema::dataset::Dataset;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::Split;
@@ -752,11 +754,7 @@ fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
         "Stage 1 (auto)"
     );
     // The annotated run's motion went to a staging folder, gone now; --out has the planner's.
-    let left: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with(".tipiano-"))
-        .collect();
+    let left = staging_left_in(dir.path());
     assert!(left.is_empty(), "{left:?}");
     assert!(
         dir.path()

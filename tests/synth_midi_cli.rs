@@ -3,7 +3,7 @@
 //! motion's key contact against `metrics f1`, fingering files matched note for note and refused
 //! where they do not fit the performance.
 
-use crate::common::{assert_fails, python_with, run_python, stderr, tipiano};
+use crate::common::{assert_fails, python_with, run_python, staging_left_in, stderr, tipiano};
 use data_schema::Joint;
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::{self, Source};
@@ -199,11 +199,7 @@ fn a_fingering_file_fingers_the_notes_it_matches_and_nothing_else() {
     std::fs::write(&csv, "onset_s,pitch,finger\n0.5,60,3\n").unwrap();
     assert_fails(&args(&csv), 1, &["eleven.csv", "has no finger for the"]);
     assert!(!bad.exists());
-    let left: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with(".tipiano-"))
-        .collect();
+    let left = staging_left_in(dir.path());
     assert!(left.is_empty(), "{left:?}");
     // A dataset is never written over.
     let again = tipiano(&[

@@ -131,6 +131,15 @@ pub fn mozart_corpus(dir: &Path) -> std::path::PathBuf {
     root
 }
 
+/// The staging folders (`.tipiano-…`) left in `dir`: none after a run that finished or failed.
+pub fn staging_left_in(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".tipiano-"))
+        .collect()
+}
+
 /// Runs the binary with `args`.
 pub fn tipiano(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_tipiano"))
