@@ -73,12 +73,7 @@ pub fn export(
     motions: &[MotionSource],
     out: &Path,
 ) -> Result<GltfSummary, DataError> {
-    if motions.is_empty() || motions.len() > 2 {
-        return Err(DataError::invalid(
-            out,
-            format!("give one or two motions to show, not {}", motions.len()),
-        ));
-    }
+    crate::one_or_two(motions, out)?;
     let meta = crate::piece_meta(dataset, piece)?;
     let shown: Vec<(String, Motion)> = motions
         .iter()

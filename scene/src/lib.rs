@@ -36,6 +36,21 @@ pub(crate) fn find_piece<'p>(
     })
 }
 
+/// Refuses a picture of other than one or two motions (the second stands beside the first),
+/// naming the file it would have written.
+pub(crate) fn one_or_two(
+    motions: &[data_schema::dataset::MotionSource],
+    out: &std::path::Path,
+) -> Result<(), DataError> {
+    if motions.is_empty() || motions.len() > 2 {
+        return Err(DataError::invalid(
+            out,
+            format!("give one or two motions to show, not {}", motions.len()),
+        ));
+    }
+    Ok(())
+}
+
 /// A point of the piano frame in glTF's Y-up frame.
 pub(crate) fn y_up(p: Vec3) -> [f32; 3] {
     [p.x, p.z, -p.y]

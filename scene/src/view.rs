@@ -143,12 +143,7 @@ impl<'d> Pages<'d> {
         motions: &[MotionSource],
         out: &Path,
     ) -> Result<PageSummary, DataError> {
-        if motions.is_empty() || motions.len() > 2 {
-            return Err(DataError::invalid(
-                out,
-                format!("give one or two motions to show, not {}", motions.len()),
-            ));
-        }
+        crate::one_or_two(motions, out)?;
         let dataset = self.dataset;
         let meta = crate::find_piece(dataset, &self.pieces, piece)?;
         let mut out_of_range = 0;
