@@ -16,6 +16,7 @@ use std::process::ExitCode;
 #[command(
     name = "tipiano",
     version,
+    long_version = long_version(),
     after_help = "Examples:\n  tipiano demo                            the whole loop on the simulated corpus\n  tipiano corpus generate --out sim --pieces 10   a small simulated corpus\n  tipiano annot extract --dataset sim     propose every note's finger\n  tipiano annot queue --dataset sim --out r1.csv --max 200\n                                          a review file for a pianist\n  tipiano annot apply r1.csv --dataset sim --reviewer NAME\n  tipiano split --dataset sim && tipiano prior build --dataset sim\n  tipiano synth --dataset sim --stage 1 --out stage1/\n  tipiano metrics f1 --dataset D --split test --thresholds disklavier\n                                          key-contact precision / recall / F1\n  tipiano dataset check data/furelise     validate every table of a dataset"
 )]
 struct Cli {
@@ -48,10 +49,11 @@ enum Command {
     /// The fingertip position prior: build it from the training split, show it.
     #[command(subcommand)]
     Prior(commands::prior::PriorCommand),
-    /// Hand-motion synthesis: Stage 1, statistical fingertips through the prior.
+    /// Hand-motion synthesis, the paper's cascade: Stage 1 (statistical fingertips through
+    /// the prior) to Stage 4 (whole 21-joint hands), for a dataset's split or a MIDI file.
     Synth(commands::synth::SynthArgs),
-    /// The paper's first loop on the simulated corpus: generate, extract, split, prior,
-    /// Stage 1, and the table of captured motion vs Stage 1.
+    /// The paper's loop on the simulated corpus: generate, extract, split, prior, the whole
+    /// cascade (Stages 1–4) on test pieces, and the paper's table of every stage.
     Demo(commands::demo::DemoArgs),
     /// Scores: key-contact F1 against the piano mesh, pose errors, statistics.
     #[command(subcommand)]
@@ -59,6 +61,22 @@ enum Command {
     /// One piece as a self-contained web page: keys lit as they sound, both hands, play,
     /// scrub, speed, fingering over the fingertips, two motions side by side or overlaid.
     View(commands::view::ViewArgs),
+}
+
+/// `tipiano --version`: the version, and the built-in networks by the SHA-256 of their ONNX
+/// files (what a dataset's provenance records of them).
+fn long_version() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| {
+        let mut text = format!(
+            "{}\nbuilt-in models (SHA-256 of the ONNX files):",
+            env!("CARGO_PKG_VERSION")
+        );
+        for (name, hash) in synth::store::shipped_hashes() {
+            text.push_str(&format!("\n  {name:<12} {hash}"));
+        }
+        text
+    })
 }
 
 fn main() -> ExitCode {

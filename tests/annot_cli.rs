@@ -3,6 +3,7 @@
 //! boundaries, the per-frame matrix.
 
 use crate::common::{assert_fails, stderr, stdout, tipiano};
+use data_schema::Hand;
 use data_schema::dataset::Dataset;
 use data_schema::lock::WriteLock;
 use data_schema::tables::fingering::{self, Source};
@@ -51,7 +52,47 @@ fn queued_corpus(dir: &Path, max: usize) -> (std::path::PathBuf, std::path::Path
         &max.to_string(),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
+    give_the_notes_own_hand(&root, &queue);
     (root, queue)
+}
+
+/// Fills in `hand` and `finger` on the rows of the review file `queue` whose proposal is a
+/// finger of the other hand than the note's (`notes.parquet`), as a reviewer must: `apply`
+/// refuses to record a blank (an acceptance) of such a proposal.
+fn give_the_notes_own_hand(root: &Path, queue: &Path) {
+    let dataset = Dataset::open(root).unwrap();
+    let hands: std::collections::HashMap<(String, String), Hand> =
+        notes::read(&dataset.notes_path())
+            .unwrap()
+            .into_iter()
+            .filter_map(|n| Some(((n.piece_id.to_string(), n.note_id.to_string()), n.hand?)))
+            .collect();
+    let mut reader = csv::Reader::from_path(queue).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let at = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (piece, note, proposed, finger) = (
+        at("piece_id"),
+        at("note_id"),
+        at("proposed_hand"),
+        at("proposed_finger"),
+    );
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for record in reader.records() {
+        let mut row: Vec<String> = record.unwrap().iter().map(str::to_string).collect();
+        if let Some(hand) = hands.get(&(row[piece].clone(), row[note].clone()))
+            && row[proposed] != hand.letter()
+        {
+            row[at("hand")] = hand.letter().to_string();
+            row[at("finger")] = row[finger].clone();
+        }
+        rows.push(row);
+    }
+    let mut writer = csv::Writer::from_path(queue).unwrap();
+    writer.write_record(&header).unwrap();
+    for row in rows {
+        writer.write_record(&row).unwrap();
+    }
+    writer.flush().unwrap();
 }
 
 /// The FürElise fixture release imported into `dir/fe` (zero-padded piece ids, as the
@@ -473,12 +514,15 @@ fn a_second_writer_is_refused_while_one_changes_the_dataset() {
     {
         // As a running `apply` would hold it.
         let _held = WriteLock::acquire(&dataset, "tipiano annot apply").unwrap();
+        // Readers are not writers: they read while a writer works, and wait only for its
+        // commit (which this holder never starts).
+        let check = [&apply[..], &["--check"]].concat();
+        for args in [&["annot", "status", "--dataset", r][..], &check] {
+            let out = tipiano(args);
+            assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+        }
         for (args, command) in [
             (&apply[..], "tipiano annot apply"),
-            (
-                &["annot", "status", "--dataset", r][..],
-                "tipiano annot status",
-            ),
             (
                 &["annot", "extract", "--dataset", r][..],
                 "tipiano annot extract",

@@ -128,8 +128,19 @@ fn the_prior_reads_training_pieces_only_and_stage_1_beats_the_capture() {
     ]));
     assert_eq!(leaky["info"]["pieces"].as_array().unwrap().len(), 8);
     json(&tipiano(&["prior", "build", "--dataset", r, "--json"]));
-    let shown = json(&tipiano(&["prior", "show", "--dataset", r, "--json"]));
-    let svg = std::fs::read_to_string(shown["svg"].as_str().unwrap()).unwrap();
+    let heatmap = dir.path().join("prior.svg");
+    let h = heatmap.to_str().unwrap();
+    let shown = json(&tipiano(&[
+        "prior",
+        "show",
+        "--dataset",
+        r,
+        "--svg",
+        h,
+        "--json",
+    ]));
+    assert_eq!(shown["svg"].as_str(), Some(h));
+    let svg = std::fs::read_to_string(&heatmap).unwrap();
     assert!(svg.starts_with("<svg") && svg.matches("<rect x").count() == 4 * 5 * 88);
     // Read by people: every C named along the keyboard of each panel, legends in mm and frames.
     for c in 1..=8 {

@@ -306,7 +306,39 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
             .unwrap();
         }
     }
+    // One byte of a network changed, its card kept: refused before it runs, naming both
+    // hashes (it ran before, and moved the motion).
+    let mut flipped = std::fs::read(corrupt.join("r1.onnx")).unwrap();
+    let at = flipped.len() - 20;
+    flipped[at] ^= 0x01;
+    std::fs::write(corrupt.join("r1.onnx"), &flipped).unwrap();
+    let kept = card_hash(&corrupt, "r1");
+    assert_fails(
+        &run(&corrupt),
+        1,
+        &[
+            "corrupt/r1.onnx",
+            "is not the file its card",
+            &kept,
+            &synth::store::sha256(&flipped),
+        ],
+    );
+    std::fs::copy(fixture("models/huge/r1.onnx"), corrupt.join("r1.onnx")).unwrap();
+    // A card of another network in its place.
+    std::fs::copy(corrupt.join("r2.json"), corrupt.join("r1.json")).unwrap();
+    assert_fails(
+        &run(&corrupt),
+        1,
+        &[
+            "corrupt/r1.json",
+            "is the card of r2 (stage 2.2)",
+            "network r1 (stage 2.1)",
+        ],
+    );
+    std::fs::copy(fixture("models/huge/r1.json"), corrupt.join("r1.json")).unwrap();
+    // Bytes that are no ONNX at all, with a card that vouches for them: ort's own refusal.
     std::fs::write(corrupt.join("r2.onnx"), b"not a protobuf at all").unwrap();
+    sign(&corrupt, "r2");
     assert_fails(
         &run(&corrupt),
         1,
@@ -365,6 +397,7 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
         broken[i + 2] = 0;
     }
     std::fs::write(nul.join("r1.onnx"), broken).unwrap();
+    sign(&nul, "r1");
     assert_fails(&run(&nul), 1, &["nul/r1.onnx", "\"ti\\0s\"", "NUL byte"]);
     assert!(!out.exists(), "nothing written");
     // A graph output that no node makes: tract-onnx 0.23 indexes it and panics, which behind
@@ -376,6 +409,7 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
         .expect("R1 gives `residual`");
     orphan[last + 7] = b'X';
     std::fs::write(nul.join("r1.onnx"), orphan).unwrap();
+    sign(&nul, "r1");
     assert_fails(&run(&nul), 1, &["nul/r1.onnx", "not a usable ONNX model"]);
     assert!(!out.exists(), "nothing written");
     // A card that lists the test piece among its training pieces: refused unless asked.
@@ -386,6 +420,7 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
     card["training"]["train_pieces"] = serde_json::json!([piece]);
     std::fs::write(&card_path, card.to_string()).unwrap();
     std::fs::copy(fixture("models/huge/r2.onnx"), corrupt.join("r2.onnx")).unwrap();
+    sign(&corrupt, "r2");
     assert_fails(
         &run(&corrupt),
         1,
@@ -423,7 +458,7 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     let tract_dir = dir.path().join("tract");
     let report = json(&synth(&root, &tract_dir, &["--stage", "4"]));
     assert_eq!(report["backend"], "tract");
-    assert!(report["models"].as_str().unwrap().ends_with("models"));
+    assert_eq!(report["models"], synth::store::BUILT_IN);
     let tract = read(&tract_dir, &piece);
     assert!(tract.joints().iter().copied().eq(Joint::all()));
     // The anchors are Stage 3's, bit for bit, whatever the networks said.
@@ -787,4 +822,22 @@ fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
     assert_eq!(playable["notes"], agreement["notes"]);
     assert_eq!(playable["finger_on_two_keys"], 0, "{playable}");
     assert_eq!(playable["beyond_reach"], 0, "{playable}");
+}
+
+/// The SHA-256 the card of network `name` in `dir` records.
+fn card_hash(dir: &Path, name: &str) -> String {
+    let card: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join(format!("{name}.json"))).unwrap()).unwrap();
+    card["sha256"].as_str().unwrap().to_string()
+}
+
+/// Rewrites the card of network `name` in `dir` to vouch for its ONNX file as it is now, so
+/// that a test of what lies beyond the hash check reaches it.
+fn sign(dir: &Path, name: &str) {
+    let card_path = dir.join(format!("{name}.json"));
+    let mut card: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&card_path).unwrap()).unwrap();
+    let onnx = std::fs::read(dir.join(format!("{name}.onnx"))).unwrap();
+    card["sha256"] = synth::store::sha256(&onnx).into();
+    std::fs::write(&card_path, card.to_string()).unwrap();
 }

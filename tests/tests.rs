@@ -16,6 +16,7 @@ mod gltf_cli;
 mod import_cli;
 mod interrupted_cli;
 mod metrics_cli;
+mod nothing_lost_cli;
 mod pipeline_cli;
 mod plan_cli;
 mod prior_pandas_agreement;

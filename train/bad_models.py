@@ -14,6 +14,7 @@
 Built with the onnx package alone (no torch), so CI's venv could rebuild them.
 """
 
+import hashlib
 import json
 import sys
 from pathlib import Path
@@ -113,6 +114,20 @@ def pose_graph(name, value):
     return model_of(nodes, f"bad_{name}", inputs, output)
 
 
+# The cascade stage each network is, as its card records it (synth checks it on loading).
+STAGES = {"r1": "2.1", "r2": "2.2", "wrist": "3", "pose": "4.1", "pose_refine": "4.2"}
+
+
+def save(folder, name, model, card_fields):
+    """The ONNX file and its card, which records the file's SHA-256 as synth checks it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.onnx"
+    onnx.save(model, path)
+    sha256 = hashlib.sha256(path.read_bytes()).hexdigest()
+    card_fields = dict(card_fields, sha256=sha256, stage=STAGES[name])
+    (folder / f"{name}.json").write_text(json.dumps(card_fields, indent=2) + "\n")
+
+
 def pose_card(name, why):
     return {
         "model": name,
@@ -138,9 +153,7 @@ def card(name, why, widths=WIDTHS):
 
 
 def write(folder, name, model, why, widths=WIDTHS):
-    folder.mkdir(parents=True, exist_ok=True)
-    onnx.save(model, folder / f"{name}.onnx")
-    (folder / f"{name}.json").write_text(json.dumps(card(name, why, widths), indent=2) + "\n")
+    save(folder, name, model, card(name, why, widths))
 
 
 def main(out):
@@ -150,8 +163,7 @@ def main(out):
         write(out / "huge", name, graph(name, 0.5), huge)
     for name in POSE_INPUTS:
         why = "puts every joint at (0.5, 0.5, 0.5) m: the anchors and the bones must hold"
-        onnx.save(pose_graph(name, 0.5), out / "huge" / f"{name}.onnx")
-        (out / "huge" / f"{name}.json").write_text(json.dumps(pose_card(name, why), indent=2) + "\n")
+        save(out / "huge", name, pose_graph(name, 0.5), pose_card(name, why))
     write(out / "nan", "r1", graph("r1", 0.5), huge)
     write(out / "nan", "r2", graph("r2", float(np.nan)), "returns NaN: synth must refuse it, naming the file")
     write(out / "nan", "wrist", graph("wrist", 0.5), huge)

@@ -4,11 +4,11 @@
 use crate::audit::{self, Decision, Entry, Outcome};
 use crate::review_file::{Identity, REQUIRED, from_cell, parse_finger, parse_hand};
 use data_schema::dataset::{Dataset, PieceId};
-use data_schema::lock::WriteLock;
+use data_schema::lock::{ReadLock, WriteLock};
 use data_schema::tables::csv_io::{self, Leniency};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::tables::notes;
-use data_schema::{DataError, FingeringCode, Timestamp};
+use data_schema::{DataError, FingeringCode, Hand, Timestamp};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -129,37 +129,38 @@ pub fn apply(
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    let plan = plan(dataset, lock, file, options)?;
+    let plan = plan(dataset, audit::recover(dataset, lock)?, file, options)?;
     if plan.decisions.is_empty() {
         return Ok(plan.report);
     }
     let audit_path = dataset.audit_path();
-    audit::append(&audit_path, &plan.decisions)?;
-    fingering::write(&dataset.fingering_path(), &plan.table)?;
-    audit::append(&audit_path, &[Entry::Commit { batch: plan.batch }])?;
+    lock.committing(|| {
+        audit::append(&audit_path, &plan.decisions)?;
+        fingering::write(&dataset.fingering_path(), &plan.table)?;
+        audit::append(&audit_path, &[Entry::Commit { batch: plan.batch }])
+    })?;
     Ok(plan.report)
 }
 
 /// What [`apply`] would do with `file` — the same validation, the same counts — writing
-/// nothing of it (`annot apply --check`: a reviewer can check a file before handing it in).
-/// Like every command holding `lock`, it first settles a batch that a killed apply left
-/// half-recorded ([`audit::recover`]).
+/// nothing at all (`annot apply --check`: a reviewer can check a file before handing it in,
+/// on a dataset they may not write). The log is read as it stands ([`audit::committed`]).
 pub fn check(
     dataset: &Dataset,
-    lock: &WriteLock,
+    lock: &ReadLock,
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    Ok(plan(dataset, lock, file, options)?.report)
+    Ok(plan(dataset, audit::committed(dataset, lock)?, file, options)?.report)
 }
 
+/// What applying `file` over the committed decisions `log` changes.
 fn plan(
     dataset: &Dataset,
-    lock: &WriteLock,
+    log: audit::Log,
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<Plan, ApplyError> {
-    let log = audit::recover(dataset, lock)?;
     let fingering_path = dataset.fingering_path();
     let mut table = fingering::read(&fingering_path)?;
     let rows = read_rows(dataset, &table, file)?;
@@ -303,11 +304,12 @@ fn read_rows(
     )?;
     let has_fingering: HashSet<(&PieceId, u32)> =
         table.iter().map(|r| (&r.piece_id, r.note_id)).collect();
-    let known_notes: HashSet<(PieceId, u32)> = notes::read(&dataset.notes_path())?
+    // Each note's hand where notes.parquet knows it (a track name, the score's staff).
+    let known_notes: HashMap<(PieceId, u32), Option<Hand>> = notes::read(&dataset.notes_path())?
         .into_iter()
-        .map(|n| (n.piece_id, n.note_id))
+        .map(|n| ((n.piece_id, n.note_id), n.hand))
         .collect();
-    let pieces: HashSet<&PieceId> = known_notes.iter().map(|(p, _)| p).collect();
+    let pieces: HashSet<&PieceId> = known_notes.keys().map(|(p, _)| p).collect();
     let mut problems = Vec::new();
     let mut rows = Vec::new();
     let mut seen: HashMap<(PieceId, u32), usize> = HashMap::new();
@@ -347,13 +349,13 @@ fn read_rows(
             );
             continue;
         };
-        if !known_notes.contains(&(piece.clone(), note_id)) {
+        let Some(&note_hand) = known_notes.get(&(piece.clone(), note_id)) else {
             problem(
                 "note_id",
                 format!("note {note_id} of piece {piece} is not in notes.parquet"),
             );
             continue;
-        }
+        };
         if !has_fingering.contains(&(&piece, note_id)) {
             problem(
                 "note_id",
@@ -413,6 +415,18 @@ fn read_rows(
                 FingeringCode::of(h.or(proposed.hand()).expect("proposal has a hand"), f)
             }
         };
+        if let (Some(note_hand), Some(hand)) = (note_hand, code.hand())
+            && note_hand != hand
+        {
+            problem(
+                "hand",
+                format!(
+                    "note {note_id} of piece {piece} is the {note_hand} hand's (notes.parquet): \
+                     give a finger of that hand, or correct the note's hand there first"
+                ),
+            );
+            continue;
+        }
         if let Some(first) = seen.insert((piece.clone(), note_id), line) {
             problem(
                 "note_id",

@@ -9,7 +9,8 @@
 //! log says which.
 
 use data_schema::dataset::{Dataset, PieceId};
-use data_schema::lock::WriteLock;
+use data_schema::input::Cap;
+use data_schema::lock::{ReadLock, WriteLock};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::{DataError, FingeringCode, Location, Timestamp};
 use serde::{Deserialize, Serialize};
@@ -83,16 +84,32 @@ pub enum Entry {
     },
 }
 
+/// The largest audit log read ([`data_schema::validate::AUDIT_CAP`]).
+const CAP: Cap = data_schema::validate::AUDIT_CAP;
+
 /// Reads the log (empty when absent); a line that is not an entry is an error naming it.
 pub fn read(path: &Path) -> Result<Vec<Entry>, DataError> {
-    let file = match std::fs::File::open(path) {
-        Ok(f) => f,
+    read_lines(path, false)
+}
+
+/// [`read`]; with `whole_lines_only`, a last line without its newline (a crash cut it short:
+/// nothing it said took effect, [`cut_torn_tail`]) is left out rather than refused.
+fn read_lines(path: &Path, whole_lines_only: bool) -> Result<Vec<Entry>, DataError> {
+    let file = match std::fs::metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(DataError::file(path, e)),
+        _ => data_schema::input::open(path, CAP)?,
     };
     let mut entries = Vec::new();
-    for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
-        let line = line.map_err(|e| DataError::file(path, e))?;
+    let mut reader = std::io::BufReader::new(file);
+    let mut line = String::new();
+    for i in 0.. {
+        line.clear();
+        let n = reader
+            .read_line(&mut line)
+            .map_err(|e| DataError::file(path, e))?;
+        if n == 0 || (whole_lines_only && !line.ends_with('\n')) {
+            break;
+        }
         if line.trim().is_empty() {
             continue;
         }
@@ -153,10 +170,9 @@ fn reflects(row: Option<&NoteFingering>, d: &Decision) -> bool {
 /// line can only belong to a batch whose `fingering.parquet` was never replaced (decisions are
 /// appended before the table is), so nothing it said ever took effect.
 fn cut_torn_tail(path: &Path) -> Result<(), DataError> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
+    let bytes = match std::fs::metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(DataError::file(path, e)),
+        _ => data_schema::input::read(path, CAP)?,
     };
     if bytes.is_empty() || bytes.ends_with(b"\n") {
         return Ok(());
@@ -187,6 +203,26 @@ pub fn recover(dataset: &Dataset, _lock: &WriteLock) -> Result<Log, DataError> {
     let path = dataset.audit_path();
     cut_torn_tail(&path)?;
     let entries = read(&path)?;
+    let (log, settled_now) = settle(dataset, entries)?;
+    if let Some(entry) = settled_now {
+        append(&path, &[entry])?;
+    }
+    Ok(log)
+}
+
+/// The committed decisions as [`recover`] would leave them, read without writing anything: a
+/// batch a killed `apply` left pending is judged by `fingering.parquet` in memory, a torn last
+/// line is left out. For readers (`annot status`, `apply --check`, a read-only dataset's
+/// `queue`): the readers' lock keeps a committing `apply` out, so a pending batch seen here
+/// is a killed one's.
+pub fn committed(dataset: &Dataset, _lock: &ReadLock) -> Result<Log, DataError> {
+    let entries = read_lines(&dataset.audit_path(), true)?;
+    Ok(settle(dataset, entries)?.0)
+}
+
+/// The committed decisions of `entries`, and the entry that settles a batch left pending (a
+/// killed `apply`'s: `commit` where `fingering.parquet` shows it applied, else `abort`).
+fn settle(dataset: &Dataset, entries: Vec<Entry>) -> Result<(Log, Option<Entry>), DataError> {
     let mut settled: HashMap<u64, bool> = HashMap::new();
     for e in &entries {
         match e {
@@ -206,6 +242,7 @@ pub fn recover(dataset: &Dataset, _lock: &WriteLock) -> Result<Log, DataError> {
             _ => None,
         })
         .collect();
+    let mut settled_now = None;
     if let Some(first) = pending.first() {
         let batch = first.batch;
         let rows = if dataset.fingering_path().exists() {
@@ -220,12 +257,11 @@ pub fn recover(dataset: &Dataset, _lock: &WriteLock) -> Result<Log, DataError> {
         let applied = pending
             .iter()
             .all(|d| reflects(by_note.get(&(d.piece_id.clone(), d.note_id)).copied(), d));
-        let entry = if applied {
+        settled_now = Some(if applied {
             Entry::Commit { batch }
         } else {
             Entry::Abort { batch }
-        };
-        append(&path, &[entry])?;
+        });
         settled.insert(batch, applied);
     }
     let next_batch = next_batch(&entries);
@@ -236,10 +272,13 @@ pub fn recover(dataset: &Dataset, _lock: &WriteLock) -> Result<Log, DataError> {
             _ => None,
         })
         .collect();
-    Ok(Log {
-        decisions,
-        next_batch,
-    })
+    Ok((
+        Log {
+            decisions,
+            next_batch,
+        },
+        settled_now,
+    ))
 }
 
 #[cfg(test)]

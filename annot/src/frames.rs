@@ -41,14 +41,7 @@ pub fn write_all(
     choice: Choice,
     tick: impl Fn() + Sync,
 ) -> Result<usize, DataError> {
-    let codes = fingering::chosen(dataset, choice)?;
-    if codes.is_empty() {
-        return Err(DataError::missing(
-            dataset.fingering_path(),
-            data_schema::Missing::Fingering,
-            format!("no `{}` fingering in this dataset", choice.as_str()),
-        ));
-    }
+    let codes = fingering::required(dataset, choice)?;
     let all = notes::read(&dataset.notes_path())?;
     let mut by_piece: HashMap<&PieceId, Vec<&Note>> = HashMap::new();
     for n in &all {

@@ -7,7 +7,8 @@ use crate::review_file::{COLUMNS, Identity, clock, short, to_cell};
 use data_schema::atomic::write_atomic;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
-use data_schema::lock::WriteLock;
+use data_schema::lock::{Access, WriteLock};
+use data_schema::output::{Output, claim};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
@@ -154,6 +155,9 @@ pub struct QueueReport {
     pub pictures: PathBuf,
     /// With [`QueueOptions::views`]: the pages written.
     pub views: Option<crate::views::ViewsSummary>,
+    /// Whether the queued notes were marked `queued` in `fingering.parquet`: not on a dataset
+    /// this user cannot write (the review file is written all the same).
+    pub marked_queued: bool,
 }
 
 /// Chooses the notes to review in `options.pass` ([`select`], leaving out the notes the audit
@@ -161,11 +165,15 @@ pub struct QueueReport {
 /// ([`write`]).
 pub fn queue(
     dataset: &Dataset,
-    lock: &WriteLock,
+    access: &Access,
     options: &QueueOptions,
     out: &Path,
 ) -> Result<QueueReport, DataError> {
-    let decided: HashSet<(PieceId, u32)> = audit::recover(dataset, lock)?
+    let log = match access {
+        Access::Write(lock) => audit::recover(dataset, lock)?,
+        Access::Read(lock) => audit::committed(dataset, lock)?,
+    };
+    let decided: HashSet<(PieceId, u32)> = log
         .decisions
         .into_iter()
         .filter(|d| d.pass == options.pass)
@@ -174,7 +182,7 @@ pub fn queue(
     let queue = select(dataset, options, &decided)?;
     let views = write(
         dataset,
-        lock,
+        access.write(),
         &dataset.pieces(None)?,
         &queue,
         options.views,
@@ -185,6 +193,7 @@ pub fn queue(
         file: out.to_path_buf(),
         pictures: pictures_dir(out),
         views,
+        marked_queued: access.write().is_some(),
     })
 }
 
@@ -198,26 +207,24 @@ pub fn pictures_dir(csv: &Path) -> PathBuf {
 }
 
 /// Writes the review file `out` (refusing to replace an existing one: it may hold a
-/// reviewer's work), a picture per row (with `views`, a page per piece and their index), and
-/// marks the queued notes `queued` in
-/// `fingering.parquet`. All of it or, on any error, none: the pictures are drawn in a staging
-/// folder first, and what was put in place is taken away again if a later step fails, so that
-/// the next `queue` does not find a review file of a queue that never was.
+/// reviewer's work), a picture per row (with `views`, a page per piece and their index), and,
+/// holding the write `lock`, marks the queued notes `queued` in `fingering.parquet`. All of it
+/// or, on any error, none: the pictures are drawn in a staging folder first, and what was put
+/// in place is taken away again if a later step fails, so that the next `queue` does not find
+/// a review file of a queue that never was.
 pub fn write(
     dataset: &Dataset,
-    _lock: &WriteLock,
+    lock: Option<&WriteLock>,
     pieces: &[PieceMeta],
     queue: &Queue,
     views: bool,
     out: &Path,
 ) -> Result<Option<crate::views::ViewsSummary>, DataError> {
-    if out.exists() {
-        return Err(DataError::invalid(
-            out,
-            "already exists and may hold a reviewer's work: apply it, move it, or pick another name",
-        ));
-    }
+    let command = "tipiano annot queue";
+    let _file = claim(out, Output::NewFile, false, command)?;
     let pictures = pictures_dir(out);
+    // Its pictures may join those of another queue of the same name.
+    let _pictures = claim(&pictures, Output::Folder, true, command)?;
     let staging = data_schema::staging::folder_beside(&pictures, ".tipiano-staging-")?;
     draw_pictures(dataset, pieces, queue, staging.path())?;
     let views = if views {
@@ -226,10 +233,11 @@ pub fn write(
         None
     };
     let published = publish_pictures(&staging, &pictures)?;
-    let written = write_review_file(queue, &pictures, out).and_then(|()| {
-        mark_queued(dataset, queue).inspect_err(|_| {
+    let written = write_review_file(queue, &pictures, out).and_then(|()| match lock {
+        Some(_) => mark_queued(dataset, queue).inspect_err(|_| {
             let _ = std::fs::remove_file(out);
-        })
+        }),
+        None => Ok(()),
     });
     if written.is_err() {
         published.undo();

@@ -2,7 +2,7 @@
 
 use crate::audit::{self, Decision};
 use data_schema::dataset::{Dataset, PieceId};
-use data_schema::lock::WriteLock;
+use data_schema::lock::ReadLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState};
 use data_schema::{DataError, FingeringCode, Missing};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -80,10 +80,10 @@ pub struct Status {
     pub kappa: Option<f64>,
 }
 
-/// The status of `dataset`'s review: settles a batch a killed `apply` left (see
-/// [`audit::recover`], hence the lock), then counts.
-pub fn of_dataset(dataset: &Dataset, lock: &WriteLock) -> Result<Status, DataError> {
-    let decisions = audit::recover(dataset, lock)?.decisions;
+/// The status of `dataset`'s review, read as it stands ([`audit::committed`]: a batch a
+/// killed `apply` left is judged, nothing is written), then counted.
+pub fn of_dataset(dataset: &Dataset, lock: &ReadLock) -> Result<Status, DataError> {
+    let decisions = audit::committed(dataset, lock)?.decisions;
     let path = dataset.fingering_path();
     if !path.exists() {
         return Err(DataError::missing(

@@ -248,7 +248,7 @@ pub fn generate(
         info.provenance.insert("midi".into(), files.into());
     }
     let templates = templates(options)?;
-    build_dataset(out, info, |dataset| {
+    build_dataset(out, "tipiano corpus generate", info, |dataset| {
         PianoMesh::standard().write_dir(&dataset.piano_dir())?;
         let keyboard = Keyboard::standard();
         let performers = pianists(options.seed, options.pianists);

@@ -75,6 +75,9 @@ pub struct NoiseModel {
 
 const FURELISE: &str = include_str!("../presets/furelise.json");
 
+/// The largest noise model read: 1 MiB of JSON (the FürElise preset is under 2 KiB).
+const CAP: data_schema::input::Cap = data_schema::input::Cap::mib(1, "a noise model (JSON)");
+
 impl NoiseModel {
     /// The preset calibrated to FürElise's capture.
     pub fn furelise() -> NoiseModel {
@@ -87,8 +90,8 @@ impl NoiseModel {
             "furelise" => Ok(Some(NoiseModel::furelise())),
             "none" => Ok(None),
             path => {
-                let text =
-                    std::fs::read_to_string(Path::new(path)).map_err(|e| format!("{path}: {e}"))?;
+                let text = data_schema::input::read_to_string(Path::new(path), CAP)
+                    .map_err(|e| e.to_string())?;
                 let model: NoiseModel = serde_json::from_str(&text)
                     .map_err(|e| format!("{path}, line {} column {}: {e}", e.line(), e.column()))?;
                 model.check().map_err(|e| format!("{path}: {e}"))?;

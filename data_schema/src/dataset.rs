@@ -157,6 +157,54 @@ pub mod files {
     pub const MIDI_DIR: &str = "midi";
     /// Held by the command changing the annotation tables (see [`crate::lock`]).
     pub const LOCK: &str = ".tipiano.lock";
+    /// `prior.json`, the description written together with `prior.parquet`.
+    pub const PRIOR_JSON: &str = "prior.json";
+
+    /// A dataset's own files and folders, each with the command that writes it: never an
+    /// output a user names, even with `--force` ([`crate::output`]). A name ending in `*` is a
+    /// prefix (`prior.*`: the prior's pair and anything a user might call after it; `.tipiano*`:
+    /// locks, commits and staging folders).
+    pub const OWNED: &[(&str, &str)] = &[
+        (
+            DATASET_JSON,
+            "the command that made the dataset (`tipiano import`, `corpus generate`, `synth --midi`)",
+        ),
+        (
+            METADATA_CSV,
+            "the command that made the dataset (`tipiano import`, `corpus generate`, `synth --midi`)",
+        ),
+        (SPLITS_CSV, "`tipiano split`"),
+        (
+            PIANO_DIR,
+            "`tipiano import` (or `tipiano piano mesh --dataset`)",
+        ),
+        (NOTES, "`tipiano import`"),
+        (PEDAL, "`tipiano import`"),
+        (MIDI_DIR, "`tipiano import`"),
+        (MOTION_DIR, "`tipiano import` (the captured motion)"),
+        (FINGERING, "`tipiano annot extract` and `annot apply`"),
+        (BOUNDARIES, "`tipiano annot boundaries`"),
+        (AUDIT_LOG, "`tipiano annot apply`"),
+        (FRAMES_DIR, "`tipiano annot frames`"),
+        (TRUTH_FINGERING, "`tipiano corpus generate`"),
+        (TRUTH_BOUNDARIES, "`tipiano corpus generate`"),
+        (TRUTH_DIR, "`tipiano corpus generate`"),
+        (SYNTHESIZED_DIR, "`tipiano synth --midi`"),
+        ("prior.*", "`tipiano prior build`"),
+        (".tipiano*", "tipiano itself (locks, commits, staging)"),
+    ];
+
+    /// The command that writes the dataset entry `name` (a file or folder directly in the
+    /// dataset's folder), if it is one of [`OWNED`].
+    pub fn owner(name: &str) -> Option<&'static str> {
+        OWNED.iter().find_map(|&(owned, owner)| {
+            let hit = match owned.strip_suffix('*') {
+                Some(prefix) => name.starts_with(prefix),
+                None => name == owned,
+            };
+            hit.then_some(owner)
+        })
+    }
 }
 
 /// Which motion of a dataset is read.
@@ -245,14 +293,15 @@ impl Dataset {
     /// Opens the dataset in `root`, reading and checking its `dataset.json`.
     pub fn open(root: &Path) -> Result<Dataset, DataError> {
         let json = root.join(files::DATASET_JSON);
-        let text = std::fs::read_to_string(&json).map_err(|e| {
+        if let Err(e) = std::fs::metadata(&json) {
             let kind = if e.kind() == std::io::ErrorKind::NotFound {
                 ErrorKind::Invalid("no dataset here (dataset.json is missing)".into())
             } else {
                 ErrorKind::Io(e)
             };
-            DataError::file(&json, kind)
-        })?;
+            return Err(DataError::file(&json, kind));
+        }
+        let text = crate::input::read_to_string(&json, crate::validate::JSON_CAP)?;
         let info: DatasetInfo = serde_json::from_str(&text).map_err(|e| {
             DataError::file(&json, ErrorKind::Format(e.to_string())).at(Location::Line(e.line()))
         })?;
@@ -426,11 +475,62 @@ impl Dataset {
         piece: &PieceMeta,
         joints: &[Joint],
     ) -> Result<Motion, DataError> {
+        let path = self.motion_file(source, piece)?;
+        self.frames_checked(&path, piece, motion::read_joints(&path, joints)?)
+    }
+
+    /// [`Dataset::read_motion`] of every joint the file has.
+    pub fn read_whole_motion(
+        &self,
+        source: &MotionSource,
+        piece: &PieceMeta,
+    ) -> Result<Motion, DataError> {
+        let path = self.motion_file(source, piece)?;
+        self.frames_checked(&path, piece, motion::read(&path)?)
+    }
+
+    /// The file of `piece`'s motion from `source`, which must exist; where it does not, the
+    /// error says which motion the dataset has instead (a `synth --midi` dataset has no
+    /// captured motion, only `synthesized/`).
+    fn motion_file(&self, source: &MotionSource, piece: &PieceMeta) -> Result<PathBuf, DataError> {
         let path = source.path(self, &piece.piece_id);
-        let motion = motion::read_joints(&path, joints)?;
+        // A folder of the user's own: the system's own words say what is wrong.
+        if path.exists() || matches!(source, MotionSource::Dir(_)) {
+            return Ok(path);
+        }
+        let other = [
+            (MotionSource::Captured, "captured"),
+            (MotionSource::Truth, "truth"),
+            (MotionSource::Synthesized, "synthesized"),
+        ]
+        .into_iter()
+        .find(|(s, _)| s != source && s.path(self, &piece.piece_id).exists());
+        let instead = match other {
+            Some((_, name)) => {
+                format!("; it has {name} motion of the piece: give `--motion {name}`")
+            }
+            None => String::new(),
+        };
+        Err(DataError::invalid(
+            &path,
+            format!(
+                "the dataset has no {} of piece {} (the file is missing){instead}",
+                source.label(),
+                piece.piece_id
+            ),
+        ))
+    }
+
+    /// `motion`, read from `path`, refused unless it has the frames `metadata.csv` gives.
+    fn frames_checked(
+        &self,
+        path: &Path,
+        piece: &PieceMeta,
+        motion: Motion,
+    ) -> Result<Motion, DataError> {
         if motion.n_frames() != piece.n_frames as usize {
             return Err(DataError::invalid(
-                &path,
+                path,
                 format!(
                     "{} frames, but metadata.csv says {} for piece {}",
                     motion.n_frames(),

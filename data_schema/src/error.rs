@@ -46,6 +46,10 @@ pub enum ErrorKind {
     /// A value breaks the contract (out of range, duplicate, inconsistent with another table).
     #[error("{0}")]
     Invalid(String),
+    /// The dataset cannot be written by this user (its mode, a read-only mount); the
+    /// message says which command wanted to, and what still works.
+    #[error("{0}")]
+    ReadOnly(String),
     /// A table that an earlier step writes is not there yet. The message says what is
     /// missing; `what` lets a caller (the command line) say which step makes it.
     #[error("{message}")]

@@ -8,7 +8,7 @@
 use crate::atomic::write_atomic;
 use crate::key::Key;
 use crate::keyboard::{KeyShape, Keyboard, Outline, standard_travel};
-use crate::{DataError, ErrorKind, Location};
+use crate::{DataError, Location};
 use glam::{Vec2, Vec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 use std::collections::HashMap;
@@ -218,6 +218,9 @@ pub struct PianoMesh {
     pub z_shift: f32,
 }
 
+/// The largest key mesh read: 64 MiB of OBJ text (a FürElise key is about 10 KiB).
+pub const OBJ_CAP: crate::input::Cap = crate::input::Cap::mib(64, "a key mesh (OBJ)");
+
 impl PianoMesh {
     /// The meshes of the standard keyboard.
     pub fn standard() -> PianoMesh {
@@ -274,8 +277,7 @@ impl PianoMesh {
         let mut keys = Vec::with_capacity(Key::COUNT);
         for key in Key::all() {
             let path = dir.join(PianoMesh::file_name(key));
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| DataError::file(&path, ErrorKind::Io(e)))?;
+            let text = crate::input::read_to_string(&path, OBJ_CAP)?;
             let mesh = KeyMesh::from_obj(key, &text, &path)?;
             let open = mesh.unmatched_edges().len();
             if open > 0 {

@@ -4,12 +4,13 @@
 use crate::atomic::write_atomic;
 use crate::{DataError, ErrorKind, Location, SCHEMA_VERSION};
 use polars::prelude::*;
-use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// Key-value metadata key naming the table a file holds (`notes`, `fingering`, `motion`, …).
 pub(crate) const TABLE_KEY: &str = "tipiano.table";
+/// Key-value metadata key under which Arrow writers store their own schema.
+const ARROW_SCHEMA_KEY: &str = "ARROW:schema";
 /// Key-value metadata key holding [`SCHEMA_VERSION`].
 pub(crate) const VERSION_KEY: &str = "tipiano.schema_version";
 
@@ -123,28 +124,66 @@ pub(crate) fn read_table_columns(
     table: &str,
     keep: &dyn Fn(&str) -> bool,
 ) -> Result<Table, DataError> {
-    let file = File::open(path).map_err(|e| DataError::file(path, e))?;
-    crate::contain::catching(|| decode(path, file, table, keep)).map_err(|panic| {
-        DataError::file(
-            path,
-            ErrorKind::Format(format!("the Parquet decoder failed on it ({panic})")),
-        )
-    })?
+    let file = crate::input::open(path, CAP)?;
+    let length = file.metadata().map_err(|e| DataError::file(path, e))?.len();
+    let pages = file.try_clone().map_err(|e| DataError::file(path, e))?;
+    crate::contain::catching(|| decode(path, file, pages, length, table, keep)).map_err(
+        |panic| {
+            DataError::file(
+                path,
+                ErrorKind::Format(format!("the Parquet decoder failed on it ({panic})")),
+            )
+        },
+    )?
 }
 
-/// [`read_table_columns`] on the open `file`.
+/// [`read_table`] of a file held in memory (a prior built into the program); `path` names it
+/// in errors.
+pub(crate) fn read_table_bytes(path: &Path, bytes: &[u8], table: &str) -> Result<Table, DataError> {
+    let (reader, pages) = (std::io::Cursor::new(bytes), std::io::Cursor::new(bytes));
+    let length = bytes.len() as u64;
+    crate::contain::catching(|| decode(path, reader, pages, length, table, &|_| true)).map_err(
+        |panic| {
+            DataError::file(
+                path,
+                ErrorKind::Format(format!("the Parquet decoder failed on it ({panic})")),
+            )
+        },
+    )?
+}
+
+/// The largest Parquet table read: 2 GiB. A four-hour piece's motion (both hands, 63 joints'
+/// coordinates, float32, uncompressed) is about 220 MB; the notes of 10 000 hours of music a
+/// few hundred MB.
+pub const CAP: crate::input::Cap = crate::input::Cap::mib(2048, "a Parquet table");
+
+/// [`read_table_columns`] on `file` (`length` bytes), whose page headers are read through
+/// `pages` (a second handle on the same bytes).
 fn decode(
     path: &Path,
-    file: File,
+    file: impl polars::io::mmap::MmapBytesReader,
+    mut pages: impl Read + Seek,
+    length: u64,
     table: &str,
     keep: &dyn Fn(&str) -> bool,
 ) -> Result<Table, DataError> {
     let unreadable = |e: PolarsError| DataError::file(path, ErrorKind::Format(e.to_string()));
     let corrupt = |e: String| DataError::file(path, ErrorKind::Format(e));
-    let length = file.metadata().map_err(|e| DataError::file(path, e))?.len();
-    let mut pages = file.try_clone().map_err(|e| DataError::file(path, e))?;
     let mut reader = ParquetReader::new(file);
     let metadata = reader.get_metadata().map_err(unreadable)?.clone();
+    // Columns are read by their Parquet types, not by the Arrow schema a writer may have
+    // stored beside them: pandas stores a categorical column as an Arrow dictionary of
+    // strings (which polars without its categorical type refuses), though in Parquet it is
+    // plain strings, as every table's string columns are.
+    if let Some(pairs) = metadata.key_value_metadata.as_ref()
+        && pairs.iter().any(|pair| pair.key == ARROW_SCHEMA_KEY)
+    {
+        let mut plain = (*metadata).clone();
+        if let Some(pairs) = plain.key_value_metadata.as_mut() {
+            pairs.retain(|pair| pair.key != ARROW_SCHEMA_KEY);
+        }
+        reader.set_metadata(std::sync::Arc::new(plain));
+    }
     let value = |key: &str| {
         metadata
             .key_value_metadata()

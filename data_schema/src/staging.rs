@@ -5,30 +5,17 @@ use crate::DataError;
 use crate::dataset::{Dataset, DatasetInfo};
 use std::path::{Path, PathBuf};
 
-/// Creates the dataset `out` (a new folder, or an empty one) with `info`, filled by `build`.
-/// On any error the destination is untouched and the staging folder removed.
+/// Creates the dataset `out` (a new folder, or an empty one) with `info`, filled by `build`,
+/// for `command` (named to a second command asked to write `out` meanwhile,
+/// [`crate::output::claim`]). On any error the destination is untouched and the staging folder
+/// removed.
 pub fn build_dataset<T>(
     out: &Path,
+    command: &str,
     info: DatasetInfo,
     build: impl FnOnce(&Dataset) -> Result<T, DataError>,
 ) -> Result<T, DataError> {
-    if out.is_file() {
-        return Err(DataError::invalid(
-            out,
-            "is a file: give a new folder for the dataset",
-        ));
-    }
-    if out.exists()
-        && std::fs::read_dir(out)
-            .map_err(|e| DataError::file(out, e))?
-            .next()
-            .is_some()
-    {
-        return Err(DataError::invalid(
-            out,
-            "the folder exists and is not empty; choose a new one",
-        ));
-    }
+    let _claim = crate::output::claim(out, crate::output::Output::Dataset, false, command)?;
     let staging = folder_beside(out, ".tipiano-staging-")?;
     let dataset = Dataset::create(staging.path(), info)?;
     let result = build(&dataset)?;
@@ -140,7 +127,7 @@ mod tests {
         std::fs::create_dir(&ordinary).unwrap();
         let out = dir.path().join("dataset");
         let info = DatasetInfo::new("t", FrameRate::FURELISE, crate::dataset::DataSource::Midi);
-        build_dataset(&out, info, |_| Ok(())).unwrap();
+        build_dataset(&out, "test", info, |_| Ok(())).unwrap();
         assert_eq!(mode(&out), mode(&ordinary));
         assert_eq!(
             mode(&out.join("dataset.json")),

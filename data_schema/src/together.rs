@@ -43,14 +43,16 @@ pub fn settle(dir: &Path) -> Result<(), DataError> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(e) => return Err(DataError::file(&commit, e)),
     };
-    let unfinished = |e| {
-        DataError::invalid(
-            &commit,
-            format!(
-                "holds files an interrupted write committed, and they cannot be moved into place ({e}); \
-                 make the folder writable and run the command again"
-            ),
-        )
+    let unfinished = |e: std::io::Error| {
+        let message = format!(
+            "holds files an interrupted write committed, and they cannot be moved into place ({e}); \
+             make the folder writable and run the command again"
+        );
+        if crate::lock::is_read_only(&e) {
+            DataError::file(&commit, crate::ErrorKind::ReadOnly(message))
+        } else {
+            DataError::invalid(&commit, message)
+        }
     };
     let mut names: Vec<_> = entries
         .map(|entry| entry.map(|e| e.file_name()))
@@ -71,6 +73,31 @@ pub fn settle(dir: &Path) -> Result<(), DataError> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
         Err(e) => Err(unfinished(e)),
     }
+}
+
+/// Where a reader finds the current `name` of `dir`: there, once a committed replacement is
+/// settled ([`settle`]); where this process cannot settle it (a read-only dataset), the
+/// committed file in the commit folder, read where it lies — nothing is moved. Files that
+/// belong together are read all old or all new either way.
+pub fn current(dir: &Path, name: &str) -> Result<std::path::PathBuf, DataError> {
+    match settle(dir) {
+        Ok(()) => Ok(dir.join(name)),
+        Err(e) if matches!(e.kind, crate::ErrorKind::ReadOnly(_)) => {
+            let committed = dir.join(COMMIT).join(name);
+            Ok(if committed.exists() {
+                committed
+            } else {
+                dir.join(name)
+            })
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Whether `dir` holds a committed replacement not yet moved into place (one that a read-only
+/// `dir` keeps: readers then read it where it is, [`current`]).
+pub fn pending(dir: &Path) -> bool {
+    dir.join(COMMIT).is_dir()
 }
 
 #[cfg(test)]

@@ -25,6 +25,9 @@ pub struct DatasetReport {
     pub fingered_notes: Option<usize>,
     /// Notes with a row in `truth_fingering.parquet` (absent when the file is).
     pub truth_fingered_notes: Option<usize>,
+    /// Automatic proposals (`rule`, `model`) of a finger of the other hand than the note's
+    /// (`notes.hand`): left for review to correct, not refused.
+    pub proposals_of_the_other_hand: usize,
     /// Gestures in `boundaries.parquet` (absent when the file is).
     pub gestures: Option<usize>,
     /// Gestures in `truth_boundaries.parquet` (absent when the file is).
@@ -47,7 +50,18 @@ pub struct DatasetReport {
     pub frame_fingering_pieces: usize,
     /// The key meshes, when the dataset has them.
     pub piano: Option<MeshReport>,
+    /// A prior build's committed pair still waits in `.tipiano-commit/` (a build stopped after
+    /// its commit, on a dataset this user cannot write): read there, moved by the next writer.
+    pub prior_commit_pending: bool,
 }
+
+/// The largest audit log read (`audit.jsonl`): a gigabyte is three million decisions, ten
+/// reviews of the default corpus's every note.
+pub const AUDIT_CAP: crate::input::Cap = crate::input::Cap::mib(1024, "an audit log (audit.jsonl)");
+
+/// The largest JSON description read (`dataset.json`, `prior.json`): 16 MiB; real ones are a
+/// few KiB.
+pub const JSON_CAP: crate::input::Cap = crate::input::Cap::mib(16, "a JSON description");
 
 /// What a folder of key meshes holds.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -94,8 +108,10 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
     let notes = notes::read(&dataset.notes_path())?;
     check_known_pieces(&dataset.notes_path(), &notes, |n| &n.piece_id, &frames_of)?;
 
-    let fingered_notes = check_fingering(&dataset.fingering_path(), &notes)?;
-    let truth_fingered_notes = check_fingering(&dataset.truth_fingering_path(), &notes)?;
+    check_one_note_per_key(&dataset.notes_path(), &notes)?;
+    let (fingered_notes, proposals_of_the_other_hand) =
+        check_fingering(&dataset.fingering_path(), &notes)?;
+    let (truth_fingered_notes, _) = check_fingering(&dataset.truth_fingering_path(), &notes)?;
     let gestures = optional_rows(
         &dataset.boundaries_path(),
         boundaries::read,
@@ -140,14 +156,15 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         None
     };
 
-    // A prior build stopped after its commit is finished first (it is the new pair).
-    crate::together::settle(dataset.root())?;
-    let prior_entries = if dataset.prior_path().exists() {
-        let parquet = dataset.prior_path();
+    // A prior build stopped after its commit is finished first (it is the new pair), or, on
+    // a dataset this user cannot write, read where it waits.
+    let parquet = crate::together::current(dataset.root(), files::PRIOR)?;
+    let json = crate::together::current(dataset.root(), files::PRIOR_JSON)?;
+    let prior_commit_pending = crate::together::pending(dataset.root());
+    let prior_entries = if parquet.exists() {
         let entries = crate::tables::prior::read(&parquet)?.len();
         // The table and its description must come from one build.
-        let json = parquet.with_extension("json");
-        let text = std::fs::read_to_string(&json).map_err(|e| DataError::file(&json, e))?;
+        let text = crate::input::read_to_string(&json, JSON_CAP)?;
         let description: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
             DataError::invalid(&json, format!("not a prior description: {e}"))
                 .at(crate::Location::Line(e.line()))
@@ -182,6 +199,7 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         notes: notes.len(),
         fingered_notes,
         truth_fingered_notes,
+        proposals_of_the_other_hand,
         gestures,
         truth_gestures,
         pedal_events,
@@ -193,19 +211,29 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         prior_entries,
         frame_fingering_pieces,
         piano,
+        prior_commit_pending,
     })
 }
 
 /// The row count of a fingering table at `path` (`None` when absent), every row naming a note
-/// of `notes`.
-fn check_fingering(path: &Path, notes: &[notes::Note]) -> Result<Option<usize>, DataError> {
+/// of `notes`, and the rows whose finger is of another hand than the note's (`notes.hand`,
+/// where known). Such a row is refused unless a program proposed it from the motion (`rule`,
+/// `model`: proposals a review is there to correct), whose count is returned.
+fn check_fingering(
+    path: &Path,
+    notes: &[notes::Note],
+) -> Result<(Option<usize>, usize), DataError> {
     if !path.exists() {
-        return Ok(None);
+        return Ok((None, 0));
     }
-    let known: HashSet<(&PieceId, u32)> = notes.iter().map(|n| (&n.piece_id, n.note_id)).collect();
+    let known: HashMap<(&PieceId, u32), &notes::Note> = notes
+        .iter()
+        .map(|n| ((&n.piece_id, n.note_id), n))
+        .collect();
     let rows = fingering::read(path)?;
+    let mut proposals_of_the_other_hand = 0;
     for (row, f) in rows.iter().enumerate() {
-        if !known.contains(&(&f.piece_id, f.note_id)) {
+        let Some(note) = known.get(&(&f.piece_id, f.note_id)) else {
             return Err(DataError::invalid(
                 path,
                 format!(
@@ -215,9 +243,71 @@ fn check_fingering(path: &Path, notes: &[notes::Note]) -> Result<Option<usize>, 
             )
             .at(Location::Row(row))
             .in_field("note_id"));
+        };
+        let (Some(hand), Some(fingered)) = (note.hand, f.code.hand()) else {
+            continue;
+        };
+        if hand == fingered {
+            continue;
+        }
+        if matches!(f.source, fingering::Source::Rule | fingering::Source::Model) {
+            proposals_of_the_other_hand += 1;
+            continue;
+        }
+        return Err(DataError::invalid(
+            path,
+            format!(
+                "note {} of piece {} ({} at {:.3} s) is the {} hand's in notes.parquet, but its \
+                 {} finger {} is the {} hand's: one of the two is wrong",
+                f.note_id,
+                f.piece_id,
+                note.key.name(),
+                note.onset_s,
+                hand,
+                f.source.as_str(),
+                f.code.get(),
+                fingered
+            ),
+        )
+        .at(Location::Row(row))
+        .in_field("code"));
+    }
+    Ok((Some(rows.len()), proposals_of_the_other_hand))
+}
+
+/// Refuses two notes of one key sounding at once in one piece: a piano key cannot, and each
+/// would get a finger of its own (a doubled note: `import midi` merges them).
+fn check_one_note_per_key(path: &Path, notes: &[notes::Note]) -> Result<(), DataError> {
+    let mut order: Vec<usize> = (0..notes.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (a, b) = (&notes[a], &notes[b]);
+        (&a.piece_id, a.key, a.onset_s)
+            .partial_cmp(&(&b.piece_id, b.key, b.onset_s))
+            .expect("finite onsets")
+    });
+    for pair in order.windows(2) {
+        let (a, b) = (&notes[pair[0]], &notes[pair[1]]);
+        if a.piece_id == b.piece_id && a.key == b.key && b.onset_s < a.offset_s {
+            return Err(DataError::invalid(
+                path,
+                format!(
+                    "notes {} and {} of piece {} both sound {} at {:.3} s (one from {:.3} to \
+                     {:.3} s): a key sounds one note at a time; merge a doubled note or end the \
+                     first where the second strikes",
+                    a.note_id,
+                    b.note_id,
+                    a.piece_id,
+                    a.key.name(),
+                    b.onset_s,
+                    a.onset_s,
+                    a.offset_s
+                ),
+            )
+            .at(Location::Row(pair[1]))
+            .in_field("onset_s"));
         }
     }
-    Ok(Some(rows.len()))
+    Ok(())
 }
 
 /// Refuses a row of `rows` (read from `path`) whose piece is not in `metadata.csv`.
@@ -365,10 +455,9 @@ fn check_motion_dir(
 /// `dataset check` does not pass what `annot status` refuses. A last line a crash cut short
 /// (no newline after it) is left to `annot`'s recovery, which removes it.
 fn check_audit_log(path: &Path) -> Result<(), DataError> {
-    let text = match std::fs::read(path) {
-        Ok(bytes) => bytes,
+    let text = match std::fs::metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(DataError::file(path, e)),
+        _ => crate::input::read(path, AUDIT_CAP)?,
     };
     let complete = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let text = std::str::from_utf8(&text[..complete])

@@ -8,7 +8,9 @@
 //! - a hand's movement from where it last played, growing with the square of the distance and
 //!   shrinking with the time it has had to get there (a hand not used yet moves for free);
 //! - a stretch: a hand's chord wider than a fifth (a relaxed hand) costs more the wider it is,
-//!   and beyond an octave much more; more than five notes in one hand is impossible;
+//!   and beyond an octave much more; each note beyond five in one hand costs more than any
+//!   stretch (a chord of more than ten notes still gets hands: a thumb on two keys, a rolled
+//!   chord — what one hand cannot hold is split between the hands as evenly as its notes allow);
 //! - the hands crossing (the left hand's place above the right's);
 //! - a little for register: the left hand above middle C, the right below E4.
 //!
@@ -36,6 +38,10 @@ const MOVE_TIME_S: f64 = 0.15;
 const CROSSING: f64 = 8.0;
 /// Per octave of the left hand above C4 (MIDI 60) or the right below E4 (MIDI 64).
 const REGISTER: f64 = 0.3;
+/// A hand taking `n` notes beyond five costs this × n²: more than any stretch or move, so that
+/// a hand takes a sixth note only where the group has more than ten, and growing faster than
+/// linearly, so that what the hands cannot hold is shared between them evenly.
+const BEYOND_FIVE: f64 = 1000.0;
 
 /// One history of the search: its cost, where each hand last played (MIDI pitch, the middle
 /// of its last chord) and when (`None`: not yet), and the split it made at each group.
@@ -66,9 +72,7 @@ pub fn assign(notes: &[PlanNote]) -> Vec<Hand> {
         let mut next: Vec<History> = Vec::new();
         for (parent, h) in previous.iter().enumerate() {
             for split in 0..=pitches.len() {
-                if let Some(child) = step(h, parent, split, &pitches, at) {
-                    next.push(child);
-                }
+                next.push(step(h, parent, split, &pitches, at));
             }
         }
         next.sort_by(|a, b| a.cost.total_cmp(&b.cost));
@@ -104,9 +108,8 @@ pub fn complete(named: &[Option<Hand>], notes: &[PlanNote]) -> Vec<Hand> {
         .collect()
 }
 
-/// `h` after a group of `pitches` (ascending) at `at` s, the lowest `split` to the left hand;
-/// `None` where a hand would hold more than five notes.
-fn step(h: &History, parent: usize, split: usize, pitches: &[i32], at: f64) -> Option<History> {
+/// `h` after a group of `pitches` (ascending) at `at` s, the lowest `split` to the left hand.
+fn step(h: &History, parent: usize, split: usize, pitches: &[i32], at: f64) -> History {
     let mut out = History {
         parent,
         split,
@@ -119,9 +122,8 @@ fn step(h: &History, parent: usize, split: usize, pitches: &[i32], at: f64) -> O
         let (Some(&low), Some(&high)) = (chord.first(), chord.last()) else {
             continue;
         };
-        if chord.len() > 5 {
-            return None;
-        }
+        let beyond = chord.len().saturating_sub(5) as f64;
+        out.cost += BEYOND_FIVE * beyond * beyond;
         let span = high - low;
         out.cost += BEYOND_OCTAVE * f64::from((span - 12).max(0));
         out.cost += f64::from((span - RELAXED_SPAN).max(0)) / 5.0;
@@ -144,7 +146,7 @@ fn step(h: &History, parent: usize, split: usize, pitches: &[i32], at: f64) -> O
     if crossed > 0.0 {
         out.cost += CROSSING * (0.2 + crossed / 12.0);
     }
-    Some(out)
+    out
 }
 
 /// How often [`assign`] gives the hand that `notes` carry: per hand of the truth, and all.
@@ -294,5 +296,20 @@ mod tests {
             ]
         );
         assert!(assign(&[]).is_empty());
+    }
+
+    #[test]
+    fn chords_of_more_than_ten_notes_are_split_between_the_hands() {
+        // Found by a user: 11 notes within 50 ms panicked (no split gave each hand five).
+        for size in [10usize, 11, 12, 20] {
+            let notes: Vec<PlanNote> = (0..size)
+                .map(|i| note(36 + 3 * i as i64, 0.001 * i as f64))
+                .collect();
+            let hands = assign(&notes);
+            let left = hands.iter().filter(|h| **h == Hand::Left).count();
+            // The lower notes to the left hand, as evenly as the notes allow.
+            assert!(left.abs_diff(size - left) <= 1, "{size}: {hands:?}");
+            assert!(hands[..left].iter().all(|h| *h == Hand::Left), "{hands:?}");
+        }
     }
 }

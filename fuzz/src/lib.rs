@@ -1,6 +1,6 @@
 //! Seeded fuzzing of the readers of untrusted bytes: MIDI, PIG, pickles, OBJ key meshes, review
 //! files, Parquet tables (notes, motion, fingering), and the model cards and ONNX graphs
-//! `--models` points at.
+//! `--models` points at (whole, and the walk over a graph's names that comes first).
 //!
 //! What it is not: coverage-guided (cargo-fuzz needs a nightly toolchain these machines do
 //! not have). Instead a seeded mutator works over real files — the test fixtures — so every
@@ -112,7 +112,7 @@ fn load_r1(card: &[u8], graph: &[u8]) {
             ("fingering", synth::features::FINGERING_WIDTH),
         ];
         let loaded = synth::model::Network::load(
-            dir.path(),
+            &synth::store::ModelStore::Dir(dir.path().to_path_buf()),
             "r1",
             synth::model::Backend::Tract,
             &inputs,
@@ -132,10 +132,36 @@ fn read_card(bytes: &[u8]) {
     load_r1(bytes, &graph);
 }
 
-/// A mutated ONNX graph with the fixture's R1 card.
+/// A mutated ONNX graph with the fixture's R1 card, which records the mutated graph's hash:
+/// otherwise the hash check would refuse nearly every input before the graph is parsed.
 fn read_onnx(bytes: &[u8]) {
     let card = std::fs::read(fixtures().join("models/huge/r1.json")).unwrap_or_default();
-    load_r1(&card, bytes);
+    let mut card: serde_json::Value = serde_json::from_slice(&card).unwrap_or_default();
+    if let Some(fields) = card.as_object_mut() {
+        fields.insert("sha256".into(), synth::store::sha256(bytes).into());
+    }
+    load_r1(card.to_string().as_bytes(), bytes);
+}
+
+/// A mutated ONNX graph walked for its tensor names as `synth` does before ort sees a file
+/// ([`synth::onnx_names`]): the walk that once made a list of 3.2 GB for a file padded with
+/// zeros. Its seeds include such a padded graph.
+fn read_onnx_names(bytes: &[u8]) {
+    let _ = synth::onnx_names::name_with_nul(bytes);
+}
+
+/// The R1 graphs, and the first of them padded with 4 MiB of zeros and of `0xff` bytes (as a
+/// file cut or padded by a broken copy is).
+fn padded_graphs() -> Vec<Vec<u8>> {
+    let mut seeds = r1_graphs();
+    if let Some(first) = seeds.first().cloned() {
+        for pad in [0u8, 0xff] {
+            let mut padded = first.clone();
+            padded.resize(first.len() + (4 << 20), pad);
+            seeds.push(padded);
+        }
+    }
+    seeds
 }
 
 /// A mutated `notes` table, read as every command reads one (polars, then the column checks).
@@ -191,7 +217,7 @@ fn table_seeds<T>(
 struct Review {
     _dir: tempfile::TempDir,
     dataset: data_schema::dataset::Dataset,
-    lock: data_schema::lock::WriteLock,
+    lock: data_schema::lock::ReadLock,
     seeds: Vec<Vec<u8>>,
 }
 
@@ -227,15 +253,31 @@ impl Review {
             pieces: Vec::new(),
             views: false,
         };
-        queue(&dataset, &lock, &options, &file)?;
+        queue(
+            &dataset,
+            &data_schema::lock::Access::Write(lock),
+            &options,
+            &file,
+        )?;
+        let lock = data_schema::lock::ReadLock::acquire(&dataset)?;
         let plain = std::fs::read(&file).map_err(|e| data_schema::DataError::file(&file, e))?;
         let text = String::from_utf8_lossy(&plain);
-        // As a reviewer hands it back: fingers, hands and comments filled in on some rows.
+        // As a reviewer hands it back: fingers (of the note's own hand, as `apply` asks),
+        // hands and comments filled in on some rows.
+        let hands: std::collections::HashMap<(String, String), &str> =
+            data_schema::tables::notes::read(&dataset.notes_path())?
+                .iter()
+                .map(|n| {
+                    let hand = n.hand.map_or("", data_schema::Hand::letter);
+                    ((n.piece_id.to_string(), n.note_id.to_string()), hand)
+                })
+                .collect();
         let mut reviewed = String::new();
         for (i, line) in text.lines().enumerate() {
             let mut cells: Vec<&str> = line.split(',').collect();
             if i > 0 && i % 3 == 0 && cells.len() >= 19 {
-                cells[15] = if i % 2 == 0 { "L" } else { "R" };
+                let note = (cells[1].to_string(), cells[2].to_string());
+                cells[15] = hands.get(&note).copied().unwrap_or("R");
                 cells[16] = ["1", "2", "3", "4", "5"][i % 5];
                 cells[17] = "\"looks like 3, \"\"see bar 4\"\"\"";
             }
@@ -329,6 +371,11 @@ pub fn targets() -> Vec<Target> {
             name: "onnx",
             seeds: r1_graphs(),
             read: read_onnx,
+        },
+        Target {
+            name: "onnx-names",
+            seeds: padded_graphs(),
+            read: read_onnx_names,
         },
         Target {
             name: "review",

@@ -168,9 +168,12 @@ pub fn import_midi(
 ) -> Result<ImportSummary, DataError> {
     // Read everything first: a bad file must stop the import before anything is written.
     let performances = read_midi(files)?;
-    build_dataset(out, info(DataSource::Midi, files), |dataset| {
-        write_midi(dataset, files, &performances, meta)
-    })
+    build_dataset(
+        out,
+        "tipiano import midi",
+        info(DataSource::Midi, files),
+        |dataset| write_midi(dataset, files, &performances, meta),
+    )
 }
 
 /// Every file of `files` read as a performance, or the first one's error.
@@ -196,7 +199,7 @@ pub fn write_midi(
         all_notes.extend(perf.note_rows(&id));
         events.extend(perf.pedal_rows(&id));
         skipped.add(perf.skipped);
-        let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
+        let bytes = data_schema::input::read(path, midi::CAP)?;
         data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
     }
     write_performances(dataset, &metas, &all_notes, &events, skipped)
@@ -214,43 +217,52 @@ pub fn import_pig(
         .iter()
         .map(|f| pig::read(f))
         .collect::<Result<_, _>>()?;
-    build_dataset(out, info(DataSource::Pig, files), |dataset| {
-        let mut taken = HashSet::new();
-        let (mut metas, mut all_notes, mut all_fingering) = (Vec::new(), Vec::new(), Vec::new());
-        for (path, file) in files.iter().zip(&parsed) {
-            let id = piece_id_for(path, &mut taken);
-            let mut order: Vec<&pig::PigNote> = file.iter().collect();
-            order.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
-            let end = order.iter().map(|n| n.offset_s).fold(0.0, f64::max);
-            metas.push(piece_meta(&id, path, meta, end)?);
-            for (i, n) in order.iter().enumerate() {
-                all_notes.push(Note {
-                    piece_id: id.clone(),
-                    note_id: i as u32,
-                    onset_s: n.onset_s,
-                    offset_s: n.offset_s,
-                    key: n.key,
-                    velocity: n.onset_velocity.max(1),
-                    hand: Some(n.hand),
-                });
-                let mut fingering =
-                    NoteFingering::truth(id.clone(), i as u32, FingeringCode::of(n.hand, n.finger));
-                fingering.reason = n
-                    .substitute
-                    .map(|s| format!("substitution:{}", FingeringCode::of(n.hand, s).get()));
-                all_fingering.push(fingering);
+    build_dataset(
+        out,
+        "tipiano import pig",
+        info(DataSource::Pig, files),
+        |dataset| {
+            let mut taken = HashSet::new();
+            let (mut metas, mut all_notes, mut all_fingering) =
+                (Vec::new(), Vec::new(), Vec::new());
+            for (path, file) in files.iter().zip(&parsed) {
+                let id = piece_id_for(path, &mut taken);
+                let mut order: Vec<&pig::PigNote> = file.iter().collect();
+                order.sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
+                let end = order.iter().map(|n| n.offset_s).fold(0.0, f64::max);
+                metas.push(piece_meta(&id, path, meta, end)?);
+                for (i, n) in order.iter().enumerate() {
+                    all_notes.push(Note {
+                        piece_id: id.clone(),
+                        note_id: i as u32,
+                        onset_s: n.onset_s,
+                        offset_s: n.offset_s,
+                        key: n.key,
+                        velocity: n.onset_velocity.max(1),
+                        hand: Some(n.hand),
+                    });
+                    let mut fingering = NoteFingering::truth(
+                        id.clone(),
+                        i as u32,
+                        FingeringCode::of(n.hand, n.finger),
+                    );
+                    fingering.reason = n
+                        .substitute
+                        .map(|s| format!("substitution:{}", FingeringCode::of(n.hand, s).get()));
+                    all_fingering.push(fingering);
+                }
             }
-        }
-        metadata::write(&dataset.metadata_path(), &metas)?;
-        notes::write(&dataset.notes_path(), &all_notes)?;
-        fingering::write(&dataset.fingering_path(), &all_fingering)?;
-        Ok(ImportSummary {
-            pieces: metas.len(),
-            notes: all_notes.len(),
-            pedal_events: 0,
-            skipped: midi::Skipped::default(),
-        })
-    })
+            metadata::write(&dataset.metadata_path(), &metas)?;
+            notes::write(&dataset.notes_path(), &all_notes)?;
+            fingering::write(&dataset.fingering_path(), &all_fingering)?;
+            Ok(ImportSummary {
+                pieces: metas.len(),
+                notes: all_notes.len(),
+                pedal_events: 0,
+                skipped: midi::Skipped::default(),
+            })
+        },
+    )
 }
 
 /// `tipiano export pig`: one piece's notes and fingering as a PIG file, written atomically.

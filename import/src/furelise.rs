@@ -88,7 +88,7 @@ fn text_field(
 }
 
 fn read_json(path: &Path) -> Result<serde_json::Value, DataError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DataError::file(path, e))?;
+    let text = data_schema::input::read_to_string(path, data_schema::validate::JSON_CAP)?;
     serde_json::from_str(&text).map_err(|e| bad(path, e.to_string()).at(Location::Line(e.line())))
 }
 
@@ -263,10 +263,8 @@ fn hand_joints(
 /// One piece's motion, shifted like the meshes.
 fn read_motion(folder: &Path, z_shift: f32) -> Result<Motion, DataError> {
     let path = folder.join("motion.pkl");
-    let pickle = pickle::open(&path).map_err(|m| match std::fs::metadata(&path) {
-        Err(e) => DataError::file(&path, e),
-        Ok(_) => bad(&path, m),
-    })?;
+    data_schema::input::check(&path, pickle::CAP)?;
+    let pickle = pickle::open(&path).map_err(|m| bad(&path, m))?;
     let (left, nl) = hand_joints(&pickle, "left", &path)?;
     let (right, nr) = hand_joints(&pickle, "right", &path)?;
     if nl != nr {
@@ -340,7 +338,7 @@ pub fn import_furelise(
         }
         .into(),
     );
-    build_dataset(out, info, |dataset| {
+    build_dataset(out, "tipiano import furelise", info, |dataset| {
         piano.write_dir(&dataset.piano_dir())?;
         let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
         let mut skipped = midi::Skipped::default();
@@ -354,7 +352,7 @@ pub fn import_furelise(
                 return Err(DataError::invalid(p.folder.join("motion.pkl"), problem));
             }
             motion::write(&dataset.motion_path(&p.id), &motion)?;
-            let bytes = std::fs::read(&midi_path).map_err(|e| DataError::file(&midi_path, e))?;
+            let bytes = data_schema::input::read(&midi_path, midi::CAP)?;
             data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&p.id), &bytes)?;
             let (period, difficulty) = meta.of(&p.id)?;
             let n_frames = motion.n_frames() as u32;

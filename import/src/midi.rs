@@ -1,12 +1,16 @@
 //! Standard MIDI Files as notes and sustain-pedal events.
 //!
 //! Times come from the whole tempo map (every `set_tempo` of every track, in tick order), or
-//! from SMPTE timing where the file uses it. A note-on with velocity 0 is a note-off; a key
-//! struck again while it still sounds is released at the new strike (a piano key cannot sound
-//! twice); a note-off without a sounding note is ignored, and notes still sounding at the end
-//! of the file end there. Hands come from track names containing `right` / `left` (as in
-//! `Right Hand` / `Left Hand`), else they are unknown. midly's `strict` mode refuses truncated
-//! and malformed files.
+//! from SMPTE timing where the file uses it. A note-on with velocity 0 is a note-off; a note-off
+//! without a sounding note is ignored, and notes still sounding at the end of the file end
+//! there. A piano key cannot sound twice, whatever channel or track a note is on: a key struck
+//! within [`DOUBLED_S`] of the note it still sounds is a *doubled* note (notation software
+//! doubles a chord on a second channel; two tracks share a note) and is merged into it — one
+//! note, the longer length, the louder velocity, counted in [`Skipped::doubled`]; a key struck
+//! again later while it sounds releases the earlier note at the new strike. Hands come from
+//! track names ([`hand_named`]: `Right Hand`, `RH`, `Links`, `MD`, …), else they are unknown.
+//! Bytes after the last track (padding) are read past and counted. midly's `strict` mode
+//! refuses truncated and malformed files.
 //!
 //! A file that cannot be one performance is an error, not music: no tracks, format 2
 //! (independent sequences, which laid over each other would sound at once), a time base of 0
@@ -26,6 +30,14 @@ use std::path::Path;
 /// The longest performance read, seconds: four hours, twice the longest concert piece and
 /// twenty-four times FürElise's longest capture.
 pub const MAX_DURATION_S: f64 = 4.0 * 3600.0;
+
+/// The largest MIDI file read: 64 MiB. A four-hour piano performance at a dense 20 notes a
+/// second is under 5 MiB; anything larger is not one performance.
+pub const CAP: data_schema::input::Cap = data_schema::input::Cap::mib(64, "a MIDI file");
+
+/// Strikes of one key closer than this are one note doubled, not two: 30 ms, the planner's
+/// chord window, under the quickest repetition of one key a pianist plays (about 60 ms).
+pub const DOUBLED_S: f64 = 0.03;
 
 /// A note read from a MIDI file.
 #[derive(Clone, Debug, PartialEq)]
@@ -64,6 +76,11 @@ pub struct Skipped {
     /// Notes without a note-off, ended where the file ends (kept where that gives them a
     /// length, else also counted in `zero_length`).
     pub unreleased: usize,
+    /// Doubled notes (the same key struck again within [`DOUBLED_S`] while it sounds, on
+    /// another channel or track), merged into the note they double.
+    pub doubled: usize,
+    /// Bytes after the file's last track (padding some programs add), ignored.
+    pub trailing_bytes: usize,
 }
 
 impl Skipped {
@@ -72,6 +89,8 @@ impl Skipped {
         self.outside_keyboard += other.outside_keyboard;
         self.zero_length += other.zero_length;
         self.unreleased += other.unreleased;
+        self.doubled += other.doubled;
+        self.trailing_bytes += other.trailing_bytes;
     }
 
     /// Notes left out.
@@ -113,7 +132,7 @@ impl MidiPerformance {
 
 /// Reads the MIDI file at `path`.
 pub fn read(path: &Path) -> Result<MidiPerformance, DataError> {
-    let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
+    let bytes = data_schema::input::read(path, CAP)?;
     decode(&bytes, path)
 }
 
@@ -150,6 +169,10 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
         )
         .in_field("division"));
     }
+    // Padding after the last track (some exporters add it; mido reads such files) is no
+    // chunk: midly would refuse it as one unless it happened to be a multiple of 8 bytes.
+    let end = tracks_end(bytes).unwrap_or(bytes.len());
+    let (bytes, trailing) = (&bytes[..end], bytes.len() - end);
     let smf = Smf::parse(bytes).map_err(|e| {
         DataError::file(
             path,
@@ -229,14 +252,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
         .map(|list| {
             list.iter().find_map(|e| match e.kind {
                 TrackEventKind::Meta(MetaMessage::TrackName(name)) => {
-                    let name = String::from_utf8_lossy(name).to_lowercase();
-                    if name.contains("right") {
-                        Some(Hand::Right)
-                    } else if name.contains("left") {
-                        Some(Hand::Left)
-                    } else {
-                        None
-                    }
+                    hand_named(&String::from_utf8_lossy(name))
                 }
                 _ => None,
             })
@@ -305,9 +321,102 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
             finish(&mut out, (s % 128) as u8, start, last_tick);
         }
     }
+    out.skipped.doubled = one_note_per_key(&mut out.notes);
+    out.skipped.trailing_bytes = trailing;
     out.notes
         .sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
     Ok(out)
+}
+
+/// The hand a track's name gives, in the words and abbreviations scores and notation programs
+/// use: `Right Hand`, `RH`, `R.H.`, `Piano right`, German `Rechts`/`Links`, French `MD`/`MG`
+/// (main droite, main gauche), Italian `MD`/`MS`, Spanish `derecha`/`izquierda`. `None` for a
+/// name that says neither, or both.
+pub fn hand_named(name: &str) -> Option<Hand> {
+    const RIGHT: [&str; 10] = [
+        "right", "rechts", "rechte", "droite", "destra", "derecha", "rh", "md", "dx", "r",
+    ];
+    const LEFT: [&str; 10] = [
+        "left",
+        "links",
+        "linke",
+        "gauche",
+        "sinistra",
+        "izquierda",
+        "lh",
+        "mg",
+        "ms",
+        "l",
+    ];
+    let lower = name.to_lowercase().replace('.', "");
+    let words: Vec<&str> = lower
+        .split(|c: char| !c.is_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .collect();
+    // A lone `R` or `L` counts only beside `hand` (`R Hand`): alone it may be anything.
+    let says = |list: &[&str], long: &str| {
+        words.iter().any(|w| {
+            (list.contains(w) && (w.len() > 1 || words.contains(&"hand"))) || w.starts_with(long)
+        })
+    };
+    match (says(&RIGHT, "right"), says(&LEFT, "left")) {
+        (true, false) => Some(Hand::Right),
+        (false, true) => Some(Hand::Left),
+        _ => None,
+    }
+}
+
+/// Where the file's last track ends, as its header counts them (`None` where the chunks do
+/// not walk that far: midly then says what is wrong).
+fn tracks_end(bytes: &[u8]) -> Option<usize> {
+    let word = |at: usize| -> Option<usize> {
+        Some(u32::from_be_bytes(bytes.get(at..at + 4)?.try_into().ok()?) as usize)
+    };
+    if bytes.get(..4)? != b"MThd" {
+        return None;
+    }
+    let tracks = usize::from(u16::from_be_bytes(bytes.get(10..12)?.try_into().ok()?));
+    let mut at = 8usize.checked_add(word(4)?)?;
+    let mut seen = 0;
+    while seen < tracks {
+        let kind = bytes.get(at..at + 4)?;
+        let end = at.checked_add(8)?.checked_add(word(at + 4)?)?;
+        if end > bytes.len() {
+            return None;
+        }
+        if kind == b"MTrk" {
+            seen += 1;
+        }
+        at = end;
+    }
+    (at <= bytes.len()).then_some(at)
+}
+
+/// Makes every key sound one note at a time, whatever channel or track its notes came from
+/// (see the module's doc): a note struck within [`DOUBLED_S`] of the one its key still sounds
+/// is merged into it, a later one releases it. Returns how many were merged.
+fn one_note_per_key(notes: &mut Vec<MidiNote>) -> usize {
+    notes.sort_by(|a, b| a.key.cmp(&b.key).then(a.onset_s.total_cmp(&b.onset_s)));
+    let mut kept: Vec<MidiNote> = Vec::with_capacity(notes.len());
+    let mut doubled = 0;
+    for note in notes.drain(..) {
+        match kept.last_mut() {
+            Some(last) if last.key == note.key && note.onset_s < last.offset_s => {
+                if note.onset_s - last.onset_s <= DOUBLED_S {
+                    last.offset_s = last.offset_s.max(note.offset_s);
+                    last.velocity = last.velocity.max(note.velocity);
+                    last.hand = last.hand.or(note.hand);
+                    doubled += 1;
+                } else {
+                    last.offset_s = note.onset_s;
+                    kept.push(note);
+                }
+            }
+            _ => kept.push(note),
+        }
+    }
+    *notes = kept;
+    doubled
 }
 
 #[cfg(test)]
@@ -494,11 +603,117 @@ mod tests {
             Skipped {
                 outside_keyboard: 1,
                 zero_length: 1,
-                unreleased: 1
+                unreleased: 1,
+                ..Skipped::default()
             }
         );
         let keys: Vec<u8> = perf.notes.iter().map(|n| n.key.midi()).collect();
         assert_eq!(keys, vec![64, 67], "the unreleased E4 ends with the file");
+    }
+
+    #[test]
+    fn doubled_notes_are_merged_and_a_later_strike_releases_the_key() {
+        // A C major triad doubled on channel 1 (as notation software exports a chord written
+        // in two voices), then E4 struck on channel 1 while channel 0's still sounds, 0.5 s in.
+        let on_channel = |channel: u8, key: u8, vel: u8| TrackEventKind::Midi {
+            channel: u4::new(channel),
+            message: MidiMessage::NoteOn {
+                key: u7::new(key),
+                vel: u7::new(vel),
+            },
+        };
+        let mut events = Vec::new();
+        for key in [60u8, 64, 67] {
+            events.push(ev(0, on_channel(0, key, 70)));
+        }
+        for (i, key) in [60u8, 64, 67].into_iter().enumerate() {
+            events.push(ev(if i == 0 { 5 } else { 0 }, on_channel(1, key, 90)));
+        }
+        events.push(ev(475, on_channel(1, 64, 80))); // E4 again at 0.5 s
+        events.push(ev(480, on_channel(0, 60, 0)));
+        for key in [60u8, 64, 67] {
+            events.push(ev(0, on_channel(0, key, 0)));
+            events.push(ev(0, on_channel(1, key, 0)));
+        }
+        events.push(ev(0, TrackEventKind::Meta(MetaMessage::EndOfTrack)));
+        let bytes = smf(
+            Format::SingleTrack,
+            Timing::Metrical(u15::new(480)),
+            vec![events],
+        );
+        let perf = decode(&bytes, Path::new("doubled.mid")).unwrap();
+        assert_eq!(perf.skipped.doubled, 3);
+        let got: Vec<(u8, f64, f64, u8)> = perf
+            .notes
+            .iter()
+            .map(|n| (n.key.midi(), n.onset_s, n.offset_s, n.velocity))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                (60, 0.0, 1.0, 90),
+                (64, 0.0, 0.5, 90),
+                (67, 0.0, 1.0, 90),
+                (64, 0.5, 1.0, 80)
+            ]
+        );
+    }
+
+    #[test]
+    fn track_names_in_many_languages_and_abbreviations_name_the_hands() {
+        for name in [
+            "Right Hand",
+            "RH",
+            "R.H.",
+            "Piano right",
+            "Rechts",
+            "rechte Hand",
+            "MD",
+            "main droite",
+            "Mano destra",
+            "righthand",
+            "R Hand",
+        ] {
+            assert_eq!(hand_named(name), Some(Hand::Right), "{name}");
+        }
+        for name in [
+            "Left Hand",
+            "LH",
+            "l.h.",
+            "Piano left",
+            "Links",
+            "MG",
+            "main gauche",
+            "MS",
+            "mano izquierda",
+        ] {
+            assert_eq!(hand_named(name), Some(Hand::Left), "{name}");
+        }
+        for name in [
+            "Piano",
+            "Track 1",
+            "R",
+            "Melody",
+            "both hands: right and left",
+            "Bright",
+        ] {
+            assert_eq!(hand_named(name), None, "{name}");
+        }
+    }
+
+    #[test]
+    fn padding_after_the_last_track_is_read_past_and_counted() {
+        let whole = file();
+        for pad in [1usize, 3, 7, 8, 13] {
+            let mut padded = whole.clone();
+            padded.extend(std::iter::repeat_n(0u8, pad));
+            let perf = decode(&padded, Path::new("padded.mid")).unwrap();
+            assert_eq!(perf.skipped.trailing_bytes, pad);
+            assert_eq!(
+                perf.notes,
+                decode(&whole, Path::new("t.mid")).unwrap().notes
+            );
+        }
     }
 
     #[test]

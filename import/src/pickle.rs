@@ -21,6 +21,12 @@ use std::rc::Rc;
 /// name and number in memory.
 pub const LAZY_FROM: u64 = 1 << 20;
 
+/// The largest pickle opened: 64 GiB, room for a six-hour FürElise capture with its vertices
+/// (a ten-minute one is 659 MB). Memory never holds more than the joints: payloads from
+/// [`LAZY_FROM`] bytes on stay in the file until asked for.
+pub const CAP: data_schema::input::Cap =
+    data_schema::input::Cap::mib(64 << 10, "a pickle file (motion.pkl)");
+
 /// A decoded value.
 #[derive(Clone, Debug)]
 pub enum Value {

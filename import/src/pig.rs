@@ -77,9 +77,12 @@ pub fn hand_channel(hand: Hand) -> u8 {
     }
 }
 
+/// The largest PIG file read: 64 MiB (the PIG dataset's longest piece is about 100 KiB).
+pub const CAP: data_schema::input::Cap = data_schema::input::Cap::mib(64, "a PIG fingering file");
+
 /// Reads a PIG file; any malformed line is an error naming the file, line and field.
 pub fn read(path: &Path) -> Result<Vec<PigNote>, DataError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DataError::file(path, e))?;
+    let text = data_schema::input::read_to_string(path, CAP)?;
     parse(&text, path)
 }
 

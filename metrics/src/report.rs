@@ -33,14 +33,43 @@ pub struct F1Summary {
     pub per_piece_f1: Option<Summary>,
 }
 
-/// One hand's (or both hands') scores and the counts behind them.
-#[derive(Clone, Copy, Debug, serde::Serialize)]
+/// One hand's (or both hands') scores and the counts behind them. In JSON, a ratio with
+/// nothing to count (a hand that played no note and was detected nowhere) is `null`, never a
+/// 0 that reads as a total failure.
+#[derive(Clone, Copy, Debug)]
 pub struct HandScore {
-    /// Precision, recall, F1.
-    #[serde(flatten)]
+    /// Precision, recall, F1 (0 where nothing was counted: see [`HandScore::defined`]).
     pub prf: Prf,
     /// The counts.
     pub tally: Tally,
+}
+
+impl HandScore {
+    /// Precision, recall and F1 where they are defined: precision needs a detection, recall a
+    /// note, F1 either.
+    pub fn defined(&self) -> [Option<f64>; 3] {
+        let t = &self.tally;
+        let detected = t.tp_detected + t.fp > 0;
+        let truth = t.tp_truth + t.fn_ > 0;
+        [
+            detected.then_some(self.prf.precision),
+            truth.then_some(self.prf.recall),
+            (detected || truth).then_some(self.prf.f1),
+        ]
+    }
+}
+
+impl serde::Serialize for HandScore {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let [precision, recall, f1] = self.defined();
+        let mut map = serializer.serialize_map(Some(4))?;
+        map.serialize_entry("precision", &precision)?;
+        map.serialize_entry("recall", &recall)?;
+        map.serialize_entry("f1", &f1)?;
+        map.serialize_entry("tally", &self.tally)?;
+        map.end()
+    }
 }
 
 /// Pools `pieces` at `level`.
@@ -88,6 +117,14 @@ pub fn stratify<K: Ord + Clone>(
 
 /// Writes one row per piece (scores of both hands, then each hand's F1) atomically.
 pub fn write_per_piece_csv(path: &Path, pieces: &[PieceF1], level: Level) -> Result<(), DataError> {
+    // A hand that played nothing and was detected nowhere has no F1: an empty cell.
+    let hand_f1 = |tally: &Tally| {
+        let score = HandScore {
+            prf: tally.prf(level),
+            tally: *tally,
+        };
+        score.defined()[2].map_or(String::new(), |f| format!("{f:.6}"))
+    };
     write_atomic(path, |w| {
         let mut out = csv::Writer::from_writer(w);
         out.write_record([
@@ -116,8 +153,8 @@ pub fn write_per_piece_csv(path: &Path, pieces: &[PieceF1], level: Level) -> Res
                 t.both.tp_detected.to_string(),
                 t.both.fp.to_string(),
                 t.both.fn_.to_string(),
-                format!("{:.6}", t.left.prf(level).f1),
-                format!("{:.6}", t.right.prf(level).f1),
+                hand_f1(&t.left),
+                hand_f1(&t.right),
             ])?;
         }
         out.flush()

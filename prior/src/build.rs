@@ -131,17 +131,7 @@ pub fn build(
             "the training split has no pieces: a prior is learned from at least one",
         ));
     }
-    let codes = fingering::chosen(dataset, options.fingering)?;
-    if codes.is_empty() {
-        return Err(DataError::missing(
-            dataset.fingering_path(),
-            Missing::Fingering,
-            format!(
-                "no `{}` fingering in this dataset",
-                options.fingering.as_str()
-            ),
-        ));
-    }
+    let codes = fingering::required(dataset, options.fingering)?;
     let all_notes = notes::read(&dataset.notes_path())?;
     let mut by_piece: HashMap<&PieceId, Vec<(&Note, FingeringCode)>> = HashMap::new();
     for n in &all_notes {

@@ -19,6 +19,10 @@ use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// The largest `prior.json` read: 16 MiB (a real one is about 10 KiB).
+pub const JSON_CAP: data_schema::input::Cap =
+    data_schema::input::Cap::mib(16, "a prior description (prior.json)");
+
 /// The 8 keyboard regions of the wrist prior, key index ranges `[lo, hi)`.
 pub const REGIONS: [(u8, u8); 8] = [
     (0, 15),
@@ -139,27 +143,64 @@ impl Prior {
         })
     }
 
-    /// Reads both files (first finishing a build that was stopped after its commit,
-    /// [`data_schema::together::settle`]).
+    /// Reads both files, first finishing a build that was stopped after its commit
+    /// ([`data_schema::together::settle`]) — or, where the dataset cannot be written, reading
+    /// that build's files where they wait ([`data_schema::together::current`]).
     pub fn read(parquet: &Path) -> Result<Prior, DataError> {
-        if let Some(dir) = parquet.parent().filter(|d| !d.as_os_str().is_empty()) {
-            data_schema::together::settle(dir)?;
-        }
+        let (parquet, json) = match (parquet.parent(), parquet.file_name()) {
+            (Some(dir), Some(name)) if !dir.as_os_str().is_empty() => {
+                let json = Prior::extras_path(Path::new(name));
+                (
+                    data_schema::together::current(dir, &name.to_string_lossy())?,
+                    data_schema::together::current(dir, &json.to_string_lossy())?,
+                )
+            }
+            _ => (parquet.to_path_buf(), Prior::extras_path(parquet)),
+        };
         if !parquet.exists() {
             return Err(DataError::missing(
-                parquet,
+                &parquet,
                 data_schema::Missing::Prior,
                 "no prior has been built for this dataset",
             ));
         }
-        let entries = data_schema::tables::prior::read(parquet)?;
-        let path = Prior::extras_path(parquet);
-        let text = std::fs::read_to_string(&path).map_err(|e| DataError::file(&path, e))?;
+        let entries = data_schema::tables::prior::read(&parquet)?;
+        let text = data_schema::input::read_to_string(&json, JSON_CAP)?;
+        Prior::described(&parquet, &json, entries, &text, || {
+            data_schema::tables::prior::fingerprint(&parquet)
+        })
+    }
+
+    /// A prior from the bytes of its two files (the one built into the program); `parquet`
+    /// names them in errors, its `.json` twin the description.
+    pub fn from_bytes(
+        parquet: &Path,
+        table: &[u8],
+        description: &[u8],
+    ) -> Result<Prior, DataError> {
+        let json = Prior::extras_path(parquet);
+        let entries = data_schema::tables::prior::read_bytes(parquet, table)?;
+        let text = std::str::from_utf8(description)
+            .map_err(|e| DataError::invalid(&json, format!("not UTF-8 text: {e}")))?;
+        Prior::described(parquet, &json, entries, text, || {
+            Ok(data_schema::tables::prior::fingerprint_of(table))
+        })
+    }
+
+    /// `entries` with the description `text` of the file `json`, checked to belong to the
+    /// table `parquet` whose fingerprint `actual` gives.
+    fn described(
+        parquet: &Path,
+        json: &Path,
+        entries: Vec<PriorEntry>,
+        text: &str,
+        actual: impl FnOnce() -> Result<String, DataError>,
+    ) -> Result<Prior, DataError> {
         let not_one = |e: serde_json::Error| {
-            DataError::invalid(&path, format!("not a prior description: {e}"))
+            DataError::invalid(json, format!("not a prior description: {e}"))
         };
-        let description: serde_json::Value = serde_json::from_str(&text).map_err(not_one)?;
-        data_schema::tables::prior::check_pair(parquet, &path, &description)?;
+        let description: serde_json::Value = serde_json::from_str(text).map_err(not_one)?;
+        data_schema::tables::prior::check_pair_with(parquet, json, &description, actual)?;
         let extras = serde_json::from_value(description).map_err(not_one)?;
         Ok(Prior { entries, extras })
     }

@@ -20,7 +20,7 @@ use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
 use data_schema::tables::metadata::PieceMeta;
-use data_schema::tables::motion::{self, Motion};
+use data_schema::tables::motion::Motion;
 use data_schema::tables::notes;
 use data_schema::{DataError, Hand, Joint, Key};
 use glam::Vec3;
@@ -57,6 +57,9 @@ pub struct GltfSummary {
     pub joints: usize,
     /// Joint-frames whose position was not finite, held at the joint's nearest finite one.
     pub bridged_joint_frames: usize,
+    /// Joint positions beyond [`crate::FAR_M`] of the keyboard's origin: a motion in
+    /// millimetres, most likely (drawn where they are, far off).
+    pub far_positions: usize,
     /// Notes that move a key.
     pub notes: usize,
     /// Animation length, seconds.
@@ -77,10 +80,7 @@ pub fn export(
     let meta = crate::piece_meta(dataset, piece)?;
     let shown: Vec<(String, Motion)> = motions
         .iter()
-        .map(|source| {
-            let path = source.path(dataset, piece);
-            Ok((source.label(), motion::read(&path)?))
-        })
+        .map(|source| Ok((source.label(), dataset.read_whole_motion(source, &meta)?)))
         .collect::<Result<_, DataError>>()?;
     let piano = dataset.piano()?;
     let keyboard = piano.keyboard()?;
@@ -96,6 +96,7 @@ pub fn export(
         frames: Vec::new(),
         joints: 0,
         bridged_joint_frames: 0,
+        far_positions: 0,
         notes: presses.values().map(Vec::len).sum(),
         duration_s: meta.duration_s,
         bytes: 0,
@@ -114,6 +115,11 @@ pub fn export(
         roots.push(scene.keyboard(label, &piano, &keyboard, &presses, offset));
         summary.motions.push(label.clone());
         summary.frames.push(motion.n_frames());
+        summary.far_positions += Hand::BOTH
+            .iter()
+            .flat_map(|&hand| (0..motion.n_frames()).flat_map(move |t| motion.frame(hand, t)))
+            .filter(|p| crate::is_far(**p))
+            .count();
     }
     let bytes = scene.finish(roots, piece)?;
     summary.bytes = bytes.len();

@@ -19,6 +19,17 @@ use data_schema::dataset::{Dataset, PieceId};
 use data_schema::tables::metadata::PieceMeta;
 use glam::Vec3;
 
+/// How far from the keyboard's origin a joint may be and still be drawn: 3.2 m, twice the
+/// keyboard's length, and what the page's 0.1 mm steps in int16 reach. A position beyond it is
+/// most likely a motion in millimetres where the contract says metres; both pictures count
+/// such positions, and the command line warns.
+pub const FAR_M: f32 = 3.2;
+
+/// Whether `p` is a position, but beyond [`FAR_M`] on some axis.
+pub(crate) fn is_far(p: Vec3) -> bool {
+    p.is_finite() && p.abs().max_element() > FAR_M
+}
+
 /// The metadata of `piece`, or an error naming it.
 pub(crate) fn piece_meta(dataset: &Dataset, piece: &PieceId) -> Result<PieceMeta, DataError> {
     find_piece(dataset, &dataset.pieces(None)?, piece).cloned()

@@ -13,7 +13,7 @@ use base64::Engine;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::tables::fingering::{self, Choice};
 use data_schema::tables::metadata::PieceMeta;
-use data_schema::tables::motion::{self, Motion};
+use data_schema::tables::motion::Motion;
 use data_schema::tables::notes;
 use data_schema::{DataError, Hand};
 use std::collections::HashMap;
@@ -118,7 +118,7 @@ impl<'d> Pages<'d> {
                 }
             })
             .collect();
-        let codes = fingering::chosen(dataset, fingering)?;
+        let codes = fingering::required(dataset, fingering)?;
         let mut notes: HashMap<PieceId, Vec<(usize, f64, f64, u8)>> = HashMap::new();
         for n in notes::read(&dataset.notes_path())? {
             let code = codes.get(&n.piece_id, n.note_id).map_or(0, |c| c.get());
@@ -149,7 +149,7 @@ impl<'d> Pages<'d> {
         let mut out_of_range = 0;
         let mut shown = Vec::new();
         for source in motions {
-            let m = motion::read(&source.path(dataset, piece))?;
+            let m = dataset.read_whole_motion(source, meta)?;
             let (data, outside) = encode(&m);
             out_of_range += outside;
             shown.push(PageMotion {
@@ -223,8 +223,8 @@ fn encode(m: &Motion) -> (String, usize) {
         for hand in Hand::BOTH {
             for p in m.frame(hand, t) {
                 let units = p.to_array().map(|v| (v / UNIT_M).round());
-                let fits = units.iter().all(|u| u.is_finite() && u.abs() < 32767.0);
-                outside += usize::from(p.is_finite() && !fits);
+                let fits = p.is_finite() && !crate::is_far(*p);
+                outside += usize::from(crate::is_far(*p));
                 for u in units {
                     let value = if fits { u as i16 } else { MISSING };
                     bytes.extend_from_slice(&value.to_le_bytes());

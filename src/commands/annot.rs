@@ -13,7 +13,7 @@ use annot::status;
 use clap::Subcommand;
 use data_schema::Timestamp;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
-use data_schema::lock::WriteLock;
+use data_schema::lock::{Access, ReadLock, WriteLock};
 use data_schema::tables::fingering::{Choice, ReviewPass};
 use std::path::PathBuf;
 
@@ -164,14 +164,21 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 pieces,
                 views: view,
             };
-            let lock = WriteLock::acquire(&dataset, "tipiano annot queue")?;
-            let report = queue::queue(&dataset, &lock, &options, &out)?;
+            let access = Access::acquire(&dataset, "tipiano annot queue")?;
+            let report = queue::queue(&dataset, &access, &options, &out)?;
             outln!(
                 "wrote {} notes to {} (pictures in {})",
                 report.notes,
                 report.file.display(),
                 report.pictures.display()
             );
+            if !report.marked_queued {
+                outln!(
+                    "  {} cannot be written by this user: its notes are not marked queued \
+                     (`annot status` will not count them); apply the review where it can be",
+                    dataset.root().display()
+                );
+            }
             if let Some(views) = report.views {
                 outln!(
                     "  {} viewer pages, {:.1} MB in all (largest {:.1} MB): open {}",
@@ -202,10 +209,10 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 pass,
                 at: at.unwrap_or_else(Timestamp::now),
             };
-            let lock = WriteLock::acquire(&dataset, "tipiano annot apply")?;
             let report = if check {
-                apply::check(&dataset, &lock, &file, &options)?
+                apply::check(&dataset, &ReadLock::acquire(&dataset)?, &file, &options)?
             } else {
+                let lock = WriteLock::acquire(&dataset, "tipiano annot apply")?;
                 apply::apply(&dataset, &lock, &file, &options)?
             };
             if json {
@@ -231,8 +238,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
         }
         AnnotCommand::Status { dataset, json } => {
             let dataset = Dataset::open(&dataset)?;
-            let lock = WriteLock::acquire(&dataset, "tipiano annot status")?;
-            let status = status::of_dataset(&dataset, &lock)?;
+            let status = status::of_dataset(&dataset, &ReadLock::acquire(&dataset)?)?;
             if json {
                 return print_json(&status);
             }

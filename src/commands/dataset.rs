@@ -85,6 +85,21 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
         ),
         None => outln!("  piano           – (no piano/ folder: the standard keyboard applies)"),
     }
+    if report.proposals_of_the_other_hand > 0 {
+        outln!(
+            "note: {} automatic proposals give a note a finger of the other hand than notes.parquet \
+             does: review them (`annot queue`)",
+            report.proposals_of_the_other_hand
+        );
+    }
+    if report.prior_commit_pending {
+        outln!(
+            "note: a prior build's committed pair waits in {}/.tipiano-commit/ (the build stopped \
+             after its commit, and this user cannot move it into place): it was checked there; \
+             the next writer moves it",
+            dataset.root().display()
+        );
+    }
     Ok(())
 }
 

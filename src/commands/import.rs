@@ -120,16 +120,36 @@ pub fn run(command: ImportCommand) -> CommandResult {
     outln!("  notes          {}", summary.notes);
     if format.is_performance() {
         outln!("  pedal events   {}", summary.pedal_events);
-        let s = summary.skipped;
-        outln!(
-            "  skipped notes  {} ({} outside the 88 keys, {} of zero length); {} never released, ended at the file's end",
-            s.left_out(),
-            s.outside_keyboard,
-            s.zero_length,
-            s.unreleased
-        );
+        print_skipped(&summary.skipped);
     }
     Ok(())
+}
+
+/// What a MIDI import did not take as the file gave it, each reason by name, and nothing where
+/// it took everything.
+pub fn print_skipped(s: &import::midi::Skipped) {
+    let doubled = format!(
+        "doubled (the same key struck again within {:.0} ms, on another channel or track), \
+         merged into the note they double",
+        import::midi::DOUBLED_S * 1000.0
+    );
+    let reasons = [
+        (s.outside_keyboard, "outside the 88 keys, left out"),
+        (s.zero_length, "of zero length, left out"),
+        (s.doubled, doubled.as_str()),
+        (s.unreleased, "never released, ended at the file's end"),
+    ];
+    for (n, why) in reasons {
+        if n > 0 {
+            outln!("  {n} notes {why}");
+        }
+    }
+    if s.trailing_bytes > 0 {
+        outln!(
+            "  {} bytes after the file's last track (padding), read past",
+            s.trailing_bytes
+        );
+    }
 }
 
 /// `import … --json`: where the dataset went and what it holds.
@@ -190,7 +210,7 @@ pub fn export(command: ExportCommand) -> CommandResult {
             json,
         } => return export_gltf(&shown, &out, force, json),
     };
-    super::refuse_to_replace(&out, force)?;
+    let _claim = super::claim_file(&out, force, "tipiano export pig")?;
     let dataset = data_schema::dataset::Dataset::open(&dataset)?;
     let piece =
         data_schema::dataset::PieceId::new(&piece).map_err(|m| format!("--piece {piece}: {m}"))?;
@@ -200,7 +220,7 @@ pub fn export(command: ExportCommand) -> CommandResult {
 }
 
 fn export_gltf(shown: &super::view::Shown, out: &Path, force: bool, json: bool) -> CommandResult {
-    super::refuse_to_replace(out, force)?;
+    let _claim = super::claim_file(out, force, "tipiano export gltf")?;
     let (dataset, piece, sources) = shown.open()?;
     let summary = scene::gltf::export(&dataset, &piece, &sources, out)?;
     if json {
@@ -215,6 +235,14 @@ fn export_gltf(shown: &super::view::Shown, out: &Path, force: bool, json: bool) 
         summary.joints,
         summary.notes
     );
+    if summary.far_positions > 0 {
+        outln!(
+            "  warning: {} joint positions beyond ±{} m of the keyboard's origin (is the motion in \
+             millimetres? the dataset contract is metres)",
+            summary.far_positions,
+            scene::FAR_M
+        );
+    }
     if summary.bridged_joint_frames > 0 {
         outln!(
             "  {} joint-frames without a position held where the joint last was",

@@ -145,9 +145,11 @@ pub fn run(command: MetricsCommand) -> CommandResult {
     match command {
         MetricsCommand::F1(args) => {
             let common = &args.scoring.common;
-            if let Some(path) = &args.per_piece {
-                super::refuse_to_replace(path, args.force)?;
-            }
+            let _claim = args
+                .per_piece
+                .as_ref()
+                .map(|path| super::claim_file(path, args.force, "tipiano metrics f1"))
+                .transpose()?;
             let (dataset, pieces) = open(common)?;
             let options = args.scoring.options();
             let by = args.by.map(|by| match by {
@@ -311,13 +313,14 @@ fn print_rows(label: &str, s: &F1Summary) {
             );
             continue;
         };
+        let [p, r, f] = h.defined().map(|v| figure(v, 3));
         outln!(
-            "{:<28} {:<6} {:>6.3} {:>6.3} {:>6.3}   {:>10} {:>10} {:>10}",
+            "{:<28} {:<6} {:>6} {:>6} {:>6}   {:>10} {:>10} {:>10}",
             name,
             hand,
-            h.prf.precision,
-            h.prf.recall,
-            h.prf.f1,
+            p,
+            r,
+            f,
             h.tally.tp_detected,
             h.tally.fp,
             h.tally.fn_

@@ -40,19 +40,14 @@ pub fn hint(error: &(dyn std::error::Error + 'static)) -> Option<&'static str> {
     None
 }
 
-/// Refuses to write over `path` unless `--force` was given: what is there may be someone's work.
-pub fn refuse_to_replace(path: &std::path::Path, force: bool) -> CommandResult {
-    if path.is_dir() {
-        return Err(format!("{} is a folder: give a file to write", path.display()).into());
-    }
-    if path.exists() && !force {
-        return Err(format!(
-            "{} already exists: give --force to replace it, or another name",
-            path.display()
-        )
-        .into());
-    }
-    Ok(())
+/// Claims `path` as the file `command` writes, replaced only with `--force` and never one of
+/// a dataset's own ([`data_schema::output`]): held until the file is written.
+pub fn claim_file(
+    path: &std::path::Path,
+    force: bool,
+    command: &str,
+) -> Result<data_schema::output::Claim, data_schema::DataError> {
+    data_schema::output::claim(path, data_schema::output::Output::File, force, command)
 }
 
 /// Prints `value` as pretty JSON on standard output, every object's keys in alphabetical order
@@ -103,7 +98,7 @@ pub fn say_piano(dataset: &std::path::Path, piano: data_schema::dataset::PianoSo
     if piano == data_schema::dataset::PianoSource::Standard {
         outln!(
             "warning: {} has no piano/ folder: key contact was judged against the standard keyboard \
-             (add the piano's key meshes there, or `tipiano piano mesh --out {}/piano` to record the standard ones)",
+             (add the piano's key meshes there, or `tipiano piano mesh --dataset {}` to record the standard ones)",
             dataset.display(),
             dataset.display()
         );

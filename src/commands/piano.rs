@@ -14,9 +14,16 @@ pub enum PianoCommand {
     /// Write the 88 standard key meshes as closed OBJ meshes 0.obj … 87.obj (Y-up, like
     /// FürElise's piano_meshes/), then read them back and check them.
     Mesh {
-        /// Folder to write into (created if needed).
+        /// Folder to write into (created if needed; one that holds files only with --force).
+        #[arg(long, required_unless_present = "dataset", conflicts_with = "dataset")]
+        out: Option<PathBuf>,
+        /// Or the dataset whose `piano/` they become (one without key meshes of its own).
         #[arg(long)]
-        out: PathBuf,
+        dataset: Option<PathBuf>,
+        /// Write into an --out folder that holds files (its files of the same names are
+        /// replaced).
+        #[arg(long, requires = "out")]
+        force: bool,
         /// Print the summary as JSON.
         #[arg(long)]
         json: bool,
@@ -34,12 +41,42 @@ pub enum PianoCommand {
 
 pub fn run(command: PianoCommand) -> CommandResult {
     match command {
-        PianoCommand::Mesh { out, json } => mesh(out, json),
+        PianoCommand::Mesh {
+            out,
+            dataset,
+            force,
+            json,
+        } => mesh(out, dataset, force, json),
         PianoCommand::Info { mesh, json } => info(mesh, json),
     }
 }
 
-fn mesh(out: PathBuf, json: bool) -> CommandResult {
+fn mesh(out: Option<PathBuf>, dataset: Option<PathBuf>, force: bool, json: bool) -> CommandResult {
+    let command = "tipiano piano mesh";
+    let (out, _claim) = match (out, dataset) {
+        (Some(out), _) => {
+            let claim = data_schema::output::claim(
+                &out,
+                data_schema::output::Output::Folder,
+                force,
+                command,
+            )?;
+            (out, Some(claim))
+        }
+        (None, Some(dataset)) => {
+            let dataset = data_schema::dataset::Dataset::open(&dataset)?;
+            let dir = dataset.piano_dir();
+            if dir.exists() {
+                return Err(format!(
+                    "{} exists: the dataset has key meshes of its own, which are never replaced",
+                    dir.display()
+                )
+                .into());
+            }
+            (dir, None)
+        }
+        (None, None) => return Err("give --out or --dataset".into()),
+    };
     let written = PianoMesh::standard().write_dir(&out)?;
     // Check what is on disk, not what is in memory: the files are the product.
     let report = MeshReport::of(&PianoMesh::read_dir(&out)?, &out)?;

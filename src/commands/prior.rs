@@ -32,14 +32,17 @@ pub enum PriorCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Coverage and spread of a built prior next to the paper's, and an SVG heatmap.
+    /// Coverage and spread of a built prior next to the paper's; with --svg, a heatmap.
     Show {
         /// The dataset folder.
         #[arg(long)]
         dataset: PathBuf,
-        /// Where to write the heatmap (default: prior.svg in the dataset).
+        /// Also draw the heatmap into this SVG file (outside the dataset's own files).
         #[arg(long)]
         svg: Option<PathBuf>,
+        /// Replace the --svg file if it exists.
+        #[arg(long, requires = "svg")]
+        force: bool,
         /// Print as JSON.
         #[arg(long)]
         json: bool,
@@ -79,17 +82,35 @@ pub fn run(command: PriorCommand) -> CommandResult {
             print_summary(&summary);
             Ok(())
         }
-        PriorCommand::Show { dataset, svg, json } => {
+        PriorCommand::Show {
+            dataset,
+            svg,
+            force,
+            json,
+        } => {
+            let _claim = svg
+                .as_ref()
+                .map(|svg| super::claim_file(svg, force, "tipiano prior show"))
+                .transpose()?;
             let dataset = Dataset::open(&dataset)?;
             let prior = Prior::read(&dataset.prior_path())?;
-            let svg = svg.unwrap_or_else(|| dataset.root().join("prior.svg"));
-            prior::heatmap::write(&prior, &svg)?;
+            if let Some(svg) = &svg {
+                prior::heatmap::write(&prior, svg)?;
+            }
             let summary = prior.summary(None);
             if json {
                 return print_json(&Shown { summary, svg });
             }
             print_summary(&summary);
-            outln!("heatmap: {}", svg.display());
+            if let Some(svg) = &svg {
+                outln!("heatmap: {}", svg.display());
+            }
+            if data_schema::together::pending(dataset.root()) {
+                outln!(
+                    "note: read the prior a stopped build committed, where it waits in \
+                     .tipiano-commit/ (this user cannot move it into place)"
+                );
+            }
             Ok(())
         }
     }
@@ -100,7 +121,7 @@ pub fn run(command: PriorCommand) -> CommandResult {
 struct Shown {
     #[serde(flatten)]
     summary: prior::Summary,
-    svg: PathBuf,
+    svg: Option<PathBuf>,
 }
 
 /// Coverage and σ beside the paper's figures.

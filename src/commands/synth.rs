@@ -16,6 +16,7 @@ use synth::guarantees::Masking;
 use synth::inputs::FingeringFrom;
 use synth::model::Backend;
 use synth::score::PoseFigures;
+use synth::store::ModelStore;
 use synth::training::{Target, WindowsOptions};
 use synth::{Stage, SynthOptions, SynthReport};
 
@@ -66,12 +67,16 @@ struct RunArgs {
     /// With --midi: its Henle difficulty 1..=9 (else 5 stands in).
     #[arg(long, value_parser = super::import::parse_difficulty, requires_all = ["midi", "period"])]
     difficulty: Option<Difficulty>,
-    /// Folder for <piece>.parquet files (motion layout, the stage's joints only); with --midi,
-    /// the dataset folder to create (new, or empty).
+    /// Folder for <piece>.parquet files (motion layout, the stage's joints only): a new
+    /// folder, or one synth wrote before (with --force); never a dataset's own `motion/`,
+    /// `truth/` or `synthesized/`. With --midi, the dataset folder to create (new, or empty).
     #[arg(long)]
     out: PathBuf,
-    /// The networks' folder (r1, r2, wrist, pose, pose_refine .onnx with their cards); the
-    /// shipped models when left out.
+    /// Replace the motion of a folder an earlier `synth` wrote.
+    #[arg(long, conflicts_with = "midi")]
+    force: bool,
+    /// The networks' folder (r1, r2, wrist, pose, pose_refine .onnx with their cards); when
+    /// left out, the folder TIPIANO_MODELS names, else the models built into this program.
     #[arg(long)]
     models: Option<PathBuf>,
     /// Which ONNX implementation runs the networks: tract (built in) or onnxruntime (the
@@ -102,6 +107,9 @@ struct WindowsArgs {
     /// The Parquet file to write.
     #[arg(long)]
     out: PathBuf,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    force: bool,
     /// Which fingering drives Stage 1: best (reviewed, else the rule's: what a user has).
     #[arg(long, default_value = "best", value_parser = parse_choice)]
     fingering: Choice,
@@ -147,10 +155,7 @@ pub fn run(args: SynthArgs) -> CommandResult {
 }
 
 fn synthesise(args: RunArgs) -> CommandResult {
-    let models = args
-        .models
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(synth::SHIPPED_MODELS));
+    let models = ModelStore::chosen(args.models.clone());
     let dataset = match (&args.dataset, &args.midi) {
         (_, Some(midi)) => return from_midi(midi, &args, models),
         (Some(dataset), None) => Dataset::open(dataset)?,
@@ -165,6 +170,7 @@ fn synthesise(args: RunArgs) -> CommandResult {
         stage: args.stage.unwrap_or(Stage::One),
         fingering,
         out: args.out,
+        force: args.force,
         models,
         backend: args.backend,
         masking: if args.no_masking {
@@ -205,7 +211,7 @@ fn synthesise(args: RunArgs) -> CommandResult {
 }
 
 /// `synth --midi`: the one-piece dataset, its summary and its table.
-fn from_midi(midi: &Path, args: &RunArgs, models: PathBuf) -> CommandResult {
+fn from_midi(midi: &Path, args: &RunArgs, models: ModelStore) -> CommandResult {
     let fingering = match &args.fingering {
         Some(text) => MidiFingering::parse(text)?,
         None => MidiFingering::Auto,
@@ -227,13 +233,13 @@ fn from_midi(midi: &Path, args: &RunArgs, models: PathBuf) -> CommandResult {
     }
     let i = &report.import;
     outln!(
-        "wrote {} (piece {}): {} notes, {} pedal events; {} notes the keyboard could not take left out",
+        "wrote {} (piece {}): {} notes, {} pedal events",
         report.dataset.display(),
         report.piece,
         i.notes,
-        i.pedal_events,
-        i.skipped.left_out()
+        i.pedal_events
     );
+    super::import::print_skipped(&i.skipped);
     outln!(
         "  hands: {} notes from the file's track names, {} assigned",
         report.hands_from_file,
@@ -264,6 +270,7 @@ fn from_midi(midi: &Path, args: &RunArgs, models: PathBuf) -> CommandResult {
 }
 
 fn windows(args: WindowsArgs) -> CommandResult {
+    let _claim = super::claim_file(&args.out, args.force, "tipiano synth windows")?;
     let dataset = Dataset::open(&args.dataset)?;
     let total = dataset.pieces(Some(Split::Train))?.len() + dataset.pieces(Some(Split::Val))?.len();
     let options = WindowsOptions {

@@ -54,7 +54,7 @@ pub struct ViewArgs {
 }
 
 pub fn run(args: ViewArgs) -> CommandResult {
-    super::refuse_to_replace(&args.out, args.force)?;
+    let _claim = super::claim_file(&args.out, args.force, "tipiano view")?;
     let (dataset, piece, sources) = args.shown.open()?;
     let summary =
         scene::view::Pages::read(&dataset, args.fingering)?.write(&piece, &sources, &args.out)?;
@@ -71,8 +71,10 @@ pub fn run(args: ViewArgs) -> CommandResult {
     );
     if summary.out_of_range > 0 {
         outln!(
-            "  {} joint positions beyond ±3.2 m of the keyboard's origin shown as missing",
-            summary.out_of_range
+            "  warning: {} joint positions beyond ±{} m of the keyboard's origin shown as missing \
+             (is the motion in millimetres? the dataset contract is metres)",
+            summary.out_of_range,
+            scene::FAR_M
         );
     }
     Ok(())

@@ -16,12 +16,12 @@ use crate::features::FINGERING_WIDTH;
 use crate::guarantees::{self, Masking};
 use crate::inputs::HandInputs;
 use crate::model::{Backend, Network};
+use crate::store::ModelStore;
 use crate::window::{LEN, LowPass, Stitcher, cut, starts};
 use data_schema::DataError;
 use data_schema::keyboard::Keyboard;
 use data_schema::units::FrameRate;
 use glam::Vec3;
-use std::path::{Path, PathBuf};
 
 /// Windows run through a network at once.
 pub const BATCH: usize = 16;
@@ -39,23 +39,27 @@ pub const WRIST_CUTOFF_HZ: f64 = 6.0;
 /// The three networks of Stages 2 and 3.
 pub struct Models {
     /// Where they were read from.
-    pub dir: PathBuf,
+    pub store: ModelStore,
     r1: Network,
     r2: Network,
     wrist: Network,
 }
 
 impl Models {
-    /// Reads `dir/{r1,r2,wrist}.onnx` with their cards, on `backend`, for a context
+    /// Reads `{r1,r2,wrist}.onnx` of `dir` with their cards, on `backend`, for a context
     /// `context_width` values wide ([`crate::inputs::Music::context_width`]).
-    pub fn load(dir: &Path, backend: Backend, context_width: usize) -> Result<Models, DataError> {
+    pub fn load(
+        dir: &ModelStore,
+        backend: Backend,
+        context_width: usize,
+    ) -> Result<Models, DataError> {
         let (tips, fing, ctx) = (
             ("tips", 15),
             ("fingering", FINGERING_WIDTH),
             ("context", context_width),
         );
         Ok(Models {
-            dir: dir.to_path_buf(),
+            store: dir.clone(),
             r1: Network::load(dir, "r1", backend, &[tips, fing], ("residual", 15))?,
             r2: Network::load(dir, "r2", backend, &[tips, fing, ctx], ("residual", 15))?,
             wrist: Network::load(

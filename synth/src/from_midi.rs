@@ -11,6 +11,7 @@
 use crate::guarantees::Masking;
 use crate::inputs::{FingeringFrom, planned};
 use crate::model::Backend;
+use crate::store::ModelStore;
 use crate::{Stage, SynthOptions, SynthReport};
 use data_schema::dataset::{DataSource, DatasetInfo, files};
 use data_schema::tables::csv_io;
@@ -53,7 +54,11 @@ impl MidiFingering {
             return Ok(MidiFingering::Auto);
         }
         let path = PathBuf::from(text);
-        match path.extension().and_then(|e| e.to_str()) {
+        let extension = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match extension.as_deref() {
             Some("pig" | "txt") => Ok(MidiFingering::Pig(path)),
             Some("csv") => Ok(MidiFingering::Csv(path)),
             _ => Err(format!(
@@ -83,7 +88,7 @@ pub struct MidiOptions {
     /// The stage whose motion is written.
     pub stage: Stage,
     /// The networks (and the prior shipped beside them).
-    pub models: PathBuf,
+    pub models: ModelStore,
     /// Which ONNX implementation runs them.
     pub backend: Backend,
     /// The dataset folder to create (new, or empty).
@@ -129,8 +134,15 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
         Difficulty::new(STAND_IN.1).expect("a Henle level"),
     ));
     let meta = import::ImportMeta::Same { period, difficulty };
-    let info = info(options);
-    data_schema::staging::build_dataset(&options.out, info, |dataset| {
+    // The prior the dataset gets is the networks': checked here, where an error names the
+    // user's file, not the staging folder it would be copied into.
+    options.models.prior()?;
+    let prior_files = [files::PRIOR, files::PRIOR_JSON]
+        .into_iter()
+        .map(|name| Ok((name, options.models.read(name, crate::store::PRIOR_CAP)?)))
+        .collect::<Result<Vec<_>, DataError>>()?;
+    let info = info(options)?;
+    data_schema::staging::build_dataset(&options.out, "tipiano synth --midi", info, |dataset| {
         let imported = import::write_midi(dataset, &files, &performances, &meta)?;
         let all = notes::read(&dataset.notes_path())?;
         let pieces = dataset.pieces(None)?;
@@ -174,18 +186,17 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
         // key contact and pictures are judged on the same keys.
         data_schema::mesh::PianoMesh::standard()
             .write_dir(&dataset.root().join(files::PIANO_DIR))?;
-        for name in [files::PRIOR, "prior.json"] {
-            let from = options.models.join(name);
-            let bytes = std::fs::read(&from).map_err(|e| DataError::file(&from, e))?;
-            data_schema::atomic::write_bytes_atomic(&dataset.root().join(name), &bytes)?;
+        for (name, bytes) in &prior_files {
+            data_schema::atomic::write_bytes_atomic(&dataset.root().join(name), bytes)?;
         }
-        let synth = crate::run(
+        let synth = crate::run_unclaimed(
             dataset,
             &pieces,
             &SynthOptions {
                 stage: options.stage,
                 fingering: FingeringFrom::Dataset(Choice::Best),
                 out: dataset.root().join(files::SYNTHESIZED_DIR),
+                force: false,
                 models: options.models.clone(),
                 backend: options.backend,
                 masking: Masking::On,
@@ -214,8 +225,9 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
     })
 }
 
-/// `dataset.json`: a MIDI import, with how its motion and fingering were made.
-fn info(options: &MidiOptions) -> DatasetInfo {
+/// `dataset.json`: a MIDI import, with how its motion and fingering were made (the networks
+/// by their hashes).
+fn info(options: &MidiOptions) -> Result<DatasetInfo, DataError> {
     let mut info = DatasetInfo::new("midi synthesis", FrameRate::FURELISE, DataSource::Midi);
     let p = &mut info.provenance;
     p.insert(
@@ -228,7 +240,7 @@ fn info(options: &MidiOptions) -> DatasetInfo {
     );
     p.insert("fingering".into(), options.fingering.label().into());
     p.insert("stage".into(), options.stage.number().into());
-    p.insert("models".into(), options.models.display().to_string().into());
+    p.insert("models".into(), options.models.provenance()?);
     p.insert(
         "backend".into(),
         serde_json::to_value(options.backend).expect("a name"),
@@ -243,7 +255,7 @@ fn info(options: &MidiOptions) -> DatasetInfo {
             .into(),
         );
     }
-    info
+    Ok(info)
 }
 
 /// A note's finger as a fingering file gives it, with where the file says it.
@@ -268,12 +280,20 @@ fn read_pig(path: &Path) -> Result<Vec<GivenFinger>, DataError> {
 }
 
 fn read_csv(path: &Path) -> Result<Vec<GivenFinger>, DataError> {
-    let table = csv_io::read(path, &["onset_s", "pitch", "finger"])?;
+    // As a spreadsheet of another locale saves it, too: `;` between the fields.
+    let table = csv_io::read_with(
+        path,
+        &["onset_s", "pitch", "finger"],
+        csv_io::Leniency {
+            semicolons: true,
+            ..Default::default()
+        },
+    )?;
     table
         .records
         .iter()
         .map(|(line, record)| {
-            let onset_s: f64 = table.parse(*line, record, "onset_s", "a time in seconds")?;
+            let onset_s = table.decimal(*line, record, "onset_s", "a time in seconds")?;
             if !onset_s.is_finite() || onset_s < 0.0 {
                 return Err(table.error(*line, "onset_s", format!("{onset_s} is not a time ≥ 0")));
             }
@@ -342,20 +362,47 @@ fn matched(
             ));
         };
         used[i] = true;
-        codes.insert(n.note_id, given[i].code);
+        let g = &given[i];
+        if let (Some(hand), Some(fingered)) = (n.hand, g.code.hand())
+            && hand != fingered
+        {
+            return Err(DataError::invalid(
+                file,
+                format!(
+                    "{}: finger {} (the {} hand's) for the {} at {:.3} s, which {} gives the {} \
+                     hand (its track's name): one of the two is wrong",
+                    g.place,
+                    g.code.get(),
+                    fingered,
+                    n.key.name(),
+                    n.onset_s,
+                    midi.display(),
+                    hand
+                ),
+            ));
+        }
+        codes.insert(n.note_id, g.code);
     }
     if let Some(i) = used.iter().position(|u| !u) {
         let g = &given[i];
-        return Err(DataError::invalid(
-            file,
+        let twice = all
+            .iter()
+            .any(|n| n.key == g.key && (n.onset_s - g.onset_s).abs() <= ONSET_TOLERANCE_S);
+        let what = if twice {
             format!(
-                "{}: a finger for a {} at {:.3} s, a note {} does not have",
-                g.place,
+                "fingers the {} at {:.3} s twice (once is kept, once is one too many)",
+                g.key.name(),
+                g.onset_s
+            )
+        } else {
+            format!(
+                "a finger for a {} at {:.3} s, a note {} does not have",
                 g.key.name(),
                 g.onset_s,
                 midi.display()
-            ),
-        ));
+            )
+        };
+        return Err(DataError::invalid(file, format!("{}: {what}", g.place)));
     }
     Ok(codes)
 }

@@ -18,11 +18,12 @@ pub mod from_midi;
 pub mod guarantees;
 pub mod inputs;
 pub mod model;
-mod onnx_names;
+pub mod onnx_names;
 pub mod pose;
 mod preflight;
 pub mod score;
 pub mod stage1;
+pub mod store;
 pub mod training;
 pub mod window;
 
@@ -42,6 +43,7 @@ use pose::PoseModels;
 use prior::Prior;
 use score::{MethodRow, PressSplit, score};
 use std::path::{Path, PathBuf};
+use store::ModelStore;
 
 /// A stage of the synthesis cascade.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -81,9 +83,6 @@ impl Stage {
     }
 }
 
-/// The folder of the models shipped in the repository, trained on the default corpus.
-pub const SHIPPED_MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../models");
-
 /// Pieces synthesised at once: their inputs are held in memory together.
 const CHUNK: usize = 8;
 
@@ -94,10 +93,13 @@ pub struct SynthOptions {
     pub stage: Stage,
     /// Which fingering drives the fingers.
     pub fingering: FingeringFrom,
-    /// Folder for the `<piece>.parquet` motion files.
+    /// Folder for the `<piece>.parquet` motion files: new, empty, or one `synth` wrote
+    /// before ([`data_schema::output::Output::SynthFolder`]).
     pub out: PathBuf,
-    /// The networks' folder (Stages 2 to 4).
-    pub models: PathBuf,
+    /// Replace the motion of a folder `synth` wrote before.
+    pub force: bool,
+    /// The networks (Stages 2 to 4).
+    pub models: ModelStore,
     /// Which ONNX implementation runs them.
     pub backend: Backend,
     /// Hard Y/Z masking during presses (off only for the ablation).
@@ -116,8 +118,8 @@ pub struct SynthReport {
     pub out: PathBuf,
     /// Pieces synthesised.
     pub pieces: usize,
-    /// The networks used (Stages 2 to 4).
-    pub models: Option<PathBuf>,
+    /// The networks used (Stages 2 to 4): their folder, or [`store::BUILT_IN`].
+    pub models: Option<String>,
     /// Their backend.
     pub backend: Option<Backend>,
     /// The prior Stage 1 used: the dataset's, else the one shipped with the networks.
@@ -167,14 +169,40 @@ pub struct PoseSummary {
 /// and on the planner's, and the report holds both sets of rows, the planner's labelled
 /// `(auto)` (the paper's table sets Tipiano_auto beside Tipiano); `out` gets the planner's
 /// motion. `tick` is called once a piece each time.
+///
+/// `out` is claimed before any work ([`data_schema::output::claim`]): never a dataset's own
+/// folder, a folder of someone else's files, or one another command is writing; and it is
+/// marked as `synth`'s ([`data_schema::output::SYNTH_MARKER`]).
 pub fn run(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     options: &SynthOptions,
     tick: impl Fn() + Sync,
 ) -> Result<SynthReport, DataError> {
+    let _claim = data_schema::output::claim(
+        &options.out,
+        data_schema::output::Output::SynthFolder,
+        options.force,
+        "tipiano synth",
+    )?;
+    let report = run_unclaimed(dataset, pieces, options, &tick)?;
+    data_schema::atomic::write_bytes_atomic(
+        &options.out.join(data_schema::output::SYNTH_MARKER),
+        b"motion written by tipiano synth\n",
+    )?;
+    Ok(report)
+}
+
+/// [`run`] into a folder the caller owns (the `synthesized/` of the dataset `synth --midi` is
+/// building), unclaimed and unmarked.
+pub(crate) fn run_unclaimed(
+    dataset: &Dataset,
+    pieces: &[PieceMeta],
+    options: &SynthOptions,
+    tick: &(impl Fn() + Sync),
+) -> Result<SynthReport, DataError> {
     if options.fingering != FingeringFrom::Auto {
-        return run_once(dataset, pieces, options, &tick);
+        return run_once(dataset, pieces, options, tick);
     }
     let beside = data_schema::staging::folder_beside(&options.out, ".tipiano-annotated-")?;
     let annotated_options = SynthOptions {
@@ -182,8 +210,8 @@ pub fn run(
         out: beside.path().join("motion"),
         ..options.clone()
     };
-    let annotated = run_once(dataset, pieces, &annotated_options, &tick)?;
-    let mut auto = run_once(dataset, pieces, options, &tick)?;
+    let annotated = run_once(dataset, pieces, &annotated_options, tick)?;
+    let mut auto = run_once(dataset, pieces, options, tick)?;
     let auto_label = |label: &str| format!("{label} (auto)");
     let first_stage = auto
         .rows
@@ -224,14 +252,14 @@ fn run_once(
     }
     // A dataset without a prior of its own (MIDI alone) uses the one the networks were
     // trained with, shipped beside them. (A build stopped after its commit is the dataset's.)
-    data_schema::together::settle(dataset.root())?;
-    let prior_path = match options.stage {
-        Stage::Two | Stage::Three | Stage::Four if !dataset.prior_path().exists() => {
-            options.models.join(data_schema::dataset::files::PRIOR)
-        }
-        _ => dataset.prior_path(),
+    let own = data_schema::together::current(dataset.root(), data_schema::dataset::files::PRIOR)?;
+    let (prior_path, prior) = match options.stage {
+        Stage::Two | Stage::Three | Stage::Four if !own.exists() => (
+            options.models.path(data_schema::dataset::files::PRIOR),
+            options.models.prior()?,
+        ),
+        _ => (dataset.prior_path(), Prior::read(&dataset.prior_path())?),
     };
-    let prior = Prior::read(&prior_path)?;
     let mut music = Music::read(dataset, options.fingering)?;
     if let Some(path) = &options.embeddings {
         if options.stage == Stage::One {
@@ -260,7 +288,12 @@ fn run_once(
     };
     let mut networks: Vec<&Network> = models.iter().flat_map(|m| m.networks()).collect();
     networks.extend(pose_models.iter().flat_map(|m| m.networks()));
-    let leaked = leakage(&options.models, &networks, pieces, options.allow_leakage)?;
+    let leaked = leakage(
+        &options.models.path(""),
+        &networks,
+        pieces,
+        options.allow_leakage,
+    )?;
     let staging = Staging::beside(&options.out)?;
     let fps = dataset.info().fps;
     let keyboard = Keyboard::standard();
@@ -381,7 +414,7 @@ fn run_once(
     Ok(SynthReport {
         out: options.out.clone(),
         pieces: pieces.len(),
-        models: models.as_ref().map(|m| m.dir.clone()),
+        models: models.as_ref().map(|m| m.store.label()),
         backend: models.as_ref().map(|_| options.backend),
         prior: prior_path,
         masking: options.masking,
@@ -520,12 +553,6 @@ struct Staging {
 
 impl Staging {
     fn beside(out: &Path) -> Result<Staging, DataError> {
-        if out.is_file() {
-            return Err(DataError::invalid(
-                out,
-                "is a file: give a folder for the motion",
-            ));
-        }
         Ok(Staging {
             dir: data_schema::staging::folder_beside(out, ".tipiano-synth-")?,
         })

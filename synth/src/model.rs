@@ -7,6 +7,7 @@
 //! Before ort sees a file, `preflight` refuses what would abort the process inside it.
 
 use crate::features::CONTEXT_WIDTH;
+use crate::store::{CARD_CAP, ModelStore, NETWORKS, ONNX_CAP, sha256};
 use crate::window::LEN;
 use data_schema::DataError;
 use ort::session::Session;
@@ -155,6 +156,12 @@ pub struct Training {
 pub struct Card {
     /// `r1`, `r2`, `wrist`, `pose` or `pose_refine`.
     pub model: String,
+    /// The cascade stage the network is (`2.1`, `2.2`, `3`, `4.1`, `4.2`).
+    #[serde(default)]
+    pub stage: Option<String>,
+    /// The SHA-256 of the ONNX file the card describes (lower-case hex).
+    #[serde(default)]
+    pub sha256: Option<String>,
     /// The inputs, in graph order.
     pub inputs: Vec<TensorSpec>,
     /// The outputs.
@@ -177,21 +184,38 @@ pub struct Network {
 }
 
 impl Network {
-    /// Loads `dir/<name>.onnx` with its card on `backend`, checking that the file's inputs and
-    /// outputs are the card's and that the card's are `inputs` (name, width) and `output`.
+    /// Loads `<name>.onnx` of `store` with its card on `backend`, checking that the card is
+    /// the one of network `name` at the stage [`crate::store::NETWORKS`] gives it, that the
+    /// file is the one the card describes (its SHA-256), that the file's inputs and outputs
+    /// are the card's, and that the card's are `inputs` (name, width) and `output`.
     pub fn load(
-        dir: &Path,
+        store: &ModelStore,
         name: &str,
         backend: Backend,
         inputs: &[(&str, usize)],
         output: (&str, usize),
     ) -> Result<Network, DataError> {
-        let path = dir.join(format!("{name}.onnx"));
-        let card_path = dir.join(format!("{name}.json"));
-        let text =
-            std::fs::read_to_string(&card_path).map_err(|e| DataError::file(&card_path, e))?;
-        let card: Card = serde_json::from_str(&text)
+        let path = store.path(&format!("{name}.onnx"));
+        let card_path = store.path(&format!("{name}.json"));
+        let text = store.read(&format!("{name}.json"), CARD_CAP)?;
+        let card: Card = serde_json::from_slice(&text)
             .map_err(|e| DataError::invalid(&card_path, format!("not a model card: {e}")))?;
+        let stage = NETWORKS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, stage)| *stage)
+            .expect("a network of the cascade");
+        if card.model != name || card.stage.as_deref() != Some(stage) {
+            return Err(DataError::invalid(
+                &card_path,
+                format!(
+                    "is the card of {} (stage {}), where network {name} (stage {stage}) is asked for",
+                    card.model,
+                    card.stage.as_deref().unwrap_or("not given")
+                ),
+            )
+            .in_field("model"));
+        }
         let widths =
             |specs: &[TensorSpec], what: &str| -> Result<Vec<(String, usize)>, DataError> {
                 specs
@@ -241,7 +265,23 @@ impl Network {
                 ),
             ));
         }
-        let bytes = std::fs::read(&path).map_err(|e| DataError::file(&path, e))?;
+        let bytes = store.read(&format!("{name}.onnx"), ONNX_CAP)?;
+        let actual = sha256(&bytes);
+        match card.sha256.as_deref() {
+            Some(kept) if kept.eq_ignore_ascii_case(&actual) => {}
+            kept => {
+                return Err(DataError::invalid(
+                    &path,
+                    format!(
+                        "is not the file its card {} describes: the card records SHA-256 {}, the \
+                         file's is {actual} (changed or damaged since it was trained; export it \
+                         again, or restore it)",
+                        card_path.display(),
+                        kept.unwrap_or("none")
+                    ),
+                ));
+            }
+        }
         crate::preflight::check(&bytes, backend).map_err(|m| DataError::invalid(&path, m))?;
         let env = environment(backend)?;
         let not_loaded =

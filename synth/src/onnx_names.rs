@@ -7,19 +7,24 @@
 
 /// The first graph input or output name holding a NUL byte, as `("input" | "output", name)`;
 /// `None` when there is none, or when the bytes are not a protobuf message this can walk.
-pub(crate) fn name_with_nul(model: &[u8]) -> Option<(&'static str, String)> {
-    for (field, graph) in fields(model)? {
-        let (7, Some(graph)) = (field, graph) else {
+///
+/// The walk keeps nothing but the field it stands on, so it costs no memory whatever the file
+/// holds (a file padded with 1.5 GB of zeros once made a list of 3.2 GB here), and a field
+/// numbered 0, which protobuf never writes (a run of zero bytes), ends it at once.
+pub fn name_with_nul(model: &[u8]) -> Option<(&'static str, String)> {
+    for field in Fields(model) {
+        let (7, Some(graph)) = field? else {
             continue;
         };
-        for (field, value_info) in fields(graph)? {
-            let kind = match field {
+        for field in Fields(graph) {
+            let (number, value_info) = field?;
+            let kind = match number {
                 11 => "input",
                 12 => "output",
                 _ => continue,
             };
-            for (field, name) in fields(value_info?)? {
-                if let (1, Some(name)) = (field, name)
+            for field in Fields(value_info?) {
+                if let (1, Some(name)) = field?
                     && name.contains(&0)
                 {
                     return Some((
@@ -37,36 +42,53 @@ pub(crate) fn name_with_nul(model: &[u8]) -> Option<(&'static str, String)> {
 /// (wire type 2), `None` for a scalar.
 type Field<'a> = (u64, Option<&'a [u8]>);
 
-/// The fields of one protobuf message; `None` for bytes that are not a message (a truncated
-/// value, a group, an unknown wire type).
-fn fields(mut bytes: &[u8]) -> Option<Vec<Field<'_>>> {
-    let mut out = Vec::new();
-    while !bytes.is_empty() {
-        let key = varint(&mut bytes)?;
-        let value = match key & 7 {
-            0 => {
-                varint(&mut bytes)?;
-                None
-            }
-            1 => {
-                bytes = bytes.get(8..)?;
-                None
-            }
-            2 => {
-                let len = usize::try_from(varint(&mut bytes)?).ok()?;
-                let (value, rest) = (bytes.get(..len)?, bytes.get(len..)?);
-                bytes = rest;
-                Some(value)
-            }
-            5 => {
-                bytes = bytes.get(4..)?;
-                None
-            }
-            _ => return None,
-        };
-        out.push((key >> 3, value));
+/// The fields of one protobuf message in order; an item `None` (and then nothing more) for
+/// bytes that are not a message (a truncated value, a group, an unknown wire type, field 0).
+struct Fields<'a>(&'a [u8]);
+
+impl<'a> Iterator for Fields<'a> {
+    type Item = Option<Field<'a>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.0.is_empty() {
+            return None;
+        }
+        let field = field(&mut self.0);
+        if field.is_none() {
+            self.0 = &[];
+        }
+        Some(field)
     }
-    Some(out)
+}
+
+/// The field at the front of `bytes`, which it then leaves behind.
+fn field<'a>(bytes: &mut &'a [u8]) -> Option<Field<'a>> {
+    let key = varint(bytes)?;
+    if key >> 3 == 0 {
+        return None;
+    }
+    let value = match key & 7 {
+        0 => {
+            varint(bytes)?;
+            None
+        }
+        1 => {
+            *bytes = bytes.get(8..)?;
+            None
+        }
+        2 => {
+            let len = usize::try_from(varint(bytes)?).ok()?;
+            let (value, rest) = (bytes.get(..len)?, bytes.get(len..)?);
+            *bytes = rest;
+            Some(value)
+        }
+        5 => {
+            *bytes = bytes.get(4..)?;
+            None
+        }
+        _ => return None,
+    };
+    Some((key >> 3, value))
 }
 
 /// A base-128 varint off the front of `bytes` (at most 10 bytes).
@@ -133,5 +155,20 @@ mod tests {
         }
         assert_eq!(name_with_nul(&[0x0b, 0x00]), None); // a group: not ONNX
         assert_eq!(name_with_nul(&[0xff; 12]), None); // a varint over 10 bytes
+    }
+
+    #[test]
+    fn a_model_padded_with_zeros_is_walked_in_no_memory() {
+        // 1.5 GB of trailing zeros once took 3.2 GB here; 64 MB of them must now end the
+        // walk at its first zero byte (field 0), found or not.
+        let mut padded = model(&[b"ti\0ps"], &[]);
+        padded.resize(padded.len() + (64 << 20), 0);
+        assert_eq!(
+            name_with_nul(&padded),
+            Some(("input", "ti\\0ps".to_string()))
+        );
+        let mut clean = model(&[b"tips"], &[]);
+        clean.resize(clean.len() + (64 << 20), 0);
+        assert_eq!(name_with_nul(&clean), None);
     }
 }

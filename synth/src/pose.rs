@@ -27,7 +27,6 @@ use data_schema::units::FrameRate;
 use data_schema::{DataError, Finger, Hand, Joint, Segment};
 use glam::Vec3;
 use metrics::skeleton::{BONES, hand_bones};
-use std::path::Path;
 
 /// Windows run through a network at once.
 const BATCH: usize = 16;
@@ -61,7 +60,7 @@ impl PoseModels {
     /// Reads `dir/{pose,pose_refine}.onnx` with their cards, on `backend`, for a context
     /// `context_width` values wide.
     pub fn load(
-        dir: &Path,
+        dir: &crate::store::ModelStore,
         backend: Backend,
         context_width: usize,
     ) -> Result<PoseModels, DataError> {
@@ -81,7 +80,7 @@ impl PoseModels {
             &[anchors, bones, hand, fing, ctx, ("given", 45)],
             joints,
         )?;
-        let card = dir.join("pose.json");
+        let card = dir.path("pose.json");
         let default_bones = match pose.card.default_bones_m.as_deref() {
             Some(b) if b.len() == BONES && b.iter().all(|l| l.is_finite() && *l > 0.0) => {
                 std::array::from_fn(|i| b[i])

@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 pub struct CsvTable {
     path: PathBuf,
     columns: Vec<String>,
+    /// Fields were separated by `;` (a spreadsheet of a locale that writes decimal commas).
+    semicolons: bool,
     /// Each record with its 1-based line number.
     pub records: Vec<(usize, csv::StringRecord)>,
 }
@@ -26,6 +28,9 @@ pub struct Leniency {
     /// Rows may have fewer or more fields than the header; a missing field reads as empty.
     pub ragged_rows: bool,
 }
+
+/// The largest CSV file read: 256 MiB (a review file of 100 000 notes is about 20 MiB).
+pub const CAP: crate::input::Cap = crate::input::Cap::mib(256, "a CSV file");
 
 /// Reads `path`, requiring every column of `required` in its header (in any order; extra
 /// columns are refused, so that a typo in a header is not silently ignored).
@@ -55,7 +60,7 @@ pub fn read_with(
     if leniency.semicolons {
         // The header line alone tells; the file is read once more by the CSV reader anyway.
         use std::io::BufRead;
-        let file = std::fs::File::open(path).map_err(|e| DataError::file(path, e))?;
+        let file = crate::input::open(path, CAP)?;
         let mut header = Vec::new();
         std::io::BufReader::new(file)
             .read_until(b'\n', &mut header)
@@ -68,8 +73,7 @@ pub fn read_with(
         .has_headers(true)
         .delimiter(delimiter)
         .flexible(leniency.ragged_rows)
-        .from_path(path)
-        .map_err(unreadable)?;
+        .from_reader(crate::input::open(path, CAP)?);
     let columns: Vec<String> = reader
         .headers()
         .map_err(unreadable)?
@@ -107,6 +111,7 @@ pub fn read_with(
     Ok(CsvTable {
         path: path.to_path_buf(),
         columns,
+        semicolons: delimiter == b';',
         records,
     })
 }
@@ -133,6 +138,26 @@ impl CsvTable {
         DataError::invalid(&self.path, message)
             .at(Location::Line(line))
             .in_field(name)
+    }
+
+    /// Column `name` of `record` as a number; in a `;`-separated file (a spreadsheet of a
+    /// locale that writes `0,5`), a decimal comma is read as the point it stands for.
+    pub fn decimal(
+        &self,
+        line: usize,
+        record: &csv::StringRecord,
+        name: &str,
+        what: &str,
+    ) -> Result<f64, DataError> {
+        let text = self.field(record, name);
+        let point = if self.semicolons && !text.contains('.') {
+            text.replacen(',', ".", 1)
+        } else {
+            text.to_string()
+        };
+        point
+            .parse()
+            .map_err(|_| self.error(line, name, format!("`{text}` is not {what}")))
     }
 
     /// Column `name` of `record` parsed as `T`, or an error naming the line and the field.

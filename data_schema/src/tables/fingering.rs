@@ -432,6 +432,24 @@ impl Fingerings {
     }
 }
 
+/// [`chosen`], refusing a dataset in which `choice` speaks for no note at all (`truth` of a
+/// captured dataset, `human` before any review) with a [`crate::Missing::Fingering`] error:
+/// for every reader that would otherwise go on with no finger anywhere.
+pub fn required(
+    dataset: &crate::dataset::Dataset,
+    choice: Choice,
+) -> Result<Fingerings, DataError> {
+    let codes = chosen(dataset, choice)?;
+    if codes.is_empty() {
+        return Err(DataError::missing(
+            dataset.fingering_path(),
+            crate::Missing::Fingering,
+            format!("no `{}` fingering in this dataset", choice.as_str()),
+        ));
+    }
+    Ok(codes)
+}
+
 /// `(piece, note)` → finger, as `choice` reads the dataset's fingering tables. Notes no row
 /// speaks for are absent; conflicting human rows count as not reviewed (their reviewers have
 /// not agreed yet).

@@ -112,11 +112,18 @@ pub const PAIR_KEY: &str = "table";
 /// full disk between the two writes — a new table beside the old description — is refused
 /// by every reader instead of trusted ([`check_pair`]).
 pub fn fingerprint(path: &Path) -> Result<String, DataError> {
-    let bytes = std::fs::read(path).map_err(|e| DataError::file(path, e))?;
+    Ok(fingerprint_of(&crate::input::read(
+        path,
+        crate::parquet_io::CAP,
+    )?))
+}
+
+/// [`fingerprint`] of a table's bytes.
+pub fn fingerprint_of(bytes: &[u8]) -> String {
     let hash = bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     });
-    Ok(format!("fnv1a64:{hash:016x}"))
+    format!("fnv1a64:{hash:016x}")
 }
 
 /// Checks that `json` (the description beside `parquet`) was written with this `parquet`:
@@ -127,11 +134,21 @@ pub fn check_pair(
     json: &Path,
     description: &serde_json::Value,
 ) -> Result<(), DataError> {
+    check_pair_with(parquet, json, description, || fingerprint(parquet))
+}
+
+/// [`check_pair`] with the table's fingerprint from `actual`.
+pub fn check_pair_with(
+    parquet: &Path,
+    json: &Path,
+    description: &serde_json::Value,
+    actual: impl FnOnce() -> Result<String, DataError>,
+) -> Result<(), DataError> {
     let Some(kept) = description.get(PAIR_KEY) else {
         return Ok(());
     };
     let kept = kept.as_str().unwrap_or("not a string");
-    let actual = fingerprint(parquet)?;
+    let actual = actual()?;
     if kept == actual {
         return Ok(());
     }
@@ -188,7 +205,16 @@ pub fn write(path: &Path, entries: &[PriorEntry]) -> Result<(), DataError> {
 /// Reads and validates `path`: all 880 entries exactly once, finite statistics, `std` ≥ 0.
 /// Returns them in [`index`] order.
 pub fn read(path: &Path) -> Result<Vec<PriorEntry>, DataError> {
-    let t = read_table(path, TABLE)?;
+    entries(read_table(path, TABLE)?)
+}
+
+/// [`read`] of a table held in memory (the prior built into the program); `path` names it.
+pub fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Vec<PriorEntry>, DataError> {
+    entries(crate::parquet_io::read_table_bytes(path, bytes, TABLE)?)
+}
+
+/// The checked entries of the table `t`, in [`index`] order.
+fn entries(t: crate::parquet_io::Table) -> Result<Vec<PriorEntry>, DataError> {
     let hands = t.parse_strings("hand", |s| {
         Hand::from_letter(s).ok_or_else(|| format!("`{s}` is not L or R"))
     })?;
@@ -250,7 +276,7 @@ pub fn read(path: &Path) -> Result<Vec<PriorEntry>, DataError> {
         .map(|(i, e)| {
             e.ok_or_else(|| {
                 DataError::invalid(
-                    path,
+                    &t.path,
                     format!("entry {i} of {ENTRIES} (hand, finger, key) is missing"),
                 )
             })
