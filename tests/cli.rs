@@ -55,7 +55,7 @@ fn piano_mesh_writes_88_closed_meshes_that_read_back_as_the_standard_keyboard() 
         assert!(out_dir.join(format!("{}.obj", key.index())).is_file());
     }
     // The files, read back, describe the keyboard they were made from.
-    let keyboard = PianoMesh::read_dir(&out_dir).unwrap().keyboard().unwrap();
+    let keyboard = PianoMesh::read_dir(&out_dir).unwrap().keyboard();
     for (read, standard) in keyboard.keys().iter().zip(Keyboard::standard().keys()) {
         let (a, b) = (read.outline.bounds(), standard.outline.bounds());
         assert!(

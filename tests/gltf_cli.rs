@@ -152,13 +152,7 @@ fn a_piece_exports_as_a_valid_gltf_whose_joints_and_keys_move_as_the_data_say() 
         .iter()
         .max_by(|a, b| (a.offset_s - a.onset_s).total_cmp(&(b.offset_s - b.onset_s)))
         .unwrap();
-    let travel = dataset
-        .piano()
-        .unwrap()
-        .keyboard()
-        .unwrap()
-        .key(note.key)
-        .travel;
+    let travel = dataset.piano().unwrap().keyboard().key(note.key).travel;
     let name = format!("captured motion: key {}", note.key.name());
     let (times, heights) = track(&root, &bin, node(&root, &name));
     let height_at = |t: f64| {

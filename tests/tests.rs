@@ -17,6 +17,7 @@ mod import_cli;
 mod interrupted_cli;
 mod metrics_cli;
 mod nothing_lost_cli;
+mod piano_meshes_cli;
 mod pipeline_cli;
 mod plan_cli;
 mod prior_pandas_agreement;

@@ -242,6 +242,64 @@ impl Keyboard {
     }
 }
 
+/// How one key differs between two keyboards (the second minus the first), metres: its top
+/// outline's extent front to back and along the keyboard, its centre line, its rest height.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeyDifference {
+    /// The key.
+    pub key: Key,
+    /// Of the back end of its top (`x` minimum).
+    pub x_min: f32,
+    /// Of the front end (`x` maximum).
+    pub x_max: f32,
+    /// Of the low edge along the keyboard (`y` minimum).
+    pub y_min: f32,
+    /// Of the high edge (`y` maximum).
+    pub y_max: f32,
+    /// Of the centre line.
+    pub centre_y: f32,
+    /// Of the rest height (both keyboards with their white tops at `z = 0`).
+    pub top_z: f32,
+}
+
+impl KeyDifference {
+    /// The largest of the differences, in absolute value.
+    pub fn largest(&self) -> f32 {
+        [
+            self.x_min,
+            self.x_max,
+            self.y_min,
+            self.y_max,
+            self.centre_y,
+            self.top_z,
+        ]
+        .iter()
+        .fold(0.0, |m, d| m.max(d.abs()))
+    }
+}
+
+impl Keyboard {
+    /// Key by key, how `other` differs from this keyboard.
+    pub fn compare(&self, other: &Keyboard) -> Vec<KeyDifference> {
+        self.keys
+            .iter()
+            .zip(&other.keys)
+            .map(|(a, b)| {
+                let ((a_min, a_max), (b_min, b_max)) = (a.outline.bounds(), b.outline.bounds());
+                KeyDifference {
+                    key: a.key,
+                    x_min: b_min.x - a_min.x,
+                    x_max: b_max.x - a_max.x,
+                    y_min: b_min.y - a_min.y,
+                    y_max: b_max.y - a_max.y,
+                    centre_y: b.centre_y() - a.centre_y(),
+                    top_z: b.top_z - a.top_z,
+                }
+            })
+            .collect()
+    }
+}
+
 /// Y of the centre of the gap above white key `white_index`.
 fn gap_above(white_index: usize) -> f32 {
     (white_index + 1) as f32 * WHITE_PITCH

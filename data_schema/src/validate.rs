@@ -77,27 +77,24 @@ pub struct MeshReport {
 }
 
 impl MeshReport {
-    /// Summarises `piano` (read, so checked, by [`PianoMesh::read_dir`]), reading its key
-    /// shapes.
-    pub fn of(piano: &PianoMesh, dir: &Path) -> Result<MeshReport, DataError> {
-        let keyboard = piano.keyboard().map_err(|e| DataError {
-            path: dir.join(&e.path),
-            ..e
-        })?;
+    /// Summarises `piano` (read, so checked, by [`PianoMesh::read_dir`]).
+    pub fn of(piano: &PianoMesh) -> MeshReport {
+        let keyboard = piano.keyboard();
         let low = keyboard.key(Key::A0).outline.bounds().0.y;
         let high = keyboard.key(Key::C8).outline.bounds().1.y;
-        Ok(MeshReport {
+        MeshReport {
             keys: piano.keys().len(),
             triangles: piano.keys().iter().map(|m| m.triangles.len()).sum(),
             width_m: high - low,
             z_shift_m: piano.z_shift,
-        })
+        }
     }
 }
 
 /// Reads every table of `dataset`, validates each, and checks them against each other: notes
 /// and fingering of known pieces, fingering of known notes, splits covering every piece once,
-/// one motion file per piece with the frame count `metadata.csv` gives, closed key meshes.
+/// one motion file per piece with the frame count `metadata.csv` gives, key meshes with tops
+/// key contact can use ([`PianoMesh::read_dir`]).
 pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
     let info = dataset.info();
     let meta_path = dataset.metadata_path();
@@ -184,10 +181,7 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         .count();
     let piano_dir = dataset.piano_dir();
     let piano = if piano_dir.exists() {
-        Some(MeshReport::of(
-            &PianoMesh::read_dir(&piano_dir)?,
-            &piano_dir,
-        )?)
+        Some(MeshReport::of(&PianoMesh::read_dir(&piano_dir)?))
     } else {
         None
     };

@@ -30,7 +30,6 @@ use crate::dataset::{ImportMeta, ImportSummary, write_performances};
 use crate::plausibility::{self, Reach};
 use crate::{midi, pickle};
 use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
-use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
 use data_schema::staging::build_dataset;
 use data_schema::tables::metadata::PieceMeta;
@@ -306,12 +305,7 @@ pub fn import_furelise(
         Some(dir) => PianoMesh::read_dir(dir)?,
         None => PianoMesh::standard(),
     };
-    let keyboard = match &mesh_dir {
-        Some(dir) => piano.keyboard().map_err(|e| {
-            DataError::invalid(dir, format!("the key meshes describe no keyboard: {e}"))
-        })?,
-        None => Keyboard::standard(),
-    };
+    let keyboard = piano.keyboard();
     let fps = FrameRate::FURELISE;
     let mut info = DatasetInfo::new("furelise import", fps, DataSource::Furelise);
     info.provenance.insert(

@@ -386,7 +386,7 @@ mod tests {
         }
         let piano = PianoMesh::read_dir(dir.path()).unwrap();
         let geometry = ContactGeometry::new(&piano);
-        let keyboard = piano.keyboard().unwrap();
+        let keyboard = piano.keyboard();
         let points = (0..400).flat_map(|ix| {
             (0..700).map(move |iy| {
                 Vec2::new(-0.2 + ix as f32 * 0.000_997, -0.01 + iy as f32 * 0.001_871)

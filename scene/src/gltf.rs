@@ -83,7 +83,7 @@ pub fn export(
         .map(|source| Ok((source.label(), dataset.read_whole_motion(source, &meta)?)))
         .collect::<Result<_, DataError>>()?;
     let piano = dataset.piano()?;
-    let keyboard = piano.keyboard()?;
+    let keyboard = piano.keyboard();
     let presses = presses(dataset, &meta)?;
     let fps = dataset.info().fps;
     let frame_s = f64::from(fps.den) / f64::from(fps.num);

@@ -103,7 +103,7 @@ impl<'d> Pages<'d> {
     pub fn read(dataset: &'d Dataset, fingering: Choice) -> Result<Pages<'d>, DataError> {
         let keys = dataset
             .piano()?
-            .keyboard()?
+            .keyboard()
             .keys()
             .iter()
             .map(|shape| {

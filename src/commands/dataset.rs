@@ -79,7 +79,7 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
     outln!("  midi            {} pieces", report.midi_pieces);
     match &report.piano {
         Some(p) => outln!(
-            "  piano           {} closed key meshes, {:.1} mm wide",
+            "  piano           {} key meshes, {:.1} mm wide",
             p.keys,
             m_to_mm(p.width_m)
         ),

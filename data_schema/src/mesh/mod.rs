@@ -1,14 +1,22 @@
-//! Key meshes: closed triangle meshes of the 88 keys, written and read as FürElise-style
+//! Key meshes: triangle meshes of the 88 keys, written and read as FürElise-style
 //! `piano_meshes/0.obj … 87.obj`.
 //!
 //! Files are **Y-up**, as FürElise's are: a file vertex `[x, y, z]` is the piano-frame point
 //! `[x, −z, y]`. We write our own meshes in the same convention, so that one reader loads both
-//! and every later command can run against a real piano's meshes.
+//! and every later command can run against a real piano's meshes. Ours are closed (every edge
+//! shared by two triangles, [`KeyMesh::unmatched_edges`]); a real piano's need not be:
+//! Blender's exports have n-gons and T-junctions ([`obj`]), and what key contact needs of a
+//! mesh — its top's outline, rest height and extent — is judged where it matters ([`top`]).
 
+mod obj;
+pub mod top;
+
+pub use obj::WELD;
+
+use crate::DataError;
 use crate::atomic::write_atomic;
 use crate::key::Key;
 use crate::keyboard::{KeyShape, Keyboard, Outline, standard_travel};
-use crate::{DataError, Location};
 use glam::{Vec2, Vec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 use std::collections::HashMap;
@@ -26,16 +34,12 @@ pub struct KeyMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
-/// Vertices within this height of a key's highest point belong to its top surface. Generous
-/// enough for a real mesh's slightly uneven top, far smaller than the 12.5 mm black key step.
-const TOP_TOLERANCE: f32 = 0.0005;
-
 impl KeyMesh {
     /// The closed mesh of `shape`: its outline triangulated (constrained Delaunay) at
     /// `top_z`, the same triangles reversed at `bottom_z`, and a wall along every edge.
     pub fn extrude(shape: &KeyShape) -> KeyMesh {
         let outline = shape.outline.points();
-        let top = triangulate(&shape.outline);
+        let top = triangulate_outline(&shape.outline);
         let n = outline.len() as u32;
         let mut vertices: Vec<Vec3> = outline.iter().map(|p| p.extend(shape.top_z)).collect();
         vertices.extend(outline.iter().map(|p| p.extend(shape.bottom_z)));
@@ -71,60 +75,19 @@ impl KeyMesh {
         bad
     }
 
-    /// The key's shape as the mesh shows it: the outline of its top surface (the boundary of
-    /// the upward-facing triangles at its highest level), that height, and its lowest point.
-    pub fn shape(&self) -> Option<KeyShape> {
-        let top_z = self.vertices.iter().map(|v| v.z).reduce(f32::max)?;
-        let bottom_z = self.vertices.iter().map(|v| v.z).reduce(f32::min)?;
-        let on_top = |i: u32| self.vertices[i as usize].z >= top_z - TOP_TOLERANCE;
-        let faces_up = |t: &[u32; 3]| {
-            let [a, b, c] = t.map(|i| self.vertices[i as usize]);
-            (b - a).cross(c - a).z > 0.0
-        };
-        let top: Vec<&[u32; 3]> = self
-            .triangles
+    /// The key's shape as the mesh shows it: the outline of its top surface, that surface's
+    /// highest point and the mesh's lowest ([`top`] says how the top is found, and when a mesh
+    /// has none that can be trusted).
+    pub fn shape(&self) -> Result<KeyShape, top::TopError> {
+        let (outline, top_z) = top::top(&self.vertices, &self.triangles)?;
+        let bottom_z = self
+            .vertices
             .iter()
-            .filter(|t| t.iter().all(|&i| on_top(i)) && faces_up(t))
-            .collect();
-        let edges: std::collections::HashSet<(u32, u32)> = top
-            .iter()
-            .flat_map(|&&[a, b, c]| [(a, b), (b, c), (c, a)])
-            .collect();
-        let mut next: HashMap<u32, u32> = HashMap::new();
-        for &(from, to) in &edges {
-            if !edges.contains(&(to, from)) {
-                next.insert(from, to);
-            }
-        }
-        // Walk each boundary loop; the top's outline is the loop that encloses the most area.
-        let mut best: Option<Outline> = None;
-        let mut seen = std::collections::HashSet::new();
-        let mut starts: Vec<u32> = next.keys().copied().collect();
-        starts.sort_unstable();
-        for start in starts {
-            let mut ring = Vec::new();
-            let mut at = start;
-            while seen.insert(at) {
-                ring.push(self.vertices[at as usize].truncate());
-                match next.get(&at) {
-                    Some(&n) => at = n,
-                    None => break,
-                }
-            }
-            if at != start {
-                continue;
-            }
-            if let Some(outline) = Outline::new(simplify(ring))
-                && best
-                    .as_ref()
-                    .is_none_or(|b| outline.area().abs() > b.area().abs())
-            {
-                best = Some(outline);
-            }
-        }
-        Some(KeyShape {
+            .map(|v| v.z)
+            .fold(f32::INFINITY, f32::min);
+        Ok(KeyShape {
             key: self.key,
-            outline: best?,
+            outline,
             top_z,
             bottom_z,
             travel: standard_travel(self.key),
@@ -155,64 +118,18 @@ impl KeyMesh {
         text
     }
 
-    /// Parses Y-up OBJ text (`v` and `f` lines; faces with more than three corners are split
-    /// into a fan; `vt`/`vn` parts of face corners, negative indices and other statements are
-    /// handled or ignored as OBJ allows). `path` only names the file in errors.
+    /// Parses Y-up OBJ text, ours or Blender's ([`obj`]); `path` only names the file in errors.
     pub fn from_obj(key: Key, text: &str, path: &Path) -> Result<KeyMesh, DataError> {
-        let mut vertices = Vec::new();
-        let mut triangles = Vec::new();
-        for (i, line) in text.lines().enumerate() {
-            let at = Location::Line(i + 1);
-            let bad = |m: String| DataError::invalid(path, m).at(at);
-            let mut words = line.split_whitespace();
-            match words.next() {
-                Some("v") => {
-                    let coords: Vec<f32> = words
-                        .take(3)
-                        .map(str::parse)
-                        .collect::<Result<_, _>>()
-                        .map_err(|e| bad(format!("vertex coordinate: {e}")))?;
-                    let [x, y, z] = coords[..] else {
-                        return Err(bad("a vertex needs three coordinates".into()));
-                    };
-                    if ![x, y, z].iter().all(|c| c.is_finite()) {
-                        return Err(bad(format!("vertex ({x}, {y}, {z}) is not finite")));
-                    }
-                    vertices.push(from_y_up(Vec3::new(x, y, z)));
-                }
-                Some("f") => {
-                    let corners: Vec<u32> = words
-                        .map(|w| {
-                            obj_index(w, vertices.len()).ok_or_else(|| {
-                                bad(format!("face corner `{w}` is not a vertex defined above"))
-                            })
-                        })
-                        .collect::<Result<_, _>>()?;
-                    if corners.len() < 3 {
-                        return Err(bad("a face needs at least three corners".into()));
-                    }
-                    triangles.extend(
-                        (1..corners.len() - 1).map(|j| [corners[0], corners[j], corners[j + 1]]),
-                    );
-                }
-                _ => {}
-            }
-        }
-        if triangles.is_empty() {
-            return Err(DataError::invalid(path, "no faces"));
-        }
-        Ok(KeyMesh {
-            key,
-            vertices,
-            triangles,
-        })
+        obj::read(key, text, path)
     }
 }
 
-/// The 88 key meshes of a piano.
+/// The 88 key meshes of a piano, with the shape of each.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PianoMesh {
     keys: Vec<KeyMesh>,
+    /// Each mesh's [`KeyMesh::shape`], found when the meshes were made or read.
+    shapes: Vec<KeyShape>,
     /// How far the meshes were moved up on loading to put the white key tops at `z = 0` (see
     /// [`PianoMesh::read_dir`]). Motion captured over that piano needs the same shift.
     pub z_shift: f32,
@@ -224,12 +141,18 @@ pub const OBJ_CAP: crate::input::Cap = crate::input::Cap::mib(64, "a key mesh (O
 impl PianoMesh {
     /// The meshes of the standard keyboard.
     pub fn standard() -> PianoMesh {
+        let keys: Vec<KeyMesh> = Keyboard::standard()
+            .keys()
+            .iter()
+            .map(KeyMesh::extrude)
+            .collect();
+        let shapes = keys
+            .iter()
+            .map(|m| m.shape().expect("a standard key has a closed flat top"))
+            .collect();
         PianoMesh {
-            keys: Keyboard::standard()
-                .keys()
-                .iter()
-                .map(KeyMesh::extrude)
-                .collect(),
+            keys,
+            shapes,
             z_shift: 0.0,
         }
     }
@@ -261,12 +184,15 @@ impl PianoMesh {
             .collect()
     }
 
-    /// Reads a mesh folder — ours or FürElise's `piano_meshes/` — rotating Y-up to the piano
-    /// frame, then moving everything up or down so that the white key tops (their median) lie
-    /// at `z = 0` as the convention says; the move is kept in [`PianoMesh::z_shift`]. The one
-    /// validation of a mesh folder, for `dataset check` and every command that judges key
-    /// contact alike: every mesh closed and consistently oriented, and the meshes in key order
-    /// along the keyboard (a file holding another key's mesh would silently move that key).
+    /// Reads a mesh folder — ours or FürElise's `piano_meshes/` as Blender wrote them —
+    /// rotating Y-up to the piano frame, then moving everything up or down so that the white key
+    /// tops (their median) lie at `z = 0` as the convention says; the move is kept in
+    /// [`PianoMesh::z_shift`]. The one validation of a mesh folder, for `dataset check` and
+    /// every command that judges key contact alike, refusing with the file and the reason what
+    /// key contact cannot use: a coordinate that is not finite, a mesh of no extent, no top that
+    /// can be trusted ([`top`]: no face looking up, or a top open along an edge), and meshes out
+    /// of key order along the keyboard (a file holding another key's mesh would silently move
+    /// that key). A mesh need not be closed (see the module's doc).
     pub fn read_dir(dir: &Path) -> Result<PianoMesh, DataError> {
         if !dir.is_dir() {
             return Err(DataError::invalid(
@@ -279,14 +205,18 @@ impl PianoMesh {
             let path = dir.join(PianoMesh::file_name(key));
             let text = crate::input::read_to_string(&path, OBJ_CAP)?;
             let mesh = KeyMesh::from_obj(key, &text, &path)?;
-            let open = mesh.unmatched_edges().len();
-            if open > 0 {
+            let (low, high) = mesh
+                .vertices
+                .iter()
+                .fold((Vec3::MAX, Vec3::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
+            if (high - low).truncate().min_element() < MIN_EXTENT {
                 return Err(DataError::invalid(
                     &path,
                     format!(
-                        "the mesh of {} is not closed: {open} edges lack a partner running the \
-                         other way (a missing or flipped triangle)",
-                        key.name()
+                        "the mesh of {} spans {:.2} × {:.2} mm seen from above: no key is that small",
+                        key.name(),
+                        (high.x - low.x) * 1000.0,
+                        (high.y - low.y) * 1000.0
                     ),
                 ));
             }
@@ -305,27 +235,34 @@ impl PianoMesh {
                 v.z += z_shift;
             }
         }
-        Ok(PianoMesh { keys, z_shift })
+        let shapes = keys
+            .iter()
+            .map(|mesh| {
+                mesh.shape().map_err(|e| {
+                    DataError::invalid(
+                        dir.join(PianoMesh::file_name(mesh.key)),
+                        format!("the mesh of {}: {e}", mesh.key.name()),
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(PianoMesh {
+            keys,
+            shapes,
+            z_shift,
+        })
     }
 
     /// The keyboard these meshes describe: each key's top outline, rest height and extent.
     /// Travel is not part of a mesh; it takes the standard value of the key's colour.
-    pub fn keyboard(&self) -> Result<Keyboard, DataError> {
-        let shapes = self
-            .keys
-            .iter()
-            .map(|mesh| {
-                mesh.shape().ok_or_else(|| {
-                    DataError::invalid(
-                        PianoMesh::file_name(mesh.key),
-                        "mesh has no closed upward-facing top surface",
-                    )
-                })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Keyboard::from_shapes(shapes).expect("one shape per key, in key order"))
+    pub fn keyboard(&self) -> Keyboard {
+        Keyboard::from_shapes(self.shapes.clone()).expect("one shape per key, in key order")
     }
 }
+
+/// A key mesh narrower than this seen from above, along X or Y, is no key: 1 mm (the narrowest
+/// key top is about 10 mm wide).
+const MIN_EXTENT: f32 = 0.001;
 
 /// Each mesh's middle along the keyboard (the centre of its extent in y) must lie beyond the
 /// previous key's: white and black keys alternate with their middles in pitch order, so a mesh
@@ -359,7 +296,7 @@ fn check_key_order(keys: &[KeyMesh], dir: &Path) -> Result<(), DataError> {
 }
 
 /// Triangles (indices into the outline's points) covering the outline, counter-clockwise.
-fn triangulate(outline: &Outline) -> Vec<[u32; 3]> {
+fn triangulate_outline(outline: &Outline) -> Vec<[u32; 3]> {
     let points = outline.points();
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
     let mut index_of = HashMap::new();
@@ -391,30 +328,6 @@ fn triangulate(outline: &Outline) -> Vec<[u32; 3]> {
         .collect()
 }
 
-/// Drops corners that lie on the straight line through their neighbours.
-fn simplify(ring: Vec<Vec2>) -> Vec<Vec2> {
-    let n = ring.len();
-    (0..n)
-        .filter(|&i| {
-            let (prev, here, next) = (ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]);
-            (here - prev).perp_dot(next - here).abs() > 1e-12
-        })
-        .map(|i| ring[i])
-        .collect()
-}
-
-fn obj_index(word: &str, defined: usize) -> Option<u32> {
-    let index: i64 = word.split('/').next()?.parse().ok()?;
-    let zero_based = if index < 0 {
-        defined as i64 + index
-    } else {
-        index - 1
-    };
-    (0..defined as i64)
-        .contains(&zero_based)
-        .then_some(zero_based as u32)
-}
-
 fn to_y_up(p: Vec3) -> Vec3 {
     Vec3::new(p.x, p.z, -p.y)
 }
@@ -434,6 +347,7 @@ fn clean_zero(v: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Location;
 
     #[test]
     fn every_standard_key_mesh_is_closed_and_covers_its_outline() {
@@ -519,6 +433,17 @@ mod tests {
     fn quads_and_slash_indices_are_read() {
         let text = "v 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvn 0 1 0\nf 1//1 2//1 3//1 -1//1\n";
         let mesh = KeyMesh::from_obj(Key::A0, text, Path::new("0.obj")).unwrap();
-        assert_eq!(mesh.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        // Two triangles covering the square, facing where the quad faces (up).
+        assert_eq!(mesh.triangles.len(), 2);
+        let areas: Vec<f32> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+                (b - a).cross(c - a).z / 2.0
+            })
+            .collect();
+        assert!(areas.iter().all(|&a| a > 0.0), "{areas:?}");
+        assert!((areas.iter().sum::<f32>() - 1.0).abs() < 1e-6, "{areas:?}");
     }
 }
