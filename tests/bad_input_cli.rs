@@ -344,7 +344,10 @@ fn every_reader_refuses_what_dataset_check_refuses() {
     let first_face = text.find("\nf ").unwrap();
     let end = text[first_face + 1..].find('\n').unwrap() + first_face + 1;
     std::fs::write(&mesh, format!("{}{}", &text[..first_face], &text[end..])).unwrap();
-    cases.push((root, vec!["40.obj".into(), "C#4 is not closed".into()]));
+    cases.push((
+        root,
+        vec!["40.obj".into(), "the mesh of C#4: its top is open".into()],
+    ));
     let root = copy("swapped-mesh");
     let (a, c) = (root.join("piano/40.obj"), root.join("piano/42.obj"));
     let (ta, tc) = (std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
