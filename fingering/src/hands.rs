@@ -200,7 +200,8 @@ fn labelled(path: &Path) -> Result<Vec<(Hand, PlanNote)>, DataError> {
                     path,
                     format!(
                         "the {} at {:.3} s is on a track named for no hand (`Right Hand` / \
-                         `Left Hand`): there is nothing to compare the assignment with",
+                         `Left Hand`), and the file's tracks are not two that keep to their \
+                         registers: there is nothing to compare the assignment with",
                         n.key.name(),
                         n.onset_s
                     ),

@@ -94,6 +94,9 @@ pub struct ImportSummary {
     pub pedal_events: usize,
     /// Notes the MIDI files held that the keyboard could not take as they were.
     pub skipped: midi::Skipped,
+    /// Where the MIDI files' notes got their hands (`None` for PIG files, whose every note has
+    /// its hand).
+    pub hands: Option<midi::HandCounts>,
 }
 
 fn info(source: DataSource, files: &[PathBuf]) -> DatasetInfo {
@@ -147,6 +150,7 @@ pub(crate) fn write_performances(
     all_notes: &[Note],
     events: &[pedal::PedalEvent],
     skipped: midi::Skipped,
+    hands: midi::HandCounts,
 ) -> Result<ImportSummary, DataError> {
     metadata::write(&dataset.metadata_path(), metas)?;
     notes::write(&dataset.notes_path(), all_notes)?;
@@ -156,6 +160,7 @@ pub(crate) fn write_performances(
         notes: all_notes.len(),
         pedal_events: events.len(),
         skipped,
+        hands: Some(hands),
     })
 }
 
@@ -192,6 +197,7 @@ pub fn write_midi(
     let mut taken = HashSet::new();
     let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
     let mut skipped = midi::Skipped::default();
+    let mut hands = midi::HandCounts::default();
     for (path, perf) in files.iter().zip(performances) {
         let id = piece_id_for(path, &mut taken);
         let end = perf.notes.iter().map(|n| n.offset_s).fold(0.0, f64::max);
@@ -199,10 +205,11 @@ pub fn write_midi(
         all_notes.extend(perf.note_rows(&id));
         events.extend(perf.pedal_rows(&id));
         skipped.add(perf.skipped);
+        hands.add(perf.hand_counts());
         let bytes = data_schema::input::read(path, midi::CAP)?;
         data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
     }
-    write_performances(dataset, &metas, &all_notes, &events, skipped)
+    write_performances(dataset, &metas, &all_notes, &events, skipped, hands)
 }
 
 /// `tipiano import pig`: notes and their expert fingering (`source = truth`). A substitution
@@ -260,6 +267,7 @@ pub fn import_pig(
                 notes: all_notes.len(),
                 pedal_events: 0,
                 skipped: midi::Skipped::default(),
+                hands: None,
             })
         },
     )

@@ -336,6 +336,7 @@ pub fn import_furelise(
         piano.write_dir(&dataset.piano_dir())?;
         let (mut metas, mut all_notes, mut events) = (Vec::new(), Vec::new(), Vec::new());
         let mut skipped = midi::Skipped::default();
+        let mut hands = midi::HandCounts::default();
         for (done, p) in pieces.iter().enumerate() {
             let motion = read_motion(&p.folder, piano.z_shift)?;
             let midi_path = p.folder.join("midi.mid");
@@ -363,8 +364,9 @@ pub fn import_furelise(
             all_notes.extend(notes);
             events.extend(performance.pedal_rows(&p.id));
             skipped.add(performance.skipped);
+            hands.add(performance.hand_counts());
             progress(done + 1, pieces.len());
         }
-        write_performances(dataset, &metas, &all_notes, &events, skipped)
+        write_performances(dataset, &metas, &all_notes, &events, skipped, hands)
     })
 }

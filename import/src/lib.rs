@@ -18,6 +18,7 @@ pub mod midi;
 pub mod pickle;
 pub mod pig;
 pub mod plausibility;
+pub mod register;
 
 pub use dataset::{
     ImportMeta, ImportSummary, PIECES_META_COLUMNS, PiecesMeta, export_pig, import_midi,

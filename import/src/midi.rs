@@ -8,7 +8,9 @@
 //! doubles a chord on a second channel; two tracks share a note) and is merged into it — one
 //! note, the longer length, the louder velocity, counted in [`Skipped::doubled`]; a key struck
 //! again later while it sounds releases the earlier note at the new strike. Hands come from
-//! track names ([`hand_named`]: `Right Hand`, `RH`, `Links`, `MD`, …), else they are unknown.
+//! track names ([`hand_named`]: `Right Hand`, `RH`, `Links`, `MD`, …), else from two unnamed
+//! tracks that separate by register ([`crate::register`]), else they are unknown
+//! ([`HandsFrom`] says which).
 //! Bytes after the last track (padding) are read past and counted. midly's `strict` mode
 //! refuses truncated and malformed files.
 //!
@@ -20,6 +22,7 @@
 //! outside the 88 keys, notes of zero length, and notes never released (ended at the file's
 //! end).
 
+use crate::register::{self, TrackNote, TwoTracks};
 use data_schema::dataset::PieceId;
 use data_schema::tables::notes::Note;
 use data_schema::tables::pedal::PedalEvent;
@@ -50,8 +53,10 @@ pub struct MidiNote {
     pub key: Key,
     /// Note-on velocity 1..=127.
     pub velocity: u8,
-    /// The hand, from the track name.
+    /// The hand: from its track's name, or its track's register ([`HandsFrom`]).
     pub hand: Option<Hand>,
+    /// Its track, by index in the file.
+    pub track: usize,
 }
 
 /// What a MIDI file holds for Tipiano.
@@ -63,6 +68,25 @@ pub struct MidiPerformance {
     pub pedal: Vec<(f64, u8)>,
     /// What was not read as a note, or read with a guess.
     pub skipped: Skipped,
+    /// Where the notes' hands came from.
+    pub hands_from: HandsFrom,
+}
+
+/// Where a MIDI file's hands come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "from")]
+pub enum HandsFrom {
+    /// Tracks named for the hands ([`hand_named`]); notes on other tracks have none.
+    TrackNames,
+    /// Two unnamed tracks that separate by register ([`crate::register`]): the lower one is
+    /// the left hand.
+    Register(TwoTracks),
+    /// Not from the file: no track is named for a hand, and the notes are not on two tracks.
+    #[default]
+    Unknown,
+    /// Not from the file either: the notes lie on two unnamed tracks that do not separate by
+    /// register (voices, or sections one after the other).
+    TwoTracksCrossing(TwoTracks),
 }
 
 /// Notes of a MIDI file the keyboard could not take as they were, counted so that a summary
@@ -99,7 +123,45 @@ impl Skipped {
     }
 }
 
+/// How many notes got their hand which way: a summary's line.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct HandCounts {
+    /// From their tracks' names.
+    pub track_names: usize,
+    /// From two unnamed tracks that separate by register.
+    pub register: usize,
+    /// Not from the file.
+    pub none: usize,
+}
+
+impl HandCounts {
+    /// Adds another file's counts.
+    pub fn add(&mut self, other: HandCounts) {
+        self.track_names += other.track_names;
+        self.register += other.register;
+        self.none += other.none;
+    }
+}
+
 impl MidiPerformance {
+    /// How many of the notes got their hand which way.
+    pub fn hand_counts(&self) -> HandCounts {
+        let with = self.notes.iter().filter(|n| n.hand.is_some()).count();
+        let none = self.notes.len() - with;
+        match self.hands_from {
+            HandsFrom::Register(_) => HandCounts {
+                register: with,
+                none,
+                ..HandCounts::default()
+            },
+            _ => HandCounts {
+                track_names: with,
+                none,
+                ..HandCounts::default()
+            },
+        }
+    }
+
     /// The notes as rows of `notes.parquet` for `piece`, numbered in onset order.
     pub fn note_rows(&self, piece: &PieceId) -> Vec<Note> {
         self.notes
@@ -274,6 +336,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
                 key,
                 velocity: start.1,
                 hand: hands[start.2],
+                track: start.2,
             }),
             Err(_) => out.skipped.outside_keyboard += 1,
         }
@@ -323,6 +386,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<MidiPerformance, DataError> {
     }
     out.skipped.doubled = one_note_per_key(&mut out.notes);
     out.skipped.trailing_bytes = trailing;
+    out.hands_from = hands_from(&mut out.notes);
     out.notes
         .sort_by(|a, b| a.onset_s.total_cmp(&b.onset_s).then(a.key.cmp(&b.key)));
     Ok(out)
@@ -390,6 +454,37 @@ fn tracks_end(bytes: &[u8]) -> Option<usize> {
         at = end;
     }
     (at <= bytes.len()).then_some(at)
+}
+
+/// Where `notes`' hands come from, with the hands of two tracks that separate by register
+/// set on their notes.
+fn hands_from(notes: &mut [MidiNote]) -> HandsFrom {
+    if notes.iter().any(|n| n.hand.is_some()) {
+        return HandsFrom::TrackNames;
+    }
+    let tracked: Vec<TrackNote> = notes
+        .iter()
+        .map(|n| TrackNote {
+            track: n.track,
+            onset_s: n.onset_s,
+            offset_s: n.offset_s,
+            pitch: n.key.midi(),
+        })
+        .collect();
+    match register::judge(&tracked) {
+        Some(two) if two.separate() => {
+            for n in notes {
+                n.hand = Some(if n.track == two.lower_track {
+                    Hand::Left
+                } else {
+                    Hand::Right
+                });
+            }
+            HandsFrom::Register(two)
+        }
+        Some(two) => HandsFrom::TwoTracksCrossing(two),
+        None => HandsFrom::Unknown,
+    }
 }
 
 /// Makes every key sound one note at a time, whatever channel or track its notes came from
@@ -504,6 +599,62 @@ mod tests {
         let mut bytes = Vec::new();
         smf.write_std(&mut bytes).unwrap();
         bytes
+    }
+
+    #[test]
+    fn two_unnamed_tracks_are_the_hands_where_they_keep_to_their_registers() {
+        let end = || ev(0, TrackEventKind::Meta(MetaMessage::EndOfTrack));
+        // Quarter notes on one pitch per track, struck together four times.
+        let line = |pitch: u8| {
+            let mut track: Vec<TrackEvent<'static>> = Vec::new();
+            for _ in 0..4 {
+                track.push(ev(0, on(pitch, 80)));
+                track.push(ev(480, on(pitch, 0)));
+            }
+            track.push(end());
+            track
+        };
+        let two = |upper: u8, lower: u8| {
+            let timing = Timing::Metrical(u15::new(480));
+            decode(
+                &smf(Format::Parallel, timing, vec![line(upper), line(lower)]),
+                Path::new("t.mid"),
+            )
+            .unwrap()
+        };
+        // A melody over a bass, the upper staff first as notation programs write it.
+        let score = two(72, 48);
+        let HandsFrom::Register(judged) = score.hands_from else {
+            panic!("{:?}", score.hands_from);
+        };
+        assert_eq!((judged.lower_track, judged.upper_track), (1, 0));
+        assert_eq!((judged.together, judged.crossed), (4, 0));
+        for n in &score.notes {
+            let hand = if n.key.midi() == 48 {
+                Hand::Left
+            } else {
+                Hand::Right
+            };
+            assert_eq!(n.hand, Some(hand));
+        }
+        assert_eq!(
+            score.hand_counts(),
+            HandCounts {
+                register: 8,
+                ..HandCounts::default()
+            }
+        );
+        // Two tracks with one thing each said about hands: a track name wins.
+        let mut named = line(72);
+        named.insert(
+            0,
+            ev(0, TrackEventKind::Meta(MetaMessage::TrackName(b"RH"))),
+        );
+        let timing = Timing::Metrical(u15::new(480));
+        let bytes = smf(Format::Parallel, timing, vec![named, line(48)]);
+        let perf = decode(&bytes, Path::new("t.mid")).unwrap();
+        assert_eq!(perf.hands_from, HandsFrom::TrackNames);
+        assert_eq!(perf.hand_counts().none, 4);
     }
 
     #[test]

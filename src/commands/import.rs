@@ -32,8 +32,9 @@ pub struct ImportTarget {
 
 #[derive(Subcommand)]
 pub enum ImportCommand {
-    /// MIDI performances: notes with the full tempo map, hands from `Right Hand` / `Left Hand`
-    /// track names, the sustain pedal (CC64) as pedal.parquet, and a copy of each file.
+    /// MIDI performances: notes with the full tempo map, hands from track names (`Right Hand`,
+    /// `RH`, `Links`, `MD`, …) or from two unnamed tracks that keep to their registers, the
+    /// sustain pedal (CC64) as pedal.parquet, and a copy of each file.
     Midi {
         /// Standard MIDI files, one piece each.
         #[arg(required = true, num_args = 1..)]
@@ -122,7 +123,54 @@ pub fn run(command: ImportCommand) -> CommandResult {
         outln!("  pedal events   {}", summary.pedal_events);
         print_skipped(&summary.skipped);
     }
+    if let Some(hands) = &summary.hands {
+        print_hands(hands, None);
+    }
     Ok(())
+}
+
+/// Where the notes' hands came from; with one file's `from`, which tracks and how well they
+/// keep to their registers.
+pub fn print_hands(counts: &import::midi::HandCounts, from: Option<&import::midi::HandsFrom>) {
+    use import::midi::HandsFrom;
+    let mut parts = Vec::new();
+    if counts.track_names > 0 {
+        parts.push(format!("{} from the tracks' names", counts.track_names));
+    }
+    if counts.register > 0 {
+        parts.push(match from {
+            Some(HandsFrom::Register(two)) => format!(
+                "{} from the file's two unnamed tracks, which keep to their registers (track {} \
+                 the left hand, track {} the right; {} of {} pairs of notes sounding together \
+                 cross)",
+                counts.register, two.lower_track, two.upper_track, two.crossed, two.together
+            ),
+            _ => format!(
+                "{} from two unnamed tracks that keep to their registers",
+                counts.register
+            ),
+        });
+    }
+    if counts.none > 0 {
+        let why = match from {
+            Some(HandsFrom::TwoTracksCrossing(two)) if two.together == 0 => {
+                " (the file's two unnamed tracks never sound together: no sign of hands)".into()
+            }
+            Some(HandsFrom::TwoTracksCrossing(two)) => format!(
+                " (the file's two unnamed tracks cross in {} of {} pairs of notes sounding \
+                 together: voices, not hands)",
+                two.crossed, two.together
+            ),
+            _ => String::new(),
+        };
+        parts.push(format!(
+            "{} not given by the file, assigned note by note{why}",
+            counts.none
+        ));
+    }
+    if !parts.is_empty() {
+        outln!("  hands: {}", parts.join(", "));
+    }
 }
 
 /// What a MIDI import did not take as the file gave it, each reason by name, and nothing where
