@@ -72,7 +72,7 @@ fn long_version() -> &'static str {
             "{}\nbuilt-in models (SHA-256 of the ONNX files):",
             env!("CARGO_PKG_VERSION")
         );
-        for (name, hash) in synth::store::shipped_hashes() {
+        for (name, hash) in onnx::store::shipped_hashes() {
             text.push_str(&format!("\n  {name:<12} {hash}"));
         }
         text

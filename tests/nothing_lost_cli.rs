@@ -347,7 +347,7 @@ fn more_than_ten_notes_at_once_with_no_hands_named_take_hands_without_a_panic() 
     ]));
     assert_eq!(report["import"]["notes"], 6 + 11 + 12, "{report}");
     assert_eq!(report["import"]["skipped"]["doubled"], 6, "{report}");
-    assert_eq!(report["hands_assigned"], 29);
+    assert_eq!(report["hands"]["none"], 29);
     // The same file through the simulated pianist.
     let sim = dir.path().join("sim");
     let generate = tipiano(&[
@@ -413,7 +413,7 @@ fn inputs_that_are_not_files_or_are_too_large_are_refused_by_name() {
     let card = models.join("r1.json");
     let mut fields: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&card).unwrap()).unwrap();
-    fields["sha256"] = synth::store::sha256(&padded).into();
+    fields["sha256"] = onnx::store::sha256(&padded).into();
     std::fs::write(&card, fields.to_string()).unwrap();
     let stage2 = |models: &Path| {
         let out = d.join("s2");
@@ -439,7 +439,7 @@ fn inputs_that_are_not_files_or_are_too_large_are_refused_by_name() {
     );
     padded.truncate(padded.len() - (384 << 20));
     std::fs::write(models.join("r1.onnx"), &padded).unwrap();
-    fields["sha256"] = synth::store::sha256(&padded).into();
+    fields["sha256"] = onnx::store::sha256(&padded).into();
     std::fs::write(&card, fields.to_string()).unwrap();
     assert_fails(&stage2(&models), 1, &["r1.onnx", "not a usable ONNX model"]);
     std::fs::remove_file(models.join("r1.onnx")).unwrap();
@@ -903,7 +903,7 @@ fn an_installed_binary_runs_every_stage_without_its_checkout() {
         Command::new(&tipiano_copy)
             .args(args)
             .current_dir(&bin)
-            .env_remove(synth::store::ENV)
+            .env_remove(onnx::store::ENV)
             .env("HOME", dir.path())
             .output()
             .unwrap()
@@ -924,13 +924,13 @@ fn an_installed_binary_runs_every_stage_without_its_checkout() {
         .map(|r| r["method"].as_str().unwrap())
         .collect();
     assert_eq!(rows.last(), Some(&"Stage 4.3"), "{rows:?}");
-    assert_eq!(report["synth"]["models"], synth::store::BUILT_IN);
+    assert_eq!(report["synth"]["models"], onnx::store::BUILT_IN);
     let info: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("dataset.json")).unwrap()).unwrap();
     let models = &info["provenance"]["models"];
     assert_eq!(models["built_in"], true, "{models}");
     let hashes = models["sha256"].as_object().unwrap();
-    assert_eq!(hashes.len(), 5, "{models}");
+    assert_eq!(hashes.len(), onnx::store::NETWORKS.len(), "{models}");
     assert!(
         !info.to_string().contains(checkout),
         "no path of the build machine: {info}"
@@ -1002,10 +1002,7 @@ fn messages_say_what_is_wrong_and_who_holds_what() {
         "{text}"
     );
     // `RH` names the right hand.
-    assert!(
-        text.contains("8 notes from the file's track names"),
-        "{text}"
-    );
+    assert!(text.contains("hands: 8 from the tracks' names"), "{text}");
     // A dataset without captured motion: say so, and which motion it has.
     let o = out.to_str().unwrap();
     let page = d.join("p.html");

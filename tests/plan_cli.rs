@@ -14,20 +14,22 @@ fn beringer() -> Vec<PathBuf> {
     files
 }
 
+/// `tipiano corpus plan --json --pig FILES… extra…`, which must succeed.
+fn plan(files: &[PathBuf], extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["corpus".to_string(), "plan".into(), "--json".into()];
+    args.extend(extra.iter().map(|a| a.to_string()));
+    args.push("--pig".into());
+    args.extend(files.iter().map(|f| f.display().to_string()));
+    let out = tipiano(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", stderr(&out));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn the_planner_agrees_with_beringer_about_as_often_as_published_models_agree_with_pig() {
     let files = beringer();
     assert_eq!(files.len(), 34);
-    let mut args = vec![
-        "corpus".to_string(),
-        "plan".into(),
-        "--json".into(),
-        "--pig".into(),
-    ];
-    args.extend(files.iter().map(|f| f.display().to_string()));
-    let out = tipiano(&args.iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(out.status.success(), "{}", stderr(&out));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = &plan(&files, &["--method", "planner"])["planner"];
     assert_eq!(v["overall"]["notes"], 3276);
     let rate = v["overall"]["rate"].as_f64().unwrap();
     // 81.5 % measured, the same leave-one-file-out (fingering/README.md); published PIG models
@@ -46,13 +48,64 @@ fn the_planner_agrees_with_beringer_about_as_often_as_published_models_agree_wit
         })
         .unwrap();
     assert!(e_major["rate"].as_f64().unwrap() > 0.85, "{e_major}");
+    // Beringer's studies are played one note at a time: nothing to repair.
+    assert_eq!(v["repair"]["changed"], 0);
+}
 
-    let table = tipiano(&["corpus", "plan", "--pig", files[0].to_str().unwrap()]);
+#[test]
+fn the_published_argnn_fingers_beringer_as_its_authors_code_does() {
+    // 2826 of 3276 notes (86.3 %: right 1452 of 1638, left 1374 of 1638), as the reference's
+    // own modules and PyTorch finger them (`python -m train.argnn --reference …`).
+    let v = plan(&beringer(), &["--method", "argnn", "--method", "auto"]);
+    let argnn = &v["argnn"]["overall"];
+    assert_eq!(argnn["notes"], 3276);
+    let rate = argnn["rate"].as_f64().unwrap();
+    assert!((rate - 0.863).abs() <= 0.005, "ArGNN on Beringer: {rate}");
+    assert_eq!(argnn["right"]["matched"], 1452);
+    assert_eq!(argnn["left"]["matched"], 1374);
+    // auto (ArGNN weighed with what the hand cannot do) keeps what the network knows: chosen
+    // on studies of our own, it is no worse than the network here.
+    let auto = v["auto"]["overall"]["rate"].as_f64().unwrap();
+    assert!(auto >= rate - 0.01, "auto {auto} against ArGNN {rate}");
+}
+
+#[test]
+fn the_methods_are_reported_side_by_side() {
+    let files = &beringer()[..2];
+    let args: Vec<String> = [
+        "corpus", "plan", "--method", "planner", "--method", "argnn", "--pig",
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .chain(files.iter().map(|f| f.display().to_string()))
+    .collect();
+    let out = tipiano(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = stdout(&out);
+    let lines: Vec<&str> = table.lines().collect();
+    // One header naming both methods, one row per file with six rates, one overall row.
     assert!(
-        stdout(&table).contains("overall") && stdout(&table).contains("64–68 %"),
-        "{}",
-        stdout(&table)
+        lines[0].contains("planner") && lines[0].contains("argnn"),
+        "{table}"
     );
+    let overall = lines.iter().find(|l| l.starts_with("overall")).unwrap();
+    assert_eq!(overall.split_whitespace().count(), 2 + 6, "{overall}");
+    assert!(table.contains("64–68 %"), "{table}");
+    for m in ["planner:", "argnn:"] {
+        assert!(table.lines().any(|l| l.starts_with(m)), "{table}");
+    }
+    // A file of one hand only: the other hand has nothing to match, and says so.
+    let dir = tempfile::tempdir().unwrap();
+    let right_only = dir.path().join("right.txt");
+    std::fs::write(
+        &right_only,
+        "//Version: PianoFingering_v170101\n0\t0.0\t0.5\tC4\t64\t80\t0\t1\n1\t0.5\t1.0\tD4\t64\t80\t0\t2\n",
+    )
+    .unwrap();
+    let v = plan(&[right_only], &["--method", "argnn"]);
+    let file = &v["argnn"]["files"][0];
+    assert_eq!(file["left"]["notes"], 0);
+    assert_eq!(file["right"]["notes"], 2);
 }
 
 #[test]

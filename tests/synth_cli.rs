@@ -11,7 +11,6 @@ use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::Split;
 use data_schema::{Finger, Hand, Joint};
 use std::path::{Path, PathBuf};
-use synth::inputs::FingeringFrom;
 use synth::stage1::{Press, press_spans};
 
 fn fixture(path: &str) -> PathBuf {
@@ -81,7 +80,7 @@ fn pressing(root: &Path, piece: &str, hand: Hand) -> Vec<[bool; 5]> {
         .into_iter()
         .find(|p| p.piece_id.as_str() == piece)
         .unwrap();
-    let best = FingeringFrom::Dataset(data_schema::tables::fingering::Choice::Best);
+    let best = data_schema::tables::fingering::Choice::Best;
     let music = synth::inputs::Music::read(&dataset, best).unwrap();
     let presses: Vec<Press> = music.presses(&meta.piece_id).to_vec();
     let n = meta.n_frames as usize;
@@ -320,7 +319,7 @@ fn broken_networks_are_refused_by_name_and_leave_nothing_behind() {
             "corrupt/r1.onnx",
             "is not the file its card",
             &kept,
-            &synth::store::sha256(&flipped),
+            &onnx::store::sha256(&flipped),
         ],
     );
     std::fs::copy(fixture("models/huge/r1.onnx"), corrupt.join("r1.onnx")).unwrap();
@@ -458,7 +457,7 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     let tract_dir = dir.path().join("tract");
     let report = json(&synth(&root, &tract_dir, &["--stage", "4"]));
     assert_eq!(report["backend"], "tract");
-    assert_eq!(report["models"], synth::store::BUILT_IN);
+    assert_eq!(report["models"], onnx::store::BUILT_IN);
     let tract = read(&tract_dir, &piece);
     assert!(tract.joints().iter().copied().eq(Joint::all()));
     // The anchors are Stage 3's, bit for bit, whatever the networks said.
@@ -801,8 +800,8 @@ fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
         assert!(row["vs_reference"].is_null(), "{row}");
         assert!(row["f1"]["f1"].as_f64().unwrap() > 0.99, "{row}");
     }
-    // The planner's agreement with the experts, as `corpus plan` counts it on the same file.
-    let agreement = &report["auto_fingering"]["vs_truth"];
+    // auto's agreement with the experts, as `corpus plan` counts it on the same file.
+    let agreement = &report["notes_fingering"]["vs_truth"];
     let plan = tipiano(&[
         "corpus",
         "plan",
@@ -813,15 +812,37 @@ fn auto_fingering_drives_the_cascade_and_is_scored_against_the_experts() {
             .to_string(),
     ]);
     let plan: serde_json::Value = serde_json::from_slice(&plan.stdout).unwrap();
-    assert_eq!(agreement["notes"], plan["overall"]["notes"]);
-    assert_eq!(agreement["matched"], plan["overall"]["matched"]);
+    assert_eq!(agreement["notes"], plan["auto"]["overall"]["notes"]);
+    assert_eq!(agreement["matched"], plan["auto"]["overall"]["matched"]);
     let rate = agreement["matched"].as_f64().unwrap() / agreement["notes"].as_f64().unwrap();
     assert!((0.3..0.95).contains(&rate), "{agreement}");
-    // A scale, one note at a time in each hand: nothing held by one finger, nothing stretched.
-    let playable = &report["auto_fingering"]["playability"];
-    assert_eq!(playable["notes"], agreement["notes"]);
-    assert_eq!(playable["finger_on_two_keys"], 0, "{playable}");
-    assert_eq!(playable["beyond_reach"], 0, "{playable}");
+    // A scale, one note at a time in each hand: nothing held by one finger, nothing stretched,
+    // nothing repaired.
+    let repair = &report["notes_fingering"]["repair"];
+    assert_eq!(repair["found"]["notes"], agreement["notes"]);
+    for what in ["found", "left"] {
+        assert_eq!(repair[what]["finger_on_two_keys"], 0, "{repair}");
+        assert_eq!(repair[what]["beyond_reach"], 0, "{repair}");
+    }
+    assert_eq!(repair["changed"], 0, "{repair}");
+    // The planner alone, asked by name: its rows are labelled with it.
+    let planner = json(&synth(
+        &root,
+        &dir.path().join("planner"),
+        &["--stage", "2", "--fingering", "planner"],
+    ));
+    assert_eq!(planner["fingering"], "planner");
+    let labels = methods(&planner);
+    assert_eq!(labels.len(), 8);
+    assert_eq!(
+        labels[4..],
+        [
+            "Stage 1 (planner)",
+            "Stage 2.1 (planner)",
+            "Stage 2.2 (planner)",
+            "Stage 2.3 (planner)"
+        ]
+    );
 }
 
 /// The SHA-256 the card of network `name` in `dir` records.
@@ -838,6 +859,6 @@ fn sign(dir: &Path, name: &str) {
     let mut card: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&card_path).unwrap()).unwrap();
     let onnx = std::fs::read(dir.join(format!("{name}.onnx"))).unwrap();
-    card["sha256"] = synth::store::sha256(&onnx).into();
+    card["sha256"] = onnx::store::sha256(&onnx).into();
     std::fs::write(&card_path, card.to_string()).unwrap();
 }

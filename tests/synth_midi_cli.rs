@@ -73,12 +73,17 @@ fn three_real_performances_become_datasets_with_whole_hands() {
         let piece = report["piece"].as_str().unwrap().to_string();
         let notes = report["import"]["notes"].as_u64().unwrap();
         // Hands from the track names where the file has them, else every note assigned.
-        let (named, assigned) = (&report["hands_from_file"], &report["hands_assigned"]);
+        let (named, assigned) = (&report["hands"]["track_names"], &report["hands"]["none"]);
         if hands_named {
             assert_eq!(named.as_u64(), Some(notes), "{file}");
+            assert_eq!(report["hands_from"]["from"], "track_names");
         } else {
             assert_eq!(assigned.as_u64(), Some(notes), "{file}");
+            assert_eq!(report["hands_from"]["from"], "unknown");
         }
+        // Every note's hand is in `notes.hand` now, whichever way it came.
+        let written = notes::read(&Dataset::open(&out).unwrap().notes_path()).unwrap();
+        assert!(written.iter().all(|n| n.hand.is_some()), "{file}");
         // The dataset is whole and every other command reads it.
         let check = tipiano(&["dataset", "check", out.to_str().unwrap()]);
         assert!(check.status.success(), "{file}: {}", stderr(&check));
@@ -211,4 +216,61 @@ fn a_fingering_file_fingers_the_notes_it_matches_and_nothing_else() {
     ]);
     assert_fails(&again, 1, &["not empty"]);
     assert_eq!(codes_by_note(&raw), codes_by_note(&hands));
+}
+
+#[test]
+fn a_score_of_two_unnamed_tracks_gets_its_hands_from_them() {
+    // Notation software's export: two unnamed tracks, the upper staff first (425 notes), the
+    // lower second (385), as mido counts them (tests/fixtures/NOTICE.md).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bach");
+    let midi = performance("bach_midi_score.mid");
+    let report = synth_midi(&midi, &out, &["--stage", "1"]);
+    assert_eq!(report["hands_from"]["from"], "register", "{report}");
+    assert_eq!(report["hands_from"]["lower_track"], 1);
+    assert_eq!(report["hands_from"]["upper_track"], 0);
+    assert_eq!(report["hands_from"]["crossed"], 0);
+    assert_eq!(report["hands"]["register"], 810);
+    assert_eq!(report["hands"]["none"], 0);
+    let written = notes::read(&Dataset::open(&out).unwrap().notes_path()).unwrap();
+    let count = |hand| written.iter().filter(|n| n.hand == Some(hand)).count();
+    assert_eq!(count(data_schema::Hand::Right), 425);
+    assert_eq!(count(data_schema::Hand::Left), 385);
+    // The summary says which way the hands came.
+    let table = tipiano(&[
+        "synth",
+        "--midi",
+        midi.to_str().unwrap(),
+        "--stage",
+        "1",
+        "--out",
+        dir.path().join("table").to_str().unwrap(),
+    ]);
+    assert!(table.status.success(), "{}", stderr(&table));
+    let said = crate::common::stdout(&table);
+    assert!(
+        said.contains("810 from the file's two unnamed tracks")
+            && said.contains("track 1 the left"),
+        "{said}"
+    );
+    // `import midi` reads them the same way.
+    let imported = dir.path().join("imported");
+    let import = tipiano(&[
+        "import",
+        "midi",
+        "--out",
+        imported.to_str().unwrap(),
+        "--period",
+        "Baroque",
+        "--difficulty",
+        "4",
+        midi.to_str().unwrap(),
+    ]);
+    assert!(import.status.success(), "{}", stderr(&import));
+    assert!(
+        crate::common::stdout(&import)
+            .contains("810 from two unnamed tracks that keep to their registers")
+    );
+    let notes = notes::read(&Dataset::open(&imported).unwrap().notes_path()).unwrap();
+    assert!(notes.iter().all(|n| n.hand.is_some()));
 }

@@ -1,13 +1,19 @@
 //! Fingering from notes alone: what the simulated performer fingers its music with, and what
 //! synthesis from a MIDI file needs when nobody annotated it.
 //!
-//! [`planner`] fingers one hand's notes at least biomechanical cost; [`hands`] first says which
-//! hand plays each note where the file does not (one track, no hand names).
+//! [`planner`] fingers one hand's notes at least biomechanical cost, [`argnn`] with the
+//! published ArGNN networks, and [`method`] puts them behind one trait with `auto`, the two
+//! combined; [`repair`] makes any of their fingerings playable ([`playability`] says what is
+//! not). [`hands`] first says which hand plays each note where the file does not (no hand
+//! names, and no two tracks that keep to their registers).
 #![deny(missing_docs)]
 
+pub mod argnn;
 pub mod hands;
+pub mod method;
 pub mod planner;
 pub mod playability;
+pub mod repair;
 
 /// How often a guess (the planner's finger, the assigned hand) agrees with a reference.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]

@@ -19,9 +19,7 @@
 //!
 //! Intervals are in semitones and mirrored for the left hand, so one table serves both hands.
 
-use crate::Agreement;
-use data_schema::{DataError, Finger, Hand, Key, PerHand};
-use std::path::PathBuf;
+use data_schema::{Finger, Hand, Key};
 
 /// One note to finger.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,6 +131,15 @@ fn step_cost(
             (rules.same_finger() + 0.5 * d.abs() as f64) * (1.0 - 0.7 * time)
         };
     }
+    if rules == Rules::Physical {
+        let (lo, hi, s) = if fa < fb { (fa, fb, d) } else { (fb, fa, -d) };
+        let (_, impractical) = span_cost(lo, hi, s);
+        return if impractical > 0.0 {
+            (10.0 + 2.0 * impractical) * (1.0 - 0.8 * time)
+        } else {
+            0.0
+        };
+    }
     let mut cost = if d == 0 {
         if ioi_s < 0.12 { 0.0 } else { 1.0 }
     } else {
@@ -186,8 +193,20 @@ fn step_cost(
 
 /// Cost of a single group's own fingering: weak fingers, the thumb on black, and the spans
 /// between adjacent fingers of a chord.
-fn group_cost(hand: Hand, keys: &[Key], fingers: &[u8]) -> f64 {
+fn group_cost(hand: Hand, keys: &[Key], fingers: &[u8], rules: Rules) -> f64 {
     let mut cost = 0.0;
+    if rules == Rules::Physical {
+        for i in 1..keys.len() {
+            let (fa, fb) = (fingers[i - 1], fingers[i]);
+            let (lo, hi, s) = if fa < fb {
+                (fa, fb, interval(hand, keys[i - 1], keys[i]))
+            } else {
+                (fb, fa, interval(hand, keys[i], keys[i - 1]))
+            };
+            cost += 20.0 * span_cost(lo, hi, s).1;
+        }
+        return cost;
+    }
     for (&k, &f) in keys.iter().zip(fingers) {
         if f >= 4 {
             cost += 1.0;
@@ -268,6 +287,11 @@ pub enum Rules {
     /// struck (a bass note under a melody); Parncutt's three-note rules ([`triple_cost`]); a
     /// finger moving legato to another key costing [`SAME_FINGER`].
     Full,
+    /// What a hand cannot do, and nothing of taste: a finger on a key still held by another
+    /// note, a finger moving legato to another key, keys beyond the practical span of their
+    /// fingers (each with [`Rules::Full`]'s costs). For weighing another judge's fingering
+    /// ([`plan_preferring`]) only where the hand objects.
+    Physical,
 }
 
 impl Rules {
@@ -275,7 +299,7 @@ impl Rules {
     fn same_finger(self) -> f64 {
         match self {
             Rules::Simulated => SAME_FINGER_SIMULATED,
-            Rules::Full => SAME_FINGER,
+            Rules::Full | Rules::Physical => SAME_FINGER,
         }
     }
 }
@@ -291,6 +315,21 @@ pub const SAME_FINGER: f64 = 14.0;
 /// A finger holding a key cannot take another: the cost of asking it to.
 const FINGER_HOLDING: f64 = 20.0;
 
+/// What striking `key` with finger `f` costs while finger `held_f` holds `held_key`: a finger
+/// cannot take a second key ([`FINGER_HOLDING`]), and two fingers cannot hold keys beyond
+/// their practical span (as a chord's fingers: 20 a semitone), the held key being fixed.
+fn held_cost(hand: Hand, (held_f, held_key): (u8, Key), (f, key): (u8, Key)) -> f64 {
+    if held_f == f {
+        return if held_key == key { 0.0 } else { FINGER_HOLDING };
+    }
+    let (lo, hi, s) = if held_f < f {
+        (held_f, f, interval(hand, held_key, key))
+    } else {
+        (f, held_f, interval(hand, key, held_key))
+    };
+    20.0 * span_cost(lo, hi, s).1
+}
+
 /// The planned finger of every note of `notes`, all played by `hand`, in input order, by every
 /// rule ([`Rules::Full`]).
 pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
@@ -299,6 +338,24 @@ pub fn plan(hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
 
 /// [`plan`] by `rules`.
 pub fn plan_with(hand: Hand, notes: &[PlanNote], rules: Rules) -> Vec<Finger> {
+    plan_preferring(hand, notes, rules, &|_, _| 0.0)
+}
+
+/// [`plan_with`], with `preference(i, finger)` added to the cost of giving note `i` (of `notes`)
+/// `finger`: another judge's opinion of each note, weighed with the hand's mechanics.
+pub fn plan_preferring(
+    hand: Hand,
+    notes: &[PlanNote],
+    rules: Rules,
+    preference: &dyn Fn(usize, Finger) -> f64,
+) -> Vec<Finger> {
+    let finger = |f: u8| Finger::from_number(i64::from(f)).expect("fingers are 1..=5");
+    let preferred = |g: &[usize], fingers: &[u8]| -> f64 {
+        g.iter()
+            .zip(fingers)
+            .map(|(&i, &f)| preference(i, finger(f)))
+            .sum()
+    };
     // At most five notes to a chord: one hand's fingers.
     let groups = onset_groups(notes, CHORD_WINDOW_S, 5);
     let mut fingers = vec![Finger::Thumb; notes.len()];
@@ -318,7 +375,7 @@ pub fn plan_with(hand: Hand, notes: &[PlanNote], rules: Rules) -> Vec<Finger> {
     cost.push(
         options[0]
             .iter()
-            .map(|f| group_cost(hand, &first_keys, f))
+            .map(|f| group_cost(hand, &first_keys, f, rules) + preferred(&groups[0], f))
             .collect(),
     );
     back.push(vec![0; options[0].len()]);
@@ -333,22 +390,20 @@ pub fn plan_with(hand: Hand, notes: &[PlanNote], rules: Rules) -> Vec<Finger> {
         // key at this onset along the best way into that state.
         let holding: Vec<Vec<(u8, Key)>> = match rules {
             Rules::Simulated => Vec::new(),
-            Rules::Full => (0..options[g - 1].len())
+            Rules::Full | Rules::Physical => (0..options[g - 1].len())
                 .map(|s| holding_at(notes, &groups, &options, &back, g, s, longest_s))
                 .collect(),
         };
         for fb in &options[g] {
-            let own = group_cost(hand, &next_keys, fb);
+            let own = group_cost(hand, &next_keys, fb, rules) + preferred(next, fb);
             let mut best = (f64::INFINITY, 0);
             for (s, fa) in options[g - 1].iter().enumerate() {
                 let mut t = 0.0;
                 if let Some(holding) = holding.get(s) {
                     for (j, &b) in next.iter().enumerate() {
-                        t += FINGER_HOLDING
-                            * holding
-                                .iter()
-                                .filter(|&&(f, k)| f == fb[j] && k != notes[b].key)
-                                .count() as f64;
+                        for &(f, k) in holding {
+                            t += held_cost(hand, (f, k), (fb[j], notes[b].key));
+                        }
                     }
                 }
                 for (j, &b) in next.iter().enumerate() {
@@ -485,43 +540,6 @@ fn holding_at(
         state = back[k][state];
         k -= 1;
     }
-}
-
-/// Plans the notes of each PIG file and counts how often the plan is the file's fingering
-/// (the general match rate of the PIG literature), file by file.
-pub fn agreement_with_pig(
-    files: &[PathBuf],
-) -> Result<Vec<(PathBuf, PerHand<Agreement>)>, DataError> {
-    files
-        .iter()
-        .map(|path| {
-            let notes: Vec<_> = import::pig::read(path)?
-                .iter()
-                .map(|n| (n.hand, PlanNote::from(n), n.finger))
-                .collect();
-            Ok((path.clone(), agreement(&notes)))
-        })
-        .collect()
-}
-
-/// Plans each hand of `notes` (`(hand, note, reference finger)`) and counts the agreement with
-/// the reference, per hand and for both.
-pub fn agreement(notes: &[(Hand, PlanNote, Finger)]) -> PerHand<Agreement> {
-    let [left, right] = Hand::BOTH.map(|hand| {
-        let mine: Vec<&(Hand, PlanNote, Finger)> = notes.iter().filter(|n| n.0 == hand).collect();
-        let planned = plan(hand, &mine.iter().map(|n| n.1).collect::<Vec<_>>());
-        Agreement {
-            matched: planned
-                .iter()
-                .zip(&mine)
-                .filter(|(p, n)| **p == n.2)
-                .count(),
-            notes: mine.len(),
-        }
-    });
-    let mut both = left;
-    both.add(right);
-    PerHand { left, right, both }
 }
 
 #[cfg(test)]

@@ -20,6 +20,11 @@ pub struct Playability {
 }
 
 impl Playability {
+    /// Pairs of notes the hand cannot play as fingered.
+    pub fn problems(&self) -> usize {
+        self.finger_on_two_keys + self.beyond_reach
+    }
+
     /// Both counts added.
     pub fn add(&mut self, other: Playability) {
         self.notes += other.notes;
@@ -30,12 +35,43 @@ impl Playability {
 
 /// Checks `fingers` (one per note) on `notes`, all played by `hand`.
 pub fn check(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Playability {
-    let mut order: Vec<usize> = (0..notes.len()).collect();
-    order.sort_by(|&a, &b| notes[a].onset_s.total_cmp(&notes[b].onset_s));
     let mut out = Playability {
         notes: notes.len(),
         ..Playability::default()
     };
+    problems(hand, notes, fingers, |problem, _, _| match problem {
+        Problem::FingerOnTwoKeys => out.finger_on_two_keys += 1,
+        Problem::BeyondReach => out.beyond_reach += 1,
+    });
+    out
+}
+
+/// Which of `notes` take part in a problem [`check`] counts.
+pub fn offending(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Vec<bool> {
+    let mut out = vec![false; notes.len()];
+    problems(hand, notes, fingers, |_, a, b| {
+        out[a] = true;
+        out[b] = true;
+    });
+    out
+}
+
+/// What is wrong with a pair of notes sounding together.
+enum Problem {
+    FingerOnTwoKeys,
+    BeyondReach,
+}
+
+/// Calls `found` with every pair of notes (indices into `notes`) that sound together and that
+/// `fingers` cannot play.
+fn problems(
+    hand: Hand,
+    notes: &[PlanNote],
+    fingers: &[Finger],
+    mut found: impl FnMut(Problem, usize, usize),
+) {
+    let mut order: Vec<usize> = (0..notes.len()).collect();
+    order.sort_by(|&a, &b| notes[a].onset_s.total_cmp(&notes[b].onset_s));
     for (k, &a) in order.iter().enumerate() {
         // Every later note that starts while `a` is held sounds with it: a release less than
         // 20 ms after the next strike is the key coming up as the next goes down (a finger
@@ -47,16 +83,19 @@ pub fn check(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Playability 
         {
             let (fa, fb) = (fingers[a].number(), fingers[b].number());
             if fa == fb {
-                out.finger_on_two_keys += usize::from(notes[a].key != notes[b].key);
+                if notes[a].key != notes[b].key {
+                    found(Problem::FingerOnTwoKeys, a, b);
+                }
                 continue;
             }
             let (lo, hi) = if fa < fb { (a, b) } else { (b, a) };
             let [min_prac, .., max_prac] = spans(fa.min(fb), fa.max(fb));
             let span = interval(hand, notes[lo].key, notes[hi].key);
-            out.beyond_reach += usize::from(span < min_prac || span > max_prac);
+            if span < min_prac || span > max_prac {
+                found(Problem::BeyondReach, a, b);
+            }
         }
     }
-    out
 }
 
 #[cfg(test)]

@@ -112,7 +112,7 @@ fn load_r1(card: &[u8], graph: &[u8]) {
             ("fingering", synth::features::FINGERING_WIDTH),
         ];
         let loaded = synth::model::Network::load(
-            &synth::store::ModelStore::Dir(dir.path().to_path_buf()),
+            &onnx::store::ModelStore::Dir(dir.path().to_path_buf()),
             "r1",
             synth::model::Backend::Tract,
             &inputs,
@@ -138,16 +138,16 @@ fn read_onnx(bytes: &[u8]) {
     let card = std::fs::read(fixtures().join("models/huge/r1.json")).unwrap_or_default();
     let mut card: serde_json::Value = serde_json::from_slice(&card).unwrap_or_default();
     if let Some(fields) = card.as_object_mut() {
-        fields.insert("sha256".into(), synth::store::sha256(bytes).into());
+        fields.insert("sha256".into(), onnx::store::sha256(bytes).into());
     }
     load_r1(card.to_string().as_bytes(), bytes);
 }
 
 /// A mutated ONNX graph walked for its tensor names as `synth` does before ort sees a file
-/// ([`synth::onnx_names`]): the walk that once made a list of 3.2 GB for a file padded with
+/// ([`onnx::onnx_names`]): the walk that once made a list of 3.2 GB for a file padded with
 /// zeros. Its seeds include such a padded graph.
 fn read_onnx_names(bytes: &[u8]) {
-    let _ = synth::onnx_names::name_with_nul(bytes);
+    let _ = onnx::onnx_names::name_with_nul(bytes);
 }
 
 /// The R1 graphs, and the first of them padded with 4 MiB of zeros and of `0xff` bytes (as a

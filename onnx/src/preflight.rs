@@ -6,7 +6,7 @@
 //! checked ([`crate::onnx_names`]) and, for tract, tract's own parse and optimisation (what
 //! ort-tract runs at commit) are run first where a panic can be caught.
 
-use crate::model::Backend;
+use crate::backend::Backend;
 use tract_onnx::prelude::{Framework, InferenceModelExt};
 
 /// `Err` with the reason when `model` must not be handed to ort on `backend`.

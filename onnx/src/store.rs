@@ -1,7 +1,8 @@
 //! Where the networks come from: built into the program, or a folder a user names.
 //!
 //! The shipped models (`models/` of the repository the program was built from: the networks
-//! of Stages 2–4, their cards, and the prior they were trained with, about 5 MB) are compiled
+//! of Stages 2–4, their cards, the prior they were trained with, and the ArGNN fingering
+//! networks, about 7 MB) are compiled
 //! into the binary, so that a `tipiano` installed with `cargo install`, copied to another
 //! machine or left behind by a removed checkout still runs every stage. Both backends load an
 //! ONNX graph from memory, so nothing is unpacked to disk. `--models DIR` (or the
@@ -9,12 +10,11 @@
 //!
 //! Every file is checked before use whichever the store: a card must name the network and the
 //! stage it is asked for and record the SHA-256 of its ONNX file, which must match
-//! ([`crate::model::Network::load`]); provenance names models by those hashes, never by a
+//! ([`crate::graph::Card`]); provenance names models by those hashes, never by a
 //! machine's paths ([`ModelStore::provenance`]).
 
 use data_schema::DataError;
 use data_schema::input::Cap;
-use prior::Prior;
 use sha2::Digest;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -45,19 +45,56 @@ const SHIPPED: &[(&str, &[u8])] = &[
         include_bytes!("../../models/pose_refine.json"),
     ),
     (
+        "argnn_right_encoder.onnx",
+        include_bytes!("../../models/argnn_right_encoder.onnx"),
+    ),
+    (
+        "argnn_right_encoder.json",
+        include_bytes!("../../models/argnn_right_encoder.json"),
+    ),
+    (
+        "argnn_right_decoder.onnx",
+        include_bytes!("../../models/argnn_right_decoder.onnx"),
+    ),
+    (
+        "argnn_right_decoder.json",
+        include_bytes!("../../models/argnn_right_decoder.json"),
+    ),
+    (
+        "argnn_left_encoder.onnx",
+        include_bytes!("../../models/argnn_left_encoder.onnx"),
+    ),
+    (
+        "argnn_left_encoder.json",
+        include_bytes!("../../models/argnn_left_encoder.json"),
+    ),
+    (
+        "argnn_left_decoder.onnx",
+        include_bytes!("../../models/argnn_left_decoder.onnx"),
+    ),
+    (
+        "argnn_left_decoder.json",
+        include_bytes!("../../models/argnn_left_decoder.json"),
+    ),
+    (
         "prior.parquet",
         include_bytes!("../../models/prior.parquet"),
     ),
     ("prior.json", include_bytes!("../../models/prior.json")),
 ];
 
-/// The networks of the cascade, by file stem, with the stage each is.
-pub const NETWORKS: [(&str, &str); 5] = [
+/// Every network Tipiano runs, by file stem, with the stage each is: the cascade's, and the
+/// ArGNN fingering networks (`fingering`).
+pub const NETWORKS: [(&str, &str); 9] = [
     ("r1", "2.1"),
     ("r2", "2.2"),
     ("wrist", "3"),
     ("pose", "4.1"),
     ("pose_refine", "4.2"),
+    ("argnn_right_encoder", "fingering"),
+    ("argnn_right_decoder", "fingering"),
+    ("argnn_left_encoder", "fingering"),
+    ("argnn_left_decoder", "fingering"),
 ];
 
 /// Where the networks (and the prior they were trained with) come from.
@@ -107,19 +144,6 @@ impl ModelStore {
                     DataError::invalid(self.path(name), "not among the built-in models")
                 }),
             ModelStore::Dir(dir) => data_schema::input::read(&dir.join(name), cap).map(Cow::Owned),
-        }
-    }
-
-    /// The prior the networks were trained with (`prior.parquet` and `prior.json`), used where
-    /// a dataset has none of its own.
-    pub fn prior(&self) -> Result<Prior, DataError> {
-        match self {
-            ModelStore::Shipped => Prior::from_bytes(
-                &self.path(data_schema::dataset::files::PRIOR),
-                &self.read(data_schema::dataset::files::PRIOR, PRIOR_CAP)?,
-                &self.read(data_schema::dataset::files::PRIOR_JSON, PRIOR_CAP)?,
-            ),
-            ModelStore::Dir(dir) => Prior::read(&dir.join(data_schema::dataset::files::PRIOR)),
         }
     }
 
@@ -212,11 +236,5 @@ mod tests {
         }
         let hashes = shipped_hashes();
         assert!(hashes.iter().all(|(_, h)| h.len() == 64), "{hashes:?}");
-    }
-
-    #[test]
-    fn the_built_in_prior_reads_as_the_folder_s() {
-        let dir = ModelStore::Dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("../models"));
-        assert_eq!(ModelStore::Shipped.prior().unwrap(), dir.prior().unwrap());
     }
 }

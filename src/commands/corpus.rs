@@ -8,9 +8,15 @@ use corpus::noise::NoiseModel;
 use data_schema::PerHand;
 use data_schema::tables::metadata::Period;
 use fingering::Agreement;
-use fingering::planner::agreement_with_pig;
-use std::path::PathBuf;
+use fingering::method::{Judged, Method, agreement_with_pig};
+use fingering::repair::Repair;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// `--method`: auto, planner or argnn.
+pub fn parse_method(text: &str) -> Result<Method, String> {
+    Method::parse(text).ok_or_else(|| format!("`{text}` is not auto, planner or argnn"))
+}
 
 #[derive(Subcommand)]
 pub enum CorpusCommand {
@@ -34,8 +40,8 @@ pub enum CorpusCommand {
         #[arg(long, default_value = "furelise")]
         noise: String,
         /// Simulate performances of these real MIDI files instead of composing pieces (one piece
-        /// per file; hands from `Right Hand` / `Left Hand` tracks, else assigned as `corpus
-        /// hands` measures it).
+        /// per file; hands from `Right Hand` / `Left Hand` tracks or two unnamed tracks that
+        /// keep to their registers, else assigned as `corpus hands` measures it).
         #[arg(long, num_args = 1..)]
         midi: Vec<PathBuf>,
         /// The period to record for `--midi` pieces.
@@ -45,12 +51,23 @@ pub enum CorpusCommand {
         #[arg(long)]
         json: bool,
     },
-    /// Run the fingering planner on the notes of PIG files and report how often it matches
-    /// their fingering (the general match rate of the PIG literature), per file and overall.
+    /// Finger the notes of PIG files from the notes alone and report how often each method
+    /// matches their fingering (the general match rate of the PIG literature), per file, hand
+    /// and overall.
     Plan {
         /// PIG fingering files (`//Version: PianoFingering_v170101`).
         #[arg(long, required = true, num_args = 1..)]
         pig: Vec<PathBuf>,
+        /// The methods, side by side: auto (ArGNN and the planner combined), planner, argnn
+        /// (the published networks alone). Give it more than once for several.
+        #[arg(long, default_values = ["auto"], value_parser = parse_method, action = clap::ArgAction::Append)]
+        method: Vec<Method>,
+        /// Where ArGNN's networks come from (default: TIPIANO_MODELS, else the built-in ones).
+        #[arg(long)]
+        models: Option<PathBuf>,
+        /// Which ONNX implementation runs them: tract (built in) or onnxruntime.
+        #[arg(long, default_value = "tract", value_parser = super::synth::parse_backend)]
+        backend: onnx::Backend,
         /// Print as JSON.
         #[arg(long)]
         json: bool,
@@ -59,7 +76,8 @@ pub enum CorpusCommand {
     /// `corpus generate --midi` does for a one-track file, and report how often the
     /// assignment is the files' (per file and overall).
     Hands {
-        /// MIDI files with `Right Hand` / `Left Hand` tracks, or PIG files.
+        /// MIDI files with `Right Hand` / `Left Hand` tracks (or two unnamed tracks that keep
+        /// to their registers), or PIG files.
         #[arg(required = true, num_args = 1..)]
         files: Vec<PathBuf>,
         /// Print as JSON.
@@ -70,11 +88,28 @@ pub enum CorpusCommand {
 
 pub fn run(command: CorpusCommand) -> CommandResult {
     match command {
-        CorpusCommand::Plan { pig, json } => print_agreement(
-            &agreement_with_pig(&pig)?,
+        CorpusCommand::Plan {
+            pig,
+            method,
+            models,
+            backend,
             json,
-            "general match rate against the files' fingering (best published PIG models: 64–68 %)",
-        ),
+        } => {
+            let store = onnx::ModelStore::chosen(models);
+            let mut results = Vec::new();
+            for m in method {
+                let mut fingerer = m.fingerer(&store, backend)?;
+                let files = agreement_with_pig(&pig, fingerer.as_mut())?;
+                results.push((m, plan_report(&files)));
+            }
+            if json {
+                let by_method: std::collections::BTreeMap<&str, &PlanReport> =
+                    results.iter().map(|(m, r)| (m.as_str(), r)).collect();
+                return print_json(&by_method);
+            }
+            print_plan(&results);
+            Ok(())
+        }
         CorpusCommand::Hands { files, json } => print_agreement(
             &fingering::hands::agreement_with_files(&files)?,
             json,
@@ -142,7 +177,7 @@ struct Generated<'a> {
     summary: corpus::generate::Summary,
 }
 
-/// `corpus plan --json`, `corpus hands --json`.
+/// `corpus hands --json`.
 #[derive(serde::Serialize)]
 struct AgreementReport {
     files: Vec<FileAgreement>,
@@ -159,6 +194,18 @@ struct Overall {
     right: Agreement,
 }
 
+impl Overall {
+    fn of(total: &PerHand<Agreement>) -> Overall {
+        Overall {
+            left: total.left,
+            matched: total.both.matched,
+            notes: total.both.notes,
+            rate: total.both.rate(),
+            right: total.right,
+        }
+    }
+}
+
 #[derive(serde::Serialize)]
 struct FileAgreement {
     file: String,
@@ -167,8 +214,144 @@ struct FileAgreement {
     rate: Option<f64>,
 }
 
-/// Each file's agreement and all of them together, as a table or JSON; `says` what the
-/// rate is.
+impl FileAgreement {
+    fn of(path: &Path, a: &PerHand<Agreement>) -> FileAgreement {
+        FileAgreement {
+            file: path.display().to_string(),
+            left: a.left,
+            right: a.right,
+            rate: a.both.rate(),
+        }
+    }
+}
+
+/// Every file's agreement added.
+fn total<'a>(each: impl Iterator<Item = &'a PerHand<Agreement>>) -> PerHand<Agreement> {
+    let mut total = PerHand::<Agreement>::default();
+    for a in each {
+        total.left.add(a.left);
+        total.right.add(a.right);
+        total.both.add(a.both);
+    }
+    total
+}
+
+/// One method's line of `corpus plan --json`: its agreement per file and overall, and what
+/// making its fingerings playable changed.
+#[derive(serde::Serialize)]
+struct PlanReport {
+    files: Vec<PlanFile>,
+    overall: Overall,
+    repair: Repair,
+    #[serde(skip)]
+    total: PerHand<Agreement>,
+}
+
+#[derive(serde::Serialize)]
+struct PlanFile {
+    #[serde(flatten)]
+    agreement: FileAgreement,
+    repair: Repair,
+}
+
+fn plan_report(files: &[(PathBuf, Judged)]) -> PlanReport {
+    let total = total(files.iter().map(|(_, j)| &j.agreement));
+    let mut repair = Repair::default();
+    for (_, j) in files {
+        repair.add(j.repair);
+    }
+    PlanReport {
+        files: files
+            .iter()
+            .map(|(path, j)| PlanFile {
+                agreement: FileAgreement::of(path, &j.agreement),
+                repair: j.repair,
+            })
+            .collect(),
+        overall: Overall::of(&total),
+        repair,
+        total,
+    }
+}
+
+/// A match rate as the tables print it: `83.9`, `–` without notes.
+fn pct(a: &Agreement) -> String {
+    a.rate()
+        .map_or("–".to_string(), |r| format!("{:.1}", 100.0 * r))
+}
+
+/// The methods side by side: per file, each method's left, right and both; then overall, and
+/// what each method's repair changed.
+fn print_plan(results: &[(Method, PlanReport)]) {
+    let Some((_, first)) = results.first() else {
+        return;
+    };
+    let width = first
+        .files
+        .iter()
+        .map(|f| f.agreement.file.len())
+        .max()
+        .unwrap_or(4)
+        .max(7);
+    let mut head = format!("{:<width$}  {:>6}", "", "");
+    let mut sub = format!("{:<width$}  {:>6}", "file", "notes");
+    for (m, _) in results {
+        head.push_str(&format!("  {:^20}", format!("{m} (%)")));
+        sub.push_str(&format!("  {:>6} {:>6} {:>6}", "left", "right", "both"));
+    }
+    outln!("{}", head.trim_end());
+    outln!("{sub}");
+    let row = |name: &str, notes: usize, rates: Vec<&PerHand<Agreement>>| {
+        let mut line = format!("{name:<width$}  {notes:>6}");
+        for a in rates {
+            line.push_str(&format!(
+                "  {:>6} {:>6} {:>6}",
+                pct(&a.left),
+                pct(&a.right),
+                pct(&a.both)
+            ));
+        }
+        outln!("{line}");
+    };
+    for (k, f) in first.files.iter().enumerate() {
+        let rates: Vec<PerHand<Agreement>> = results
+            .iter()
+            .map(|(_, r)| {
+                let a = &r.files[k].agreement;
+                PerHand {
+                    left: a.left,
+                    right: a.right,
+                    both: Agreement {
+                        matched: a.left.matched + a.right.matched,
+                        notes: a.left.notes + a.right.notes,
+                    },
+                }
+            })
+            .collect();
+        row(
+            &f.agreement.file,
+            rates[0].both.notes,
+            rates.iter().collect(),
+        );
+    }
+    row(
+        "overall",
+        first.total.both.notes,
+        results.iter().map(|(_, r)| &r.total).collect(),
+    );
+    outln!("general match rate against the files' fingering (best published PIG models: 64–68 %)");
+    for (m, r) in results {
+        let found = r.repair.found.problems();
+        let left = r.repair.left.problems();
+        outln!(
+            "{m}: {found} pairs of notes the hand could not play as fingered; {} notes \
+             re-fingered to play them, {left} pairs left as they were (the repair found no \
+             playable fingering of them)",
+            r.repair.changed
+        );
+    }
+}
+
 fn print_agreement(
     files: &[(PathBuf, PerHand<Agreement>)],
     json: bool,
@@ -176,48 +359,27 @@ fn print_agreement(
 ) -> CommandResult {
     let rows: Vec<FileAgreement> = files
         .iter()
-        .map(|(path, a)| FileAgreement {
-            file: path.display().to_string(),
-            left: a.left,
-            right: a.right,
-            rate: a.both.rate(),
-        })
+        .map(|(path, a)| FileAgreement::of(path, a))
         .collect();
-    let mut total = PerHand::<Agreement>::default();
-    for (_, a) in files {
-        total.left.add(a.left);
-        total.right.add(a.right);
-        total.both.add(a.both);
-    }
-    let overall = total.both;
+    let total = total(files.iter().map(|(_, a)| a));
     if json {
         return print_json(&AgreementReport {
             files: rows,
-            overall: Overall {
-                left: total.left,
-                matched: overall.matched,
-                notes: overall.notes,
-                rate: overall.rate(),
-                right: total.right,
-            },
+            overall: Overall::of(&total),
         });
     }
-    let pct = |a: &Agreement| {
-        a.rate()
-            .map_or("–".to_string(), |r| format!("{:.1} %", 100.0 * r))
-    };
     let width = rows.iter().map(|r| r.file.len()).max().unwrap_or(4).max(7);
     outln!(
-        "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
+        "{:<width$}  {:>7}  {:>6}  {:>6}  {:>6}",
         "file",
         "notes",
-        "left",
-        "right",
-        "both"
+        "left %",
+        "right %",
+        "both %"
     );
     for (r, (_, a)) in rows.iter().zip(files) {
         outln!(
-            "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
+            "{:<width$}  {:>7}  {:>6}  {:>7}  {:>6}",
             r.file,
             a.both.notes,
             pct(&a.left),
@@ -226,12 +388,12 @@ fn print_agreement(
         );
     }
     outln!(
-        "{:<width$}  {:>7}  {:>8}  {:>8}  {:>8}",
+        "{:<width$}  {:>7}  {:>6}  {:>7}  {:>6}",
         "overall",
-        overall.notes,
+        total.both.notes,
         pct(&total.left),
         pct(&total.right),
-        pct(&overall)
+        pct(&total.both)
     );
     outln!("{says}");
     Ok(())

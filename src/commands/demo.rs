@@ -175,7 +175,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
             fingering: FingeringFrom::Dataset(Choice::Best),
             out: motion_dir.clone(),
             force: false,
-            models: synth::store::ModelStore::Shipped,
+            models: onnx::store::ModelStore::Shipped,
             backend: synth::model::Backend::Tract,
             masking: synth::guarantees::Masking::On,
             allow_leakage: false,

@@ -8,15 +8,16 @@ use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::Choice;
 use data_schema::tables::metadata::{Difficulty, Period};
 use data_schema::tables::splits::Split;
+use fingering::method::Method;
 use metrics::Prf;
 use metrics::report::GroupFigures;
+use onnx::ModelStore;
 use std::path::{Path, PathBuf};
 use synth::from_midi::{MidiFingering, MidiOptions};
 use synth::guarantees::Masking;
 use synth::inputs::FingeringFrom;
 use synth::model::Backend;
 use synth::score::PoseFigures;
-use synth::store::ModelStore;
 use synth::training::{Target, WindowsOptions};
 use synth::{Stage, SynthOptions, SynthReport};
 
@@ -41,7 +42,8 @@ struct RunArgs {
     /// The dataset folder (with prior.parquet from `tipiano prior build`).
     #[arg(long, required_unless_present = "midi")]
     dataset: Option<PathBuf>,
-    /// A MIDI file instead of a dataset: imported (hands from track names, else assigned),
+    /// A MIDI file instead of a dataset: imported (hands from track names, or two unnamed
+    /// tracks that keep to their registers, else assigned),
     /// fingered, synthesised, and written with its motion as a one-piece dataset in --out
     /// (motion in `synthesized/`: `--motion synthesized` for the other commands).
     #[arg(long, conflicts_with_all = ["dataset", "split", "no_masking", "allow_leakage", "embeddings"])]
@@ -54,10 +56,12 @@ struct RunArgs {
     #[arg(long, default_value = "test", value_parser = parse_split)]
     split: Split,
     /// Which fingering drives the fingers. With --dataset: best, truth, rule, human (the
-    /// dataset's tables), or auto (the planner on the notes alone, as for a MIDI file nobody
-    /// fingered: the table then has its rows beside those of the annotated fingering, and
-    /// --out its motion). With --midi: auto (the default), a PIG file (.pig, .txt) or a CSV
-    /// file (.csv: onset_s, pitch, finger 1–10), matched to the notes by pitch and onset.
+    /// dataset's tables), or a method on the notes alone, as for a MIDI file nobody fingered:
+    /// auto (ArGNN and the planner combined), planner, argnn (the table then has its rows
+    /// beside those of the annotated fingering, and --out its motion). With --midi: a method
+    /// (auto, the default), a PIG file (.pig, .txt) or a CSV file (.csv: onset_s, pitch,
+    /// finger 1–10), matched to the notes by pitch and onset. A method's fingering is made
+    /// playable (a finger on two held keys, keys held beyond reach: re-fingered, counted).
     #[arg(long)]
     fingering: Option<String>,
     /// With --midi: the piece's musical period for the metadata (else Classical stands in,
@@ -134,7 +138,7 @@ fn parse_stage(text: &str) -> Result<Stage, String> {
         .ok_or_else(|| format!("`{text}`: this version has stage {}", numbers.join(", ")))
 }
 
-fn parse_backend(text: &str) -> Result<Backend, String> {
+pub fn parse_backend(text: &str) -> Result<Backend, String> {
     Backend::parse(text).ok_or_else(|| format!("`{text}` is not tract or onnxruntime"))
 }
 
@@ -181,11 +185,11 @@ fn synthesise(args: RunArgs) -> CommandResult {
         allow_leakage: args.allow_leakage,
         embeddings: args.embeddings,
     };
-    // With auto fingering the cascade runs twice: on the annotated fingering, then the planner's.
-    let runs = if options.fingering == FingeringFrom::Auto {
-        2
-    } else {
-        1
+    // With a method on the notes the cascade runs twice: on the annotated fingering, then
+    // the method's.
+    let runs = match options.fingering {
+        FingeringFrom::Notes(_) => 2,
+        FingeringFrom::Dataset(_) => 1,
     };
     let bar = pieces_bar("synthesising", runs * pieces.len());
     let report = synth::run(&dataset, &pieces, &options, || bar.inc(1))?;
@@ -214,7 +218,7 @@ fn synthesise(args: RunArgs) -> CommandResult {
 fn from_midi(midi: &Path, args: &RunArgs, models: ModelStore) -> CommandResult {
     let fingering = match &args.fingering {
         Some(text) => MidiFingering::parse(text)?,
-        None => MidiFingering::Auto,
+        None => MidiFingering::Notes(Method::Auto),
     };
     let options = MidiOptions {
         midi: midi.to_path_buf(),
@@ -240,20 +244,21 @@ fn from_midi(midi: &Path, args: &RunArgs, models: ModelStore) -> CommandResult {
         i.pedal_events
     );
     super::import::print_skipped(&i.skipped);
-    outln!(
-        "  hands: {} notes from the file's track names, {} assigned",
-        report.hands_from_file,
-        report.hands_assigned
-    );
-    let p = report.playability;
-    outln!(
-        "  fingering {}: over its {} notes, {} pairs of keys held at once by one finger, {} pairs \
-         held beyond their fingers' reach",
-        report.fingering,
-        p.notes,
-        p.finger_on_two_keys,
-        p.beyond_reach
-    );
+    super::import::print_hands(&report.hands, Some(&report.hands_from));
+    match &report.repair {
+        Some(repair) => print_repair(&report.fingering, repair),
+        None => {
+            let p = report.playability;
+            outln!(
+                "  fingering {} (used as the file gives it): over its {} notes, {} pairs of keys \
+                 held at once by one finger, {} pairs held beyond their fingers' reach",
+                report.fingering,
+                p.notes,
+                p.finger_on_two_keys,
+                p.beyond_reach
+            );
+        }
+    }
     if report.metadata_stand_in {
         outln!(
             "  period and difficulty not given: {} / {} stand in (--period, --difficulty)",
@@ -300,14 +305,38 @@ fn windows(args: WindowsArgs) -> CommandResult {
     Ok(())
 }
 
-/// `--fingering`: one of the dataset's choices, or `auto`.
+/// `--fingering`: one of the dataset's choices, or a method on the notes.
 fn parse_fingering_from(text: &str) -> Result<FingeringFrom, String> {
-    if text == "auto" {
-        return Ok(FingeringFrom::Auto);
+    if let Some(method) = Method::parse(text) {
+        return Ok(FingeringFrom::Notes(method));
     }
     Choice::parse(text)
         .map(FingeringFrom::Dataset)
-        .ok_or_else(|| format!("`{text}` is not best, human, rule, truth or auto"))
+        .ok_or_else(|| {
+            format!("`{text}` is not best, human, rule, truth, or a method: auto, planner, argnn")
+        })
+}
+
+/// What making a method's fingering playable found and changed, as one line.
+fn print_repair(method: &str, r: &fingering::repair::Repair) {
+    let found = r.found.problems();
+    let mut line = format!(
+        "  fingering {method}: over its {} notes, {found} pairs of keys the hand could not play \
+         as fingered ({} held by one finger, {} beyond their fingers' reach)",
+        r.found.notes, r.found.finger_on_two_keys, r.found.beyond_reach
+    );
+    if found > 0 {
+        line.push_str(&format!("; {} notes re-fingered", r.changed));
+        let left = r.left.problems();
+        if left > 0 {
+            line.push_str(&format!(
+                ", {left} pairs left as they were, the repair finding no playable fingering \
+                 of them ({} held by one finger, {} beyond reach)",
+                r.left.finger_on_two_keys, r.left.beyond_reach
+            ));
+        }
+    }
+    outln!("{line}");
 }
 
 /// The report as the paper's table: key contact and the figures against the reference, then
@@ -316,7 +345,7 @@ fn parse_fingering_from(text: &str) -> Result<FingeringFrom, String> {
 pub fn print_report(report: &SynthReport, split: Split) {
     outln!();
     let fingering = match report.fingering {
-        FingeringFrom::Auto => "best and the planner's (rows marked (auto))".to_string(),
+        FingeringFrom::Notes(method) => format!("best and {method}'s (rows marked ({method}))"),
         from => from.as_str().to_string(),
     };
     outln!(
@@ -324,21 +353,16 @@ pub fn print_report(report: &SynthReport, split: Split) {
          thresholds (−1.19 / +10.38 mm)",
         report.pieces
     );
-    if let Some(auto) = report.auto_fingering {
-        let p = auto.playability;
-        outln!(
-            "the planner's fingering: {}; over its {} notes, {} pairs of keys held at once by one \
-             finger and {} pairs held beyond their fingers' reach",
-            auto.vs_truth
-                .map_or("no truth to compare with".into(), |a| format!(
-                    "{:.1} % of {} notes as the truth",
-                    100.0 * a.rate().unwrap_or(0.0),
-                    a.notes
-                )),
-            p.notes,
-            p.finger_on_two_keys,
-            p.beyond_reach
-        );
+    if let (Some(judged), FingeringFrom::Notes(method)) = (report.notes_fingering, report.fingering)
+    {
+        if let Some(a) = judged.vs_truth {
+            outln!(
+                "fingering {method}: {:.1} % of {} notes as the truth",
+                100.0 * a.rate().unwrap_or(0.0),
+                a.notes
+            );
+        }
+        print_repair(method.as_str(), &judged.repair);
     }
     let Some(reference) = &report.reference else {
         print_key_contact(report);

@@ -16,12 +16,12 @@ use crate::features::FINGERING_WIDTH;
 use crate::guarantees::{self, Masking};
 use crate::inputs::HandInputs;
 use crate::model::{Backend, Network};
-use crate::store::ModelStore;
 use crate::window::{LEN, LowPass, Stitcher, cut, starts};
 use data_schema::DataError;
 use data_schema::keyboard::Keyboard;
 use data_schema::units::FrameRate;
 use glam::Vec3;
+use onnx::ModelStore;
 
 /// Windows run through a network at once.
 pub const BATCH: usize = 16;

@@ -1,17 +1,18 @@
 //! `tipiano synth --midi`: a MIDI file alone to hands. The file is imported as `import midi`
-//! imports it (tempo map, pedal, hands from track names), fingered (the planner, with hands
-//! assigned where the file names none, or a fingering file), and synthesised with the
-//! networks' own prior; all of it lands as a one-piece dataset that every other command reads:
-//! notes, fingering (`source = auto` for the planner's), the piece in the test split, the
-//! prior, the standard keyboard's meshes (the keys it was played on), and the motion in `synthesized/` (`--motion synthesized`), apart from `motion/`,
-//! which only ever holds what a capture recorded.
+//! imports it (tempo map, pedal, hands from track names or from two tracks that separate by
+//! register), fingered (a method of `fingering::method` made playable, with hands assigned
+//! where the file gives none, or a fingering file), and synthesised with the networks' own
+//! prior; all of it lands as a one-piece dataset that every other command reads: notes (each
+//! with the hand that plays it), fingering (`source = auto` for a method's), the piece in the
+//! test split, the prior, the standard keyboard's meshes (the keys it was played on), and the
+//! motion in `synthesized/` (`--motion synthesized`), apart from `motion/`, which only ever
+//! holds what a capture recorded.
 //!
 //! All or nothing: the dataset is built in a staging folder and renamed into place at the end.
 
 use crate::guarantees::Masking;
-use crate::inputs::{FingeringFrom, planned};
+use crate::inputs::{FingeringFrom, fingered};
 use crate::model::Backend;
-use crate::store::ModelStore;
 use crate::{Stage, SynthOptions, SynthReport};
 use data_schema::dataset::{DataSource, DatasetInfo, files};
 use data_schema::tables::csv_io;
@@ -21,8 +22,12 @@ use data_schema::tables::notes::{self, Note};
 use data_schema::tables::splits::{self, Split};
 use data_schema::units::FrameRate;
 use data_schema::{DataError, FingeringCode, Hand, Key};
+use fingering::method::{Fingerer, Method};
 use fingering::planner::PlanNote;
 use fingering::playability::Playability;
+use fingering::repair::Repair;
+use import::midi::{HandCounts, HandsFrom};
+use onnx::ModelStore;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -38,8 +43,8 @@ pub const STAND_IN: (Period, u8) = (Period::Classical, 5);
 /// Where the notes' fingers come from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum MidiFingering {
-    /// The planner on the notes alone, hands assigned where the file names none.
-    Auto,
+    /// A method on the notes alone, made playable, hands assigned where the file gives none.
+    Notes(Method),
     /// A PIG file (`.pig`, `.txt`): each note's hand and finger, by onset and pitch.
     Pig(PathBuf),
     /// A CSV file with the columns `onset_s`, `pitch` (MIDI number) and `finger` (1–5 left,
@@ -48,10 +53,10 @@ pub enum MidiFingering {
 }
 
 impl MidiFingering {
-    /// `auto`, or a fingering file by its extension.
+    /// A method's name (`auto`, `planner`, `argnn`), or a fingering file by its extension.
     pub fn parse(text: &str) -> Result<MidiFingering, String> {
-        if text == "auto" {
-            return Ok(MidiFingering::Auto);
+        if let Some(method) = Method::parse(text) {
+            return Ok(MidiFingering::Notes(method));
         }
         let path = PathBuf::from(text);
         let extension = path
@@ -62,15 +67,16 @@ impl MidiFingering {
             Some("pig" | "txt") => Ok(MidiFingering::Pig(path)),
             Some("csv") => Ok(MidiFingering::Csv(path)),
             _ => Err(format!(
-                "`{text}`: give auto, a PIG file (.pig, .txt) or a CSV file (.csv: onset_s, pitch, finger)"
+                "`{text}`: give auto, planner, argnn, a PIG file (.pig, .txt) or a CSV file \
+                 (.csv: onset_s, pitch, finger)"
             )),
         }
     }
 
-    /// `auto`, or the file.
+    /// The method's name, or the file.
     fn label(&self) -> String {
         match self {
-            MidiFingering::Auto => "auto".into(),
+            MidiFingering::Notes(method) => method.to_string(),
             MidiFingering::Pig(path) | MidiFingering::Csv(path) => path.display().to_string(),
         }
     }
@@ -104,14 +110,19 @@ pub struct MidiReport {
     pub piece: String,
     /// What the import read of the file.
     pub import: import::ImportSummary,
-    /// Notes whose hand the file's track names gave.
-    pub hands_from_file: usize,
-    /// Notes whose hand was assigned (`fingering::hands`), or taken from the fingering file.
-    pub hands_assigned: usize,
-    /// `auto`, or the fingering file.
+    /// Where the file's hands came from: its tracks' names, two tracks that separate by
+    /// register, or neither.
+    pub hands_from: HandsFrom,
+    /// How many notes got their hand which way (`none`: assigned by `fingering::hands`, or
+    /// taken from the fingering file).
+    pub hands: HandCounts,
+    /// The method's name, or the fingering file.
     pub fingering: String,
-    /// Whether a hand can play that fingering as written.
+    /// Whether a hand can play the fingering that drives the motion.
     pub playability: Playability,
+    /// With a method: what making its fingering playable found and changed (a fingering file
+    /// is the user's and is used as it is).
+    pub repair: Option<Repair>,
     /// Whether the metadata's period and difficulty are [`STAND_IN`]s.
     pub metadata_stand_in: bool,
     /// The synthesis, scored on key contact (there is no motion to compare with).
@@ -124,10 +135,12 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
     let files = [options.midi.clone()];
     // Every outside file is read before anything is written.
     let performances = import::read_midi(&files)?;
-    let given = match &options.fingering {
-        MidiFingering::Auto => None,
-        MidiFingering::Pig(path) => Some(read_pig(path)?),
-        MidiFingering::Csv(path) => Some(read_csv(path)?),
+    let mut fingers = match &options.fingering {
+        MidiFingering::Notes(method) => {
+            Fingers::Notes(method.fingerer(&options.models, options.backend)?)
+        }
+        MidiFingering::Pig(path) => Fingers::Given(path, read_pig(path)?),
+        MidiFingering::Csv(path) => Fingers::Given(path, read_csv(path)?),
     };
     let (period, difficulty) = options.period.unwrap_or((
         STAND_IN.0,
@@ -136,10 +149,10 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
     let meta = import::ImportMeta::Same { period, difficulty };
     // The prior the dataset gets is the networks': checked here, where an error names the
     // user's file, not the staging folder it would be copied into.
-    options.models.prior()?;
+    crate::model::trained_prior(&options.models)?;
     let prior_files = [files::PRIOR, files::PRIOR_JSON]
         .into_iter()
-        .map(|name| Ok((name, options.models.read(name, crate::store::PRIOR_CAP)?)))
+        .map(|name| Ok((name, options.models.read(name, onnx::store::PRIOR_CAP)?)))
         .collect::<Result<Vec<_>, DataError>>()?;
     let info = info(options)?;
     data_schema::staging::build_dataset(&options.out, "tipiano synth --midi", info, |dataset| {
@@ -153,24 +166,24 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
                 "has no note the keyboard can play: nothing to synthesise",
             ));
         }
-        // The planner judges its fingering as it plans; a file's is judged here.
-        let (codes, playable) = match (&given, &options.fingering) {
-            (Some(given), MidiFingering::Pig(path) | MidiFingering::Csv(path)) => {
+        let (codes, playable, repair) = match &mut fingers {
+            Fingers::Given(path, given) => {
                 let codes = matched(&all, given, path, &options.midi)?;
                 let playable = playability(&all, &codes);
-                (codes, playable)
+                (codes, playable, None)
             }
-            _ => {
-                let (codes, judged) = planned(&all, &Default::default());
+            Fingers::Notes(fingerer) => {
+                let (codes, judged) = fingered(&all, &Default::default(), fingerer.as_mut())?;
                 let codes = codes
                     .into_iter()
                     .map(|((_, note), code)| (note, code))
                     .collect();
-                (codes, judged[&piece].playability)
+                let repair = judged[&piece].repair;
+                (codes, repair.left, Some(repair))
             }
         };
         let source = match options.fingering {
-            MidiFingering::Auto => Source::Auto,
+            MidiFingering::Notes(_) => Source::Auto,
             _ => Source::Truth,
         };
         let rows: Vec<NoteFingering> = all
@@ -181,6 +194,16 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
             })
             .collect();
         fingering_table::write(&dataset.fingering_path(), &rows)?;
+        // Each note with the hand that plays it: the file's where it names one (the fingering
+        // agrees, `matched` checked), else the one it was assigned.
+        let handed: Vec<Note> = all
+            .iter()
+            .map(|n| Note {
+                hand: codes[&n.note_id].hand(),
+                ..n.clone()
+            })
+            .collect();
+        notes::write(&dataset.notes_path(), &handed)?;
         splits::write(&dataset.splits_path(), &[(piece.clone(), Split::Test)])?;
         // The keyboard the motion was made for (synthesis plays the standard one), so that
         // key contact and pictures are judged on the same keys.
@@ -205,15 +228,15 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
             },
             &tick,
         )?;
-        let hands_from_file = all.iter().filter(|n| n.hand.is_some()).count();
         Ok(MidiReport {
             dataset: options.out.clone(),
             piece: piece.to_string(),
+            hands_from: performances[0].hands_from,
+            hands: imported.hands.unwrap_or_default(),
             import: imported,
-            hands_from_file,
-            hands_assigned: all.len() - hands_from_file,
             fingering: options.fingering.label(),
             playability: playable,
+            repair,
             metadata_stand_in: options.period.is_none(),
             // Where the files are once the staging folder is in place.
             synth: SynthReport {
@@ -256,6 +279,13 @@ fn info(options: &MidiOptions) -> Result<DatasetInfo, DataError> {
         );
     }
     Ok(info)
+}
+
+/// The notes' fingers as read before anything is written: a method's networks loaded, or a
+/// file's fingers.
+enum Fingers<'a> {
+    Notes(Box<dyn Fingerer>),
+    Given(&'a Path, Vec<GivenFinger>),
 }
 
 /// A note's finger as a fingering file gives it, with where the file says it.

@@ -13,8 +13,9 @@ use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::{self, notes, pedal};
 use data_schema::units::FrameRate;
 use data_schema::{DataError, FingeringCode, Hand, Key};
+use fingering::method::{Fingerer, Method};
 use fingering::planner::PlanNote;
-use fingering::playability::Playability;
+use fingering::repair::Repair;
 use glam::Vec3;
 use prior::{Prior, region_of};
 use std::collections::HashMap;
@@ -25,17 +26,18 @@ use std::sync::Arc;
 pub enum FingeringFrom {
     /// The dataset's tables, as `choice` reads them (annotated, extracted, or the truth).
     Dataset(Choice),
-    /// The fingering planner on the notes alone, hands from the notes where they say and else
-    /// assigned (`fingering::hands`): what a user with nothing but a MIDI file has.
-    Auto,
+    /// A method on the notes alone (`fingering::method`), made playable, hands from the notes
+    /// where they say and else assigned (`fingering::hands`): what a user with nothing but a
+    /// MIDI file has.
+    Notes(Method),
 }
 
 impl FingeringFrom {
-    /// `best`, `truth`, … or `auto`.
+    /// `best`, `truth`, … or a method's name (`auto`, `planner`, `argnn`).
     pub fn as_str(self) -> &'static str {
         match self {
             FingeringFrom::Dataset(choice) => choice.as_str(),
-            FingeringFrom::Auto => "auto",
+            FingeringFrom::Notes(method) => method.as_str(),
         }
     }
 }
@@ -46,55 +48,56 @@ impl serde::Serialize for FingeringFrom {
     }
 }
 
-/// A note's finger, as one of [`FingeringFrom`]'s sources gives it.
-type CodeOf = Box<dyn Fn(&notes::Note) -> Option<FingeringCode>>;
-
-/// The planner's fingering of some pieces, judged.
+/// A fingering from the notes alone, judged.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]
-pub struct AutoFingering {
+pub struct NotesFingering {
     /// How often it is the truth's, over the notes with a true finger; `None` where none has.
     pub vs_truth: Option<fingering::Agreement>,
-    /// Whether a hand can play it as written.
-    pub playability: Playability,
+    /// What making it playable found and changed ([`fingering::repair`]); `repair.left` is
+    /// what the motion is driven by.
+    pub repair: Repair,
 }
 
-impl AutoFingering {
+impl NotesFingering {
     /// Both judgements added.
-    fn add(&mut self, other: AutoFingering) {
-        self.playability.add(other.playability);
+    fn add(&mut self, other: NotesFingering) {
+        self.repair.add(other.repair);
         if let Some(theirs) = other.vs_truth {
             self.vs_truth.get_or_insert_default().add(theirs);
         }
     }
 }
 
-/// Each note's finger as the planner gives it, by piece and note id, and each piece's
-/// fingering judged against `truth` and for playability ([`fingering::playability`]).
-pub(crate) fn planned(
+/// Each note's fingering code, by piece and note id.
+pub(crate) type Codes = HashMap<(PieceId, u32), FingeringCode>;
+
+/// Each note's finger as `fingerer` gives it (made playable), by piece and note id, and each
+/// piece's fingering judged against `truth` and for playability.
+pub(crate) fn fingered(
     all: &[notes::Note],
     truth: &tables::fingering::Fingerings,
-) -> (
-    HashMap<(PieceId, u32), FingeringCode>,
-    HashMap<PieceId, AutoFingering>,
-) {
+    fingerer: &mut dyn Fingerer,
+) -> Result<(Codes, HashMap<PieceId, NotesFingering>), DataError> {
     let mut by_piece: HashMap<&PieceId, Vec<&notes::Note>> = HashMap::new();
     for n in all {
         by_piece.entry(&n.piece_id).or_default().push(n);
     }
+    // In piece order: a method may keep state between calls, and the same inputs must give
+    // the same bytes.
+    let mut pieces: Vec<_> = by_piece.into_iter().collect();
+    pieces.sort_by(|a, b| a.0.cmp(b.0));
     let mut out = HashMap::new();
     let mut judged = HashMap::new();
-    for (piece, notes) in by_piece {
+    for (piece, notes) in pieces {
         let plain: Vec<PlanNote> = notes.iter().map(|&n| PlanNote::from(n)).collect();
         let named: Vec<Option<Hand>> = notes.iter().map(|n| n.hand).collect();
         let hands = fingering::hands::complete(&named, &plain);
-        let mut judgement = AutoFingering::default();
+        let mut judgement = NotesFingering::default();
         for hand in Hand::BOTH {
             let mine: Vec<usize> = (0..notes.len()).filter(|&i| hands[i] == hand).collect();
             let played: Vec<PlanNote> = mine.iter().map(|&i| plain[i]).collect();
-            let fingers = fingering::planner::plan(hand, &played);
-            judgement
-                .playability
-                .add(fingering::playability::check(hand, &played, &fingers));
+            let (fingers, repair) = fingerer.finger_playably(hand, &played)?;
+            judgement.repair.add(repair);
             for (&i, finger) in mine.iter().zip(fingers) {
                 let code = FingeringCode::of(hand, finger);
                 if let Some(true_code) = truth.get(piece, notes[i].note_id) {
@@ -111,15 +114,15 @@ pub(crate) fn planned(
         }
         judged.insert(piece.clone(), judgement);
     }
-    (out, judged)
+    Ok((out, judged))
 }
 
 /// The notes of every piece with the chosen fingering, the sustain pedal, and the external
 /// embeddings where the user gives them.
 pub struct Music {
     presses: HashMap<PieceId, Vec<Press>>,
-    /// With [`FingeringFrom::Auto`]: each piece's planned fingering, judged.
-    auto: Option<HashMap<PieceId, AutoFingering>>,
+    /// With [`FingeringFrom::Notes`]: each piece's fingering, judged.
+    from_notes: Option<HashMap<PieceId, NotesFingering>>,
     pedal: HashMap<PieceId, Vec<(f64, u8)>>,
     embeddings: Option<PieceEmbeddings>,
 }
@@ -131,25 +134,44 @@ struct PieceEmbeddings {
 }
 
 impl Music {
-    /// Reads the dataset's notes, the fingering `from` says and `pedal.parquet` (none when
-    /// absent).
-    pub fn read(dataset: &Dataset, from: FingeringFrom) -> Result<Music, DataError> {
+    /// Reads the dataset's notes, the fingering of its tables as `choice` reads them, and
+    /// `pedal.parquet` (none when absent).
+    pub fn read(dataset: &Dataset, choice: Choice) -> Result<Music, DataError> {
         let all = notes::read(&dataset.notes_path())?;
-        let mut auto = None;
-        let code_of: CodeOf = match from {
-            FingeringFrom::Dataset(choice) => {
-                let codes = tables::fingering::chosen(dataset, choice)?;
-                Box::new(move |n| codes.get(&n.piece_id, n.note_id))
-            }
-            FingeringFrom::Auto => {
-                let truth = tables::fingering::chosen(dataset, Choice::Truth)?;
-                let (codes, judged) = planned(&all, &truth);
-                auto = Some(judged);
-                Box::new(move |n| codes.get(&(n.piece_id.clone(), n.note_id)).copied())
-            }
-        };
+        let codes = tables::fingering::chosen(dataset, choice)?;
+        Music::with(dataset, &all, |n| codes.get(&n.piece_id, n.note_id), None)
+    }
+
+    /// Reads the dataset's notes and `pedal.parquet`, and fingers the notes of `pieces` with
+    /// `fingerer` (made playable), judged against the dataset's true fingering where it has
+    /// one. Only those pieces: the networks cost a fifth of a millisecond a note.
+    pub fn fingered(
+        dataset: &Dataset,
+        pieces: &[PieceMeta],
+        fingerer: &mut dyn Fingerer,
+    ) -> Result<Music, DataError> {
+        let wanted: std::collections::HashSet<&PieceId> =
+            pieces.iter().map(|p| &p.piece_id).collect();
+        let mut all = notes::read(&dataset.notes_path())?;
+        all.retain(|n| wanted.contains(&n.piece_id));
+        let truth = tables::fingering::chosen(dataset, Choice::Truth)?;
+        let (codes, judged) = fingered(&all, &truth, fingerer)?;
+        Music::with(
+            dataset,
+            &all,
+            |n| codes.get(&(n.piece_id.clone(), n.note_id)).copied(),
+            Some(judged),
+        )
+    }
+
+    fn with(
+        dataset: &Dataset,
+        all: &[notes::Note],
+        code_of: impl Fn(&notes::Note) -> Option<FingeringCode>,
+        from_notes: Option<HashMap<PieceId, NotesFingering>>,
+    ) -> Result<Music, DataError> {
         let mut presses: HashMap<PieceId, Vec<Press>> = HashMap::new();
-        for n in &all {
+        for n in all {
             if let Some(code) = code_of(n) {
                 presses.entry(n.piece_id.clone()).or_default().push(Press {
                     key: n.key,
@@ -171,17 +193,17 @@ impl Music {
         }
         Ok(Music {
             presses,
-            auto,
+            from_notes,
             pedal: pedal_by,
             embeddings: None,
         })
     }
 
-    /// With [`FingeringFrom::Auto`]: the planner's fingering of `pieces`, against the truth's
-    /// (where the dataset has one) and for playability; `None` for the dataset's fingerings.
-    pub fn auto_fingering(&self, pieces: &[PieceMeta]) -> Option<AutoFingering> {
-        let judged = self.auto.as_ref()?;
-        let mut out = AutoFingering::default();
+    /// With [`FingeringFrom::Notes`]: the fingering of `pieces`, against the truth's (where
+    /// the dataset has one) and for playability; `None` for the dataset's fingerings.
+    pub fn notes_fingering(&self, pieces: &[PieceMeta]) -> Option<NotesFingering> {
+        let judged = self.from_notes.as_ref()?;
+        let mut out = NotesFingering::default();
         for p in pieces {
             if let Some(j) = judged.get(&p.piece_id) {
                 out.add(*j);

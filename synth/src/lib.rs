@@ -18,12 +18,9 @@ pub mod from_midi;
 pub mod guarantees;
 pub mod inputs;
 pub mod model;
-pub mod onnx_names;
 pub mod pose;
-mod preflight;
 pub mod score;
 pub mod stage1;
-pub mod store;
 pub mod training;
 pub mod window;
 
@@ -39,11 +36,11 @@ use glam::Vec3;
 use guarantees::Masking;
 use inputs::{FingeringFrom, Music, piece_inputs};
 use model::{Backend, Network};
+use onnx::ModelStore;
 use pose::PoseModels;
 use prior::Prior;
 use score::{MethodRow, PressSplit, score};
 use std::path::{Path, PathBuf};
-use store::ModelStore;
 
 /// A stage of the synthesis cascade.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -118,7 +115,7 @@ pub struct SynthReport {
     pub out: PathBuf,
     /// Pieces synthesised.
     pub pieces: usize,
-    /// The networks used (Stages 2 to 4): their folder, or [`store::BUILT_IN`].
+    /// The networks used (Stages 2 to 4): their folder, or [`onnx::store::BUILT_IN`].
     pub models: Option<String>,
     /// Their backend.
     pub backend: Option<Backend>,
@@ -144,9 +141,9 @@ pub struct SynthReport {
     pub pose: Option<PoseSummary>,
     /// The fingering that drove the fingers.
     pub fingering: FingeringFrom,
-    /// With `auto`: how often the planner's finger is the truth's (where the dataset has one),
-    /// and whether its fingering is playable.
-    pub auto_fingering: Option<inputs::AutoFingering>,
+    /// With a method on the notes (`auto`, `planner`, `argnn`): how often its finger is the
+    /// truth's (where the dataset has one), and what making it playable changed.
+    pub notes_fingering: Option<inputs::NotesFingering>,
 }
 
 /// What Stage 4 did beside its motion.
@@ -165,10 +162,10 @@ pub struct PoseSummary {
 /// writes it to `options.out` and scores it and every earlier stage beside the captured
 /// motion. Everything is written to a staging folder first: on any error `out` is untouched.
 ///
-/// With [`FingeringFrom::Auto`] the cascade runs twice, on the annotated fingering (`best`)
-/// and on the planner's, and the report holds both sets of rows, the planner's labelled
-/// `(auto)` (the paper's table sets Tipiano_auto beside Tipiano); `out` gets the planner's
-/// motion. `tick` is called once a piece each time.
+/// With [`FingeringFrom::Notes`] the cascade runs twice, on the annotated fingering (`best`)
+/// and on the method's, and the report holds both sets of rows, the method's labelled with its
+/// name (`(auto)`: the paper's table sets Tipiano_auto beside Tipiano); `out` gets the
+/// method's motion. `tick` is called once a piece each time.
 ///
 /// `out` is claimed before any work ([`data_schema::output::claim`]): never a dataset's own
 /// folder, a folder of someone else's files, or one another command is writing; and it is
@@ -201,9 +198,9 @@ pub(crate) fn run_unclaimed(
     options: &SynthOptions,
     tick: &(impl Fn() + Sync),
 ) -> Result<SynthReport, DataError> {
-    if options.fingering != FingeringFrom::Auto {
+    let FingeringFrom::Notes(method) = options.fingering else {
         return run_once(dataset, pieces, options, tick);
-    }
+    };
     let beside = data_schema::staging::folder_beside(&options.out, ".tipiano-annotated-")?;
     let annotated_options = SynthOptions {
         fingering: FingeringFrom::Dataset(Choice::Best),
@@ -212,7 +209,7 @@ pub(crate) fn run_unclaimed(
     };
     let annotated = run_once(dataset, pieces, &annotated_options, tick)?;
     let mut auto = run_once(dataset, pieces, options, tick)?;
-    let auto_label = |label: &str| format!("{label} (auto)");
+    let auto_label = |label: &str| format!("{label} ({method})");
     let first_stage = auto
         .rows
         .iter()
@@ -256,11 +253,18 @@ fn run_once(
     let (prior_path, prior) = match options.stage {
         Stage::Two | Stage::Three | Stage::Four if !own.exists() => (
             options.models.path(data_schema::dataset::files::PRIOR),
-            options.models.prior()?,
+            model::trained_prior(&options.models)?,
         ),
         _ => (dataset.prior_path(), Prior::read(&dataset.prior_path())?),
     };
-    let mut music = Music::read(dataset, options.fingering)?;
+    let mut music = match options.fingering {
+        FingeringFrom::Dataset(choice) => Music::read(dataset, choice)?,
+        FingeringFrom::Notes(method) => Music::fingered(
+            dataset,
+            pieces,
+            method.fingerer(&options.models, options.backend)?.as_mut(),
+        )?,
+    };
     if let Some(path) = &options.embeddings {
         if options.stage == Stage::One {
             return Err(DataError::invalid(
@@ -425,7 +429,7 @@ fn run_once(
         press_split,
         pose: pose_summary,
         fingering: options.fingering,
-        auto_fingering: music.auto_fingering(pieces),
+        notes_fingering: music.notes_fingering(pieces),
     })
 }
 

@@ -7,113 +7,28 @@
 //! Before ort sees a file, `preflight` refuses what would abort the process inside it.
 
 use crate::features::CONTEXT_WIDTH;
-use crate::store::{CARD_CAP, ModelStore, NETWORKS, ONNX_CAP, sha256};
 use crate::window::LEN;
 use data_schema::DataError;
+pub use onnx::Backend;
+use onnx::ModelStore;
 use ort::session::Session;
-use ort::session::builder::GraphOptimizationLevel;
 use ort::value::{Tensor, ValueType};
+use prior::Prior;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
-/// Which ONNX implementation runs the networks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Backend {
-    /// tract, in pure Rust, compiled in: nothing to install. The default.
-    Tract,
-    /// ONNX Runtime, loaded at run time from the library `ORT_DYLIB_PATH` names (PyPI's
-    /// `onnxruntime` wheel ships one: `site-packages/onnxruntime/capi/libonnxruntime.so.1.NN.0`).
-    OnnxRuntime,
-}
-
-impl Backend {
-    /// `tract` or `onnxruntime`.
-    pub fn parse(text: &str) -> Option<Backend> {
-        match text {
-            "tract" => Some(Backend::Tract),
-            "onnxruntime" => Some(Backend::OnnxRuntime),
-            _ => None,
-        }
+/// The prior the networks of `store` were trained with (`prior.parquet` and `prior.json` beside
+/// them), used where a dataset has none of its own.
+pub fn trained_prior(store: &ModelStore) -> Result<Prior, DataError> {
+    use data_schema::dataset::files::{PRIOR, PRIOR_JSON};
+    match store {
+        ModelStore::Shipped => Prior::from_bytes(
+            &store.path(PRIOR),
+            &store.read(PRIOR, onnx::store::PRIOR_CAP)?,
+            &store.read(PRIOR_JSON, onnx::store::PRIOR_CAP)?,
+        ),
+        ModelStore::Dir(dir) => Prior::read(&dir.join(PRIOR)),
     }
-}
-
-/// The process's one ort environment and the backend behind it: ort takes its API once per
-/// process and never again (BUILD-NOTES.md), so a second backend cannot follow the first.
-static ENVIRONMENT: OnceLock<Result<(Backend, ort::environment::Environment), String>> =
-    OnceLock::new();
-
-/// The environment for `backend`, made on first use.
-fn environment(backend: Backend) -> Result<&'static ort::environment::Environment, DataError> {
-    let made = ENVIRONMENT.get_or_init(|| {
-        install_api(backend)?;
-        ort::init()
-            .build()
-            .map(|env| (backend, env))
-            .map_err(|e| format!("cannot start the ONNX environment: {e}"))
-    });
-    match made {
-        Ok((b, env)) if *b == backend => Ok(env),
-        Ok((b, _)) => Err(DataError::invalid(
-            Path::new("--backend"),
-            format!("this process already runs networks on {b:?}; one backend per process"),
-        )),
-        Err(message) => Err(DataError::invalid(Path::new("--backend"), message.clone())),
-    }
-}
-
-/// Hands ort the API of `backend`. For ONNX Runtime the library is opened here and kept for
-/// the process: with `alternative-backend` on, ort never installs a loaded library's API by
-/// itself (BUILD-NOTES.md, "tract and ONNX Runtime in one binary").
-fn install_api(backend: Backend) -> Result<(), String> {
-    let api = match backend {
-        Backend::Tract => ort_tract::api(),
-        Backend::OnnxRuntime => {
-            let path = std::env::var_os("ORT_DYLIB_PATH").filter(|p| !p.is_empty()).ok_or(
-                "--backend onnxruntime needs ORT_DYLIB_PATH: the path of libonnxruntime.so.1.NN.0 \
-                 (`pip install onnxruntime` puts it in site-packages/onnxruntime/capi/)",
-            )?;
-            let path = PathBuf::from(path);
-            // SAFETY: loading a shared library runs its initialisers; the user named it as
-            // ONNX Runtime, and it stays loaded for the rest of the process.
-            let library = unsafe { libloading::Library::new(&path) }
-                .map_err(|e| format!("ORT_DYLIB_PATH={}: cannot load it: {e}", path.display()))?;
-            let library: &'static libloading::Library = Box::leak(Box::new(library));
-            // SAFETY: `OrtGetApiBase` has this signature in every ONNX Runtime release.
-            let get_base = unsafe {
-                library
-                    .get::<unsafe extern "C" fn() -> *const ort::sys::OrtApiBase>(b"OrtGetApiBase")
-            }
-            .map_err(|_| {
-                format!(
-                    "ORT_DYLIB_PATH={}: not ONNX Runtime (no OrtGetApiBase)",
-                    path.display()
-                )
-            })?;
-            // SAFETY: the base and the API it returns live as long as the library, which is
-            // never unloaded; the API is checked for null before it is read.
-            unsafe {
-                let base = get_base();
-                if base.is_null() {
-                    return Err(format!("ORT_DYLIB_PATH={}: no API base", path.display()));
-                }
-                let api = ((*base).GetApi)(ort::sys::ORT_API_VERSION);
-                if api.is_null() {
-                    return Err(format!(
-                        "ORT_DYLIB_PATH={}: this ONNX Runtime does not offer API version {} \
-                         (ONNX Runtime 1.{} or newer is needed)",
-                        path.display(),
-                        ort::sys::ORT_API_VERSION,
-                        ort::sys::ORT_API_VERSION
-                    ));
-                }
-                std::ptr::read(api)
-            }
-        }
-    };
-    ort::set_api(api);
-    Ok(())
 }
 
 /// One tensor as a model card describes it.
@@ -154,14 +69,9 @@ pub struct Training {
 /// A model card, `<name>.json` beside `<name>.onnx` (written by `python -m train`).
 #[derive(Clone, Debug, Deserialize)]
 pub struct Card {
-    /// `r1`, `r2`, `wrist`, `pose` or `pose_refine`.
+    /// `r1`, `r2`, `wrist`, `pose` or `pose_refine` (checked with the stage and the file's
+    /// SHA-256 by [`onnx::Card`]).
     pub model: String,
-    /// The cascade stage the network is (`2.1`, `2.2`, `3`, `4.1`, `4.2`).
-    #[serde(default)]
-    pub stage: Option<String>,
-    /// The SHA-256 of the ONNX file the card describes (lower-case hex).
-    #[serde(default)]
-    pub sha256: Option<String>,
     /// The inputs, in graph order.
     pub inputs: Vec<TensorSpec>,
     /// The outputs.
@@ -184,10 +94,9 @@ pub struct Network {
 }
 
 impl Network {
-    /// Loads `<name>.onnx` of `store` with its card on `backend`, checking that the card is
-    /// the one of network `name` at the stage [`crate::store::NETWORKS`] gives it, that the
-    /// file is the one the card describes (its SHA-256), that the file's inputs and outputs
-    /// are the card's, and that the card's are `inputs` (name, width) and `output`.
+    /// Loads `<name>.onnx` of `store` with its card on `backend` ([`onnx::Card`]: the card of
+    /// that network and stage, the file the one it describes), checking that the card's tensors
+    /// are `inputs` (name, width) and `output` and that the file's are the card's.
     pub fn load(
         store: &ModelStore,
         name: &str,
@@ -196,26 +105,10 @@ impl Network {
         output: (&str, usize),
     ) -> Result<Network, DataError> {
         let path = store.path(&format!("{name}.onnx"));
-        let card_path = store.path(&format!("{name}.json"));
-        let text = store.read(&format!("{name}.json"), CARD_CAP)?;
-        let card: Card = serde_json::from_slice(&text)
+        let checked = onnx::Card::read(store, name)?;
+        let card_path = checked.path.clone();
+        let card: Card = serde_json::from_slice(&checked.bytes)
             .map_err(|e| DataError::invalid(&card_path, format!("not a model card: {e}")))?;
-        let stage = NETWORKS
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, stage)| *stage)
-            .expect("a network of the cascade");
-        if card.model != name || card.stage.as_deref() != Some(stage) {
-            return Err(DataError::invalid(
-                &card_path,
-                format!(
-                    "is the card of {} (stage {}), where network {name} (stage {stage}) is asked for",
-                    card.model,
-                    card.stage.as_deref().unwrap_or("not given")
-                ),
-            )
-            .in_field("model"));
-        }
         let widths =
             |specs: &[TensorSpec], what: &str| -> Result<Vec<(String, usize)>, DataError> {
                 specs
@@ -265,33 +158,7 @@ impl Network {
                 ),
             ));
         }
-        let bytes = store.read(&format!("{name}.onnx"), ONNX_CAP)?;
-        let actual = sha256(&bytes);
-        match card.sha256.as_deref() {
-            Some(kept) if kept.eq_ignore_ascii_case(&actual) => {}
-            kept => {
-                return Err(DataError::invalid(
-                    &path,
-                    format!(
-                        "is not the file its card {} describes: the card records SHA-256 {}, the \
-                         file's is {actual} (changed or damaged since it was trained; export it \
-                         again, or restore it)",
-                        card_path.display(),
-                        kept.unwrap_or("none")
-                    ),
-                ));
-            }
-        }
-        crate::preflight::check(&bytes, backend).map_err(|m| DataError::invalid(&path, m))?;
-        let env = environment(backend)?;
-        let not_loaded =
-            |e: ort::Error| DataError::invalid(&path, format!("not a usable ONNX model: {e}"));
-        let session = Session::builder(env)
-            .map_err(not_loaded)?
-            .with_optimization_level(GraphOptimizationLevel::Level3)
-            .map_err(|e| not_loaded(e.into()))?
-            .commit_from_memory(&bytes)
-            .map_err(not_loaded)?;
+        let session = checked.open(store, backend)?;
         let graph = |outlets: &[ort::value::Outlet]| -> Vec<(String, Option<usize>)> {
             outlets
                 .iter()

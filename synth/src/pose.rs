@@ -60,7 +60,7 @@ impl PoseModels {
     /// Reads `dir/{pose,pose_refine}.onnx` with their cards, on `backend`, for a context
     /// `context_width` values wide.
     pub fn load(
-        dir: &crate::store::ModelStore,
+        dir: &onnx::ModelStore,
         backend: Backend,
         context_width: usize,
     ) -> Result<PoseModels, DataError> {

@@ -18,7 +18,7 @@
 
 use crate::features::FINGERING_WIDTH;
 
-use crate::inputs::{FingeringFrom, HandInputs, Music, piece_inputs};
+use crate::inputs::{HandInputs, Music, piece_inputs};
 use crate::pose::{pianist_bones, pose_joints};
 use crate::window::{LEN, cut, starts};
 use data_schema::dataset::{Dataset, MotionSource};
@@ -140,7 +140,7 @@ pub fn write_windows(
         ));
     }
     let prior = Prior::read(&dataset.prior_path())?;
-    let mut music = Music::read(dataset, FingeringFrom::Dataset(options.fingering))?;
+    let mut music = Music::read(dataset, options.fingering)?;
     // Said in the metadata only where given, so that a file without them stays byte for byte
     // what the shipped models' cards fingerprint.
     let embedded = match &options.embeddings {

@@ -1,0 +1,87 @@
+"""Writes a development set of expert fingerings of our own, in PIG's text format, for choosing
+how `auto` combines ArGNN with the planner (fingering/src/method.rs) without looking at the
+test fixtures (Beringer's scales and broken chords, tests/fixtures/beringer/):
+
+    python bench/fingering_dev/make_studies.py
+
+Each study is a figure of another kind than the fixtures', both hands in parallel two octaves
+apart, sixteenths at 120 quarters a minute (0.125 s a note), with the fingering every piano
+method teaches for it (the Royal Conservatory's and ABRSM's technique books agree on these):
+
+- arpeggios of root-position triads over two octaves, up and down, on the white-key roots
+  C, G, F, D, A, E major and A, D, E, C, F, G minor: right hand 1 2 3 1 2 3 5 up, 3 2 1 3 2 1
+  down; left hand 5 4 2 1 4 2 1 up, 2 4 1 2 4 5 down; on the black-key roots E♭, A♭, D♭ major,
+  the thumb on the white keys: right hand 2 1 2 4 1 2 4 up, 2 1 4 2 1 2 down; left hand
+  2 1 4 2 1 4 2 up, 4 1 2 4 1 2 down;
+- four-note arpeggios of dominant sevenths (G7, C7, D7, F7), root position, two octaves up and
+  down: right hand 1 2 3 4 1 2 3 4 5 up, 4 3 2 1 4 3 2 1 down; left hand 5 4 3 2 1 4 3 2 1 up,
+  2 3 4 1 2 3 4 5 down;
+- Hanon's first exercise over two octaves, up (the eight-note cell from each degree of C major):
+  right hand 1 2 3 4 5 4 3 2, left hand 5 4 3 2 1 2 3 4; the last note 5 (right) and 1 (left).
+
+Written by hand from those rules, not measured against any method; MIT OR Apache-2.0.
+"""
+from pathlib import Path
+
+NAMES = ["C", "C#", "D", "Eb", "E", "F", "F#", "G", "Ab", "A", "Bb", "B"]
+STEP = 0.125
+
+
+def name(midi):
+    return f"{NAMES[midi % 12]}{midi // 12 - 1}"
+
+
+def write(path, right, left):
+    """right, left: [(midi, finger 1-5)] played one after another, hands together."""
+    lines = ["//Version: PianoFingering_v170101"]
+    k = 0
+    for i, ((rp, rf), (lp, lf)) in enumerate(zip(right, left)):
+        on, off = i * STEP, (i + 1) * STEP
+        lines.append(f"{k}\t{on:.6f}\t{off:.6f}\t{name(rp)}\t64\t80\t0\t{rf}")
+        lines.append(f"{k + 1}\t{on:.6f}\t{off:.6f}\t{name(lp)}\t64\t80\t1\t-{lf}")
+        k += 2
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def arpeggio(root, chord, up_right, down_right, up_left, down_left):
+    """Two octaves of `chord` (semitones above the root, an octave's worth) up and down."""
+    up = [root + 12 * o + c for o in range(2) for c in chord] + [root + 24]
+    down = up[-2::-1]
+    return up + down, up_right + down_right, up_left + down_left
+
+
+def main():
+    out = Path(__file__).parent
+    major, minor = [0, 4, 7], [0, 3, 7]
+    triads = {"c_major": (60, major), "g_major": (55, major), "f_major": (53, major),
+              "d_major": (50, major), "a_major": (57, major), "e_major": (52, major),
+              "a_minor": (57, minor), "d_minor": (50, minor), "e_minor": (52, minor),
+              "c_minor": (60, minor), "f_minor": (53, minor), "g_minor": (55, minor)}
+    for key, (root, chord) in triads.items():
+        notes, right, left = arpeggio(root, chord, [1, 2, 3, 1, 2, 3, 5], [3, 2, 1, 3, 2, 1],
+                                      [5, 4, 2, 1, 4, 2, 1], [2, 4, 1, 2, 4, 5])
+        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
+    # Rooted on a black key, the thumb keeps to the white one: right 2 1 2 4, left 2 1 4 2.
+    for key, root in {"eb_major": 51, "ab_major": 56, "db_major": 49}.items():
+        notes, right, left = arpeggio(root, major, [2, 1, 2, 4, 1, 2, 4], [2, 1, 4, 2, 1, 2],
+                                      [2, 1, 4, 2, 1, 4, 2], [4, 1, 2, 4, 1, 2])
+        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
+    sevenths = {"g7": 55, "c7": 60, "d7": 50, "f7": 53}
+    for key, root in sevenths.items():
+        notes, right, left = arpeggio(root, [0, 4, 7, 10], [1, 2, 3, 4, 1, 2, 3, 4, 5], [4, 3, 2, 1, 4, 3, 2, 1],
+                                      [5, 4, 3, 2, 1, 4, 3, 2, 1], [2, 3, 4, 1, 2, 3, 4, 5])
+        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
+    scale = [0, 2, 4, 5, 7, 9, 11]
+    degree = lambda d: 60 + 12 * (d // 7) + scale[d % 7]  # noqa: E731
+    right, left = [], []
+    for start in range(14):
+        cell = [degree(start + k) for k in (0, 2, 3, 4, 5, 4, 3, 2)]
+        right += list(zip(cell, [1, 2, 3, 4, 5, 4, 3, 2]))
+        left += list(zip([n - 24 for n in cell], [5, 4, 3, 2, 1, 2, 3, 4]))
+    right.append((degree(14), 5))
+    left.append((degree(14) - 24, 1))
+    write(out / "hanon_1.txt", right, left)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,512 @@
+//! The published ArGNN fingering networks (Ramoneda et al., ACM MM 2022), run from Rust: a
+//! finger for every note of one hand from its pitches and onsets alone.
+//!
+//! The networks are the authors' pre-trained ones (MIT), exported by `python -m train.argnn`
+//! (`models/argnn_{right,left}_{encoder,decoder}.onnx`, cards beside them); this runs them as
+//! the reference runs them:
+//!
+//! - **The notes** of the hand in onset order (a chord's notes in the order given: ascending pitch
+//!   for notes from MIDI, file order for a PIG file's), each numbered as the reference's loader
+//!   numbers a spelled pitch (MIDI − 12). A left hand's notes are first mirrored into a right
+//!   hand's (`reverse_hand`: the first note by the reference's table, each later one by the
+//!   mirrored interval), then given to the left network.
+//! - **The graph**: notes whose onsets lie within [`CHORD_S`] of their group's first are struck
+//!   together (the reference compares onsets for equality; a performance's chords are spread by
+//!   a few ms); edges `onset` (within a group, both ways), `next` (each note to every note of the
+//!   next group), `next` reversed, and each note to itself.
+//! - **The encoder** (three gated graph layers) runs once per stretch of at most [`WINDOW`]
+//!   notes, given [`CONTEXT_GROUPS`] whole onset groups on each side: a layer passes information
+//!   one group along the graph, so after three the codes of a stretch's notes are those of the
+//!   whole piece, exactly, however long the piece (the edge matrix of a whole 5 000-note hand
+//!   would be 400 MB).
+//! - **The decoder** fingers the notes one by one, given each note's code and the previous
+//!   finger, with beam search of width [`BEAM`] (scores renormalised by their maximum at each
+//!   step, as the reference's `decode_with_beam_search`).
+//!
+//! Checked in the tests against the fingers PyTorch gives a committed input at export time, and
+//! on Beringer's 34 studies against the reference's own figure (86.3 %).
+
+use crate::planner::PlanNote;
+use data_schema::{DataError, Finger, Hand};
+use onnx::{Backend, ModelStore};
+use ort::session::Session;
+use ort::value::Tensor;
+use std::path::PathBuf;
+
+/// The reference's beam width.
+pub const BEAM: usize = 10;
+/// Notes starting within this of a group's first are struck together: 30 ms, the planner's
+/// chord window.
+pub const CHORD_S: f64 = 0.03;
+/// The most notes encoded at once (besides their context).
+pub const WINDOW: usize = 256;
+/// Onset groups of context on each side of a stretch: one per graph layer.
+pub const CONTEXT_GROUPS: usize = 3;
+/// The width of a note's code.
+const CODE: usize = 64;
+
+/// One hand's two graphs.
+struct HandNetworks {
+    encoder: Session,
+    encoder_path: PathBuf,
+    decoder: Session,
+    decoder_path: PathBuf,
+}
+
+/// The two hands' networks, loaded once and run for any number of pieces.
+pub struct ArGnn {
+    /// Left, right.
+    hands: [HandNetworks; 2],
+}
+
+/// A finger sequence the beam kept, with its score relative to the best (which scores 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Candidate {
+    /// One finger per note, in the order the notes were given.
+    pub fingers: Vec<Finger>,
+    /// Its probability over the best candidate's.
+    pub score: f32,
+    /// Per note (in the order given), the probability of each finger (thumb first) the network
+    /// gave it after this candidate's fingers of the notes before.
+    pub probabilities: Vec<[f32; 5]>,
+}
+
+impl ArGnn {
+    /// Loads the four graphs of `store` on `backend`, each checked against its card.
+    pub fn load(store: &ModelStore, backend: Backend) -> Result<ArGnn, DataError> {
+        let hand = |side: &str| -> Result<HandNetworks, DataError> {
+            let open = |part: &str| -> Result<(Session, PathBuf), DataError> {
+                let name = format!("argnn_{side}_{part}");
+                let card = onnx::Card::read(store, &name)?;
+                Ok((
+                    card.open(store, backend)?,
+                    store.path(&format!("{name}.onnx")),
+                ))
+            };
+            let (encoder, encoder_path) = open("encoder")?;
+            let (decoder, decoder_path) = open("decoder")?;
+            Ok(HandNetworks {
+                encoder,
+                encoder_path,
+                decoder,
+                decoder_path,
+            })
+        };
+        Ok(ArGnn {
+            hands: [hand("left")?, hand("right")?],
+        })
+    }
+
+    /// The fingers of `notes`, all played by `hand`, in their order: the beam's best.
+    pub fn finger(&mut self, hand: Hand, notes: &[PlanNote]) -> Result<Vec<Finger>, DataError> {
+        Ok(self
+            .beam(hand, notes, BEAM)?
+            .into_iter()
+            .next()
+            .map_or_else(Vec::new, |c| c.fingers))
+    }
+
+    /// Per note of `notes` (in their order), the probability of each finger the network gives
+    /// it along its best sequence.
+    pub fn probabilities(
+        &mut self,
+        hand: Hand,
+        notes: &[PlanNote],
+    ) -> Result<Vec<[f32; 5]>, DataError> {
+        Ok(self
+            .beam(hand, notes, BEAM)?
+            .into_iter()
+            .next()
+            .map_or_else(Vec::new, |c| c.probabilities))
+    }
+
+    /// The candidates a beam of `width` keeps at the end, best first.
+    pub fn beam(
+        &mut self,
+        hand: Hand,
+        notes: &[PlanNote],
+        width: usize,
+    ) -> Result<Vec<Candidate>, DataError> {
+        if notes.is_empty() {
+            return Ok(vec![Candidate {
+                fingers: Vec::new(),
+                score: 1.0,
+                probabilities: Vec::new(),
+            }]);
+        }
+        let order = onset_order(notes);
+        let sorted: Vec<PlanNote> = order.iter().map(|&i| notes[i]).collect();
+        let groups = groups(&sorted);
+        let pitches = match hand {
+            Hand::Right => sorted.iter().map(reference_pitch).collect(),
+            Hand::Left => mirrored(&sorted.iter().map(reference_pitch).collect::<Vec<_>>()),
+        };
+        let networks = &mut self.hands[hand.index()];
+        let codes = encode(networks, &pitches, &groups)?;
+        let beams = decode(networks, &codes, width)?;
+        // Back to the order the notes were given.
+        Ok(beams
+            .into_iter()
+            .map(|beam| {
+                let mut fingers = vec![Finger::Thumb; notes.len()];
+                let mut probabilities = vec![[0.0; 5]; notes.len()];
+                for (k, &i) in order.iter().enumerate() {
+                    fingers[i] = Finger::from_number(i64::from(beam.classes[k]) + 1)
+                        .expect("the decoder's classes are five fingers");
+                    probabilities[i] = beam.probabilities[k];
+                }
+                Candidate {
+                    fingers,
+                    score: beam.score,
+                    probabilities,
+                }
+            })
+            .collect())
+    }
+}
+
+/// The order the networks take `notes` in: by onset, a chord's notes in the order given.
+fn onset_order(notes: &[PlanNote]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..notes.len()).collect();
+    order.sort_by(|&a, &b| notes[a].onset_s.total_cmp(&notes[b].onset_s));
+    order
+}
+
+/// A note as the reference's loader numbers a spelled pitch: pitch class + 12 × octave, which is
+/// MIDI − 12.
+fn reference_pitch(n: &PlanNote) -> i64 {
+    i64::from(n.key.midi()) - 12
+}
+
+/// A left hand's pitches as a right hand's: the reference's `reverse_hand` (the first note by
+/// its table, pivoting about its octave of 60; each later one by the mirrored interval).
+fn mirrored(pitches: &[i64]) -> Vec<i64> {
+    const LEFT_TO_RIGHT: [i64; 12] = [16, 14, 12, 10, 8, 6, 4, 2, 0, -2, -4, -6];
+    let mut out: Vec<i64> = Vec::with_capacity(pitches.len());
+    for (k, &p) in pitches.iter().enumerate() {
+        let next = match out.last() {
+            None => {
+                let octave = (p - 60).div_euclid(12);
+                p + LEFT_TO_RIGHT[p.rem_euclid(12) as usize] - 2 * octave * 12 - 24
+            }
+            Some(&last) => last - (p - pitches[k - 1]),
+        };
+        out.push(next);
+    }
+    out
+}
+
+/// The group (onsets within [`CHORD_S`] of its first) of each of `sorted` (in onset order).
+fn groups(sorted: &[PlanNote]) -> Vec<usize> {
+    let mut out = Vec::with_capacity(sorted.len());
+    let mut first = f64::NEG_INFINITY;
+    let mut group = 0;
+    for (k, n) in sorted.iter().enumerate() {
+        if k > 0 && n.onset_s - first >= CHORD_S {
+            group += 1;
+        }
+        if k == 0 || n.onset_s - first >= CHORD_S {
+            first = n.onset_s;
+        }
+        out.push(group);
+    }
+    out
+}
+
+/// Each note's code (64 values), the encoder run over stretches of at most [`WINDOW`] notes with
+/// [`CONTEXT_GROUPS`] groups of context on each side (see the module's doc).
+fn encode(
+    networks: &mut HandNetworks,
+    pitches: &[i64],
+    groups: &[usize],
+) -> Result<Vec<[f32; CODE]>, DataError> {
+    let n = pitches.len();
+    let mut codes = vec![[0.0f32; CODE]; n];
+    let mut start = 0;
+    while start < n {
+        let end = (start + WINDOW).min(n);
+        let first_group = groups[start].saturating_sub(CONTEXT_GROUPS);
+        let last_group = groups[end - 1] + CONTEXT_GROUPS;
+        let from = groups.partition_point(|&g| g < first_group);
+        let to = groups.partition_point(|&g| g <= last_group);
+        let window = run_encoder(networks, &pitches[from..to], &groups[from..to])?;
+        codes[start..end].copy_from_slice(&window[start - from..end - from]);
+        start = end;
+    }
+    Ok(codes)
+}
+
+/// The encoder on one stretch of notes (`groups` its notes' groups, ascending).
+fn run_encoder(
+    networks: &mut HandNetworks,
+    pitches: &[i64],
+    groups: &[usize],
+) -> Result<Vec<[f32; CODE]>, DataError> {
+    let n = pitches.len();
+    let path = networks.encoder_path.clone();
+    let bad = |what: String| DataError::invalid(&path, what);
+    // The embedding has 127 rows; a mirrored note far outside the keyboard is held to them.
+    let index: Vec<i64> = pitches.iter().map(|&p| p.clamp(0, 126)).collect();
+    let mut edges = vec![0.0f32; 4 * n * n];
+    let at = |t: usize, i: usize, j: usize| (t * n + i) * n + j;
+    for i in 0..n {
+        edges[at(2, i, i)] = 1.0;
+        for j in 0..n {
+            if i != j && groups[i] == groups[j] {
+                edges[at(0, i, j)] = 1.0;
+            }
+            if groups[j] == groups[i] + 1 {
+                edges[at(1, i, j)] = 1.0;
+                edges[at(3, j, i)] = 1.0;
+            }
+        }
+    }
+    let pitch =
+        Tensor::from_array(([1, n], index)).map_err(|e| bad(format!("input `pitch`: {e}")))?;
+    let edges = Tensor::from_array(([1, 4, n, n], edges))
+        .map_err(|e| bad(format!("input `edges`: {e}")))?;
+    let outputs = networks
+        .encoder
+        .run(ort::inputs!["pitch" => pitch, "edges" => edges])
+        .map_err(|e| bad(format!("running it failed: {e}")))?;
+    let (shape, data) = outputs["encoded"]
+        .try_extract_tensor::<f32>()
+        .map_err(|e| bad(format!("output `encoded`: {e}")))?;
+    if shape.as_ref() != [1, n as i64, CODE as i64] {
+        return Err(bad(format!(
+            "output `encoded` has shape {shape:?}, expected [1, {n}, {CODE}]"
+        )));
+    }
+    finite(data, &path, "encoded")?;
+    Ok(data
+        .chunks_exact(CODE)
+        .map(|c| c.try_into().expect("64 values"))
+        .collect())
+}
+
+/// Refuses a network output holding a value that is not finite.
+fn finite(data: &[f32], path: &std::path::Path, name: &str) -> Result<(), DataError> {
+    match data.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(DataError::invalid(
+            path,
+            format!(
+                "output `{name}` holds {} at value {i}: the network's weights or inputs are broken",
+                data[i]
+            ),
+        )),
+    }
+}
+
+/// A sequence the beam search kept at the end: a class 0–4 per note, the distribution each was
+/// chosen from, and its score.
+struct Beam {
+    classes: Vec<u8>,
+    probabilities: Vec<[f32; 5]>,
+    score: f32,
+}
+
+/// One beam's last choice at one step: the beam of the step before it extends, the class it
+/// chose and the distribution it chose it from. The sequences are read back from these at the
+/// end, so a step costs the beam's width, not the notes so far.
+struct Choice {
+    parent: usize,
+    class: u8,
+    probabilities: [f32; 5],
+}
+
+/// One decoder step for `b` sequences at once: each given the note's `code`, its previous class
+/// (5: none yet) and its LSTM state (`h`, `c`: `b` rows of [`CODE`]); each one's finger
+/// probabilities and next state.
+struct Step {
+    probs: Vec<f32>,
+    h: Vec<f32>,
+    c: Vec<f32>,
+}
+
+fn step(
+    networks: &mut HandNetworks,
+    code: &[f32; CODE],
+    previous: Vec<i64>,
+    h: Vec<f32>,
+    c: Vec<f32>,
+) -> Result<Step, DataError> {
+    let path = networks.decoder_path.clone();
+    let bad = |what: String| DataError::invalid(&path, what);
+    let b = previous.len();
+    let encoded: Vec<f32> = (0..b).flat_map(|_| code.iter().copied()).collect();
+    let tensor = |name: &str, data: Vec<f32>| {
+        Tensor::from_array(([b, CODE], data)).map_err(|e| bad(format!("input `{name}`: {e}")))
+    };
+    let inputs = ort::inputs![
+        "encoded" => tensor("encoded", encoded)?,
+        "previous" => Tensor::from_array(([b], previous)).map_err(|e| bad(format!("input `previous`: {e}")))?,
+        "h" => tensor("h", h)?,
+        "c" => tensor("c", c)?,
+    ];
+    let outputs = networks
+        .decoder
+        .run(inputs)
+        .map_err(|e| bad(format!("running it failed: {e}")))?;
+    let take = |name: &str, wide: usize| -> Result<Vec<f32>, DataError> {
+        let (shape, data) = outputs[name]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| bad(format!("output `{name}`: {e}")))?;
+        if shape.as_ref() != [b as i64, wide as i64] {
+            return Err(bad(format!(
+                "output `{name}` has shape {shape:?}, expected [{b}, {wide}]"
+            )));
+        }
+        finite(data, &path, name)?;
+        Ok(data.to_vec())
+    };
+    Ok(Step {
+        probs: take("probs", 5)?,
+        h: take("h_out", CODE)?,
+        c: take("c_out", CODE)?,
+    })
+}
+
+/// Beam search over the notes' `codes`, as the reference's: a beam scores the product of its
+/// probabilities, renormalised by the best at each step; the beams kept at the end, best first.
+fn decode(
+    networks: &mut HandNetworks,
+    codes: &[[f32; CODE]],
+    width: usize,
+) -> Result<Vec<Beam>, DataError> {
+    // Per step, the choices of the beams kept; the current beams are the last step's.
+    let mut steps: Vec<Vec<Choice>> = Vec::with_capacity(codes.len());
+    let mut scores = vec![1.0f32];
+    // The beams' LSTM states, one row of CODE values each.
+    let mut h = vec![0.0f32; CODE];
+    let mut c = vec![0.0f32; CODE];
+    for code in codes {
+        let b = scores.len();
+        let previous: Vec<i64> = match steps.last() {
+            None => vec![5],
+            Some(last) => last.iter().map(|choice| i64::from(choice.class)).collect(),
+        };
+        let out = step(networks, code, previous, h, c)?;
+        // Every beam's every finger, best first (ties in the order of their index).
+        let mut flat: Vec<(usize, f32)> = (0..b * 5)
+            .map(|i| (i, scores[i / 5] * out.probs[i]))
+            .collect();
+        flat.sort_by(|x, y| y.1.total_cmp(&x.1));
+        flat.truncate(width);
+        let best = flat.first().map_or(1.0, |&(_, s)| s);
+        let mut next_h = Vec::with_capacity(flat.len() * CODE);
+        let mut next_c = Vec::with_capacity(flat.len() * CODE);
+        let mut choices = Vec::with_capacity(flat.len());
+        scores.clear();
+        for &(i, s) in &flat {
+            let parent = i / 5;
+            choices.push(Choice {
+                parent,
+                class: (i % 5) as u8,
+                probabilities: out.probs[parent * 5..parent * 5 + 5]
+                    .try_into()
+                    .expect("five"),
+            });
+            scores.push(s / best);
+            next_h.extend_from_slice(&out.h[parent * CODE..(parent + 1) * CODE]);
+            next_c.extend_from_slice(&out.c[parent * CODE..(parent + 1) * CODE]);
+        }
+        steps.push(choices);
+        h = next_h;
+        c = next_c;
+    }
+    // Each kept beam read back from its last choice to its first.
+    Ok(scores
+        .iter()
+        .enumerate()
+        .map(|(kept, &score)| {
+            let mut classes = vec![0u8; steps.len()];
+            let mut probabilities = vec![[0.0f32; 5]; steps.len()];
+            let mut at = kept;
+            for (k, choices) in steps.iter().enumerate().rev() {
+                let choice = &choices[at];
+                classes[k] = choice.class;
+                probabilities[k] = choice.probabilities;
+                at = choice.parent;
+            }
+            Beam {
+                classes,
+                probabilities,
+                score,
+            }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_left_hand_is_mirrored_as_the_reference_mirrors_it() {
+        // The reference's first_note_symmetric(…, 'left') and reverse_hand, on reference pitches:
+        // C3 (36) maps to 36 + 16 - 2·(-2)·12 - 24 = 76; each later note by the mirrored interval.
+        assert_eq!(mirrored(&[36, 40, 43, 48]), vec![76, 72, 69, 64]);
+        // Black keys stay black, white keys white, whichever note comes first.
+        let black = |p: i64| [1, 3, 6, 8, 10].contains(&p.rem_euclid(12));
+        for p in 0..128 {
+            assert_eq!(black(p), black(mirrored(&[p])[0]), "{p}");
+        }
+    }
+
+    #[test]
+    fn windows_with_three_groups_of_context_encode_as_the_whole_hand_does() {
+        let store = ModelStore::chosen(None);
+        let mut argnn = ArGnn::load(&store, Backend::Tract).unwrap();
+        let networks = &mut argnn.hands[Hand::Right.index()];
+        // 700 notes (2 windows and a part), chords of three every seventh group.
+        let mut pitches = Vec::new();
+        let mut groups = Vec::new();
+        for g in 0..560 {
+            let root = 48 + (g * 5 % 24) as i64;
+            let chord: &[i64] = if g % 7 == 0 { &[0, 4, 7] } else { &[0] };
+            for c in chord {
+                pitches.push(root + c);
+                groups.push(g);
+            }
+        }
+        assert!(pitches.len() > 2 * WINDOW);
+        let windowed = encode(networks, &pitches, &groups).unwrap();
+        let whole = run_encoder(networks, &pitches, &groups).unwrap();
+        let worst = windowed
+            .iter()
+            .flatten()
+            .zip(whole.iter().flatten())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst < 1e-4,
+            "windowed codes differ from the whole hand's by {worst}"
+        );
+        // Cut without the context, the codes at a window's edge are not the same: the
+        // context is what makes them exact.
+        let cut = run_encoder(networks, &pitches[..WINDOW], &groups[..WINDOW]).unwrap();
+        let edge = (0..CODE)
+            .map(|i| (cut[WINDOW - 1][i] - whole[WINDOW - 1][i]).abs())
+            .fold(0.0f32, f32::max);
+        assert!(edge > 1e-3, "{edge}");
+    }
+
+    #[test]
+    fn notes_struck_within_the_chord_window_are_one_group() {
+        let note = |t: f64| PlanNote {
+            key: data_schema::Key::C4,
+            onset_s: t,
+            offset_s: t + 0.1,
+        };
+        let notes = [
+            note(0.0),
+            note(0.01),
+            note(0.029),
+            note(0.2),
+            note(0.5),
+            note(0.52),
+        ];
+        assert_eq!(groups(&notes), vec![0, 0, 0, 1, 2, 2]);
+    }
+}
