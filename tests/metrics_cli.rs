@@ -382,3 +382,70 @@ fn skeleton_validity_tells_the_performer_s_hands_from_the_noisy_capture() {
     ]));
     assert!(text.contains("frames breaking a joint limit"), "{text}");
 }
+
+#[test]
+fn validity_needs_no_reference_and_tells_the_performer_s_hands_from_the_noisy_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("sim");
+    let r = root.to_str().unwrap();
+    let out = tipiano(&[
+        "corpus", "generate", "--out", r, "--pieces", "2", "--seed", "6",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let validity = |motion: &str| {
+        let out = tipiano(&[
+            "metrics",
+            "validity",
+            "--dataset",
+            r,
+            "--motion",
+            motion,
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        serde_json::from_str::<serde_json::Value>(&stdout(&out)).unwrap()
+    };
+    let truth = validity("truth");
+    let captured = validity("captured");
+    for hand in 0..2 {
+        let (t, c) = (&truth["hands"][hand], &captured["hands"][hand]);
+        assert!(t["frames"].as_u64().unwrap() > 1000, "{t}");
+        assert_eq!(t["frames"], c["frames"]);
+        // Both pieces have a capture: the truth is judged against the pianist's bones.
+        assert_eq!(
+            (&t["bones_from_capture"], &t["bones_from_networks"]),
+            (&2.into(), &0.into())
+        );
+        // The performer keeps its bones within 5 % in every frame; the capture's noise (about
+        // 9 mm a joint) puts nearly every frame's shortest bones beyond it, and its fingertips
+        // into the keys.
+        assert_eq!(t["bone_frames"], 0, "{t}");
+        assert!(t["squeeze_max_pct"].as_f64().unwrap() < 5.0, "{t}");
+        let share = |v: &serde_json::Value, key: &str| {
+            v[key].as_f64().unwrap() / v["frames"].as_f64().unwrap()
+        };
+        assert!(share(c, "bone_frames") > 0.9, "{c}");
+        assert!(
+            share(c, "key_frames") > share(t, "key_frames") + 0.05,
+            "{c} {t}"
+        );
+        assert!(share(c, "limit_frames") > 0.05, "{c}");
+        assert!(share(t, "limit_frames") < 0.005, "{t}");
+    }
+    assert_eq!(truth["thresholds"]["speed_m_s"], 5.0);
+    // Each piece names its worst moments with time, frame and joint.
+    let piece = &captured["pieces"][0];
+    let moment = &piece["hands"][0]["bones"]["worst"][0];
+    assert!(moment["time_s"].as_f64().is_some(), "{moment}");
+    assert!(moment["what"].as_str().unwrap().contains('-'), "{moment}");
+    let text = stdout(&tipiano(&[
+        "metrics",
+        "validity",
+        "--dataset",
+        r,
+        "--motion",
+        "captured",
+    ]));
+    assert!(text.contains("frames with a bone beyond ±5 %"), "{text}");
+    assert!(text.contains("worst moments, bones:"), "{text}");
+}

@@ -25,5 +25,6 @@ pub mod pose;
 pub mod report;
 pub mod skeleton;
 pub mod stats;
+pub mod validity;
 
 pub use f1::{Level, Match, Prf, Scope, Tally};

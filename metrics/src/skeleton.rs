@@ -177,12 +177,16 @@ fn broken_by(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Cosines) -> Brok
 }
 
 /// A hand's bone lengths in each frame.
-fn lengths(frame: &[Vec3; Joint::COUNT]) -> [f32; BONES] {
+pub(crate) fn lengths(frame: &[Vec3; Joint::COUNT]) -> [f32; BONES] {
     bones().map(|(a, b)| frame[a.index()].distance(frame[b.index()]))
 }
 
 /// The 21 joints of `hand` in `frame` of `motion`, or `None` when it lacks one.
-fn full_frame(motion: &Motion, hand: Hand, frame: usize) -> Option<[Vec3; Joint::COUNT]> {
+pub(crate) fn full_frame(
+    motion: &Motion,
+    hand: Hand,
+    frame: usize,
+) -> Option<[Vec3; Joint::COUNT]> {
     // A motion with every joint holds them in MANO order.
     let in_order = motion.joints().iter().copied().eq(Joint::all());
     if in_order {

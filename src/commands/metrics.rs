@@ -37,6 +37,21 @@ pub enum MetricsCommand {
         #[arg(long)]
         reference: Option<String>,
     },
+    /// Whether a motion is a hand's, with nothing to compare it with: bone lengths against the
+    /// hand's own, joint speed, fingertips inside keys, the hands through each other, joint
+    /// limits; per hand, with the worst moments (piece, time, frame, joint).
+    Validity {
+        #[command(flatten)]
+        common: Common,
+        /// The motion: captured, truth, synthesized, or a folder of <piece>.parquet files.
+        #[arg(long, default_value = "captured")]
+        motion: String,
+        /// The models whose default hand a piece without a captured motion is judged against
+        /// (that is the hand `synth` gave it): left out, the folder TIPIANO_MODELS names, else
+        /// the models built into this program.
+        #[arg(long)]
+        models: Option<std::path::PathBuf>,
+    },
     /// Derive press thresholds from the annotated finger's tip height at note onsets.
     Calibrate {
         #[command(flatten)]
@@ -184,6 +199,26 @@ pub fn run(command: MetricsCommand) -> CommandResult {
             print_pose(&result);
             Ok(())
         }
+        MetricsCommand::Validity {
+            common,
+            motion,
+            models,
+        } => {
+            let (dataset, pieces) = open(&common)?;
+            let networks = synth::pose::default_bones(&onnx::ModelStore::chosen(models))?;
+            let result = metrics::validity::report(
+                &dataset,
+                &pieces,
+                &MotionSource::parse(&motion),
+                Some(networks),
+                &metrics::validity::THRESHOLDS,
+            )?;
+            if common.json {
+                return print_json(&result);
+            }
+            print_validity(&result);
+            Ok(())
+        }
         MetricsCommand::Calibrate { common, motion } => {
             let (dataset, pieces) = open(&common)?;
             let result = report::calibrate(&dataset, &pieces, &MotionSource::parse(&motion))?;
@@ -325,6 +360,110 @@ fn print_rows(label: &str, s: &F1Summary) {
             h.tally.fp,
             h.tally.fn_
         );
+    }
+}
+
+fn print_validity(result: &metrics::validity::ValidityReport) {
+    use metrics::validity::Check;
+    let t = &result.thresholds;
+    outln!(
+        "validity of {} over {} pieces, with nothing to compare it with",
+        result.motion,
+        result.pieces.len()
+    );
+    let [l, r] = &result.hands;
+    let row = |name: &str, left: String, right: String| {
+        outln!("{name:<44} {left:>10} {right:>10}");
+    };
+    let share = |n: usize, of: usize| format!("{:.2} %", 100.0 * n as f64 / of.max(1) as f64);
+    row("", "left".into(), "right".into());
+    row("frames", l.frames.to_string(), r.frames.to_string());
+    row(
+        "bones: the capture's / the networks' (pieces)",
+        format!("{} / {}", l.bones_from_capture, l.bones_from_networks),
+        format!("{} / {}", r.bones_from_capture, r.bones_from_networks),
+    );
+    row(
+        "longest stretch of a bone, %",
+        format!("{:.1}", l.stretch_max_pct),
+        format!("{:.1}", r.stretch_max_pct),
+    );
+    row(
+        "largest squeeze of a bone, %",
+        format!("{:.1}", l.squeeze_max_pct),
+        format!("{:.1}", r.squeeze_max_pct),
+    );
+    let bone_label = format!("frames with a bone beyond ±{:.0} %", 100.0 * t.bone_share);
+    row(
+        &bone_label,
+        share(l.bone_frames, l.frames),
+        share(r.bone_frames, r.frames),
+    );
+    row(
+        "fastest joint, m/s",
+        format!("{:.2}", l.fastest_m_s),
+        format!("{:.2}", r.fastest_m_s),
+    );
+    let speed_label = format!("frames with a joint faster than {} m/s", t.speed_m_s);
+    row(
+        &speed_label,
+        share(l.speed_frames, l.frames),
+        share(r.speed_frames, r.frames),
+    );
+    let key_label = format!(
+        "frames with a fingertip {:.0} mm inside a key",
+        1000.0 * t.key_depth_m
+    );
+    row(
+        &key_label,
+        share(l.key_frames, l.frames),
+        share(r.key_frames, r.frames),
+    );
+    row(
+        "frames beyond the joint limits",
+        share(l.limit_frames, l.frames),
+        share(r.limit_frames, r.frames),
+    );
+    outln!(
+        "hands through each other (joints closer than {:.0} mm): {} frames; the closest {}",
+        1000.0 * t.hands_apart_m,
+        result.hands_through_frames,
+        result
+            .closest_mm
+            .map_or("–".to_string(), |c| format!("{c:.1} mm"))
+    );
+    if !result.incomplete.is_empty() {
+        outln!(
+            "not checked (a hand without all 21 joints): {}",
+            result.incomplete.join(", ")
+        );
+    }
+    for (check, what, unit) in [
+        (Check::Bone, "bones", "%"),
+        (Check::Speed, "speed", "m/s"),
+        (Check::Key, "fingertips inside keys", "mm"),
+        (Check::Hands, "hands through each other", "mm apart"),
+        (Check::Limits, "joint limits", ""),
+    ] {
+        let worst = result.worst(check);
+        if worst.is_empty() {
+            continue;
+        }
+        outln!("worst moments, {what}:");
+        for (piece, m) in worst {
+            let value = if check == Check::Limits {
+                String::new()
+            } else {
+                format!(" {:.2} {unit}", m.value)
+            };
+            outln!(
+                "  {piece} {:>9.3} s  frame {:>6}  {:<5} {}{value}",
+                m.time_s,
+                m.frame,
+                m.hand,
+                m.what
+            );
+        }
     }
 }
 

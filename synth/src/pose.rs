@@ -80,18 +80,7 @@ impl PoseModels {
             &[anchors, bones, hand, fing, ctx, ("given", 45)],
             joints,
         )?;
-        let card = dir.path("pose.json");
-        let default_bones = match pose.card.default_bones_m.as_deref() {
-            Some(b) if b.len() == BONES && b.iter().all(|l| l.is_finite() && *l > 0.0) => {
-                std::array::from_fn(|i| b[i])
-            }
-            _ => {
-                return Err(DataError::invalid(
-                    &card,
-                    format!("needs `default_bones_m`: {BONES} positive bone lengths in metres"),
-                ));
-            }
-        };
+        let default_bones = default_bones_of(&pose.card, &dir.path("pose.json"))?;
         Ok(PoseModels {
             pose,
             refine,
@@ -102,6 +91,31 @@ impl PoseModels {
     /// The two networks, to list what they were trained on.
     pub fn networks(&self) -> [&Network; 2] {
         [&self.pose, &self.refine]
+    }
+}
+
+/// The hand Stage 4 gives a piece no capture measures: the `default_bones_m` of `store`'s
+/// `pose.json` (the median training pianist's), which is also the hand a synthesis without a
+/// capture is judged against ([`metrics::validity`]).
+pub fn default_bones(store: &onnx::ModelStore) -> Result<[f32; BONES], DataError> {
+    let checked = onnx::Card::read(store, "pose")?;
+    let card: crate::model::Card = serde_json::from_slice(&checked.bytes)
+        .map_err(|e| DataError::invalid(&checked.path, format!("not a model card: {e}")))?;
+    default_bones_of(&card, &checked.path)
+}
+
+fn default_bones_of(
+    card: &crate::model::Card,
+    path: &std::path::Path,
+) -> Result<[f32; BONES], DataError> {
+    match card.default_bones_m.as_deref() {
+        Some(b) if b.len() == BONES && b.iter().all(|l| l.is_finite() && *l > 0.0) => {
+            Ok(std::array::from_fn(|i| b[i]))
+        }
+        _ => Err(DataError::invalid(
+            path,
+            format!("needs `default_bones_m`: {BONES} positive bone lengths in metres"),
+        )),
     }
 }
 
