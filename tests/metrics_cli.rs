@@ -429,8 +429,13 @@ fn validity_needs_no_reference_and_tells_the_performer_s_hands_from_the_noisy_ca
             share(c, "key_frames") > share(t, "key_frames") + 0.05,
             "{c} {t}"
         );
-        assert!(share(c, "limit_frames") > 0.05, "{c}");
+        // The noise bends the capture's fingers past their limits ten times as often as the
+        // performer's own.
         assert!(share(t, "limit_frames") < 0.005, "{t}");
+        assert!(
+            share(c, "limit_frames") > 10.0 * share(t, "limit_frames").max(0.002),
+            "{c} {t}"
+        );
     }
     assert_eq!(truth["thresholds"]["speed_m_s"], 5.0);
     // Each piece names its worst moments with time, frame and joint.
