@@ -4,7 +4,8 @@
 //! datasets and locks, a binary tied to its checkout), and the messages that said too little.
 
 use crate::common::{
-    assert_fails, copy_dir, files_under, python_with, stderr, stdout, tipiano, write_tiny_dataset,
+    N, assert_fails, copy_dir, files_under, midi, n, python_with, stderr, stdout, tipiano,
+    write_tiny_dataset,
 };
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::{self, NoteFingering};
@@ -13,73 +14,6 @@ use data_schema::{FingeringCode, Hand};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
-
-/// A note of a MIDI file this module writes: onset and length in ticks (480 a quarter at the
-/// default 120 bpm, so 960 ticks a second), pitch, velocity, channel.
-#[derive(Clone, Copy)]
-struct N {
-    at: u32,
-    len: u32,
-    pitch: u8,
-    channel: u8,
-}
-
-const fn n(at: u32, len: u32, pitch: u8) -> N {
-    N {
-        at,
-        len,
-        pitch,
-        channel: 0,
-    }
-}
-
-/// A standard MIDI file of format 1, 480 ticks a quarter, one track per `(name, notes)` (a name
-/// of `""` writes none).
-fn midi(tracks: &[(&str, Vec<N>)]) -> Vec<u8> {
-    fn vlq(mut v: u32, out: &mut Vec<u8>) {
-        let mut bytes = vec![(v & 0x7f) as u8];
-        v >>= 7;
-        while v > 0 {
-            bytes.push((v & 0x7f) as u8 | 0x80);
-            v >>= 7;
-        }
-        out.extend(bytes.iter().rev());
-    }
-    let mut file = b"MThd\0\0\0\x06\0\x01".to_vec();
-    file.extend((tracks.len() as u16).to_be_bytes());
-    file.extend(480u16.to_be_bytes());
-    for (name, notes) in tracks {
-        // (tick, order, bytes): at one tick, releases before strikes, except a note of no
-        // length, whose release follows its own strike.
-        let mut events: Vec<(u32, u8, [u8; 3])> = Vec::new();
-        for note in notes {
-            let release = if note.len == 0 { 2 } else { 0 };
-            events.push((note.at, 1, [0x90 | note.channel, note.pitch, 80]));
-            events.push((
-                note.at + note.len,
-                release,
-                [0x80 | note.channel, note.pitch, 0],
-            ));
-        }
-        events.sort_by_key(|e| (e.0, e.1));
-        let mut track = Vec::new();
-        if !name.is_empty() {
-            track.extend([0, 0xff, 0x03, name.len() as u8]);
-            track.extend(name.as_bytes());
-        }
-        let mut last = 0;
-        for (tick, _, bytes) in events {
-            vlq(tick - last, &mut track);
-            track.extend(bytes);
-            last = tick;
-        }
-        track.extend([0, 0xff, 0x2f, 0]);
-        file.extend(b"MTrk");
-        file.extend((track.len() as u32).to_be_bytes());
-        file.extend(track);
-    }
-    file
-}
 
 /// A scale of `count` quarter-ish notes from `from`, in one hand's range.
 fn line(from: u8, count: u8, start: u32) -> Vec<N> {
@@ -923,7 +857,7 @@ fn an_installed_binary_runs_every_stage_without_its_checkout() {
         .iter()
         .map(|r| r["method"].as_str().unwrap())
         .collect();
-    assert_eq!(rows.last(), Some(&"Stage 4.3"), "{rows:?}");
+    assert_eq!(rows.last(), Some(&"Stage 4.4"), "{rows:?}");
     assert_eq!(report["synth"]["models"], onnx::store::BUILT_IN);
     let info: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("dataset.json")).unwrap()).unwrap();

@@ -104,6 +104,29 @@ fn test_piece(root: &Path) -> String {
     test[0].piece_id.as_str().to_string()
 }
 
+/// Asserts that `kept`'s anchors (the wrist, the fingertips) are `stage3`'s bit for bit in
+/// every frame but those Stage 4.4 says it moved (`repairs`: the report's `pose.repairs`, for a
+/// dataset of one piece), and that it counts each such frame.
+fn anchors_kept(stage3: &Motion, kept: &Motion, repairs: &serde_json::Value) {
+    let repairs = repairs.as_array().unwrap();
+    assert!(repairs.len() <= 1, "one piece: {repairs:?}");
+    for hand in Hand::BOTH {
+        let counted = |field: &str| {
+            repairs.first().map_or(0, |p| {
+                p["hands"][hand.index()][field]["frames"].as_u64().unwrap() as usize
+            })
+        };
+        let (mut wrist, mut tips) = (0, 0);
+        for t in 0..kept.n_frames() {
+            let moved = |j: Joint| kept.position(hand, t, j) != stage3.position(hand, t, j);
+            wrist += usize::from(moved(Joint::WRIST));
+            tips += usize::from(Joint::fingertips().into_iter().any(moved));
+        }
+        assert_eq!(wrist, counted("wrist_moved"), "{hand:?} wrist: {repairs:?}");
+        assert_eq!(tips, counted("tips_pulled"), "{hand:?} tips: {repairs:?}");
+    }
+}
+
 #[test]
 fn networks_that_push_every_tip_half_a_metre_away_are_held_to_the_guarantees() {
     let dir = tempfile::tempdir().unwrap();
@@ -222,10 +245,11 @@ fn networks_that_push_every_tip_half_a_metre_away_are_held_to_the_guarantees() {
     );
 }
 
-/// Stage 4 networks that put every joint half a metre away, where no hand reaches: the wrist
-/// and fingertips are Stage 3's bit for bit, and the joints between are the networks'.
+/// Stage 4 networks that put every joint half a metre away, where no hand reaches: the
+/// anchors are Stage 3's bit for bit but in the frames the report says Stage 4.4 moved them,
+/// and every frame still off the pianist's bones by more than 5 % is one the report counts.
 #[test]
-fn stage_4_keeps_its_anchors_exactly_whatever_the_networks_say() {
+fn stage_4_keeps_its_anchors_whatever_the_networks_say_and_counts_every_bone_left_off() {
     let dir = tempfile::tempdir().unwrap();
     let root = prepared(dir.path());
     let piece = test_piece(&root);
@@ -248,29 +272,34 @@ fn stage_4_keeps_its_anchors_exactly_whatever_the_networks_say() {
         "{}",
         report["pose"]
     );
+    let repairs = &report["pose"]["repairs"];
+    assert_eq!(repairs[0]["piece_id"], piece, "{repairs}");
     let (s3, s4) = (read(&stage3_dir, &piece), read(&out, &piece));
-    let far = glam::Vec3::splat(0.5);
+    anchors_kept(&s3, &s4, repairs);
+    let dataset = Dataset::open(&root).unwrap();
+    let captured = read(&dataset.root().join("motion"), &piece);
     for hand in Hand::BOTH {
-        for t in 0..s4.n_frames() {
-            for joint in Joint::all() {
-                let got = s4.position(hand, t, joint).unwrap();
-                if s3.joints().contains(&joint) {
-                    let want = s3.position(hand, t, joint).unwrap();
-                    assert_eq!(
-                        got.to_array(),
-                        want.to_array(),
-                        "{hand:?} frame {t} {joint}"
-                    );
-                } else {
-                    // Stage 4.3 smooths each joint's offset from its wrist-to-tip line, so
-                    // the anchors' quick moves pass through to a joint the networks hold
-                    // still; here the huge tip networks jump the tips by up to their 80 mm
-                    // clamp, and the joints stay within 10 cm of the networks' point (35 cm
-                    // above the keys, far from every anchor).
-                    assert!(got.distance(far) < 0.1, "{hand:?} frame {t} {joint}: {got}");
-                }
-            }
-        }
+        let bones = metrics::skeleton::hand_bones(&captured, hand).unwrap();
+        let beyond = (0..s4.n_frames())
+            .filter(|&t| {
+                let at = |j: Joint| s4.position(hand, t, j).unwrap();
+                metrics::skeleton::bones()
+                    .into_iter()
+                    .enumerate()
+                    .any(|(b, (parent, child))| {
+                        (at(parent).distance(at(child)) / bones[b] - 1.0).abs() > 0.05
+                    })
+            })
+            .count();
+        // Every frame the networks placed is off the pianist's bones; Stage 4.4 refits what a
+        // finger within its range can reach (with every joint half a metre off, nothing: all
+        // 1 494 frames of each hand are left) and counts each frame it could not mend.
+        let kept = &repairs[0]["hands"][hand.index()];
+        assert_eq!(kept["bones_left"], beyond, "{hand:?}: {kept}");
+        assert!(
+            kept["bones_fitted"].as_u64().unwrap() > 0,
+            "{hand:?}: {kept}"
+        );
     }
 }
 
@@ -460,22 +489,18 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     assert_eq!(report["models"], onnx::store::BUILT_IN);
     let tract = read(&tract_dir, &piece);
     assert!(tract.joints().iter().copied().eq(Joint::all()));
-    // The anchors are Stage 3's, bit for bit, whatever the networks said.
-    for hand in Hand::BOTH {
-        for t in 0..tract.n_frames() {
-            for &joint in stage3.joints() {
-                assert_eq!(
-                    tract.position(hand, t, joint).unwrap().to_array(),
-                    stage3.position(hand, t, joint).unwrap().to_array(),
-                    "{hand:?} frame {t} {joint}"
-                );
-            }
-        }
-    }
+    // The anchors are Stage 3's, bit for bit, but where Stage 4.4 says it moved them.
+    anchors_kept(&stage3, &tract, &report["pose"]["repairs"]);
     let rows = methods(&report);
     assert_eq!(
         &rows[5..],
-        ["Stage 3", "Stage 4.1", "Stage 4.2", "Stage 4.3"]
+        [
+            "Stage 3",
+            "Stage 4.1",
+            "Stage 4.2",
+            "Stage 4.3",
+            "Stage 4.4"
+        ]
     );
     assert_eq!(report["pose"]["bones_from_capture"], 1);
     // Stage 1's and Stage 2.3's tips scored on the same frames, pressing and free apart: the
@@ -491,7 +516,7 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
 
     // Without a capture of the piece (MIDI alone), the hand is the networks' default one:
     // the joints come out nearer its bones than those made for the pianist's, the anchors
-    // are the same, and the rows against a capture are gone.
+    // are Stage 3's but where Stage 4.4 moved them, and the rows against a capture are gone.
     let bare = dir.path().join("bare");
     copy_dir(&root, &bare);
     std::fs::remove_file(bare.join("motion").join(format!("{piece}.parquet"))).unwrap();
@@ -534,16 +559,7 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
         off_default(&from_default),
         off_default(&tract)
     );
-    for hand in Hand::BOTH {
-        for &joint in stage3.joints() {
-            for t in 0..tract.n_frames() {
-                assert_eq!(
-                    from_default.position(hand, t, joint),
-                    tract.position(hand, t, joint)
-                );
-            }
-        }
-    }
+    anchors_kept(&stage3, &from_default, &default_report["pose"]["repairs"]);
 
     let Some(python) = python_with(&["onnxruntime"]) else {
         return;

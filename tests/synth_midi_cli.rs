@@ -3,7 +3,9 @@
 //! motion's key contact against `metrics f1`, fingering files matched note for note and refused
 //! where they do not fit the performance.
 
-use crate::common::{assert_fails, python_with, run_python, staging_left_in, stderr, tipiano};
+use crate::common::{
+    assert_fails, midi, n, python_with, run_python, staging_left_in, stderr, tipiano,
+};
 use data_schema::Joint;
 use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::{self, Source};
@@ -130,7 +132,7 @@ fn three_real_performances_become_datasets_with_whole_hands() {
         // Its key contact, as `metrics f1` scores the written motion: the table's last row.
         let rows = report["synth"]["rows"].as_array().unwrap();
         let last = rows.last().unwrap();
-        assert_eq!(last["method"], "Stage 4.3");
+        assert_eq!(last["method"], "Stage 4.4");
         let f1 = tipiano(&[
             "metrics",
             "f1",
@@ -273,4 +275,93 @@ fn a_score_of_two_unnamed_tracks_gets_its_hands_from_them() {
     );
     let notes = notes::read(&Dataset::open(&imported).unwrap().notes_path()).unwrap();
     assert!(notes.iter().all(|n| n.hand.is_some()));
+}
+
+/// C4 and C6 held together by the right hand's thumb and little finger, as a fingering file
+/// says (used as given, never re-fingered): no hand spans two octaves (330 mm). The report
+/// says what gave, and when: the fingertips pulled back from their keys during the chord; and
+/// `metrics validity` finds nothing wrong with the motion written but the frames the report
+/// says it left (the goal, none, is not yet reached).
+#[test]
+fn an_impossible_stretch_is_repaired_when_it_happens_and_what_is_left_is_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("stretch.mid");
+    // 960 ticks a second: four notes a quarter of a second apart, the chord at 2 s for 1 s,
+    // one more note at 3.5 s.
+    let right = vec![
+        n(0, 220, 72),
+        n(240, 220, 74),
+        n(480, 220, 76),
+        n(720, 220, 77),
+        n(1920, 960, 60),
+        n(1920, 960, 84),
+        n(3360, 220, 76),
+    ];
+    let left = vec![
+        n(0, 220, 48),
+        n(240, 220, 50),
+        n(480, 220, 52),
+        n(3360, 220, 48),
+    ];
+    std::fs::write(&file, midi(&[("Right Hand", right), ("Left Hand", left)])).unwrap();
+    let csv = dir.path().join("fingers.csv");
+    let rows = [
+        (0.0, 72, 6),
+        (0.25, 74, 7),
+        (0.5, 76, 8),
+        (0.75, 77, 9),
+        (2.0, 60, 6),
+        (2.0, 84, 10),
+        (3.5, 76, 8),
+        (0.0, 48, 5),
+        (0.25, 50, 4),
+        (0.5, 52, 3),
+        (3.5, 48, 5),
+    ];
+    let mut text = String::from("onset_s,pitch,finger\n");
+    for (t, pitch, finger) in rows {
+        text.push_str(&format!("{t},{pitch},{finger}\n"));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let out = dir.path().join("out");
+    let report = synth_midi(&file, &out, &["--fingering", csv.to_str().unwrap()]);
+    let rows = report["synth"]["rows"].as_array().unwrap();
+    assert_eq!(rows.last().unwrap()["method"], "Stage 4.4");
+    let repairs = &report["synth"]["pose"]["repairs"];
+    assert_eq!(repairs.as_array().unwrap().len(), 1, "{repairs}");
+    let right = &repairs[0]["hands"][1];
+    assert!(
+        right["pressing_tips_pulled"].as_u64().unwrap() > 0,
+        "{right}"
+    );
+    // Every tip pulled back is pulled during the chord, while the hand holds it.
+    let pulled = right["tips_pulled"]["worst"].as_array().unwrap();
+    assert!(!pulled.is_empty());
+    for m in pulled {
+        let t = m["time_s"].as_f64().unwrap();
+        assert!((2.0..3.1).contains(&t), "{m}");
+        assert!(m["what"].as_str().unwrap().contains("pressing"), "{m}");
+    }
+    // The motion written breaks no check of `metrics validity` but the bones the report says
+    // it left (fingers no bend within their range brings to their tips).
+    let check = tipiano(&[
+        "metrics",
+        "validity",
+        "--dataset",
+        out.to_str().unwrap(),
+        "--motion",
+        "synthesized",
+        "--json",
+    ]);
+    assert!(check.status.success(), "{}", stderr(&check));
+    let v: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
+    for (h, hand) in v["hands"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(hand["bones_from_networks"], 1, "{hand}");
+        let left = &repairs[0]["hands"][h]["bones_left"];
+        assert_eq!(&hand["bone_frames"], left, "{hand}");
+        for field in ["speed_frames", "key_frames"] {
+            assert_eq!(hand[field], 0, "{field}: {hand}");
+        }
+    }
+    assert_eq!(v["hands_through_frames"], 0, "{v}");
 }

@@ -68,8 +68,8 @@ fn dorsal(frame: &[Vec3; Joint::COUNT], hand: Hand) -> Vec3 {
 }
 
 /// The axis fingers flex about, along the knuckles: flexing (towards the palm) turns each
-/// bone of a finger about it the same way, for either hand.
-fn flexion_axis(frame: &[Vec3; Joint::COUNT], hand: Hand) -> Vec3 {
+/// bone of a finger about it the same way (positively), for either hand.
+pub fn flexion_axis(frame: &[Vec3; Joint::COUNT], hand: Hand) -> Vec3 {
     let index = frame[Joint::of(Finger::Index, Segment::Mcp).index()];
     let pinky = frame[Joint::of(Finger::Pinky, Segment::Mcp).index()];
     let across = (pinky - index).normalize_or_zero();

@@ -110,7 +110,7 @@ pub struct Tally {
 
 impl Tally {
     /// Counts a frame's worst breach of the check (`value`: larger is worse).
-    fn count(&mut self, moment: Moment) {
+    pub fn count(&mut self, moment: Moment) {
         self.frames += 1;
         self.keep(moment);
     }

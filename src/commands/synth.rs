@@ -480,6 +480,65 @@ fn print_pose(report: &SynthReport) {
             pose.bones_default,
             pose.smoothing_change_mm
         );
+        print_hand_kept(&pose.repairs);
+    }
+}
+
+/// What Stage 4.4 repaired to keep the hands hands: totals, then the worst moments.
+fn print_hand_kept(pieces: &[synth::PieceRepairs]) {
+    let sum = |f: &dyn Fn(&synth::hand_kept::Repairs) -> usize| -> usize {
+        pieces.iter().map(|p| f(&p.repairs)).sum()
+    };
+    let per_hand =
+        |f: fn(&synth::hand_kept::HandRepairs) -> usize| sum(&|r| r.hands.iter().map(f).sum());
+    let wrist = per_hand(|h| h.wrist_moved.frames);
+    let tips = per_hand(|h| h.tips_pulled.frames);
+    let pressing = per_hand(|h| h.pressing_tips_pulled);
+    let bones = per_hand(|h| h.bones_fitted);
+    let bones_left = per_hand(|h| h.bones_left);
+    let parted = sum(&|r| r.hands_parted.frames);
+    let hands_left = sum(&|r| r.hands_left);
+    outln!(
+        "Stage 4.4 kept the hands hands: bones fitted in {bones} hand-frames; the hand moved \
+         towards a fingertip beyond reach in {wrist}; a fingertip pulled back in {tips} \
+         ({pressing} of them pressing, which leave their keys there); the hands pushed apart \
+         in {parted} frames. Left beyond the checks: {bones_left} hand-frames with a bone \
+         beyond ±5 %, {hands_left} frames with the hands nearer than 10 mm (their anchors are)"
+    );
+    let mut worst: Vec<(&str, &metrics::validity::Moment, &str)> = Vec::new();
+    for p in pieces {
+        for h in &p.repairs.hands {
+            worst.extend(
+                h.tips_pulled
+                    .worst
+                    .iter()
+                    .map(|m| (p.piece_id.as_str(), m, "pulled")),
+            );
+            worst.extend(
+                h.wrist_moved
+                    .worst
+                    .iter()
+                    .map(|m| (p.piece_id.as_str(), m, "moved")),
+            );
+        }
+    }
+    worst.sort_by(|a, b| {
+        (a.2 == "moved")
+            .cmp(&(b.2 == "moved"))
+            .then(b.1.value.total_cmp(&a.1.value))
+    });
+    if !worst.is_empty() {
+        outln!("  largest repairs (tips pulled back first, then wrists moved):");
+    }
+    for (piece, m, how) in worst.into_iter().take(metrics::validity::WORST) {
+        outln!(
+            "  {piece} {:>9.3} s  frame {:>6}  {:<5} {} {how} {:.1} mm",
+            m.time_s,
+            m.frame,
+            m.hand,
+            m.what,
+            m.value
+        );
     }
 }
 

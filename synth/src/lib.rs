@@ -3,7 +3,9 @@
 //! refine them and add the wrist through three networks run from ONNX files ([`cascade`],
 //! [`model`]), with the geometric guarantees applied in Rust after each ([`guarantees`]);
 //! Stage 4 places the 15 joints between Stage 3's wrist and fingertips, which it keeps
-//! exactly, through two more ([`pose`]).
+//! exactly, through two more ([`pose`]), and then keeps the hand a hand ([`hand_kept`]: bones
+//! within their lengths, the wrist and knuckles moved where a tip is beyond its finger's
+//! reach, the hands apart), counting every repair with its time.
 //! The output is a motion file per piece with the joints the stage has (the others absent),
 //! which `metrics f1` and `metrics pose` read like any motion.
 //!
@@ -16,6 +18,7 @@ pub mod cascade;
 pub mod features;
 pub mod from_midi;
 pub mod guarantees;
+pub mod hand_kept;
 pub mod inputs;
 pub mod model;
 pub mod pose;
@@ -156,6 +159,18 @@ pub struct PoseSummary {
     /// Mean distance Stage 4.3's smoothing moved a joint from Stage 4.2, mm (the paper's
     /// final smoothing: under 2 mm).
     pub smoothing_change_mm: f64,
+    /// What Stage 4.4 repaired to keep the hands hands, per piece where it changed anything.
+    pub repairs: Vec<PieceRepairs>,
+}
+
+/// Stage 4.4's repairs of one piece ([`hand_kept::Repairs`]).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PieceRepairs {
+    /// The piece.
+    pub piece_id: String,
+    /// What was repaired, with the moments.
+    #[serde(flatten)]
+    pub repairs: hand_kept::Repairs,
 }
 
 /// Synthesises `options.stage` for `pieces` from the dataset's notes, fingering and prior,
@@ -370,10 +385,19 @@ fn run_once(
                 })
                 .collect();
             let hands = pose::run(pose_models, &given, fps)?;
-            for ((piece, (motion, hands)), bones) in
-                chunk.iter().zip(finished.iter().zip(&hands)).zip(&bones)
+            for (((piece, (motion, hands)), bones), given) in chunk
+                .iter()
+                .zip(finished.iter().zip(&hands))
+                .zip(&bones)
+                .zip(&given)
             {
-                staging.write_pose(piece, motion, hands)?;
+                let repairs = staging.write_pose(piece, motion, hands, given, fps)?;
+                if repairs.any() {
+                    pose_summary.repairs.push(PieceRepairs {
+                        piece_id: piece.piece_id.to_string(),
+                        repairs,
+                    });
+                }
                 pose_change.add(hands);
                 match bones {
                     Some(_) => pose_summary.bones_from_capture += 1,
@@ -478,12 +502,13 @@ fn sub_stages(stage: Stage) -> Vec<String> {
         "Stage 4.1",
         "Stage 4.2",
         "Stage 4.3",
+        "Stage 4.4",
     ];
     let upto = match stage {
         Stage::One => 1,
         Stage::Two => 4,
         Stage::Three => 5,
-        Stage::Four => 8,
+        Stage::Four => 9,
     };
     all[..upto].iter().map(|s| s.to_string()).collect()
 }
@@ -597,12 +622,16 @@ impl Staging {
         )
     }
 
+    /// Writes Stage 4.1–4.3 and Stage 4.4, the last kept a hand ([`hand_kept::keep`]) with the
+    /// bones the networks were given; returns what keeping it repaired.
     fn write_pose(
         &self,
         piece: &PieceMeta,
         anchors: &[HandMotion; 2],
         hands: &[pose::HandPose; 2],
-    ) -> Result<(), DataError> {
+        given: &pose::PoseInput,
+        fps: data_schema::units::FrameRate,
+    ) -> Result<hand_kept::Repairs, DataError> {
         let [a, b] = anchors;
         let [l, r] = hands;
         let sub: [(&str, [&[[Vec3; 15]]; 2]); 3] = [
@@ -610,10 +639,29 @@ impl Staging {
             ("Stage 4.2", [&l.refined, &r.refined]),
             ("Stage 4.3", [&l.smoothed, &r.smoothed]),
         ];
+        let mut last = None;
         for (label, joints) in sub {
-            self.write(label.into(), piece, pose::full_motion([a, b], joints))?;
+            let frames = [
+                pose::full_frames(a, joints[0]),
+                pose::full_frames(b, joints[1]),
+            ];
+            self.write(
+                label.into(),
+                piece,
+                pose::motion_of([&frames[0], &frames[1]]),
+            )?;
+            last = Some(frames);
         }
-        Ok(())
+        let [mut left, mut right] = last.expect("three sub-stages");
+        let [pl, pr] = &given.inputs;
+        let repairs = hand_kept::keep(
+            [&mut left, &mut right],
+            &given.bones,
+            [&pl.mask, &pr.mask],
+            fps,
+        );
+        self.write("Stage 4.4".into(), piece, pose::motion_of([&left, &right]))?;
+        Ok(repairs)
     }
 
     /// Moves the files of `label` into `out`, each by one rename.

@@ -6,8 +6,9 @@
 //! context as well, refining 4.1's joints of the same window); both are stitched with centre
 //! weighting. Stage 4.3 low-passes each joint's offset from the line between the wrist and its
 //! fingertip, so the anchors' own motion keeps its accelerations and only the network's jitter
-//! goes. The anchors are never the networks': the motion written holds Stage 3's wrist and
-//! fingertips exactly, whatever the networks return.
+//! goes. The anchors are never the networks': Stage 4.1–4.3 hold Stage 3's wrist and fingertips
+//! exactly, whatever the networks return (Stage 4.4, [`crate::hand_kept`], moves them only
+//! where the hand cannot reach them, and counts it).
 //!
 //! Tried and dropped: fitting each finger to the pianist's bones after the smoothing (the
 //! knuckle at its bone's length from the wrist, the finger the planar chain of its bones to
@@ -311,25 +312,29 @@ fn run_batch(
     Ok((first, refined))
 }
 
-/// Full 21-joint motion: Stage 3's wrist and fingertips exactly, `pose`'s joints between.
-pub fn full_motion(anchors: [&HandMotion; 2], pose: [&[[Vec3; 15]]; 2]) -> Motion {
+/// One hand's 21 joints per frame, in MANO order: Stage 3's wrist and fingertips exactly,
+/// `pose`'s joints between.
+pub fn full_frames(anchors: &HandMotion, pose: &[[Vec3; 15]]) -> Vec<[Vec3; Joint::COUNT]> {
     let placed = pose_joints();
-    let [left, right] = [0, 1].map(|h| {
-        let m = anchors[h];
-        let mut rows = Vec::with_capacity(m.wrist.len() * Joint::COUNT);
-        for (t, joints) in pose[h].iter().enumerate() {
+    pose.iter()
+        .enumerate()
+        .map(|(t, joints)| {
             let mut frame = [Vec3::ZERO; Joint::COUNT];
-            frame[Joint::WRIST.index()] = m.wrist[t];
+            frame[Joint::WRIST.index()] = anchors.wrist[t];
             for (f, tip) in Joint::fingertips().into_iter().enumerate() {
-                frame[tip.index()] = m.smoothed[t][f];
+                frame[tip.index()] = anchors.smoothed[t][f];
             }
             for (j, p) in placed.iter().zip(joints) {
                 frame[j.index()] = *p;
             }
-            rows.extend(frame);
-        }
-        rows
-    });
+            frame
+        })
+        .collect()
+}
+
+/// Both hands' frames ([`full_frames`]) as a 21-joint motion.
+pub fn motion_of(frames: [&[[Vec3; Joint::COUNT]]; 2]) -> Motion {
+    let [left, right] = frames.map(|f| f.iter().flatten().copied().collect::<Vec<Vec3>>());
     Motion::new(Joint::all().collect(), left, right).expect("21 joints per frame")
 }
 

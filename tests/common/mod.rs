@@ -314,3 +314,70 @@ pub fn copy_dir(from: &Path, to: &Path) {
         }
     }
 }
+
+/// A note of a MIDI file [`midi`] writes: onset and length in ticks (480 a quarter at the
+/// default 120 bpm, so 960 ticks a second), pitch, velocity, channel.
+#[derive(Clone, Copy)]
+pub struct N {
+    pub at: u32,
+    pub len: u32,
+    pub pitch: u8,
+    pub channel: u8,
+}
+
+pub const fn n(at: u32, len: u32, pitch: u8) -> N {
+    N {
+        at,
+        len,
+        pitch,
+        channel: 0,
+    }
+}
+
+/// A standard MIDI file of format 1, 480 ticks a quarter, one track per `(name, notes)` (a name
+/// of `""` writes none).
+pub fn midi(tracks: &[(&str, Vec<N>)]) -> Vec<u8> {
+    fn vlq(mut v: u32, out: &mut Vec<u8>) {
+        let mut bytes = vec![(v & 0x7f) as u8];
+        v >>= 7;
+        while v > 0 {
+            bytes.push((v & 0x7f) as u8 | 0x80);
+            v >>= 7;
+        }
+        out.extend(bytes.iter().rev());
+    }
+    let mut file = b"MThd\0\0\0\x06\0\x01".to_vec();
+    file.extend((tracks.len() as u16).to_be_bytes());
+    file.extend(480u16.to_be_bytes());
+    for (name, notes) in tracks {
+        // (tick, order, bytes): at one tick, releases before strikes, except a note of no
+        // length, whose release follows its own strike.
+        let mut events: Vec<(u32, u8, [u8; 3])> = Vec::new();
+        for note in notes {
+            let release = if note.len == 0 { 2 } else { 0 };
+            events.push((note.at, 1, [0x90 | note.channel, note.pitch, 80]));
+            events.push((
+                note.at + note.len,
+                release,
+                [0x80 | note.channel, note.pitch, 0],
+            ));
+        }
+        events.sort_by_key(|e| (e.0, e.1));
+        let mut track = Vec::new();
+        if !name.is_empty() {
+            track.extend([0, 0xff, 0x03, name.len() as u8]);
+            track.extend(name.as_bytes());
+        }
+        let mut last = 0;
+        for (tick, _, bytes) in events {
+            vlq(tick - last, &mut track);
+            track.extend(bytes);
+            last = tick;
+        }
+        track.extend([0, 0xff, 0x2f, 0]);
+        file.extend(b"MTrk");
+        file.extend((track.len() as u32).to_be_bytes());
+        file.extend(track);
+    }
+    file
+}
