@@ -364,4 +364,6 @@ fn an_impossible_stretch_is_repaired_when_it_happens_and_what_is_left_is_counted
         }
     }
     assert_eq!(v["hands_through_frames"], 0, "{v}");
+    // synth's own report carries the same figures.
+    assert_eq!(report["synth"]["validity"]["hands"], v["hands"]);
 }

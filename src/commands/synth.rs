@@ -482,6 +482,36 @@ fn print_pose(report: &SynthReport) {
         );
         print_hand_kept(&pose.repairs);
     }
+    if let Some(v) = &report.validity {
+        print_validity_line(v);
+    }
+}
+
+/// `metrics validity` of the motion written, in one line: the shares of frames beyond each
+/// check, left / right.
+fn print_validity_line(v: &metrics::validity::ValidityReport) {
+    let [l, r] = &v.hands;
+    let share = |n: usize, of: usize| 100.0 * n as f64 / of.max(1) as f64;
+    let pair = |f: fn(&metrics::validity::Pooled) -> usize| {
+        format!(
+            "{:.2} / {:.2} %",
+            share(f(l), l.frames),
+            share(f(r), r.frames)
+        )
+    };
+    outln!(
+        "validity of the motion written (left / right): a bone beyond ±{:.0} % in {}, a joint \
+         faster than {} m/s in {}, a fingertip inside a key in {}, beyond the joint limits in \
+         {} of frames; the hands through each other in {} frames (`tipiano metrics validity` \
+         lists the moments)",
+        100.0 * v.thresholds.bone_share,
+        pair(|h| h.bone_frames),
+        v.thresholds.speed_m_s,
+        pair(|h| h.speed_frames),
+        pair(|h| h.key_frames),
+        pair(|h| h.limit_frames),
+        v.hands_through_frames
+    );
 }
 
 /// What Stage 4.4 repaired to keep the hands hands: totals, then the worst moments.

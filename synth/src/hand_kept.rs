@@ -103,7 +103,8 @@ pub struct Repairs {
     pub hands: [HandRepairs; 2],
     /// Frames where joints of the two hands were pushed apart (mm pushed).
     pub hands_parted: Tally,
-    /// Frames still with the hands' joints nearer than 10 mm (their anchors are).
+    /// Frames still with the hands' joints nearer than 10 mm (`metrics validity`'s hands
+    /// through each other: their anchors are).
     pub hands_left: usize,
 }
 
@@ -164,11 +165,9 @@ pub fn keep(
         }
         let (l, r) = (&mut left[t], &mut right[t]);
         let mut pushed = 0.0f32;
-        let mut apart = true;
         for _ in 0..APART_ROUNDS {
-            let (moved, all_apart) = part(l, r);
+            let moved = part(l, r);
             pushed += moved;
-            apart = all_apart;
             if moved == 0.0 {
                 break;
             }
@@ -184,7 +183,7 @@ pub fn keep(
                 value: f64::from(pushed) * 1000.0,
             });
         }
-        if !apart || nearest(l, r) < THRESHOLDS.hands_apart_m {
+        if nearest(l, r) < THRESHOLDS.hands_apart_m {
             repairs.hands_left += 1;
         }
         for (h, frame) in [&*l, &*r].into_iter().enumerate() {
@@ -470,15 +469,14 @@ fn beyond(frame: &[Vec3; Joint::COUNT], bones: &[f32; BONES], share: f32) -> boo
 }
 
 /// Step 3 (module doc): pushes apart every pair of joints of the two hands nearer than
-/// [`APART_M`] that is not two anchors; how far it pushed, and whether every pair is apart.
+/// [`APART_M`] that is not two anchors; how far it pushed.
 // Both hands' joints change inside the loop over their pairs, so it runs over indices.
 #[allow(clippy::needless_range_loop)]
-fn part(left: &mut [Vec3; Joint::COUNT], right: &mut [Vec3; Joint::COUNT]) -> (f32, bool) {
+fn part(left: &mut [Vec3; Joint::COUNT], right: &mut [Vec3; Joint::COUNT]) -> f32 {
     if box_gap(left, right) >= APART_M {
-        return (0.0, true);
+        return 0.0;
     }
     let mut pushed = 0.0;
-    let mut apart = true;
     for a in 0..Joint::COUNT {
         for b in 0..Joint::COUNT {
             let d = right[b] - left[a];
@@ -488,7 +486,6 @@ fn part(left: &mut [Vec3; Joint::COUNT], right: &mut [Vec3; Joint::COUNT]) -> (f
             }
             let (wa, wb) = (weight(a), weight(b));
             if wa + wb == 0.0 {
-                apart = false;
                 continue;
             }
             // Coincident joints: the left hand goes towards the bass (−y).
@@ -499,7 +496,7 @@ fn part(left: &mut [Vec3; Joint::COUNT], right: &mut [Vec3; Joint::COUNT]) -> (f
             pushed += gap;
         }
     }
-    (pushed, apart)
+    pushed
 }
 
 /// The nearest any joint of `left` comes to one of `right`, metres.

@@ -147,6 +147,9 @@ pub struct SynthReport {
     /// With a method on the notes (`auto`, `planner`, `argnn`): how often its finger is the
     /// truth's (where the dataset has one), and what making it playable changed.
     pub notes_fingering: Option<inputs::NotesFingering>,
+    /// At Stage 4, `metrics validity` of the motion written (the pieces' bones against the
+    /// hand the networks were given), so the table says when the hands are not a hand's.
+    pub validity: Option<metrics::validity::ValidityReport>,
 }
 
 /// What Stage 4 did beside its motion.
@@ -431,7 +434,18 @@ fn run_once(
         reference.as_ref(),
         captured,
     )?;
-    staging.publish(labels.last().expect("Stage 1 at least"), &options.out)?;
+    let last = labels.last().expect("Stage 1 at least");
+    let validity = match &pose_models {
+        Some(pose_models) => Some(metrics::validity::report(
+            dataset,
+            pieces,
+            &MotionSource::Dir(staging.dir(last)),
+            Some(pose_models.default_bones),
+            &metrics::validity::THRESHOLDS,
+        )?),
+        None => None,
+    };
+    staging.publish(last, &options.out)?;
     let mut press_split = Vec::new();
     if reference.is_some() {
         press_split.push((Stage::One.label(), split_first));
@@ -454,6 +468,7 @@ fn run_once(
         pose: pose_summary,
         fingering: options.fingering,
         notes_fingering: music.notes_fingering(pieces),
+        validity,
     })
 }
 
