@@ -41,6 +41,14 @@ impl Hand {
         }
     }
 
+    /// `left` or `right`, as reports and messages name it.
+    pub fn word(self) -> &'static str {
+        match self {
+            Hand::Left => "left",
+            Hand::Right => "right",
+        }
+    }
+
     /// 0 for the left hand, 1 for the right: an index into per-hand arrays.
     pub fn index(self) -> usize {
         match self {
@@ -52,10 +60,7 @@ impl Hand {
 
 impl fmt::Display for Hand {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Hand::Left => "left",
-            Hand::Right => "right",
-        })
+        f.write_str(self.word())
     }
 }
 

@@ -176,8 +176,8 @@ fn broken_by(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Cosines) -> Brok
     out
 }
 
-/// A hand's bone lengths in each frame.
-pub(crate) fn lengths(frame: &[Vec3; Joint::COUNT]) -> [f32; BONES] {
+/// A hand's bone lengths in one frame, in [`bones`] order.
+pub fn lengths(frame: &[Vec3; Joint::COUNT]) -> [f32; BONES] {
     bones().map(|(a, b)| frame[a.index()].distance(frame[b.index()]))
 }
 

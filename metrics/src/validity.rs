@@ -227,10 +227,7 @@ fn check_hand(
         let moment = |what: String, value: f64| Moment {
             time_s,
             frame: t,
-            hand: match hand {
-                Hand::Left => "left",
-                Hand::Right => "right",
-            },
+            hand: hand.word(),
             what,
             value,
         };
@@ -302,9 +299,7 @@ fn hands_apart(
     let mut closest = f32::INFINITY;
     for (t, (left, right)) in frames[0].iter().zip(&frames[1]).enumerate() {
         // Most frames the hands are a hand's width apart: their boxes say so at once.
-        let (lo_l, hi_l) = bounds(left);
-        let (lo_r, hi_r) = bounds(right);
-        let gap = (lo_l - hi_r).max(lo_r - hi_l).max(Vec3::ZERO).length();
+        let gap = box_gap(left, right);
         if gap >= closest && gap >= limits.hands_apart_m {
             continue;
         }
@@ -335,13 +330,17 @@ fn hands_apart(
     (tally, closest)
 }
 
-/// The box around one hand's joints.
-fn bounds(joints: &[Vec3; Joint::COUNT]) -> (Vec3, Vec3) {
-    joints
-        .iter()
-        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
-            (lo.min(p), hi.max(p))
-        })
+/// The gap between the boxes around two hands' joints (0 where they overlap): no two joints
+/// of them are nearer.
+pub fn box_gap(left: &[Vec3; Joint::COUNT], right: &[Vec3; Joint::COUNT]) -> f32 {
+    let bounds = |j: &[Vec3; Joint::COUNT]| {
+        j.iter()
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
+                (lo.min(p), hi.max(p))
+            })
+    };
+    let ((lo_l, hi_l), (lo_r, hi_r)) = (bounds(left), bounds(right));
+    (lo_l - hi_r).max(lo_r - hi_l).max(Vec3::ZERO).length()
 }
 
 /// One piece's checks, named.

@@ -376,6 +376,9 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
         outln!("{name:<44} {left:>10} {right:>10}");
     };
     let share = |n: usize, of: usize| format!("{:.2} %", 100.0 * n as f64 / of.max(1) as f64);
+    let shares = |name: &str, f: fn(&metrics::validity::Pooled) -> usize| {
+        row(name, share(f(l), l.frames), share(f(r), r.frames));
+    };
     row("", "left".into(), "right".into());
     row("frames", l.frames.to_string(), r.frames.to_string());
     row(
@@ -394,36 +397,20 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
         format!("{:.1}", r.squeeze_max_pct),
     );
     let bone_label = format!("frames with a bone beyond ±{:.0} %", 100.0 * t.bone_share);
-    row(
-        &bone_label,
-        share(l.bone_frames, l.frames),
-        share(r.bone_frames, r.frames),
-    );
+    shares(&bone_label, |h| h.bone_frames);
     row(
         "fastest joint, m/s",
         format!("{:.2}", l.fastest_m_s),
         format!("{:.2}", r.fastest_m_s),
     );
     let speed_label = format!("frames with a joint faster than {} m/s", t.speed_m_s);
-    row(
-        &speed_label,
-        share(l.speed_frames, l.frames),
-        share(r.speed_frames, r.frames),
-    );
+    shares(&speed_label, |h| h.speed_frames);
     let key_label = format!(
         "frames with a fingertip {:.0} mm inside a key",
         1000.0 * t.key_depth_m
     );
-    row(
-        &key_label,
-        share(l.key_frames, l.frames),
-        share(r.key_frames, r.frames),
-    );
-    row(
-        "frames beyond the joint limits",
-        share(l.limit_frames, l.frames),
-        share(r.limit_frames, r.frames),
-    );
+    shares(&key_label, |h| h.key_frames);
+    shares("frames beyond the joint limits", |h| h.limit_frames);
     outln!(
         "hands through each other (joints closer than {:.0} mm): {} frames; the closest {}",
         1000.0 * t.hands_apart_m,

@@ -41,7 +41,7 @@ use data_schema::units::FrameRate;
 use data_schema::{Hand, Joint};
 use glam::Vec3;
 use metrics::skeleton::{self, BONES};
-use metrics::validity::{Moment, THRESHOLDS, Tally};
+use metrics::validity::{Moment, THRESHOLDS, Tally, box_gap};
 
 /// How far a bone may be from the hand's, as a share: 4 %, inside the 5 % a frame is checked
 /// against, so rounding and the last round's residue stay within it.
@@ -141,7 +141,7 @@ pub fn keep(
             let moment = |what: String, value: f64| Moment {
                 time_s,
                 frame: t,
-                hand: hand_name(hand),
+                hand: hand.word(),
                 what,
                 value,
             };
@@ -206,13 +206,6 @@ pub fn keep(
         };
     }
     repairs
-}
-
-fn hand_name(hand: Hand) -> &'static str {
-    match hand {
-        Hand::Left => "left",
-        Hand::Right => "right",
-    }
 }
 
 /// How far each finger reaches from its knuckle: its three bones end to end, each half
@@ -459,13 +452,10 @@ fn weight(joint: usize) -> f32 {
 
 /// Whether a bone of `frame` is more than `share` longer or shorter than in `bones`.
 fn beyond(frame: &[Vec3; Joint::COUNT], bones: &[f32; BONES], share: f32) -> bool {
-    (0..5).any(|f| {
-        let c = chain(f);
-        (0..4).any(|k| {
-            let l = frame[c[k]].distance(frame[c[k + 1]]);
-            (l / bones[4 * f + k] - 1.0).abs() > share
-        })
-    })
+    skeleton::lengths(frame)
+        .iter()
+        .zip(bones)
+        .any(|(l, b)| (l / b - 1.0).abs() > share)
 }
 
 /// Step 3 (module doc): pushes apart every pair of joints of the two hands nearer than
@@ -509,18 +499,6 @@ fn nearest(left: &[Vec3; Joint::COUNT], right: &[Vec3; Joint::COUNT]) -> f32 {
         .fold(f32::INFINITY, f32::min)
 }
 
-/// The gap between the boxes around the two hands' joints (0 where they overlap).
-fn box_gap(left: &[Vec3; Joint::COUNT], right: &[Vec3; Joint::COUNT]) -> f32 {
-    let bounds = |j: &[Vec3; Joint::COUNT]| {
-        j.iter()
-            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), &p| {
-                (lo.min(p), hi.max(p))
-            })
-    };
-    let ((lo_l, hi_l), (lo_r, hi_r)) = (bounds(left), bounds(right));
-    (lo_l - hi_r).max(lo_r - hi_l).max(Vec3::ZERO).length()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -544,19 +522,11 @@ mod tests {
         frame
     }
 
-    fn own_bones(frame: &[Vec3; Joint::COUNT]) -> [f32; BONES] {
-        std::array::from_fn(|b| {
-            let (f, k) = (b / 4, b % 4);
-            let c = chain(f);
-            frame[c[k]].distance(frame[c[k + 1]])
-        })
-    }
-
     #[test]
     fn each_frame_is_mended_the_least_way_and_every_repair_is_counted_at_its_frame() {
         let home = Vec3::new(0.05, 0.5, 0.05);
         let hand = flat(home, Hand::Left);
-        let bones = own_bones(&hand);
+        let bones = skeleton::lengths(&hand);
         let thumb_tip = Joint::of(Finger::Thumb, Segment::Tip).index();
         let pinky_tip = Joint::of(Finger::Pinky, Segment::Tip).index();
         let index_pip = Joint::of(Finger::Index, Segment::Pip).index();
