@@ -56,6 +56,40 @@ pub fn offending(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Vec<bool
     out
 }
 
+/// Two notes sounding together whose keys lie beyond their fingers' practical span.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stretch {
+    /// The pair (indices into the notes), the lower finger's first.
+    pub notes: [usize; 2],
+    /// When both sound first: the later onset, seconds.
+    pub onset_s: f64,
+    /// How far beyond the practical span, semitones.
+    pub semitones_beyond: i32,
+}
+
+/// Every pair of `notes` held together beyond their fingers' practical span, by onset: when a
+/// fingering asks a hand for more than it spans (the pairs [`check`] counts as
+/// `beyond_reach`).
+pub fn stretches(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Vec<Stretch> {
+    let mut out = Vec::new();
+    problems(hand, notes, fingers, |problem, a, b| {
+        let Problem::BeyondReach = problem else {
+            return;
+        };
+        let (fa, fb) = (fingers[a].number(), fingers[b].number());
+        let (lo, hi) = if fa < fb { (a, b) } else { (b, a) };
+        let [min_prac, .., max_prac] = spans(fa.min(fb), fa.max(fb));
+        let span = interval(hand, notes[lo].key, notes[hi].key);
+        out.push(Stretch {
+            notes: [lo, hi],
+            onset_s: notes[a].onset_s.max(notes[b].onset_s),
+            semitones_beyond: (min_prac - span).max(span - max_prac),
+        });
+    });
+    out.sort_by(|x, y| x.onset_s.total_cmp(&y.onset_s));
+    out
+}
+
 /// What is wrong with a pair of notes sounding together.
 enum Problem {
     FingerOnTwoKeys,
@@ -124,6 +158,15 @@ mod tests {
         // be below the middle finger or the thumb, though the thumb may sit a third under the
         // middle finger (Parncutt's MinPrac of −4 for that pair).
         assert_eq!(check(Hand::Right, &notes, &left).beyond_reach, 2);
+        // Which pairs, and by how much: the pinky's C4 lies 4 below the middle finger's E4
+        // (MinPrac 1 for that pair: 5 semitones beyond) and 7 below the thumb's G4 (MinPrac
+        // −1: 6 beyond); the lower finger's note first.
+        let found = stretches(Hand::Right, &notes, &left);
+        let pairs: Vec<([usize; 2], i32)> = found
+            .iter()
+            .map(|s| (s.notes, s.semitones_beyond))
+            .collect();
+        assert_eq!(pairs, [([1, 0], 5), ([2, 0], 6)]);
     }
 
     #[test]

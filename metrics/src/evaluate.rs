@@ -136,6 +136,9 @@ pub struct PieceSkeleton {
     pub motion: [SkeletonSums; 2],
     /// Of the reference it is compared with.
     pub reference: [SkeletonSums; 2],
+    /// Whether the bones are the pianist's (the piece has a capture) rather than the
+    /// reference's own.
+    pub pianists_bones: bool,
 }
 
 /// Compares `pred` with `reference` (usually [`Dataset::reference_motion`]) on `pieces`.
@@ -159,12 +162,13 @@ pub fn pose(
                 _ if !captured_path.exists() => None,
                 _ => Some(dataset.read_motion(&MotionSource::Captured, piece, &all)?),
             };
-            let bones_from = match (pred, &captured) {
-                (_, Some(c)) => c,
-                (MotionSource::Captured, None) => &p,
-                _ => &r,
+            let (bones_from, pianists) = match (pred, reference, &captured) {
+                (_, _, Some(c)) => (c, true),
+                (MotionSource::Captured, _, None) => (&p, true),
+                (_, MotionSource::Captured, None) => (&r, true),
+                _ => (&r, false),
             };
-            piece_skeleton(&p, &r, bones_from)
+            piece_skeleton(&p, &r, bones_from, pianists)
         } else {
             None
         };
@@ -176,10 +180,16 @@ pub fn pose(
     })
 }
 
-fn piece_skeleton(motion: &Motion, reference: &Motion, captured: &Motion) -> Option<PieceSkeleton> {
+fn piece_skeleton(
+    motion: &Motion,
+    reference: &Motion,
+    captured: &Motion,
+    pianists_bones: bool,
+) -> Option<PieceSkeleton> {
     let mut out = PieceSkeleton {
         motion: [SkeletonSums::default(); 2],
         reference: [SkeletonSums::default(); 2],
+        pianists_bones,
     };
     for hand in Hand::BOTH {
         let bones = skeleton::hand_bones(captured, hand)?;

@@ -26,5 +26,6 @@ pub mod report;
 pub mod skeleton;
 pub mod stats;
 pub mod validity;
+pub mod validity_svg;
 
 pub use f1::{Level, Match, Prf, Scope, Tally};

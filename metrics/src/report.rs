@@ -311,8 +311,12 @@ pub struct PoseReport {
 /// reference: a share the reference itself has is no fault of the motion's.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct SkeletonReport {
-    /// Mean |bone length − the pianist's| over bones and frames, mm; the pianist's bones are
-    /// the captured motion's medians.
+    /// Pieces whose bones are the pianist's (the captured motion's medians); the others, with
+    /// no capture (a dataset `synth --midi` made), are measured against the reference's own.
+    pub pianists_bones: usize,
+    /// Pieces measured.
+    pub pieces: usize,
+    /// Mean |bone length − the pianist's| over bones and frames, mm (see `pianists_bones`).
     pub bone_error_mm: PerHand<f64>,
     /// The same of the reference.
     pub reference_bone_error_mm: PerHand<f64>,
@@ -374,6 +378,11 @@ fn pool_skeleton(scored: &[PiecePose]) -> Option<SkeletonReport> {
         both: figure(&both(hands)),
     };
     Some(SkeletonReport {
+        pianists_bones: scored
+            .iter()
+            .filter(|p| p.skeleton.is_some_and(|s| s.pianists_bones))
+            .count(),
+        pieces: scored.len(),
         bone_error_mm: per_hand(&sums[0], SkeletonSums::bone_error_mm),
         reference_bone_error_mm: per_hand(&sums[1], SkeletonSums::bone_error_mm),
         breaking_share: per_hand(&sums[0], SkeletonSums::breaking_share),

@@ -14,16 +14,22 @@
 //! - **Hands through each other**: a joint of one hand closer than
 //!   [`Thresholds::hands_apart_m`] to a joint of the other.
 //! - **Joint limits**: a finger bent backwards or beyond its range ([`skeleton::broken`]).
+//! - **Reach**: two notes the fingering gives one hand, held together, whose keys lie beyond
+//!   their fingers' practical span (Parncutt et al. 1997, [`fingering::playability`]): where
+//!   the fingering asks a hand for more than it spans, whatever the motion made of it.
 //!
 //! The limits are about hands and keys, not figures read off our corpus ([`Thresholds`] gives
 //! each one's reason). `metrics validity` runs these on any motion of a dataset, so the capture
 //! and the truth are measured the same way as a synthesis, as the baseline to read it against.
 
 use crate::contact::ContactGeometry;
+use crate::frames::ScoredNote;
 use crate::skeleton::{self, BONES, HAND_LIMITS};
+use data_schema::Finger;
 use data_schema::tables::motion::Motion;
 use data_schema::units::FrameRate;
 use data_schema::{Hand, Joint, keyboard};
+use fingering::planner::PlanNote;
 use glam::Vec3;
 
 /// The limits a frame is held to.
@@ -82,6 +88,8 @@ pub enum Check {
     Hands,
     /// A finger bent beyond its limits (the value: 1).
     Limits,
+    /// Two notes held by one hand beyond their fingers' span (semitones beyond).
+    Reach,
 }
 
 /// One frame that breaks a check: when, where and by how much.
@@ -146,6 +154,9 @@ pub struct HandValidity {
     pub keys: Tally,
     /// Frames bent beyond the joint limits.
     pub limits: Tally,
+    /// Pairs of notes the fingering holds beyond their fingers' span (a pair, not a frame,
+    /// each at the later onset; empty where the dataset has no fingering of the hand).
+    pub reach: Tally,
 }
 
 /// A piece's checks: each hand's, and the two hands against each other.
@@ -159,11 +170,14 @@ pub struct PieceValidity {
     pub closest_mm: Option<f64>,
 }
 
+/// A hand's own bone lengths ([`skeleton::bones`] order), and where they come from.
+pub type HandBones = ([f32; BONES], BonesFrom);
+
 /// Checks `motion` frame by frame: `bones` the hands' own lengths and where they come from
 /// (`None`: the motion's own medians), `keys` the piano it plays, `rate` its frame rate.
 pub fn check(
     motion: &Motion,
-    bones: [Option<([f32; BONES], BonesFrom)>; 2],
+    bones: [Option<HandBones>; 2],
     keys: &ContactGeometry,
     rate: FrameRate,
     limits: &Thresholds,
@@ -199,6 +213,74 @@ pub fn check(
     }
 }
 
+/// What one frame of one hand shows, each check's worst.
+#[derive(Clone, Copy, Debug)]
+struct FrameFigures {
+    /// The bone changed most from the hand's, and by how much, % (+ longer).
+    bone: (usize, f64),
+    /// The fastest joint since the frame before, m/s (the wrist at 0 in the first frame).
+    speed: (Joint, f64),
+    /// The deepest fingertip inside a key: the tip, the key, how deep, metres.
+    key: Option<(Joint, data_schema::Key, f32)>,
+    /// Whether a finger is bent beyond its limits.
+    broken: bool,
+}
+
+/// Each frame's figures of one hand ([`FrameFigures`]).
+fn figures(
+    frames: &[[Vec3; Joint::COUNT]],
+    hand: Hand,
+    reference: &[f32; BONES],
+    keys: &ContactGeometry,
+    rate: FrameRate,
+    limits: &Thresholds,
+) -> Vec<FrameFigures> {
+    let fps = rate.fps();
+    let mut last_key = [None; 5];
+    frames
+        .iter()
+        .enumerate()
+        .map(|(t, joints)| {
+            let bone = skeleton::lengths(joints)
+                .iter()
+                .zip(reference)
+                .map(|(l, r)| f64::from(l / r - 1.0) * 100.0)
+                .enumerate()
+                .fold(
+                    (0usize, 0.0f64),
+                    |w, b| if b.1.abs() > w.1.abs() { b } else { w },
+                );
+            let speed = match t.checked_sub(1) {
+                None => (Joint::WRIST, 0.0),
+                Some(s) => Joint::all()
+                    .map(|j| {
+                        let step = joints[j.index()].distance(frames[s][j.index()]);
+                        (j, f64::from(step) * fps)
+                    })
+                    .fold((Joint::WRIST, 0.0), |a, b| if b.1 > a.1 { b } else { a }),
+            };
+            let mut key: Option<(Joint, data_schema::Key, f32)> = None;
+            for (f, tip) in Joint::fingertips().into_iter().enumerate() {
+                let p = joints[tip.index()];
+                let Some(hit) = keys.key_below_near(p.truncate(), last_key[f]) else {
+                    continue;
+                };
+                last_key[f] = Some(hit.key);
+                let depth = hit.surface_z - keyboard::standard_travel(hit.key) - p.z;
+                if depth > limits.key_depth_m && key.is_none_or(|d| depth > d.2) {
+                    key = Some((tip, hit.key, depth));
+                }
+            }
+            FrameFigures {
+                bone,
+                speed,
+                key,
+                broken: skeleton::broken(joints, hand, &HAND_LIMITS).any(),
+            }
+        })
+        .collect()
+}
+
 fn check_hand(
     frames: &[[Vec3; Joint::COUNT]],
     hand: Hand,
@@ -209,7 +291,6 @@ fn check_hand(
     limits: &Thresholds,
 ) -> HandValidity {
     let names = skeleton::bones().map(|(a, b)| format!("{a}-{b}"));
-    let fps = rate.fps();
     let mut out = HandValidity {
         frames: frames.len(),
         bones_from,
@@ -220,9 +301,18 @@ fn check_hand(
         speed: Tally::default(),
         keys: Tally::default(),
         limits: Tally::default(),
+        reach: Tally::default(),
     };
-    let mut last_key = [None; 5];
-    for (t, joints) in frames.iter().enumerate() {
+    // The largest stretch and squeeze are over every bone, not only each frame's worst.
+    for joints in frames {
+        for (l, r) in skeleton::lengths(joints).iter().zip(reference) {
+            let change = f64::from(l / r - 1.0) * 100.0;
+            out.stretch_max_pct = out.stretch_max_pct.max(change);
+            out.squeeze_max_pct = out.squeeze_max_pct.max(-change);
+        }
+    }
+    let all = figures(frames, hand, reference, keys, rate, limits);
+    for (t, f) in all.into_iter().enumerate() {
         let time_s = rate.time_of(t as u32);
         let moment = |what: String, value: f64| Moment {
             time_s,
@@ -231,19 +321,8 @@ fn check_hand(
             what,
             value,
         };
-        // Bones: the frame's largest change either way.
-        let mut worst_bone: Option<(usize, f64)> = None;
-        for (b, (l, r)) in skeleton::lengths(joints).iter().zip(reference).enumerate() {
-            let change = f64::from(l / r - 1.0) * 100.0;
-            out.stretch_max_pct = out.stretch_max_pct.max(change);
-            out.squeeze_max_pct = out.squeeze_max_pct.max(-change);
-            if worst_bone.is_none_or(|(_, w)| change.abs() > w.abs()) {
-                worst_bone = Some((b, change));
-            }
-        }
-        if let Some((b, change)) = worst_bone
-            && change.abs() > f64::from(limits.bone_share) * 100.0
-        {
+        let (b, change) = f.bone;
+        if change.abs() > f64::from(limits.bone_share) * 100.0 {
             let how = if change > 0.0 {
                 "stretched"
             } else {
@@ -252,41 +331,96 @@ fn check_hand(
             out.bones
                 .count(moment(format!("{} {how}", names[b]), change.abs()));
         }
-        // Speed: the frame's fastest joint since the frame before.
-        if t > 0 {
-            let (joint, speed) = Joint::all()
-                .map(|j| {
-                    let step = joints[j.index()].distance(frames[t - 1][j.index()]);
-                    (j, f64::from(step) * fps)
-                })
-                .fold((Joint::WRIST, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-            out.fastest_m_s = out.fastest_m_s.max(speed);
-            if speed > f64::from(limits.speed_m_s) {
-                out.speed.count(moment(joint.to_string(), speed));
-            }
+        let (joint, speed) = f.speed;
+        out.fastest_m_s = out.fastest_m_s.max(speed);
+        if speed > f64::from(limits.speed_m_s) {
+            out.speed.count(moment(joint.to_string(), speed));
         }
-        // Keys: the frame's deepest fingertip inside a key.
-        let mut deepest: Option<(Joint, data_schema::Key, f32)> = None;
-        for (f, tip) in Joint::fingertips().into_iter().enumerate() {
-            let p = joints[tip.index()];
-            let Some(hit) = keys.key_below_near(p.truncate(), last_key[f]) else {
-                continue;
-            };
-            last_key[f] = Some(hit.key);
-            let depth = hit.surface_z - keyboard::standard_travel(hit.key) - p.z;
-            if depth > limits.key_depth_m && deepest.is_none_or(|d| depth > d.2) {
-                deepest = Some((tip, hit.key, depth));
-            }
-        }
-        if let Some((tip, key, depth)) = deepest {
+        if let Some((tip, key, depth)) = f.key {
             let what = format!("{tip} in {}", key.name());
             out.keys.count(moment(what, f64::from(depth) * 1000.0));
         }
-        if skeleton::broken(joints, hand, &HAND_LIMITS).any() {
+        if f.broken {
             out.limits.count(moment("a finger".into(), 1.0));
         }
     }
     out
+}
+
+/// One hand's checks frame by frame, for a picture ([`crate::validity_svg`]).
+#[derive(Clone, Debug, Default)]
+pub struct HandSeries {
+    /// The bone changed most, % either way.
+    pub bone_pct: Vec<f32>,
+    /// The fastest joint, m/s.
+    pub speed_m_s: Vec<f32>,
+    /// The deepest fingertip inside a key, mm (0 where none is).
+    pub key_mm: Vec<f32>,
+    /// Whether a finger is bent beyond its limits.
+    pub broken: Vec<bool>,
+}
+
+/// A piece's checks frame by frame: each hand's, and how far apart the hands are.
+#[derive(Clone, Debug, Default)]
+pub struct PieceSeries {
+    /// Left, right; `None` for a hand without all 21 joints.
+    pub hands: [Option<HandSeries>; 2],
+    /// The closest joints of the two hands, mm, where nearer than [`SERIES_APART_MM`]; that
+    /// figure where they are farther (or either hand is missing).
+    pub apart_mm: Vec<f32>,
+}
+
+/// How far apart the hands' series follows the two hands exactly, mm; beyond it, the hands
+/// are well apart and the figure is this.
+pub const SERIES_APART_MM: f32 = 50.0;
+
+/// [`check`]'s figures of `motion` frame by frame, instead of tallied.
+pub fn series(
+    motion: &Motion,
+    bones: [Option<[f32; BONES]>; 2],
+    keys: &ContactGeometry,
+    rate: FrameRate,
+    limits: &Thresholds,
+) -> PieceSeries {
+    let frames: [Vec<[Vec3; Joint::COUNT]>; 2] = Hand::BOTH.map(|hand| {
+        (0..motion.n_frames())
+            .map_while(|t| skeleton::full_frame(motion, hand, t))
+            .collect()
+    });
+    let hands = Hand::BOTH.map(|hand| {
+        let own = &frames[hand.index()];
+        if own.is_empty() || own.len() < motion.n_frames() {
+            return None;
+        }
+        let reference = match bones[hand.index()] {
+            Some(given) => given,
+            None => skeleton::hand_bones(motion, hand)?,
+        };
+        let all = figures(own, hand, &reference, keys, rate, limits);
+        Some(HandSeries {
+            bone_pct: all.iter().map(|f| f.bone.1.abs() as f32).collect(),
+            speed_m_s: all.iter().map(|f| f.speed.1 as f32).collect(),
+            key_mm: all
+                .iter()
+                .map(|f| f.key.map_or(0.0, |k| k.2 * 1000.0))
+                .collect(),
+            broken: all.iter().map(|f| f.broken).collect(),
+        })
+    });
+    let far = SERIES_APART_MM / 1000.0;
+    let apart_mm = (0..motion.n_frames())
+        .map(|t| match (frames[0].get(t), frames[1].get(t)) {
+            (Some(l), Some(r)) if box_gap(l, r) < far => {
+                let closest = l
+                    .iter()
+                    .flat_map(|a| r.iter().map(move |b| a.distance(*b)))
+                    .fold(f32::INFINITY, f32::min);
+                closest.min(far) * 1000.0
+            }
+            _ => SERIES_APART_MM,
+        })
+        .collect();
+    PieceSeries { hands, apart_mm }
 }
 
 /// Frames where a joint of each hand come closer than the limit, and the closest they come.
@@ -330,6 +464,44 @@ fn hands_apart(
     (tally, closest)
 }
 
+/// The pairs of `notes` that `hand` holds together beyond their fingers' span, as the notes'
+/// fingering asks ([`fingering::playability::stretches`]); each at the later onset's frame.
+pub fn reach(notes: &[ScoredNote], hand: Hand, rate: FrameRate) -> Tally {
+    let (played, fingers): (Vec<PlanNote>, Vec<Finger>) = notes
+        .iter()
+        .filter_map(|n| match n.code?.assignment() {
+            Some((h, finger)) if h == hand => Some((
+                PlanNote {
+                    key: n.key,
+                    onset_s: n.onset_s,
+                    offset_s: n.offset_s,
+                },
+                finger,
+            )),
+            _ => None,
+        })
+        .unzip();
+    let mut tally = Tally::default();
+    for s in fingering::playability::stretches(hand, &played, &fingers) {
+        let [a, b] = s.notes;
+        let what = format!(
+            "{} ({}) and {} ({})",
+            played[a].key.name(),
+            fingers[a].number(),
+            played[b].key.name(),
+            fingers[b].number()
+        );
+        tally.count(Moment {
+            time_s: s.onset_s,
+            frame: rate.frame_at_or_after(s.onset_s) as usize,
+            hand: hand.word(),
+            what,
+            value: f64::from(s.semitones_beyond),
+        });
+    }
+    tally
+}
+
 /// The gap between the boxes around two hands' joints (0 where they overlap): no two joints
 /// of them are nearer.
 pub fn box_gap(left: &[Vec3; Joint::COUNT], right: &[Vec3; Joint::COUNT]) -> f32 {
@@ -341,6 +513,41 @@ pub fn box_gap(left: &[Vec3; Joint::COUNT], right: &[Vec3; Joint::COUNT]) -> f32
     };
     let ((lo_l, hi_l), (lo_r, hi_r)) = (bounds(left), bounds(right));
     (lo_l - hi_r).max(lo_r - hi_l).max(Vec3::ZERO).length()
+}
+
+impl PieceValidity {
+    /// Every moment listed, with its check: each hand's worst of each check, then the hands
+    /// through each other.
+    pub fn moments(&self) -> Vec<(Check, &Moment)> {
+        let mut out = Vec::new();
+        for h in self.hands.iter().flatten() {
+            for (check, tally) in [
+                (Check::Bone, &h.bones),
+                (Check::Speed, &h.speed),
+                (Check::Key, &h.keys),
+                (Check::Limits, &h.limits),
+                (Check::Reach, &h.reach),
+            ] {
+                out.extend(tally.worst.iter().map(|m| (check, m)));
+            }
+        }
+        out.extend(self.hands_through.worst.iter().map(|m| (Check::Hands, m)));
+        out
+    }
+}
+
+impl Check {
+    /// What a moment of this check is, and its value's unit.
+    pub fn words(self) -> (&'static str, &'static str) {
+        match self {
+            Check::Bone => ("bones", "%"),
+            Check::Speed => ("speed", "m/s"),
+            Check::Key => ("fingertips inside keys", "mm"),
+            Check::Hands => ("hands through each other", "mm apart"),
+            Check::Limits => ("joint limits", ""),
+            Check::Reach => ("notes held beyond their fingers' span", "semitones beyond"),
+        }
+    }
 }
 
 /// One piece's checks, named.
@@ -376,6 +583,8 @@ pub struct Pooled {
     pub key_frames: usize,
     /// Frames beyond the joint limits.
     pub limit_frames: usize,
+    /// Pairs of notes held beyond their fingers' span.
+    pub reach_pairs: usize,
 }
 
 impl Pooled {
@@ -390,6 +599,7 @@ impl Pooled {
         self.speed_frames += h.speed.frames;
         self.key_frames += h.keys.frames;
         self.limit_frames += h.limits.frames;
+        self.reach_pairs += h.reach.frames;
     }
 }
 
@@ -422,26 +632,23 @@ pub fn report(
     networks: Option<[f32; BONES]>,
     limits: &Thresholds,
 ) -> Result<ValidityReport, data_schema::DataError> {
-    use data_schema::dataset::MotionSource;
     let keys = ContactGeometry::new(&dataset.piano()?);
     let rate = dataset.info().fps;
+    let notes = crate::evaluate::load_notes(dataset)?;
     let all: Vec<Joint> = Joint::all().collect();
     let checked = data_schema::parallel::map_pieces(pieces, |piece| {
         let motion = dataset.read_motion(source, piece, &all)?;
-        let captured = MotionSource::Captured.path(dataset, &piece.piece_id);
-        let pianist = |m: &Motion| {
-            Hand::BOTH.map(|hand| skeleton::hand_bones(m, hand).map(|b| (b, BonesFrom::Capture)))
-        };
-        let bones = if *source == MotionSource::Captured {
-            pianist(&motion)
-        } else if captured.exists() {
-            pianist(&dataset.read_motion(&MotionSource::Captured, piece, &all)?)
-        } else {
-            [networks.map(|b| (b, BonesFrom::Networks)); 2]
-        };
+        let bones = bones_of(dataset, piece, source, &motion, networks)?;
+        let mut validity = check(&motion, bones, &keys, rate, limits);
+        let piece_notes = notes.get(&piece.piece_id).map(Vec::as_slice);
+        for (h, hand) in validity.hands.iter_mut().zip(Hand::BOTH) {
+            if let Some(h) = h {
+                h.reach = reach(piece_notes.unwrap_or_default(), hand, rate);
+            }
+        }
         Ok(NamedPiece {
             piece_id: piece.piece_id.to_string(),
-            validity: check(&motion, bones, &keys, rate, limits),
+            validity,
         })
     })?;
     let mut hands = [Pooled::default(), Pooled::default()];
@@ -472,6 +679,47 @@ pub fn report(
     })
 }
 
+/// The bones `motion` of `piece` is judged against, and where they come from: the pianist's
+/// where the dataset has a capture of the piece, else `networks`, else (`None`) the motion's
+/// own.
+fn bones_of(
+    dataset: &data_schema::dataset::Dataset,
+    piece: &data_schema::tables::metadata::PieceMeta,
+    source: &data_schema::dataset::MotionSource,
+    motion: &Motion,
+    networks: Option<[f32; BONES]>,
+) -> Result<[Option<HandBones>; 2], data_schema::DataError> {
+    use data_schema::dataset::MotionSource;
+    let pianist = |m: &Motion| {
+        Hand::BOTH.map(|hand| skeleton::hand_bones(m, hand).map(|b| (b, BonesFrom::Capture)))
+    };
+    let captured = MotionSource::Captured.path(dataset, &piece.piece_id);
+    Ok(if *source == MotionSource::Captured {
+        pianist(motion)
+    } else if captured.exists() {
+        let all: Vec<Joint> = Joint::all().collect();
+        pianist(&dataset.read_motion(&MotionSource::Captured, piece, &all)?)
+    } else {
+        [networks.map(|b| (b, BonesFrom::Networks)); 2]
+    })
+}
+
+/// One piece's checks frame by frame ([`series`]), its bones chosen as [`report`] chooses
+/// them.
+pub fn piece_series(
+    dataset: &data_schema::dataset::Dataset,
+    piece: &data_schema::tables::metadata::PieceMeta,
+    source: &data_schema::dataset::MotionSource,
+    networks: Option<[f32; BONES]>,
+    limits: &Thresholds,
+) -> Result<PieceSeries, data_schema::DataError> {
+    let keys = ContactGeometry::new(&dataset.piano()?);
+    let all: Vec<Joint> = Joint::all().collect();
+    let motion = dataset.read_motion(source, piece, &all)?;
+    let bones = bones_of(dataset, piece, source, &motion, networks)?.map(|b| b.map(|b| b.0));
+    Ok(series(&motion, bones, &keys, dataset.info().fps, limits))
+}
+
 impl ValidityReport {
     /// The worst moments of `check` over every piece and hand, worst first, with their piece.
     pub fn worst(&self, check: Check) -> Vec<(&str, &Moment)> {
@@ -488,6 +736,7 @@ impl ValidityReport {
                         Check::Bone => &h.bones,
                         Check::Speed => &h.speed,
                         Check::Key => &h.keys,
+                        Check::Reach => &h.reach,
                         Check::Limits | Check::Hands => &h.limits,
                     })
                     .collect(),

@@ -51,6 +51,16 @@ pub enum MetricsCommand {
         /// the models built into this program.
         #[arg(long)]
         models: Option<std::path::PathBuf>,
+        /// Also draw one piece's checks over time, per hand, with their thresholds, into this
+        /// SVG file (the piece: --piece, or the only one chosen).
+        #[arg(long)]
+        svg: Option<PathBuf>,
+        /// The piece --svg draws.
+        #[arg(long, requires = "svg")]
+        piece: Option<String>,
+        /// Replace the --svg file if it exists.
+        #[arg(long, requires = "svg")]
+        force: bool,
     },
     /// Derive press thresholds from the annotated finger's tip height at note onsets.
     Calibrate {
@@ -189,8 +199,25 @@ pub fn run(command: MetricsCommand) -> CommandResult {
             reference,
         } => {
             let (dataset, pieces) = open(&common)?;
+            let asked = reference.is_some();
             let reference =
                 reference.map_or_else(|| dataset.reference_motion(), |r| MotionSource::parse(&r));
+            if !asked
+                && let Some(piece) = pieces
+                    .iter()
+                    .find(|p| !reference.path(&dataset, &p.piece_id).exists())
+            {
+                return Err(format!(
+                    "{}: piece {} has neither a true nor a captured motion to compare with (a \
+                     dataset `synth --midi` made has none): `tipiano metrics validity --dataset \
+                     {} --motion {motion}` judges a motion with no reference, or name one with \
+                     --reference",
+                    dataset.root().display(),
+                    piece.piece_id,
+                    dataset.root().display()
+                )
+                .into());
+            }
             let result =
                 report::pose_report(&dataset, &pieces, &MotionSource::parse(&motion), &reference)?;
             if common.json {
@@ -203,20 +230,46 @@ pub fn run(command: MetricsCommand) -> CommandResult {
             common,
             motion,
             models,
+            svg,
+            piece,
+            force,
         } => {
             let (dataset, pieces) = open(&common)?;
+            let drawn = svg
+                .map(|svg| -> Result<_, Box<dyn std::error::Error>> {
+                    let claim = super::claim_file(&svg, force, "tipiano metrics validity")?;
+                    Ok((svg, claim, drawn_piece(&pieces, piece.as_deref())?))
+                })
+                .transpose()?;
             let networks = synth::pose::default_bones(&onnx::ModelStore::chosen(models))?;
-            let result = metrics::validity::report(
-                &dataset,
-                &pieces,
-                &MotionSource::parse(&motion),
-                Some(networks),
-                &metrics::validity::THRESHOLDS,
-            )?;
+            let source = MotionSource::parse(&motion);
+            let limits = &metrics::validity::THRESHOLDS;
+            let result =
+                metrics::validity::report(&dataset, &pieces, &source, Some(networks), limits)?;
+            if let Some((svg, _claim, piece)) = &drawn {
+                let series = metrics::validity::piece_series(
+                    &dataset,
+                    piece,
+                    &source,
+                    Some(networks),
+                    limits,
+                )?;
+                let text = metrics::validity_svg::render(
+                    &series,
+                    piece.piece_id.as_str(),
+                    &source.label(),
+                    limits,
+                    dataset.info().fps,
+                );
+                data_schema::atomic::write_bytes_atomic(svg, text.as_bytes())?;
+            }
             if common.json {
                 return print_json(&result);
             }
             print_validity(&result);
+            if let Some((svg, _, piece)) = &drawn {
+                outln!("drawn: {} (piece {})", svg.display(), piece.piece_id);
+            }
             Ok(())
         }
         MetricsCommand::Calibrate { common, motion } => {
@@ -243,6 +296,29 @@ pub fn run(command: MetricsCommand) -> CommandResult {
             print_comparison(&result);
             Ok(())
         }
+    }
+}
+
+/// The piece `metrics validity --svg` draws: the one `--piece` names among those chosen, or
+/// the only one chosen.
+fn drawn_piece(pieces: &[PieceMeta], named: Option<&str>) -> Result<PieceMeta, String> {
+    match named {
+        Some(name) => pieces
+            .iter()
+            .find(|p| p.piece_id.as_str() == name)
+            .cloned()
+            .ok_or_else(|| {
+                format!(
+                    "--piece {name}: no such piece among the {} chosen",
+                    pieces.len()
+                )
+            }),
+        None if pieces.len() == 1 => Ok(pieces[0].clone()),
+        None => Err(format!(
+            "--svg draws one piece: name it with --piece (of the {} chosen, the first is {})",
+            pieces.len(),
+            pieces[0].piece_id
+        )),
     }
 }
 
@@ -411,6 +487,11 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
     );
     shares(&key_label, |h| h.key_frames);
     shares("frames beyond the joint limits", |h| h.limit_frames);
+    row(
+        "note pairs held beyond their fingers' span",
+        l.reach_pairs.to_string(),
+        r.reach_pairs.to_string(),
+    );
     outln!(
         "hands through each other (joints closer than {:.0} mm): {} frames; the closest {}",
         1000.0 * t.hands_apart_m,
@@ -425,23 +506,25 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
             result.incomplete.join(", ")
         );
     }
-    for (check, what, unit) in [
-        (Check::Bone, "bones", "%"),
-        (Check::Speed, "speed", "m/s"),
-        (Check::Key, "fingertips inside keys", "mm"),
-        (Check::Hands, "hands through each other", "mm apart"),
-        (Check::Limits, "joint limits", ""),
+    for check in [
+        Check::Bone,
+        Check::Speed,
+        Check::Key,
+        Check::Hands,
+        Check::Limits,
+        Check::Reach,
     ] {
+        let (what, unit) = check.words();
         let worst = result.worst(check);
         if worst.is_empty() {
             continue;
         }
         outln!("worst moments, {what}:");
         for (piece, m) in worst {
-            let value = if check == Check::Limits {
-                String::new()
-            } else {
-                format!(" {:.2} {unit}", m.value)
+            let value = match check {
+                Check::Limits => String::new(),
+                Check::Reach => format!(" {:.0} {unit}", m.value),
+                _ => format!(" {:.2} {unit}", m.value),
             };
             outln!(
                 "  {piece} {:>9.3} s  frame {:>6}  {:<5} {}{value}",
@@ -502,9 +585,19 @@ fn print_pose(result: &PoseReport) {
     let Some(sk) = &result.skeleton else {
         return;
     };
-    outln!(
-        "skeleton, against the pianist's bones (medians of the captured motion) and the limits the performer obeys:"
-    );
+    if sk.pianists_bones == sk.pieces {
+        outln!(
+            "skeleton, against the pianist's bones (medians of the captured motion) and the limits the performer obeys:"
+        );
+    } else {
+        outln!(
+            "skeleton, against the bones of the reference itself (its medians: {} of {} pieces \
+             have no capture, so no pianist's bones to compare with) and the limits the \
+             performer obeys:",
+            sk.pieces - sk.pianists_bones,
+            sk.pieces
+        );
+    }
     outln!(
         "{:<34} {:>8} {:>8} {:>8}   {:>9}",
         "",
