@@ -44,7 +44,7 @@ pub fn write(dataset: &Dataset, queue: &Queue, dir: &Path) -> Result<ViewsSummar
     let pages = scene::view::Pages::read(dataset, Choice::Best)?;
     for piece in pieces {
         let out = dir.join(page_name(piece));
-        let page = pages.write(piece, &[MotionSource::Captured], &out)?;
+        let page = pages.write(piece, &[MotionSource::Captured], &[], &out)?;
         summary.pages += 1;
         summary.bytes += page.bytes;
         summary.largest_bytes = summary.largest_bytes.max(page.bytes);

@@ -51,6 +51,8 @@ pub struct PageSummary {
     pub notes: usize,
     /// Joint positions outside the page's range (±3.2 m), written as missing.
     pub out_of_range: usize,
+    /// Moments marked on the time bar, over the motions.
+    pub flags: usize,
     /// Bytes written.
     pub bytes: usize,
 }
@@ -72,6 +74,17 @@ struct PageMotion {
     joints: Vec<usize>,
     scale: f32,
     data: String,
+    flags: Vec<Flag>,
+}
+
+/// A moment of a motion the page marks on its time bar (a click there jumps to it): what
+/// `metrics validity` flags, as the caller found it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Flag {
+    /// Seconds from the start of the piece.
+    pub time_s: f64,
+    /// What is wrong then, in words.
+    pub what: String,
 }
 
 #[derive(serde::Serialize)]
@@ -136,11 +149,13 @@ impl<'d> Pages<'d> {
         })
     }
 
-    /// Writes `piece` with each of `motions` (one or two) as a page at `out`, atomically.
+    /// Writes `piece` with each of `motions` (one or two) as a page at `out`, atomically; each
+    /// motion's `flags` (where given: one list per motion) marked on the time bar.
     pub fn write(
         &self,
         piece: &PieceId,
         motions: &[MotionSource],
+        flags: &[Vec<Flag>],
         out: &Path,
     ) -> Result<PageSummary, DataError> {
         crate::one_or_two(motions, out)?;
@@ -148,7 +163,7 @@ impl<'d> Pages<'d> {
         let meta = crate::find_piece(dataset, &self.pieces, piece)?;
         let mut out_of_range = 0;
         let mut shown = Vec::new();
-        for source in motions {
+        for (k, source) in motions.iter().enumerate() {
             let m = dataset.read_whole_motion(source, meta)?;
             let (data, outside) = encode(&m);
             out_of_range += outside;
@@ -158,6 +173,7 @@ impl<'d> Pages<'d> {
                 joints: m.joints().iter().map(|j| j.index()).collect(),
                 scale: UNIT_M,
                 data,
+                flags: flags.get(k).cloned().unwrap_or_default(),
             });
         }
         let fps = dataset.info().fps;
@@ -185,6 +201,7 @@ impl<'d> Pages<'d> {
             frames: data.motions.iter().map(|m| m.frames).max().unwrap_or(0),
             notes: data.notes.len(),
             out_of_range,
+            flags: data.motions.iter().map(|m| m.flags.len()).sum(),
             bytes: html.len(),
         })
     }

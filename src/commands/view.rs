@@ -53,21 +53,69 @@ pub struct ViewArgs {
     json: bool,
 }
 
+/// The moments `metrics validity` lists for `source`'s motion of `piece` (none for a motion
+/// without whole hands), to mark on the page's time bar.
+fn flags(
+    dataset: &Dataset,
+    piece: &PieceId,
+    source: &MotionSource,
+) -> Result<Vec<scene::view::Flag>, Box<dyn std::error::Error>> {
+    let Some(meta) = dataset
+        .pieces(None)?
+        .into_iter()
+        .find(|p| p.piece_id == *piece)
+    else {
+        // The page says the piece is missing, naming the dataset's pieces.
+        return Ok(Vec::new());
+    };
+    let networks = synth::pose::default_bones(&onnx::ModelStore::chosen(None))?;
+    let report = metrics::validity::report(
+        dataset,
+        &[meta],
+        source,
+        Some(networks),
+        &metrics::validity::THRESHOLDS,
+    )?;
+    let mut flags: Vec<scene::view::Flag> = report.pieces[0]
+        .validity
+        .moments()
+        .into_iter()
+        .map(|(check, m)| {
+            let (what, unit) = check.words();
+            let value = match check {
+                metrics::validity::Check::Limits => String::new(),
+                _ => format!(" {:.1} {unit}", m.value),
+            };
+            scene::view::Flag {
+                time_s: m.time_s,
+                what: format!("{} {what}: {}{value}", m.hand, m.what),
+            }
+        })
+        .collect();
+    flags.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    Ok(flags)
+}
+
 pub fn run(args: ViewArgs) -> CommandResult {
     let _claim = super::claim_file(&args.out, args.force, "tipiano view")?;
     let (dataset, piece, sources) = args.shown.open()?;
-    let summary =
-        scene::view::Pages::read(&dataset, args.fingering)?.write(&piece, &sources, &args.out)?;
+    let flags = sources
+        .iter()
+        .map(|source| flags(&dataset, &piece, source))
+        .collect::<Result<Vec<_>, _>>()?;
+    let summary = scene::view::Pages::read(&dataset, args.fingering)?
+        .write(&piece, &sources, &flags, &args.out)?;
     if args.json {
         return print_json(&summary);
     }
     outln!(
-        "wrote {} ({:.1} MB): {}, {} frames, {} notes; open it in a browser (FILE.html#t=12.5 opens at 12.5 s, &layout=overlay overlays two motions)",
+        "wrote {} ({:.1} MB): {}, {} frames, {} notes, {} moments `metrics validity` flags marked on the time bar; open it in a browser (FILE.html#t=12.5 opens at 12.5 s, &layout=overlay overlays two motions)",
         args.out.display(),
         summary.bytes as f64 / 1e6,
         summary.motions.join(" and "),
         summary.frames,
-        summary.notes
+        summary.notes,
+        summary.flags
     );
     if summary.out_of_range > 0 {
         outln!(

@@ -208,7 +208,7 @@ function render() {
   document.getElementById('tipiano-state').textContent = JSON.stringify({
     ready: true, frame: current, time_s: t, keys: keySets.reduce((a, k) => a + k.length, 0),
     joints: motions.map((m) => m.hands.reduce((a, hh) => a + hh.joints.count, 0)),
-    lit: [...new Set(names)], fingers: used, layout,
+    lit: [...new Set(names)], fingers: used, layout, flags: flags.length,
   });
 }
 
@@ -250,17 +250,41 @@ document.getElementById('play').onclick = () => setPlaying(!playing);
 const scrub = document.getElementById('scrub');
 scrub.max = String(frames - 1);
 scrub.oninput = () => { current = parseInt(scrub.value, 10); startFrame = current; startWall = performance.now(); render(); };
+// The moments `metrics validity` flags, as red ticks over the time bar: a click (or N, P for
+// the next and previous) jumps there.
+const flags = data.motions.flatMap((m) => m.flags.map((f) => ({ ...f, label: m.label })))
+  .sort((a, b) => a.time_s - b.time_s);
+const flagBox = document.getElementById('flags');
+for (const f of flags) {
+  const tick = document.createElement('button');
+  tick.type = 'button';
+  tick.style.left = (100 * Math.min(1, f.time_s / (frameS * Math.max(1, frames - 1)))) + '%';
+  tick.title = `${f.time_s.toFixed(2)} s · ${f.label}: ${f.what}`;
+  tick.onclick = () => { setPlaying(false); seekSeconds(f.time_s); };
+  flagBox.appendChild(tick);
+}
+function jumpFlag(step) {
+  const t = current * frameS;
+  const next = step > 0 ? flags.find((f) => f.time_s > t + frameS / 2)
+    : [...flags].reverse().find((f) => f.time_s < t - frameS / 2);
+  if (next) { setPlaying(false); seekSeconds(next.time_s); }
+}
 document.getElementById('speed').onchange = (e) => { speed = parseFloat(e.target.value); startFrame = current; startWall = performance.now(); };
 const layoutSelect = document.getElementById('layout');
 layoutSelect.hidden = motions.length < 2;
 layoutSelect.onchange = (e) => { layout = e.target.value; place(); render(); };
 window.addEventListener('hashchange', fromHash);
 window.addEventListener('resize', () => { resize(); render(); });
-document.addEventListener('keydown', (e) => { if (e.code === 'Space') { e.preventDefault(); setPlaying(!playing); } });
+document.addEventListener('keydown', (e) => {
+  if (e.code === 'Space') { e.preventDefault(); setPlaying(!playing); }
+  if (e.code === 'KeyN') jumpFlag(1);
+  if (e.code === 'KeyP') jumpFlag(-1);
+});
 controls.addEventListener('change', () => { if (!playing) render(); });
 document.getElementById('legend').innerHTML = `<b>${data.piece}</b><br>` + motions.map((m) =>
   ['left', 'right'].map((side, h) => `<span class="swatch" style="background:#${HAND_COLOURS[m.index % 2][h].toString(16).padStart(6, '0')}"></span>`).join('') +
-  ` ${m.label.replace(/[<&]/g, '')}`).join('<br>');
+  ` ${m.label.replace(/[<&]/g, '')}`).join('<br>') +
+  (flags.length ? `<br><span class="swatch" style="background:#ff5252"></span> ${flags.length} moments flagged by validity: red ticks (click; N, P)` : '');
 
 data.keys.forEach((k, i) => { k.index = i; });
 place();
