@@ -18,6 +18,9 @@
 //!   their fingers' practical span (Parncutt et al. 1997, [`fingering::playability`]): where
 //!   the fingering asks a hand for more than it spans, whatever the motion made of it.
 //!
+//! A hand with fewer than 21 joints (Stages 1–3 write fingertips and wrists) is checked for
+//! speed and keys alone.
+//!
 //! The limits are about hands and keys, not figures read off our corpus ([`Thresholds`] gives
 //! each one's reason). `metrics validity` runs these on any motion of a dataset, so the capture
 //! and the truth are measured the same way as a synthesis, as the baseline to read it against.
@@ -72,6 +75,9 @@ pub enum BonesFrom {
     Networks,
     /// The motion's own (each bone's median over the piece).
     Motion,
+    /// Not checked: the hand has fewer than 21 joints (Stages 1–3 write fingertips and
+    /// wrists), so only speed and fingertips inside keys are.
+    Unchecked,
 }
 
 /// Which check a moment breaks.
@@ -189,8 +195,11 @@ pub fn check(
     });
     let hands = Hand::BOTH.map(|hand| {
         let own = &frames[hand.index()];
-        if own.is_empty() || own.len() < motion.n_frames() {
+        if motion.n_frames() == 0 || motion.joints().is_empty() {
             return None;
+        }
+        if own.len() < motion.n_frames() {
+            return Some(check_partial_hand(motion, hand, keys, rate, limits));
         }
         let (reference, bones_from) = match bones[hand.index()] {
             Some(given) => given,
@@ -200,7 +209,11 @@ pub fn check(
             own, hand, &reference, bones_from, keys, rate, limits,
         ))
     });
-    let (hands_through, closest_mm) = if hands.iter().all(Option::is_some) {
+    let whole = hands.iter().all(|h| {
+        h.as_ref()
+            .is_some_and(|h| h.bones_from != BonesFrom::Unchecked)
+    });
+    let (hands_through, closest_mm) = if whole {
         let (tally, closest) = hands_apart(&frames, rate, limits);
         (tally, Some(f64::from(closest) * 1000.0))
     } else {
@@ -262,13 +275,15 @@ fn figures(
             let mut key: Option<(Joint, data_schema::Key, f32)> = None;
             for (f, tip) in Joint::fingertips().into_iter().enumerate() {
                 let p = joints[tip.index()];
-                let Some(hit) = keys.key_below_near(p.truncate(), last_key[f]) else {
+                if !p.is_finite() {
+                    continue;
+                }
+                let Some((k, depth)) = inside_key(keys, p, last_key[f]) else {
                     continue;
                 };
-                last_key[f] = Some(hit.key);
-                let depth = hit.surface_z - keyboard::standard_travel(hit.key) - p.z;
+                last_key[f] = Some(k);
                 if depth > limits.key_depth_m && key.is_none_or(|d| depth > d.2) {
-                    key = Some((tip, hit.key, depth));
+                    key = Some((tip, k, depth));
                 }
             }
             FrameFigures {
@@ -279,6 +294,20 @@ fn figures(
             }
         })
         .collect()
+}
+
+/// The key under `tip` and how far the tip lies below its fully pressed top, metres (negative
+/// above it); `None` over no key. `hint`: the key it was over a frame ago, if any.
+pub fn inside_key(
+    keys: &ContactGeometry,
+    tip: Vec3,
+    hint: Option<data_schema::Key>,
+) -> Option<(data_schema::Key, f32)> {
+    let hit = keys.key_below_near(tip.truncate(), hint)?;
+    Some((
+        hit.key,
+        hit.surface_z - keyboard::standard_travel(hit.key) - tip.z,
+    ))
 }
 
 fn check_hand(
@@ -344,6 +373,38 @@ fn check_hand(
             out.limits.count(moment("a finger".into(), 1.0));
         }
     }
+    out
+}
+
+/// One hand of a motion without all 21 joints (Stages 1–3: fingertips and wrists): the checks
+/// its joints allow, speed and fingertips inside keys (the joints it lacks count as absent);
+/// bones and joint limits need a whole hand and are left empty, marked
+/// [`BonesFrom::Unchecked`].
+fn check_partial_hand(
+    motion: &Motion,
+    hand: Hand,
+    keys: &ContactGeometry,
+    rate: FrameRate,
+    limits: &Thresholds,
+) -> HandValidity {
+    let all: Vec<Joint> = Joint::all().collect();
+    let frames: Vec<[Vec3; Joint::COUNT]> = (0..motion.n_frames())
+        .map(|t| std::array::from_fn(|j| motion.position(hand, t, all[j]).unwrap_or(Vec3::NAN)))
+        .collect();
+    let unit = [1.0; BONES];
+    let mut out = check_hand(
+        &frames,
+        hand,
+        &unit,
+        BonesFrom::Unchecked,
+        keys,
+        rate,
+        limits,
+    );
+    out.stretch_max_pct = 0.0;
+    out.squeeze_max_pct = 0.0;
+    out.bones = Tally::default();
+    out.limits = Tally::default();
     out
 }
 
@@ -565,6 +626,10 @@ pub struct NamedPiece {
 pub struct Pooled {
     /// Frames measured.
     pub frames: usize,
+    /// Of those, frames of whole hands (21 joints), where bones and joint limits are checked.
+    pub whole_frames: usize,
+    /// Pieces whose hand has fewer than 21 joints (speed and keys checked alone).
+    pub partial_pieces: usize,
     /// Pieces whose bones came from a capture.
     pub bones_from_capture: usize,
     /// Pieces judged against the networks' hand (the rest: against the motion's own).
@@ -590,6 +655,11 @@ pub struct Pooled {
 impl Pooled {
     fn add(&mut self, h: &HandValidity) {
         self.frames += h.frames;
+        if h.bones_from == BonesFrom::Unchecked {
+            self.partial_pieces += 1;
+        } else {
+            self.whole_frames += h.frames;
+        }
         self.bones_from_capture += usize::from(h.bones_from == BonesFrom::Capture);
         self.bones_from_networks += usize::from(h.bones_from == BonesFrom::Networks);
         self.stretch_max_pct = self.stretch_max_pct.max(h.stretch_max_pct);
@@ -610,13 +680,13 @@ pub struct ValidityReport {
     pub motion: String,
     /// The limits it was held to.
     pub thresholds: Thresholds,
-    /// Left, right, pooled over the pieces with all 21 joints of the hand.
+    /// Left, right, pooled over the pieces (bones and limits over those with whole hands).
     pub hands: [Pooled; 2],
     /// Frames with the hands through each other, over all pieces.
     pub hands_through_frames: usize,
     /// The closest the two hands' joints come in any piece, mm.
     pub closest_mm: Option<f64>,
-    /// Pieces without all 21 joints of a hand (not checked).
+    /// Pieces with a hand of no joints or no frames (not checked).
     pub incomplete: Vec<String>,
     /// Piece by piece.
     pub pieces: Vec<NamedPiece>,
@@ -844,5 +914,43 @@ mod tests {
             assert_eq!(t.frames, 0, "{t:?}");
         }
         assert_eq!(r.bones_from, BonesFrom::Motion);
+    }
+
+    #[test]
+    fn fingertips_and_wrists_alone_are_checked_for_speed_and_keys_only() {
+        // Stage 3's joints of the flat hands of the test above: the left hand's tips inside
+        // the keys at frame 2, the right hand jumping 0.1 m at frame 3.
+        let c3 = Keyboard::standard()
+            .key(Key::from_midi(48).unwrap())
+            .clone();
+        let (lo, hi) = c3.outline.bounds();
+        let home = Vec3::new((lo.x + hi.x) / 2.0, c3.centre_y(), 0.02);
+        let joints: Vec<Joint> = std::iter::once(Joint::WRIST)
+            .chain(Joint::fingertips())
+            .collect();
+        let pick = |frame: [Vec3; Joint::COUNT]| joints.iter().map(move |j| frame[j.index()]);
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        for t in 0..5 {
+            let depth = if t == 2 { -0.035 } else { 0.0 };
+            left.extend(pick(flat(Hand::Left, home + Vec3::Z * depth)));
+            let along = if t >= 3 { 0.3 } else { 0.2 };
+            right.extend(pick(flat(Hand::Right, home + Vec3::Y * along)));
+        }
+        let motion = Motion::new(joints.clone(), left, right).unwrap();
+        let keys = ContactGeometry::new(&PianoMesh::standard());
+        let rate = FrameRate::new(60000, 1001).unwrap();
+        let v = check(&motion, [None, None], &keys, rate, &THRESHOLDS);
+        let [l, r] = [v.hands[0].as_ref().unwrap(), v.hands[1].as_ref().unwrap()];
+        let frames = |t: &Tally| t.worst.iter().map(|m| m.frame).collect::<Vec<_>>();
+        assert_eq!(frames(&l.keys), [2]);
+        // The tips go in at frame 2 and out at frame 3, at 35 mm a frame (2.1 m/s): within
+        // the limit; the right hand's 0.1 m is not.
+        assert_eq!(frames(&r.speed), [3]);
+        assert_eq!(l.speed.frames, 0);
+        for h in [l, r] {
+            assert_eq!(h.bones_from, BonesFrom::Unchecked);
+            assert_eq!((h.bones.frames, h.limits.frames), (0, 0));
+        }
+        assert_eq!((v.hands_through.frames, v.closest_mm), (0, None));
     }
 }

@@ -47,7 +47,7 @@ pub fn render(
         let Some(s) = s else {
             let _ = writeln!(
                 body,
-                r#"<text x="{LEFT}" y="{}">{} hand: not checked (not all 21 joints)</text>"#,
+                r#"<text x="{LEFT}" y="{}">{} hand: not drawn (fewer than 21 joints; the report checks its speed and keys)</text>"#,
                 y + 14.0,
                 hand.word()
             );
@@ -289,7 +289,7 @@ mod tests {
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
         assert!(svg.contains("piece p&amp;1"));
         assert!(svg.contains("the fastest joint, m/s — 1 frames beyond 5"));
-        assert!(svg.contains("right hand: not checked"));
+        assert!(svg.contains("right hand: not drawn"));
         // One red bar in the panels, at the middle of the plot (x ≈ 64 + 550).
         let bars: Vec<f32> = svg
             .lines()

@@ -449,11 +449,33 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
     );
     let [l, r] = &result.hands;
     let row = |name: &str, left: String, right: String| {
-        outln!("{name:<44} {left:>10} {right:>10}");
+        outln!("{name:<44} {left:>18} {right:>18}");
     };
-    let share = |n: usize, of: usize| format!("{:.2} %", 100.0 * n as f64 / of.max(1) as f64);
+    // The count beside the share: a share of a few frames rounds to 0.00 %.
+    let share = |n: usize, of: usize| {
+        if of == 0 {
+            "–".to_string()
+        } else {
+            format!("{:.2} % ({n})", 100.0 * n as f64 / of as f64)
+        }
+    };
     let shares = |name: &str, f: fn(&metrics::validity::Pooled) -> usize| {
         row(name, share(f(l), l.frames), share(f(r), r.frames));
+    };
+    let whole = |h: &metrics::validity::Pooled, v: f64| {
+        if h.whole_frames == 0 {
+            "–".to_string()
+        } else {
+            format!("{v:.1}")
+        }
+    };
+    // Bones and joint limits of whole hands only.
+    let whole_shares = |name: &str, f: fn(&metrics::validity::Pooled) -> usize| {
+        row(
+            name,
+            share(f(l), l.whole_frames),
+            share(f(r), r.whole_frames),
+        );
     };
     row("", "left".into(), "right".into());
     row("frames", l.frames.to_string(), r.frames.to_string());
@@ -464,16 +486,16 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
     );
     row(
         "longest stretch of a bone, %",
-        format!("{:.1}", l.stretch_max_pct),
-        format!("{:.1}", r.stretch_max_pct),
+        whole(l, l.stretch_max_pct),
+        whole(r, r.stretch_max_pct),
     );
     row(
         "largest squeeze of a bone, %",
-        format!("{:.1}", l.squeeze_max_pct),
-        format!("{:.1}", r.squeeze_max_pct),
+        whole(l, l.squeeze_max_pct),
+        whole(r, r.squeeze_max_pct),
     );
     let bone_label = format!("frames with a bone beyond ±{:.0} %", 100.0 * t.bone_share);
-    shares(&bone_label, |h| h.bone_frames);
+    whole_shares(&bone_label, |h| h.bone_frames);
     row(
         "fastest joint, m/s",
         format!("{:.2}", l.fastest_m_s),
@@ -486,7 +508,7 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
         1000.0 * t.key_depth_m
     );
     shares(&key_label, |h| h.key_frames);
-    shares("frames beyond the joint limits", |h| h.limit_frames);
+    whole_shares("frames beyond the joint limits", |h| h.limit_frames);
     row(
         "note pairs held beyond their fingers' span",
         l.reach_pairs.to_string(),
@@ -500,9 +522,17 @@ fn print_validity(result: &metrics::validity::ValidityReport) {
             .closest_mm
             .map_or("–".to_string(), |c| format!("{c:.1} mm"))
     );
+    if l.partial_pieces + r.partial_pieces > 0 {
+        outln!(
+            "hands with fewer than 21 joints (left / right: {} / {} pieces): speed and keys \
+             checked, bones, limits and the hands through each other not",
+            l.partial_pieces,
+            r.partial_pieces
+        );
+    }
     if !result.incomplete.is_empty() {
         outln!(
-            "not checked (a hand without all 21 joints): {}",
+            "not checked (a hand with no joints or no frames): {}",
             result.incomplete.join(", ")
         );
     }
