@@ -106,24 +106,31 @@ fn test_piece(root: &Path) -> String {
 
 /// Asserts that `kept`'s anchors (the wrist, the fingertips) are `stage3`'s bit for bit in
 /// every frame but those Stage 4.4 says it moved (`repairs`: the report's `pose.repairs`, for a
-/// dataset of one piece), and that it counts each such frame.
+/// dataset of one piece), and that it counts each such frame; a frame it says it pulled a
+/// fingertip back in has one moved.
 fn anchors_kept(stage3: &Motion, kept: &Motion, repairs: &serde_json::Value) {
     let repairs = repairs.as_array().unwrap();
     assert!(repairs.len() <= 1, "one piece: {repairs:?}");
     for hand in Hand::BOTH {
-        let counted = |field: &str| {
-            repairs.first().map_or(0, |p| {
-                p["hands"][hand.index()][field]["frames"].as_u64().unwrap() as usize
-            })
-        };
-        let (mut wrist, mut tips) = (0, 0);
+        let of_hand = |field: &str| repairs.first().map(|p| &p["hands"][hand.index()][field]);
+        let count = |v: Option<&serde_json::Value>| v.map_or(0, |v| v.as_u64().unwrap() as usize);
+        let (mut anchors, mut tips) = (0, 0);
         for t in 0..kept.n_frames() {
             let moved = |j: Joint| kept.position(hand, t, j) != stage3.position(hand, t, j);
-            wrist += usize::from(moved(Joint::WRIST));
-            tips += usize::from(Joint::fingertips().into_iter().any(moved));
+            let tip = Joint::fingertips().into_iter().any(moved);
+            anchors += usize::from(moved(Joint::WRIST) || tip);
+            tips += usize::from(tip);
         }
-        assert_eq!(wrist, counted("wrist_moved"), "{hand:?} wrist: {repairs:?}");
-        assert_eq!(tips, counted("tips_pulled"), "{hand:?} tips: {repairs:?}");
+        assert_eq!(
+            anchors,
+            count(of_hand("anchors_moved")),
+            "{hand:?} anchors: {repairs:?}"
+        );
+        let pulled = count(of_hand("tips_pulled").map(|t| &t["frames"]));
+        assert!(
+            tips >= pulled,
+            "{hand:?}: {tips} frames with a tip moved, {pulled} pulled"
+        );
     }
 }
 
@@ -247,9 +254,9 @@ fn networks_that_push_every_tip_half_a_metre_away_are_held_to_the_guarantees() {
 
 /// Stage 4 networks that put every joint half a metre away, where no hand reaches: the
 /// anchors are Stage 3's bit for bit but in the frames the report says Stage 4.4 moved them,
-/// and every frame still off the pianist's bones by more than 5 % is one the report counts.
+/// and no frame is left off the pianist's bones by more than 5 %, as the report says.
 #[test]
-fn stage_4_keeps_its_anchors_whatever_the_networks_say_and_counts_every_bone_left_off() {
+fn stage_4_keeps_the_hands_hands_whatever_the_networks_say_and_counts_what_it_moved() {
     let dir = tempfile::tempdir().unwrap();
     let root = prepared(dir.path());
     let piece = test_piece(&root);
@@ -291,11 +298,13 @@ fn stage_4_keeps_its_anchors_whatever_the_networks_say_and_counts_every_bone_lef
                     })
             })
             .count();
-        // Every frame the networks placed is off the pianist's bones; Stage 4.4 refits what a
-        // finger within its range can reach (with every joint half a metre off, nothing: all
-        // 1 494 frames of each hand are left) and counts each frame it could not mend.
+        // Every frame the networks placed is off the pianist's bones; Stage 4.4 fits every
+        // finger back onto them, its fingertip moved where no bend within the finger's range
+        // reaches it (with every joint half a metre off, in every frame), and leaves none.
         let kept = &repairs[0]["hands"][hand.index()];
-        assert_eq!(kept["bones_left"], beyond, "{hand:?}: {kept}");
+        assert_eq!(beyond, 0, "{hand:?}: {kept}");
+        assert_eq!(kept["bones_left"], 0, "{hand:?}: {kept}");
+        assert_eq!(kept["tips_to_bones"]["frames"], s4.n_frames(), "{hand:?}");
         assert!(
             kept["bones_fitted"].as_u64().unwrap() > 0,
             "{hand:?}: {kept}"

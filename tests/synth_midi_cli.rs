@@ -147,6 +147,15 @@ fn three_real_performances_become_datasets_with_whole_hands() {
         let scored = f1["summary"]["both"]["f1"].as_f64().unwrap();
         assert_eq!(scored, last["f1"]["f1"].as_f64().unwrap(), "{file}: {f1}");
         assert!(scored > 0.95, "{file}: key contact F1 {scored}");
+        // The hands stay hands on real music: no bone beyond ±5 %, no joint faster than
+        // 5 m/s, no fingertip inside a key, no hand through the other.
+        let v = &report["synth"]["validity"];
+        for hand in v["hands"].as_array().unwrap() {
+            for field in ["bone_frames", "speed_frames", "key_frames"] {
+                assert_eq!(hand[field], 0, "{file}: {field}: {hand}");
+            }
+        }
+        assert_eq!(v["hands_through_frames"], 0, "{file}");
     }
 }
 
@@ -279,11 +288,11 @@ fn a_score_of_two_unnamed_tracks_gets_its_hands_from_them() {
 
 /// C4 and C6 held together by the right hand's thumb and little finger, as a fingering file
 /// says (used as given, never re-fingered): no hand spans two octaves (330 mm). The report
-/// says what gave, and when: the fingertips pulled back from their keys during the chord; and
-/// `metrics validity` finds nothing wrong with the motion written but the frames the report
-/// says it left (the goal, none, is not yet reached).
+/// says what gave, and when: the fingertips pulled back from their keys during the chord; the
+/// motion written breaks no check of `metrics validity`, which names the chord as the pair
+/// held beyond its fingers' span, at its onset.
 #[test]
-fn an_impossible_stretch_is_repaired_when_it_happens_and_what_is_left_is_counted() {
+fn an_impossible_stretch_is_repaired_when_it_happens_and_the_motion_stays_a_hand() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("stretch.mid");
     // 960 ticks a second: four notes a quarter of a second apart, the chord at 2 s for 1 s,
@@ -342,8 +351,8 @@ fn an_impossible_stretch_is_repaired_when_it_happens_and_what_is_left_is_counted
         assert!((2.0..3.1).contains(&t), "{m}");
         assert!(m["what"].as_str().unwrap().contains("pressing"), "{m}");
     }
-    // The motion written breaks no check of `metrics validity` but the bones the report says
-    // it left (fingers no bend within their range brings to their tips).
+    // The motion written breaks no check of `metrics validity`; the fingering's impossible
+    // pair is named, when it is asked for.
     let check = tipiano(&[
         "metrics",
         "validity",
@@ -357,13 +366,57 @@ fn an_impossible_stretch_is_repaired_when_it_happens_and_what_is_left_is_counted
     let v: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
     for (h, hand) in v["hands"].as_array().unwrap().iter().enumerate() {
         assert_eq!(hand["bones_from_networks"], 1, "{hand}");
-        let left = &repairs[0]["hands"][h]["bones_left"];
-        assert_eq!(&hand["bone_frames"], left, "{hand}");
-        for field in ["speed_frames", "key_frames"] {
+        for field in ["bone_frames", "speed_frames", "key_frames"] {
             assert_eq!(hand[field], 0, "{field}: {hand}");
+        }
+        for field in ["bones_left", "speed_left"] {
+            assert_eq!(repairs[0]["hands"][h][field], 0, "{field}: {repairs}");
         }
     }
     assert_eq!(v["hands_through_frames"], 0, "{v}");
+    assert_eq!(v["hands"][0]["reach_pairs"], 0, "{v}");
+    assert_eq!(v["hands"][1]["reach_pairs"], 1, "{v}");
+    let pair = &v["pieces"][0]["hands"][1]["reach"]["worst"][0];
+    assert_eq!(pair["what"], "C4 (1) and C6 (5)", "{pair}");
+    // Two octaves against the thumb and little finger's practical 15 semitones.
+    assert_eq!(pair["value"], 9.0, "{pair}");
+    assert!(
+        (pair["time_s"].as_f64().unwrap() - 2.0).abs() < 1e-3,
+        "{pair}"
+    );
+    // Drawn over time, one piece: no --piece needed.
+    let svg = dir.path().join("validity.svg");
+    let drawn = tipiano(&[
+        "metrics",
+        "validity",
+        "--dataset",
+        out.to_str().unwrap(),
+        "--motion",
+        "synthesized",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(drawn.status.success(), "{}", stderr(&drawn));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"));
+    assert!(text.contains("right hand: the fastest joint, m/s — 0 frames beyond 5"));
+    // Pose errors need a reference a dataset from MIDI alone does not have: the error says
+    // so and names the command that needs none.
+    let pose = tipiano(&[
+        "metrics",
+        "pose",
+        "--dataset",
+        out.to_str().unwrap(),
+        "--motion",
+        "synthesized",
+    ]);
+    assert!(!pose.status.success());
+    let message = stderr(&pose);
+    assert!(
+        message.contains("neither a true nor a captured motion")
+            && message.contains("metrics validity"),
+        "{message}"
+    );
     // synth's own report carries the same figures.
     assert_eq!(report["synth"]["validity"]["hands"], v["hands"]);
 }

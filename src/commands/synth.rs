@@ -492,18 +492,21 @@ fn print_pose(report: &SynthReport) {
 fn print_validity_line(v: &metrics::validity::ValidityReport) {
     let [l, r] = &v.hands;
     let share = |n: usize, of: usize| 100.0 * n as f64 / of.max(1) as f64;
+    // The counts beside the shares: a share of a few frames rounds to 0.00 %.
     let pair = |f: fn(&metrics::validity::Pooled) -> usize| {
         format!(
-            "{:.2} / {:.2} %",
+            "{:.2} / {:.2} % ({} / {})",
             share(f(l), l.frames),
-            share(f(r), r.frames)
+            share(f(r), r.frames),
+            f(l),
+            f(r)
         )
     };
     outln!(
-        "validity of the motion written (left / right): a bone beyond ±{:.0} % in {}, a joint \
-         faster than {} m/s in {}, a fingertip inside a key in {}, beyond the joint limits in \
-         {} of frames; the hands through each other in {} frames (`tipiano metrics validity` \
-         lists the moments)",
+        "validity of the motion written (left / right): of the frames, a bone beyond ±{:.0} % \
+         in {}, a joint faster than {} m/s in {}, a fingertip inside a key in {}, beyond the \
+         joint limits in {}; the hands through each other in {} frames (`tipiano metrics \
+         validity` lists the moments)",
         100.0 * v.thresholds.bone_share,
         pair(|h| h.bone_frames),
         v.thresholds.speed_m_s,
@@ -512,6 +515,25 @@ fn print_validity_line(v: &metrics::validity::ValidityReport) {
         pair(|h| h.limit_frames),
         v.hands_through_frames
     );
+    let stretched = l.reach_pairs + r.reach_pairs;
+    if stretched > 0 {
+        outln!(
+            "  pairs of notes the fingering holds beyond their fingers' span: {} / {}; the \
+             widest:",
+            l.reach_pairs,
+            r.reach_pairs
+        );
+        for (piece, m) in v.worst(metrics::validity::Check::Reach) {
+            outln!(
+                "  {piece} {:>9.3} s  frame {:>6}  {:<5} {}, {:.0} semitones beyond",
+                m.time_s,
+                m.frame,
+                m.hand,
+                m.what,
+                m.value
+            );
+        }
+    }
 }
 
 /// What Stage 4.4 repaired to keep the hands hands: totals, then the worst moments.
@@ -525,15 +547,20 @@ fn print_hand_kept(pieces: &[synth::PieceRepairs]) {
     let tips = per_hand(|h| h.tips_pulled.frames);
     let pressing = per_hand(|h| h.pressing_tips_pulled);
     let bones = per_hand(|h| h.bones_fitted);
+    let to_bones = per_hand(|h| h.tips_to_bones.frames);
+    let slowed = per_hand(|h| h.slowed.frames);
     let bones_left = per_hand(|h| h.bones_left);
+    let speed_left = per_hand(|h| h.speed_left);
     let parted = sum(&|r| r.hands_parted.frames);
     let hands_left = sum(&|r| r.hands_left);
     outln!(
-        "Stage 4.4 kept the hands hands: bones fitted in {bones} hand-frames; the hand moved \
-         towards a fingertip beyond reach in {wrist}; a fingertip pulled back in {tips} \
-         ({pressing} of them pressing, which leave their keys there); the hands pushed apart \
-         in {parted} frames. Left beyond the checks: {bones_left} hand-frames with a bone \
-         beyond ±5 %, {hands_left} frames with the hands nearer than 10 mm (their anchors are)"
+        "Stage 4.4 kept the hands hands: bones fitted in {bones} hand-frames (a fingertip moved \
+         onto its fitted finger in {to_bones}); the hand moved towards a fingertip beyond reach \
+         in {wrist}; a fingertip pulled back in {tips} ({pressing} of them pressing, which leave \
+         their keys there); the hands pushed apart in {parted} frames; the hand moved ahead of \
+         a leap faster than a hand in {slowed}. Left beyond the checks: {bones_left} \
+         hand-frames with a bone beyond ±5 %, {speed_left} with a joint faster than 5 m/s, \
+         {hands_left} frames with the hands nearer than 10 mm (two pressing fingertips are)"
     );
     let mut worst: Vec<(&str, &metrics::validity::Moment, &str)> = Vec::new();
     for p in pieces {
@@ -545,7 +572,19 @@ fn print_hand_kept(pieces: &[synth::PieceRepairs]) {
                     .map(|m| (p.piece_id.as_str(), m, "pulled")),
             );
             worst.extend(
+                h.tips_to_bones
+                    .worst
+                    .iter()
+                    .map(|m| (p.piece_id.as_str(), m, "onto its finger")),
+            );
+            worst.extend(
                 h.wrist_moved
+                    .worst
+                    .iter()
+                    .map(|m| (p.piece_id.as_str(), m, "moved")),
+            );
+            worst.extend(
+                h.slowed
                     .worst
                     .iter()
                     .map(|m| (p.piece_id.as_str(), m, "moved")),
@@ -558,7 +597,7 @@ fn print_hand_kept(pieces: &[synth::PieceRepairs]) {
             .then(b.1.value.total_cmp(&a.1.value))
     });
     if !worst.is_empty() {
-        outln!("  largest repairs (tips pulled back first, then wrists moved):");
+        outln!("  largest repairs (fingertips moved first, then wrists and hands):");
     }
     for (piece, m, how) in worst.into_iter().take(metrics::validity::WORST) {
         outln!(

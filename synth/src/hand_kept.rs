@@ -19,46 +19,61 @@
 //! 2. **Bones.** A finger with a bone beyond [`BAND`] of the hand's gets each bone's length
 //!    brought just onto the band, keeps its bones' directions, and bends (or straightens) at
 //!    its middle and distal joints together, the least that brings it to its tip, within its
-//!    flexion range ([`fit_bones`]). The wrist and tips stay, and a finger within the band is
-//!    never touched, so the networks' pose is kept wherever it already is a hand's; a finger
-//!    that nothing within its range brings to its tip is left as it was. (Tried first, on the
-//!    demo's two test pieces, against Stage 4.3's 0.51 % of frames beyond a joint limit:
-//!    moving joints along their bones alone, by position-based projection, 9.7 %; this bend
-//!    without step 1 keeping the knuckles off tips nearer than a curled finger reaches, 4.5 %,
-//!    nearly all of them overflexed; forcing a finger's miss into its last bone broke the
-//!    most. A full fit of every finger to its exact bones was dropped earlier, see
-//!    [`crate::pose`].)
+//!    flexion range ([`fit_bones`]). The wrist stays, and a finger within the band is never
+//!    touched, so the networks' pose is kept wherever it already is a hand's; where nothing
+//!    within its range brings the finger to its tip, the tip moves onto the finger's end (the
+//!    anchor relaxed by the least, counted with its time). (Tried first, on the demo's two
+//!    test pieces, against Stage 4.3's 0.51 % of frames beyond a joint limit: moving joints
+//!    along their bones alone, by position-based projection, 9.7 %; this bend without step 1
+//!    keeping the knuckles off tips nearer than a curled finger reaches, 4.5 %, nearly all of
+//!    them overflexed; forcing a finger's miss into its last bone broke the most. A full fit
+//!    of every finger to its exact bones was dropped earlier, see [`crate::pose`].)
 //! 3. **Hands apart.** A joint of one hand closer than [`APART_M`] to one of the other is
-//!    pushed away along the line between them (the anchors stay), and the bones are fitted
-//!    again, a few rounds.
+//!    pushed away along the line between them, the joints between the anchors most, a wrist
+//!    or a fingertip that presses nothing less ([`FREE_ANCHOR`]), a pressing fingertip not at
+//!    all, and the bones are fitted again, a few rounds; where the two still meet, a hand that
+//!    presses nothing moves whole, bones and all.
+//! 4. **Speed.** Where a joint would move faster than [`SPEED_SHARE`] of the 5 m/s limit to
+//!    the next frame, the hand is moved towards its next frame, bone by bone, from the last
+//!    frame back: it leaves for a far position early and arrives on time ([`limit_speed`]);
+//!    the frames moved
+//!    are mended again (steps 1–3), a few rounds, and a last pass at 99 % of the limit takes
+//!    what the mending left.
 //!
 //! Every frame repaired is counted, with its time ([`Repairs`]); what is still beyond a check
-//! after the rounds (a finger left as it was; two anchors of different hands nearer than
-//! 10 mm) is counted as left, never hidden. On the default corpus's test split that is 2.5 /
-//! 1.7 % of frames (left / right) with a bone beyond ±5 %, down from 54.7 / 51.7 % (README).
+//! after the rounds (two pressing fingertips of different hands nearer than 10 mm; a bone or
+//! a speed the last mending pushed over) is counted as left, never hidden.
 
 use data_schema::units::FrameRate;
 use data_schema::{Hand, Joint};
 use glam::Vec3;
+use metrics::contact::ContactGeometry;
 use metrics::skeleton::{self, BONES};
-use metrics::validity::{Moment, THRESHOLDS, Tally, box_gap};
+use metrics::validity::{Moment, THRESHOLDS, Tally, box_gap, inside_key};
 
 /// How far a bone may be from the hand's, as a share: 4 %, inside the 5 % a frame is checked
 /// against, so rounding and the last round's residue stay within it.
 pub const BAND: f32 = 0.04;
-/// How far apart the two hands' joints are kept, metres: 11 mm, 1 mm beyond the 10 mm the
-/// validity report checks.
-pub const APART_M: f32 = 0.011;
+/// How far apart the two hands' joints are kept, metres: 12 mm, 2 mm beyond the 10 mm the
+/// validity report checks, so that the bones fitted after a push stay beyond it.
+pub const APART_M: f32 = 0.012;
 /// How far a refitted finger's end may miss its tip, metres: 0.5 mm (2 % of a distal bone,
-/// which takes up the miss).
+/// which takes up the miss where that keeps it within [`BAND`]); farther, the tip moves onto
+/// the finger's end.
 const MISS_M: f32 = 0.0005;
-/// A bone this far off its length (a share) is no finger's: a refit that misses its tip by
-/// less is kept even so.
-const LOST: f32 = 0.2;
 /// Rounds of alternating projection of the wrist onto the tips' reach.
 const REACH_ROUNDS: usize = 64;
+/// Rounds of slowing the hands and mending the frames slowed.
+const SPEED_ROUNDS: usize = 8;
 /// Rounds of pushing the hands apart and fitting their bones again.
-const APART_ROUNDS: usize = 8;
+const APART_ROUNDS: usize = 16;
+
+/// The share of the speed limit a frame is brought within: 90 %, so the bones fitted again
+/// after the hand is slowed (a few mm) keep it under [`THRESHOLDS`]'s 5 m/s.
+const SPEED_SHARE: f32 = 0.9;
+/// How much of a push between the hands a wrist or a fingertip that presses nothing takes,
+/// against 1 for the joints between: the anchors give least (a pressing fingertip none).
+const FREE_ANCHOR: f32 = 0.5;
 
 /// The wrist, then each finger's MCP, PIP, DIP and tip, as indices into a 21-joint frame.
 fn chain(finger: usize) -> [usize; 5] {
@@ -89,9 +104,19 @@ pub struct HandRepairs {
     pub pressing_tips_pulled: usize,
     /// Frames where a bone was brought back within [`BAND`].
     pub bones_fitted: usize,
-    /// Frames still with a bone beyond ±5 % (a finger nothing within its range brings to its
-    /// tip, left as it was).
+    /// Frames where a fingertip moved onto the end of its finger, fitted as near to it as its
+    /// bones and range allow (mm; `what` says whether it pressed a key).
+    pub tips_to_bones: Tally,
+    /// Frames where the hand was moved towards its next frame to stay within the speed limit
+    /// (mm, the most a joint moved).
+    pub slowed: Tally,
+    /// Frames where the wrist or a fingertip is not where Stage 3 put it, for any of the
+    /// repairs above.
+    pub anchors_moved: usize,
+    /// Frames still with a bone beyond ±5 %.
     pub bones_left: usize,
+    /// Frames still with a joint faster than 5 m/s.
+    pub speed_left: usize,
     /// Mean distance a joint moved, mm, over every joint of every frame.
     pub mean_change_mm: f64,
 }
@@ -104,7 +129,7 @@ pub struct Repairs {
     /// Frames where joints of the two hands were pushed apart (mm pushed).
     pub hands_parted: Tally,
     /// Frames still with the hands' joints nearer than 10 mm (`metrics validity`'s hands
-    /// through each other: their anchors are).
+    /// through each other: two pressing fingertips are).
     pub hands_left: usize,
 }
 
@@ -114,98 +139,379 @@ impl Repairs {
         self.hands_parted.frames > 0
             || self.hands_left > 0
             || self.hands.iter().any(|h| {
-                h.wrist_moved.frames + h.tips_pulled.frames + h.bones_fitted + h.bones_left > 0
+                h.wrist_moved.frames
+                    + h.tips_pulled.frames
+                    + h.bones_fitted
+                    + h.tips_to_bones.frames
+                    + h.slowed.frames
+                    + h.bones_left
+                    + h.speed_left
+                    > 0
             })
+    }
+}
+
+/// A fingertip moved: the finger, how far (mm), whether it pressed a key.
+type TipMove = (usize, f64, bool);
+
+/// What mending one frame of both hands did ([`mend`]), left first; merged over the passes.
+#[derive(Clone, Copy, Debug, Default)]
+struct Mended {
+    /// How far the wrist and knuckles moved into reach, mm.
+    wrist_mm: [f64; 2],
+    /// The fingertip pulled back farthest into reach.
+    pulled: [Option<TipMove>; 2],
+    /// Whether a bone was fitted.
+    fitted: [bool; 2],
+    /// The fingertip moved farthest onto its fitted finger.
+    to_bones: [Option<TipMove>; 2],
+    /// How far the hands' joints were pushed apart in all, mm.
+    pushed_mm: f64,
+}
+
+impl Mended {
+    /// What either pass did: the larger move of each.
+    fn merge(&mut self, other: Mended) {
+        for h in 0..2 {
+            self.wrist_mm[h] = self.wrist_mm[h].max(other.wrist_mm[h]);
+            self.pulled[h] = farther(self.pulled[h], other.pulled[h]);
+            self.fitted[h] |= other.fitted[h];
+            self.to_bones[h] = farther(self.to_bones[h], other.to_bones[h]);
+        }
+        self.pushed_mm = self.pushed_mm.max(other.pushed_mm);
+    }
+}
+
+/// The farther of two fingertip moves.
+fn farther(a: Option<TipMove>, b: Option<TipMove>) -> Option<TipMove> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(if y.1 > x.1 { y } else { x }),
+        (x, y) => x.or(y),
     }
 }
 
 /// Keeps both hands' frames (21 joints in MANO order, left first) hands: `bones` each hand's
 /// own lengths ([`metrics::skeleton::bones`] order), `pressing` which fingertips press a key in
-/// each frame, `rate` the frames' rate (for the moments' times).
+/// each frame, `keys` the piano (a hand slowed keeps its fingertips out of the keys), `rate`
+/// the frames' rate (for the speed limit and the moments' times).
 pub fn keep(
     frames: [&mut [[Vec3; Joint::COUNT]]; 2],
     bones: &[[f32; BONES]; 2],
     pressing: [&[[bool; 5]]; 2],
+    keys: &ContactGeometry,
     rate: FrameRate,
 ) -> Repairs {
     let [left, right] = frames;
-    let mut repairs = Repairs::default();
-    let mut change = [0.0f64; 2];
     let n = left.len().min(right.len());
-    for t in 0..n {
-        let time_s = rate.time_of(t as u32);
-        let before = [left[t], right[t]];
-        let mut fitted = [false; 2];
-        for (h, frame) in [&mut left[t], &mut right[t]].into_iter().enumerate() {
-            let hand = Hand::BOTH[h];
-            let moment = |what: String, value: f64| Moment {
-                time_s,
-                frame: t,
-                hand: hand.word(),
-                what,
-                value,
-            };
-            let r = &mut repairs.hands[h];
-            let press = pressing[h].get(t).copied().unwrap_or([false; 5]);
-            let (wrist_mm, pulled) = into_reach(frame, &bones[h], &press);
-            if wrist_mm > 0.0 {
-                r.wrist_moved.count(moment("wrist".into(), wrist_mm));
-            }
-            if let Some((finger, mm, pressed)) = pulled {
-                let tip = Joint::fingertips()[finger];
-                let what = if pressed {
-                    format!("{tip} (pressing: leaves its key)")
-                } else {
-                    tip.to_string()
-                };
-                r.tips_pulled.count(moment(what, mm));
-                r.pressing_tips_pulled += usize::from(pressed);
-            }
-            fitted[h] = fit_bones(frame, &bones[h], hand);
+    let (left, right) = (&mut left[..n], &mut right[..n]);
+    let original = [left.to_vec(), right.to_vec()];
+    let press = |h: usize, t: usize| pressing[h].get(t).copied().unwrap_or([false; 5]);
+    let mut mended: Vec<Mended> = (0..n)
+        .map(|t| {
+            mend(
+                &mut left[t],
+                &mut right[t],
+                bones,
+                [press(0, t), press(1, t)],
+            )
+        })
+        .collect();
+    // Step 4: each hand slowed where it moves faster than a hand can, then the frames it
+    // changed mended again, a few rounds (mending moves a joint a few mm, which can take a
+    // step just over the limit again).
+    let step_m = SPEED_SHARE * THRESHOLDS.speed_m_s / rate.fps() as f32;
+    let mut slowed: [Vec<(usize, f32)>; 2] = [Vec::new(), Vec::new()];
+    for _ in 0..SPEED_ROUNDS {
+        let now = [
+            limit_speed(left, step_m, keys),
+            limit_speed(right, step_m, keys),
+        ];
+        let mut again: Vec<usize> = now.iter().flatten().map(|&(t, _)| t).collect();
+        if again.is_empty() {
+            break;
         }
-        let (l, r) = (&mut left[t], &mut right[t]);
-        let mut pushed = 0.0f32;
-        for _ in 0..APART_ROUNDS {
-            let moved = part(l, r);
-            pushed += moved;
-            if moved == 0.0 {
-                break;
-            }
-            fitted[0] |= fit_bones(l, &bones[0], Hand::Left);
-            fitted[1] |= fit_bones(r, &bones[1], Hand::Right);
+        again.sort_unstable();
+        again.dedup();
+        for t in again {
+            let m = mend(
+                &mut left[t],
+                &mut right[t],
+                bones,
+                [press(0, t), press(1, t)],
+            );
+            mended[t].merge(m);
         }
-        if pushed > 0.0 {
-            repairs.hands_parted.count(Moment {
-                time_s,
-                frame: t,
-                hand: "both",
-                what: "joints pushed apart".into(),
-                value: f64::from(pushed) * 1000.0,
-            });
-        }
-        if nearest(l, r) < THRESHOLDS.hands_apart_m {
-            repairs.hands_left += 1;
-        }
-        for (h, frame) in [&*l, &*r].into_iter().enumerate() {
-            repairs.hands[h].bones_fitted += usize::from(fitted[h]);
-            if beyond(frame, &bones[h], THRESHOLDS.bone_share) {
-                repairs.hands[h].bones_left += 1;
-            }
-            change[h] += frame
-                .iter()
-                .zip(&before[h])
-                .map(|(a, b)| f64::from(a.distance(*b)))
-                .sum::<f64>();
+        for (all, now) in slowed.iter_mut().zip(now) {
+            all.extend(now);
         }
     }
-    for (r, c) in repairs.hands.iter_mut().zip(change) {
+    // Last, at 99 % of the limit, whatever the mending left over it, with nothing mended
+    // after: a hand moved bone by bone between two frames whose bones are within the band
+    // keeps them so ([`towards`]).
+    let last_m = 0.99 * THRESHOLDS.speed_m_s / rate.fps() as f32;
+    for (all, frames) in slowed.iter_mut().zip([&mut *left, &mut *right]) {
+        all.extend(limit_speed(frames, last_m, keys));
+    }
+    // A frame slowed in more than one round is counted once, with the most it moved.
+    for s in &mut slowed {
+        s.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+        s.dedup_by_key(|m| m.0);
+    }
+    let mut repairs = Repairs::default();
+    for (h, frames) in [&*left, &*right].into_iter().enumerate() {
+        let hand = Hand::BOTH[h];
+        let moment = |t: usize, what: String, value: f64| Moment {
+            time_s: rate.time_of(t as u32),
+            frame: t,
+            hand: hand.word(),
+            what,
+            value,
+        };
+        let tip = |(finger, mm, pressed): TipMove, t: usize| {
+            let name = Joint::fingertips()[finger];
+            let what = if pressed {
+                format!("{name} (pressing: leaves its key)")
+            } else {
+                name.to_string()
+            };
+            moment(t, what, mm)
+        };
+        let r = &mut repairs.hands[h];
+        for (t, m) in mended.iter().enumerate() {
+            if m.wrist_mm[h] > 0.0 {
+                r.wrist_moved
+                    .count(moment(t, "wrist".into(), m.wrist_mm[h]));
+            }
+            if let Some(p) = m.pulled[h] {
+                r.tips_pulled.count(tip(p, t));
+                r.pressing_tips_pulled += usize::from(p.2);
+            }
+            if let Some(p) = m.to_bones[h] {
+                r.tips_to_bones.count(tip(p, t));
+            }
+            r.bones_fitted += usize::from(m.fitted[h]);
+        }
+        for &(t, mm) in &slowed[h] {
+            let what = "the hand, ahead of its next frame".to_string();
+            r.slowed.count(moment(t, what, f64::from(mm) * 1000.0));
+        }
+        let limit = THRESHOLDS.speed_m_s / rate.fps() as f32;
+        for (t, frame) in frames.iter().enumerate() {
+            let anchor_moved = (0..Joint::COUNT)
+                .filter(|&j| is_anchor(j))
+                .any(|j| frame[j] != original[h][t][j]);
+            r.anchors_moved += usize::from(anchor_moved);
+            r.bones_left += usize::from(beyond(frame, &bones[h], THRESHOLDS.bone_share));
+            let fastest = t
+                .checked_sub(1)
+                .map_or(0.0, |s| farthest(frame, &frames[s]));
+            r.speed_left += usize::from(fastest > limit);
+        }
+        let change: f64 = frames
+            .iter()
+            .flatten()
+            .zip(original[h].iter().flatten())
+            .map(|(a, b)| f64::from(a.distance(*b)))
+            .sum();
         r.mean_change_mm = if n > 0 {
-            c / (n * Joint::COUNT) as f64 * 1000.0
+            change / (n * Joint::COUNT) as f64 * 1000.0
         } else {
             0.0
         };
     }
+    for (t, m) in mended.iter().enumerate() {
+        if m.pushed_mm > 0.0 {
+            repairs.hands_parted.count(Moment {
+                time_s: rate.time_of(t as u32),
+                frame: t,
+                hand: "both",
+                what: "joints pushed apart".into(),
+                value: m.pushed_mm,
+            });
+        }
+        repairs.hands_left += usize::from(nearest(&left[t], &right[t]) < THRESHOLDS.hands_apart_m);
+    }
     repairs
+}
+
+/// Steps 1–3 (module doc) on one frame of both hands: reach, bones, the hands apart.
+fn mend(
+    left: &mut [Vec3; Joint::COUNT],
+    right: &mut [Vec3; Joint::COUNT],
+    bones: &[[f32; BONES]; 2],
+    press: [[bool; 5]; 2],
+) -> Mended {
+    let mut m = Mended::default();
+    let with_press = |fit: Fit, h: usize| fit.tip.map(|(f, mm)| (f, mm, press[h][f]));
+    for (h, frame) in [&mut *left, &mut *right].into_iter().enumerate() {
+        let (wrist_mm, pulled) = into_reach(frame, &bones[h], &press[h]);
+        m.wrist_mm[h] = wrist_mm;
+        m.pulled[h] = pulled;
+        let fit = fit_bones(frame, &bones[h], Hand::BOTH[h]);
+        m.fitted[h] = fit.changed;
+        m.to_bones[h] = with_press(fit, h);
+    }
+    for _ in 0..APART_ROUNDS {
+        let moved = part(left, right, &press);
+        m.pushed_mm += f64::from(moved) * 1000.0;
+        if moved == 0.0 {
+            break;
+        }
+        for (h, frame) in [&mut *left, &mut *right].into_iter().enumerate() {
+            let fit = fit_bones(frame, &bones[h], Hand::BOTH[h]);
+            m.fitted[h] |= fit.changed;
+            m.to_bones[h] = farther(m.to_bones[h], with_press(fit, h));
+        }
+    }
+    // Where the pushes and the bones undo each other (a joint pushed off, its finger bent back
+    // onto its tip), a hand that presses nothing moves whole, bones and all (half each where
+    // neither presses); where both press, each moves half but for its pressing fingertips,
+    // and its bones are fitted again.
+    let free = press.map(|p| !p.iter().any(|&b| b));
+    for _ in 0..APART_ROUNDS {
+        let Some((d, from, to)) = closest_pair(left, right) else {
+            break;
+        };
+        let pressing = |h: usize, j: usize| is_anchor(j) && j > 0 && press[h][j / 4 - 1];
+        if d >= THRESHOLDS.hands_apart_m || (pressing(0, from) && pressing(1, to)) {
+            break;
+        }
+        let away = (right[to] - left[from]).normalize_or(Vec3::Y) * (APART_M - d);
+        let shares = match free {
+            [true, false] => [1.0, 0.0],
+            [false, true] => [0.0, 1.0],
+            _ => [0.5, 0.5],
+        };
+        for (h, (frame, sign)) in [(&mut *left, -1.0), (&mut *right, 1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            if shares[h] == 0.0 {
+                continue;
+            }
+            for (j, p) in frame.iter_mut().enumerate() {
+                if !pressing(h, j) {
+                    *p += away * (sign * shares[h]);
+                }
+            }
+            if !free[h] {
+                let fit = fit_bones(frame, &bones[h], Hand::BOTH[h]);
+                m.fitted[h] |= fit.changed;
+                m.to_bones[h] = farther(m.to_bones[h], with_press(fit, h));
+            }
+        }
+        m.pushed_mm += f64::from(APART_M - d) * 1000.0;
+    }
+    m
+}
+
+/// The two nearest joints of the hands, where nearer than [`APART_M`]: how far apart, the
+/// left's joint, the right's.
+fn closest_pair(
+    left: &[Vec3; Joint::COUNT],
+    right: &[Vec3; Joint::COUNT],
+) -> Option<(f32, usize, usize)> {
+    if box_gap(left, right) >= APART_M {
+        return None;
+    }
+    let mut best = (f32::INFINITY, 0, 0);
+    for (a, p) in left.iter().enumerate() {
+        for (b, q) in right.iter().enumerate() {
+            let d = p.distance(*q);
+            if d < best.0 {
+                best = (d, a, b);
+            }
+        }
+    }
+    Some(best)
+}
+
+/// Step 4 (module doc): where a joint of the hand moves more than `step_m` to the next frame,
+/// the frame is moved towards the next one ([`towards`]) as little as brings every joint
+/// within `step_m` of it and no fingertip deeper into a key than either frame has it: from
+/// the last frame back, so the hand leaves for a far position early and arrives
+/// on time, as a pianist's hand does ahead of a leap. Returns the frames moved, and the most a
+/// joint of each moved (m).
+fn limit_speed(
+    frames: &mut [[Vec3; Joint::COUNT]],
+    step_m: f32,
+    keys: &ContactGeometry,
+) -> Vec<(usize, f32)> {
+    // How deep each fingertip is inside a key (below its fully pressed top; −∞ over none).
+    let depths = |frame: &[Vec3; Joint::COUNT]| {
+        Joint::fingertips().map(|tip| {
+            inside_key(keys, frame[tip.index()], None).map_or(f32::NEG_INFINITY, |(_, d)| d)
+        })
+    };
+    let mut slowed = Vec::new();
+    for t in (0..frames.len().saturating_sub(1)).rev() {
+        let next = frames[t + 1];
+        let now = frames[t];
+        if farthest(&now, &next) <= step_m {
+            continue;
+        }
+        // No fingertip deeper inside a key than in either frame, or than half the depth
+        // `metrics validity` allows (so that rounding leaves it within).
+        let deepest: [f32; 5] = {
+            let (a, b) = (depths(&now), depths(&next));
+            std::array::from_fn(|f| a[f].max(b[f]).max(THRESHOLDS.key_depth_m / 2.0))
+        };
+        let fits = |pose: &[Vec3; Joint::COUNT]| {
+            farthest(pose, &next) <= step_m
+                && depths(pose).iter().zip(&deepest).all(|(d, most)| d <= most)
+        };
+        // The most of its own pose the frame keeps (1: all of it, 0: the next frame's, which
+        // fits).
+        let (mut lo, mut hi) = (0.0f32, 1.0f32);
+        for _ in 0..24 {
+            let mid = 0.5 * (lo + hi);
+            if fits(&towards(&next, &now, mid)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let to = towards(&next, &now, lo);
+        slowed.push((t, farthest(&to, &now)));
+        frames[t] = to;
+    }
+    slowed.reverse();
+    slowed
+}
+
+/// The pose `keep` of the way from `from` to `to` (0: `from`, 1: `to`), bone by bone: the
+/// wrist along the line between, each bone turned between its two directions and its length
+/// between its two lengths, so that a hand whose bones are within [`BAND`] in both frames
+/// stays so between them (a straight blend of the joints would shorten a bone that turns).
+fn towards(
+    from: &[Vec3; Joint::COUNT],
+    to: &[Vec3; Joint::COUNT],
+    keep: f32,
+) -> [Vec3; Joint::COUNT] {
+    let mut out = *from;
+    out[0] = from[0].lerp(to[0], keep);
+    for f in 0..5 {
+        let c = chain(f);
+        for k in 1..5 {
+            let (a, b) = (from[c[k]] - from[c[k - 1]], to[c[k]] - to[c[k - 1]]);
+            let length = a.length() + (b.length() - a.length()) * keep;
+            let direction = a
+                .normalize_or_zero()
+                .lerp(b.normalize_or_zero(), keep)
+                .normalize_or(a.normalize_or(Vec3::X));
+            out[c[k]] = out[c[k - 1]] + direction * length;
+        }
+    }
+    out
+}
+
+/// The farthest any joint lies from the same joint of `other`, metres.
+fn farthest(frame: &[Vec3; Joint::COUNT], other: &[Vec3; Joint::COUNT]) -> f32 {
+    frame
+        .iter()
+        .zip(other)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f32::max)
 }
 
 /// How far each finger reaches from its knuckle: its three bones end to end, each half
@@ -313,20 +619,32 @@ fn into_reach(
     (f64::from(v.length()) * 1000.0, pulled)
 }
 
-/// Step 2 (module doc): every bone of `frame` brought within [`BAND`] of `bones`, the anchors
-/// held; whether any joint moved. A finger whose bones are all within the band is left as it
-/// is; one that is not keeps its knuckle's direction from the wrist and its bones'
-/// directions, each bone's length brought to the band, and bends or straightens at its middle
-/// and distal joints together (the distal by ⅔ of the middle's turn, as tendons couple them),
-/// the least that brings its end to the fixed tip, never backwards past straight nor beyond
-/// its flexion range; then the finger turns about its knuckle onto the tip. A finger nothing
-/// within its range brings to its tip is left as it was.
-fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand) -> bool {
+/// What fitting one hand's bones did.
+#[derive(Clone, Copy, Debug, Default)]
+struct Fit {
+    /// Whether any joint moved.
+    changed: bool,
+    /// The fingertip moved farthest onto its finger's end (finger, mm), where no bend within
+    /// the finger's range brought the finger to it.
+    tip: Option<(usize, f64)>,
+}
+
+/// Step 2 (module doc): every bone of `frame` brought within [`BAND`] of `bones`, the wrist
+/// held. A finger whose bones are all within the band is left as it is; one that is not keeps
+/// its knuckle's direction from the wrist and its bones' directions, each bone's length
+/// brought to the band, and bends or straightens at its middle and distal joints together
+/// (the distal by ⅔ of the middle's turn, as tendons couple them), the least that brings its
+/// end to the fingertip, never backwards past straight nor beyond its flexion range; then the
+/// finger turns about its knuckle onto the tip. Where nothing within its range reaches the
+/// tip exactly, the tip moves onto the finger's end, along the line to its knuckle (the
+/// least move of the anchor that keeps the bones and the range; forcing the miss into the
+/// last bone instead broke the most limits).
+fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand) -> Fit {
     // Knuckles in one place (no axis) flex about the keyboard's length.
     let axis = skeleton::flexion_axis(frame, hand)
         .try_normalize()
         .unwrap_or(Vec3::Y);
-    let mut changed = false;
+    let mut fit = Fit::default();
     for f in 0..5 {
         let c = chain(f);
         let b = &bones[4 * f..4 * f + 4];
@@ -415,17 +733,7 @@ fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand)
         }
         let turn = 0.5 * (lo + hi);
         let miss = (span(turn, &l) - reach).abs();
-        let worst_now = (0..4)
-            .map(|k| (length(k, frame) / b[k] - 1.0).abs())
-            .fold(0.0, f32::max);
-        if miss > MISS_M && !(worst_now > LOST && miss / b[3] < worst_now) {
-            // No bend within the finger's range and no length within the band brings it to
-            // its tip: it is left as it was (counted in `bones_left`), since forcing the gap
-            // into its last bone would bend that past its range — unless it was no finger
-            // at all (a bone off by more than [`LOST`]) and the gap is the smaller harm.
-            continue;
-        }
-        changed = true;
+        fit.changed = true;
         let d = bend(turn);
         let points_at = d[0] * l[0] + d[1] * l[1] + d[2] * l[2];
         let onto = glam::Quat::from_rotation_arc(
@@ -435,8 +743,18 @@ fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand)
         frame[c[1]] = mcp;
         frame[c[2]] = mcp + onto * d[0] * l[0];
         frame[c[3]] = frame[c[2]] + onto * d[1] * l[1];
+        // The distal bone as it ends up takes up a miss under [`MISS_M`], unless that would
+        // bring it halfway from the band to the 5 % checked.
+        let last = frame[c[3]].distance(tip) / b[3];
+        if miss > MISS_M || (last - 1.0).abs() > (BAND + THRESHOLDS.bone_share) / 2.0 {
+            frame[c[4]] = mcp + onto * points_at;
+            let mm = f64::from(miss) * 1000.0;
+            if fit.tip.is_none_or(|(_, most)| mm > most) {
+                fit.tip = Some((f, mm));
+            }
+        }
     }
-    changed
+    fit
 }
 
 /// The flexion from bone `a` to the next bone `b`, radians, positive towards the palm (turning
@@ -445,9 +763,15 @@ fn flexion(a: Vec3, b: Vec3, axis: Vec3) -> f32 {
     a.cross(b).dot(axis).atan2(a.dot(b))
 }
 
-/// How much of a correction a joint takes: none for an anchor.
-fn weight(joint: usize) -> f32 {
-    if is_anchor(joint) { 0.0 } else { 1.0 }
+/// How much of a push between the hands a joint takes: a pressing fingertip none, the wrist
+/// and a free fingertip [`FREE_ANCHOR`], the joints between 1.
+fn weight(joint: usize, press: &[bool; 5]) -> f32 {
+    match joint {
+        0 => FREE_ANCHOR,
+        j if is_anchor(j) && press[j / 4 - 1] => 0.0,
+        j if is_anchor(j) => FREE_ANCHOR,
+        _ => 1.0,
+    }
 }
 
 /// Whether a bone of `frame` is more than `share` longer or shorter than in `bones`.
@@ -459,10 +783,14 @@ fn beyond(frame: &[Vec3; Joint::COUNT], bones: &[f32; BONES], share: f32) -> boo
 }
 
 /// Step 3 (module doc): pushes apart every pair of joints of the two hands nearer than
-/// [`APART_M`] that is not two anchors; how far it pushed.
+/// [`APART_M`] but two pressing fingertips, each by its share ([`weight`]); how far it pushed.
 // Both hands' joints change inside the loop over their pairs, so it runs over indices.
 #[allow(clippy::needless_range_loop)]
-fn part(left: &mut [Vec3; Joint::COUNT], right: &mut [Vec3; Joint::COUNT]) -> f32 {
+fn part(
+    left: &mut [Vec3; Joint::COUNT],
+    right: &mut [Vec3; Joint::COUNT],
+    press: &[[bool; 5]; 2],
+) -> f32 {
     if box_gap(left, right) >= APART_M {
         return 0.0;
     }
@@ -474,7 +802,7 @@ fn part(left: &mut [Vec3; Joint::COUNT], right: &mut [Vec3; Joint::COUNT]) -> f3
             if l >= APART_M {
                 continue;
             }
-            let (wa, wb) = (weight(a), weight(b));
+            let (wa, wb) = (weight(a, &press[0]), weight(b, &press[1]));
             if wa + wb == 0.0 {
                 continue;
             }
@@ -489,14 +817,10 @@ fn part(left: &mut [Vec3; Joint::COUNT], right: &mut [Vec3; Joint::COUNT]) -> f3
     pushed
 }
 
-/// The nearest any joint of `left` comes to one of `right`, metres.
+/// The nearest any joint of `left` comes to one of `right`, metres (infinite where farther
+/// than [`APART_M`]).
 fn nearest(left: &[Vec3; Joint::COUNT], right: &[Vec3; Joint::COUNT]) -> f32 {
-    if box_gap(left, right) >= APART_M {
-        return f32::INFINITY;
-    }
-    left.iter()
-        .flat_map(|a| right.iter().map(move |b| a.distance(*b)))
-        .fold(f32::INFINITY, f32::min)
+    closest_pair(left, right).map_or(f32::INFINITY, |c| c.0)
 }
 
 #[cfg(test)]
@@ -530,7 +854,8 @@ mod tests {
         let thumb_tip = Joint::of(Finger::Thumb, Segment::Tip).index();
         let pinky_tip = Joint::of(Finger::Pinky, Segment::Tip).index();
         let index_pip = Joint::of(Finger::Index, Segment::Pip).index();
-        let mut left = vec![hand; 5];
+        let middle_tip = Joint::of(Finger::Middle, Segment::Tip).index();
+        let mut left = vec![hand; 6];
         // Frame 1: the index finger's middle joint 8 mm up, stretching both its bones 5 %.
         left[1][index_pip].z += 0.008;
         // Frame 2: the thumb's tip 40 mm further out, beyond its finger's reach.
@@ -538,17 +863,24 @@ mod tests {
         // Frame 3: the thumb's tip and the pinky's 0.40 m apart, wider than any wrist reaches.
         left[3][thumb_tip].y -= 0.2;
         left[3][pinky_tip].y += 0.2;
-        // The right hand far away, but in frame 4, where it lies 5 mm above the left.
-        let mut right = vec![flat(home + Vec3::new(0.0, 0.4, 0.0), Hand::Right); 5];
+        // The right hand far away, but in frames 4 and 5, where it lies 5 mm above the left
+        // (its middle finger over the left's).
+        let mut right = vec![flat(home + Vec3::new(0.0, 0.4, 0.0), Hand::Right); 6];
         right[4] = flat(home + Vec3::new(0.0, 0.0, 0.005), Hand::Right);
-        let mut pressing = vec![[false; 5]; 5];
+        right[5] = right[4];
+        let mut pressing = vec![[false; 5]; 6];
         pressing[3][4] = true;
+        // Frame 5: both middle fingers press.
+        pressing[5][2] = true;
         let before = (left.clone(), right.clone());
-        let rate = FrameRate::new(60000, 1001).unwrap();
+        // One frame a second, so that no jump here is faster than a hand (step 4: its own
+        // test below).
+        let rate = FrameRate::new(1, 1).unwrap();
         let r = keep(
             [&mut left, &mut right],
             &[bones, bones],
             [&pressing, &pressing],
+            &ContactGeometry::new(&data_schema::mesh::PianoMesh::standard()),
             rate,
         );
         let frames = |t: &Tally| {
@@ -574,21 +906,145 @@ mod tests {
         assert_eq!(l.pressing_tips_pulled, 0);
         assert_eq!(left[3][pinky_tip], before.0[3][pinky_tip]);
         assert!(!beyond(&left[3], &bones, THRESHOLDS.bone_share));
-        // Frame 4: the hands pushed apart where the joints are not both anchors; the
-        // fingertips and wrists lie 5 mm apart and stay, so the frame is counted as left, and
-        // the joints next to them, held by their bones, come out farther apart than 8 mm.
-        assert_eq!(frames(&r.hands_parted), [4]);
+        // Frames 4 and 5: the hands pushed apart, fingertips and wrists too where they press
+        // nothing: in frame 4 every joint ends at least 10 mm from the other hand's; in frame
+        // 5 the two pressing middle fingertips stay where they are, 5 mm apart, and the frame
+        // is counted as left.
+        assert_eq!(frames(&r.hands_parted), [4, 5]);
         assert_eq!(r.hands_left, 1);
-        for (a, p) in left[4].iter().enumerate() {
-            for (b, q) in right[4].iter().enumerate() {
-                if !(is_anchor(a) && is_anchor(b)) {
+        assert!(nearest(&left[4], &right[4]) >= THRESHOLDS.hands_apart_m);
+        assert_eq!(left[5][middle_tip], before.0[5][middle_tip]);
+        assert_eq!(right[5][middle_tip], before.1[5][middle_tip]);
+        for (a, p) in left[5].iter().enumerate() {
+            for (b, q) in right[5].iter().enumerate() {
+                if !(a == middle_tip && b == middle_tip) {
                     assert!(p.distance(*q) >= 0.008, "joints {a} and {b}");
                 }
             }
         }
         for h in 0..2 {
             assert_eq!(r.hands[h].bones_left, 0, "{:?}", r.hands[h]);
+            assert_eq!(r.hands[h].slowed.frames, 0, "{:?}", r.hands[h]);
         }
-        assert_eq!(l.bones_fitted, 4, "frames 1–4: {l:?}");
+        assert_eq!(&frames_fitted(&before.0, &left), &[1, 2, 3, 4, 5]);
+    }
+
+    /// The frames where any joint moved.
+    fn frames_fitted(
+        before: &[[Vec3; Joint::COUNT]],
+        after: &[[Vec3; Joint::COUNT]],
+    ) -> Vec<usize> {
+        (0..before.len())
+            .filter(|&t| before[t] != after[t])
+            .collect()
+    }
+
+    #[test]
+    fn a_leap_faster_than_a_hand_starts_early_and_lands_on_time() {
+        let rate = FrameRate::new(60000, 1001).unwrap();
+        let home = Vec3::new(0.05, 0.3, 0.05);
+        let hand = flat(home, Hand::Right);
+        let bones = skeleton::lengths(&hand);
+        // The right hand 0.30 m up the keyboard at frame 10 (18 m/s), the left far away.
+        let mut right: Vec<_> = (0..20)
+            .map(|t| flat(home + Vec3::Y * if t < 10 { 0.0 } else { 0.3 }, Hand::Right))
+            .collect();
+        let mut left = vec![flat(home - Vec3::Y * 0.4, Hand::Left); 20];
+        let before = right.clone();
+        let pressing = vec![[false; 5]; 20];
+        let r = keep(
+            [&mut left, &mut right],
+            &[bones, bones],
+            [&pressing, &pressing],
+            &ContactGeometry::new(&data_schema::mesh::PianoMesh::standard()),
+            rate,
+        );
+        let limit = THRESHOLDS.speed_m_s / rate.fps() as f32;
+        for t in 1..20 {
+            assert!(farthest(&right[t], &right[t - 1]) <= limit, "frame {t}");
+            assert!(
+                !beyond(&right[t], &bones, THRESHOLDS.bone_share),
+                "frame {t}"
+            );
+        }
+        // 0.30 m at 90 % of 83 mm a frame (75 mm): the three frames before the leap move
+        // ahead of it, the frame it lands in and those after stay.
+        assert_eq!(frames_fitted(&before, &right), [7, 8, 9]);
+        assert_eq!(r.hands[1].slowed.frames, 3);
+        assert_eq!(right[10..], before[10..]);
+        assert_eq!(r.hands[1].speed_left, 0);
+        assert_eq!(r.hands[0], HandRepairs::default());
+    }
+
+    #[test]
+    fn a_hand_slowed_along_the_keys_keeps_its_fingertips_out_of_them() {
+        use data_schema::Key;
+        use data_schema::keyboard::Keyboard;
+        let keyboard = Keyboard::standard();
+        let keys = ContactGeometry::new(&data_schema::mesh::PianoMesh::standard());
+        let rate = FrameRate::new(60000, 1001).unwrap();
+        let key = |midi: i64| keyboard.key(Key::from_midi(midi).unwrap()).clone();
+        // The middle fingertip as deep as a pressed white key goes (8 mm down), as far from
+        // the front as the middle of the black keys, the other fingers raised 40 mm: the right
+        // hand leaps from C4 to C5 in one frame (10 m/s), and every way between at that height
+        // runs through black keys.
+        let (lo, hi) = key(61).outline.bounds();
+        let x = (lo.x + hi.x) / 2.0;
+        let middle_tip = Joint::of(Finger::Middle, Segment::Tip).index();
+        let raised = {
+            let mut h = flat(Vec3::ZERO, Hand::Right);
+            for (j, p) in h.iter_mut().enumerate() {
+                if j > 0 && !(9..=12).contains(&j) {
+                    p.z += 0.04;
+                }
+            }
+            h
+        };
+        // Over a white key's own top, not a black key's, near the centre of `midi`.
+        let over_white = |midi: i64| {
+            (0..24)
+                .map(|mm| key(midi).centre_y() + 0.001 * mm as f32 - 0.012)
+                .map(|y| Vec3::new(x, y, -0.008))
+                .find(|p| {
+                    inside_key(&keys, *p, None).is_some_and(|(k, _)| k.index() as i64 == midi - 21)
+                })
+                .unwrap()
+        };
+        let hand = |midi: i64| raised.map(|p| p + over_white(midi) - raised[middle_tip]);
+        let bones = skeleton::lengths(&hand(60));
+        let mut right: Vec<_> = (0..12).map(|t| hand(if t < 6 { 60 } else { 72 })).collect();
+        let mut left = vec![flat(Vec3::new(x, 0.2, 0.05), Hand::Left); 12];
+        let tips_inside = |frame: &[Vec3; Joint::COUNT]| {
+            Joint::fingertips()
+                .iter()
+                .filter(|tip| {
+                    inside_key(&keys, frame[tip.index()], None)
+                        .is_some_and(|(_, d)| d > THRESHOLDS.key_depth_m)
+                })
+                .count()
+        };
+        assert_eq!(tips_inside(&right[0]) + tips_inside(&right[11]), 0);
+        // The way between, as a slowing that ignored the keys would take it, runs the
+        // fingertip through black keys.
+        let through = (1..20)
+            .filter(|&i| tips_inside(&towards(&right[6], &right[5], i as f32 / 20.0)) > 0)
+            .count();
+        assert!(through > 0);
+        let pressing = vec![[false; 5]; 12];
+        let r = keep(
+            [&mut left, &mut right],
+            &[bones, bones],
+            [&pressing, &pressing],
+            &keys,
+            rate,
+        );
+        assert!(r.hands[1].slowed.frames >= 2, "{:?}", r.hands[1]);
+        let limit = THRESHOLDS.speed_m_s / rate.fps() as f32;
+        for t in 0..12 {
+            assert_eq!(tips_inside(&right[t]), 0, "frame {t}");
+            if t > 0 {
+                assert!(farthest(&right[t], &right[t - 1]) <= limit, "frame {t}");
+            }
+        }
     }
 }

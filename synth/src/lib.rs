@@ -319,6 +319,8 @@ fn run_once(
     let staging = Staging::beside(&options.out)?;
     let fps = dataset.info().fps;
     let keyboard = Keyboard::standard();
+    // The dataset's own piano, as `metrics validity` judges the motion against it.
+    let keys = metrics::contact::ContactGeometry::new(&dataset.piano()?);
     let captured = every_piece_has(dataset, pieces, &MotionSource::Captured);
     let reference = match dataset.reference_motion() {
         MotionSource::Captured if !captured => None,
@@ -394,7 +396,7 @@ fn run_once(
                 .zip(&bones)
                 .zip(&given)
             {
-                let repairs = staging.write_pose(piece, motion, hands, given, fps)?;
+                let repairs = staging.write_pose(piece, motion, hands, given, &keys, fps)?;
                 if repairs.any() {
                     pose_summary.repairs.push(PieceRepairs {
                         piece_id: piece.piece_id.to_string(),
@@ -645,6 +647,7 @@ impl Staging {
         anchors: &[HandMotion; 2],
         hands: &[pose::HandPose; 2],
         given: &pose::PoseInput,
+        keys: &metrics::contact::ContactGeometry,
         fps: data_schema::units::FrameRate,
     ) -> Result<hand_kept::Repairs, DataError> {
         let [a, b] = anchors;
@@ -673,6 +676,7 @@ impl Staging {
             [&mut left, &mut right],
             &given.bones,
             [&pl.mask, &pr.mask],
+            keys,
             fps,
         );
         self.write("Stage 4.4".into(), piece, pose::motion_of([&left, &right]))?;
