@@ -45,8 +45,13 @@ pub fn read_with(
     required: &[&str],
     leniency: Leniency,
 ) -> Result<CsvTable, DataError> {
+    // Read once, whole (within the cap): the CSV reader parses it, and the lines are counted
+    // here, since the reader's own line count is one short after CRLF line ends.
+    let bytes = crate::input::read(path, CAP)?;
+    let line_starts = line_starts(&bytes);
+    let line_of = |p: &csv::Position| line_at(&bytes, &line_starts, p.byte() as usize);
     let unreadable = |e: csv::Error| {
-        let line = e.position().map(|p| p.line() as usize);
+        let line = e.position().map(line_of);
         let err = match e.into_kind() {
             csv::ErrorKind::Io(io) => DataError::file(path, ErrorKind::Io(io)),
             other => DataError::file(path, ErrorKind::Format(format!("{other:?}"))),
@@ -58,13 +63,8 @@ pub fn read_with(
     };
     let mut delimiter = b',';
     if leniency.semicolons {
-        // The header line alone tells; the file is read once more by the CSV reader anyway.
-        use std::io::BufRead;
-        let file = crate::input::open(path, CAP)?;
-        let mut header = Vec::new();
-        std::io::BufReader::new(file)
-            .read_until(b'\n', &mut header)
-            .map_err(|e| DataError::file(path, e))?;
+        // The header line alone tells.
+        let header = &bytes[..line_starts.get(1).copied().unwrap_or(bytes.len())];
         if !header.contains(&b',') && header.contains(&b';') {
             delimiter = b';';
         }
@@ -73,7 +73,7 @@ pub fn read_with(
         .has_headers(true)
         .delimiter(delimiter)
         .flexible(leniency.ragged_rows)
-        .from_reader(crate::input::open(path, CAP)?);
+        .from_reader(bytes.as_slice());
     let columns: Vec<String> = reader
         .headers()
         .map_err(unreadable)?
@@ -103,9 +103,7 @@ pub fn read_with(
     let mut records = Vec::new();
     for record in reader.records() {
         let record = record.map_err(unreadable)?;
-        let line = record
-            .position()
-            .map_or(records.len() + 2, |p| p.line() as usize);
+        let line = record.position().map_or(records.len() + 2, line_of);
         records.push((line, record));
     }
     Ok(CsvTable {
@@ -114,6 +112,29 @@ pub fn read_with(
         semicolons: delimiter == b';',
         records,
     })
+}
+
+/// The line (from 1) of the record the CSV reader says starts at `byte`: the reader puts a
+/// record's start at the line end before it when that is CRLF (at its LF), and skips blank
+/// lines, so the record's first byte is past them.
+fn line_at(bytes: &[u8], line_starts: &[usize], byte: usize) -> usize {
+    let mut at = byte;
+    while matches!(bytes.get(at), Some(b'\r' | b'\n')) {
+        at += 1;
+    }
+    line_starts.partition_point(|&start| start <= at)
+}
+
+/// Where each line of `bytes` starts (the first at 0): a line ends at LF, CRLF or CR alone.
+fn line_starts(bytes: &[u8]) -> Vec<usize> {
+    let mut starts = vec![0];
+    for (i, &b) in bytes.iter().enumerate() {
+        let ends = b == b'\n' || (b == b'\r' && bytes.get(i + 1) != Some(&b'\n'));
+        if ends && i + 1 < bytes.len() {
+            starts.push(i + 1);
+        }
+    }
+    starts
 }
 
 impl CsvTable {
@@ -188,4 +209,32 @@ pub(crate) fn write(
         }
         writer.flush()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The line each record starts on, as a spreadsheet program shows it, whatever ends the
+    /// lines: LF (most tools), CRLF (Excel, Python's `csv`), CR alone (old Mac exports).
+    #[test]
+    fn records_are_numbered_by_their_line_for_any_line_ending() {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, end) in [("lf", "\n"), ("crlf", "\r\n"), ("cr", "\r")] {
+            let path = dir.path().join(format!("{name}.csv"));
+            let text = ["a,b", "1,2", "3,4", "5,6"].join(end) + end;
+            std::fs::write(&path, text).unwrap();
+            let table = read(&path, &["a", "b"]).unwrap();
+            let lines: Vec<usize> = table.records.iter().map(|(line, _)| *line).collect();
+            assert_eq!(lines, [2, 3, 4], "{name}");
+            // A row the reader refuses (a field count that differs) is named by its line.
+            let ragged = ["a,b", "1,2", "3,4,5"].join(end) + end;
+            std::fs::write(&path, ragged).unwrap();
+            let Err(e) = read(&path, &["a", "b"]) else {
+                panic!("{name}: a ragged row read");
+            };
+            let e = e.to_string();
+            assert!(e.contains("line 3"), "{name}: {e}");
+        }
+    }
 }
