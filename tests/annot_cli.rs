@@ -268,7 +268,8 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     assert_eq!(std::fs::read(dataset.fingering_path()).unwrap(), before);
     assert!(!dataset.audit_path().exists());
 
-    // Ann accepts all but the first two (changed); Ben agrees except on the first.
+    // Ann accepts all but the first two (changed, the second written with its hand as the
+    // file's `runner_up` column writes fingers: `R3`); Ben agrees except on the first.
     let finger_other = |cells: &mut Vec<String>| {
         let f: u8 = cells[col("proposed_finger")].parse().unwrap();
         cells[col("finger")] = (f % 5 + 1).to_string();
@@ -277,6 +278,10 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     write(&ann, &|i, cells| {
         if i < 2 {
             finger_other(cells)
+        }
+        if i == 1 {
+            let hand = cells[col("proposed_hand")].clone();
+            cells[col("finger")] = format!("{hand}{}", cells[col("finger")]);
         }
     });
     let ben = dir.path().join("ben.csv");

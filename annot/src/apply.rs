@@ -2,7 +2,9 @@
 //! step ([`crate::audit`]).
 
 use crate::audit::{self, Decision, Entry, Outcome};
-use crate::review_file::{Identity, REQUIRED, from_cell, parse_finger, parse_hand};
+use crate::review_file::{
+    Identity, REQUIRED, from_cell, parse_finger, parse_hand, parse_hand_finger,
+};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::lock::{ReadLock, WriteLock};
 use data_schema::tables::csv_io::{self, Leniency};
@@ -395,7 +397,7 @@ fn read_rows(
             continue;
         }
         let hand = parse_hand(cell("hand"));
-        let finger = parse_finger(cell("finger"));
+        let finger = parse_hand_finger(cell("finger"));
         let code = match (hand, finger) {
             (Err(m), _) => {
                 problem("hand", m);
@@ -411,9 +413,24 @@ fn read_rows(
                 problem("finger", "the hand was changed but no finger given".into());
                 continue;
             }
-            (Ok(h), Ok(Some(f))) => {
-                FingeringCode::of(h.or(proposed.hand()).expect("proposal has a hand"), f)
+            (Ok(Some(h)), Ok(Some((Some(named), _)))) if h != named => {
+                problem(
+                    "finger",
+                    format!(
+                        "`{}` is a finger of the {named} hand, the hand column says {h}: \
+                         give one of them",
+                        cell("finger")
+                    ),
+                );
+                continue;
             }
+            (Ok(h), Ok(Some((named, f)))) => FingeringCode::of(
+                named
+                    .or(h)
+                    .or(proposed.hand())
+                    .expect("proposal has a hand"),
+                f,
+            ),
         };
         if let (Some(note_hand), Some(hand)) = (note_hand, code.hand())
             && note_hand != hand

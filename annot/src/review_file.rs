@@ -146,6 +146,30 @@ pub fn parse_finger(cell: &str) -> Result<Option<Finger>, String> {
         .ok_or_else(|| format!("{number} is not a finger: write 1 (thumb) to 5 (pinky)"))
 }
 
+/// Parses the `finger` cell of a decision: a finger alone (`3`) or with its hand in the
+/// notation the file's own `runner_up`, `prev_finger` and `next_finger` columns use (`R3`,
+/// `l1`); `None` when blank.
+pub fn parse_hand_finger(cell: &str) -> Result<Option<(Option<Hand>, Finger)>, String> {
+    let cell = cell.trim();
+    let (hand, number) = match cell.chars().next() {
+        Some(c @ ('L' | 'l' | 'R' | 'r')) => (
+            Some(if c.eq_ignore_ascii_case(&'L') {
+                Hand::Left
+            } else {
+                Hand::Right
+            }),
+            &cell[1..],
+        ),
+        _ => (None, cell),
+    };
+    if hand.is_some() && number.trim().is_empty() {
+        return Err(format!(
+            "`{cell}` is not a finger: write 1 (thumb) to 5 (pinky), or R3, L1"
+        ));
+    }
+    Ok(parse_finger(number)?.map(|finger| (hand, finger)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,6 +214,24 @@ mod tests {
         assert_eq!(parse_finger("3.0"), Ok(Some(Finger::Middle)));
         assert_eq!(parse_finger(""), Ok(None));
         assert!(parse_finger("6").unwrap_err().contains("6 is not a finger"));
+        // The decision's finger in either notation.
+        assert_eq!(parse_hand_finger("3"), Ok(Some((None, Finger::Middle))));
+        assert_eq!(
+            parse_hand_finger(" R3 "),
+            Ok(Some((Some(Hand::Right), Finger::Middle)))
+        );
+        assert_eq!(
+            parse_hand_finger("l1"),
+            Ok(Some((Some(Hand::Left), Finger::Thumb)))
+        );
+        assert_eq!(parse_hand_finger(""), Ok(None));
+        assert!(parse_hand_finger("R").is_err());
+        assert!(
+            parse_hand_finger("R6")
+                .unwrap_err()
+                .contains("6 is not a finger")
+        );
+        assert!(parse_hand_finger("X3").is_err());
         assert_eq!(parse_hand("r"), Ok(Some(Hand::Right)));
         assert!(parse_hand("X").is_err());
         assert_eq!(clock(83.0456), "1:23.046");
