@@ -35,10 +35,9 @@
 //!    presses nothing moves whole, bones and all.
 //! 4. **Speed.** Where a joint would move faster than [`SPEED_SHARE`] of the 5 m/s limit to
 //!    the next frame, the hand is moved towards its next frame, bone by bone, from the last
-//!    frame back: it leaves for a far position early and arrives on time ([`limit_speed`]);
-//!    the frames moved
-//!    are mended again (steps 1–3), a few rounds, and a last pass at 99 % of the limit takes
-//!    what the mending left.
+//!    frame back: it leaves for a far position early and arrives on time ([`limit_speed`]),
+//!    its fingertips kept out of the keys; the frames moved are mended again (steps 1–3), a
+//!    few rounds, and a last pass at 99 % of the limit takes what the mending left.
 //!
 //! Every frame repaired is counted, with its time ([`Repairs`]); what is still beyond a check
 //! after the rounds (two pressing fingertips of different hands nearer than 10 mm; a bone or
@@ -216,47 +215,7 @@ pub fn keep(
             )
         })
         .collect();
-    // Step 4: each hand slowed where it moves faster than a hand can, then the frames it
-    // changed mended again, a few rounds (mending moves a joint a few mm, which can take a
-    // step just over the limit again).
-    let step_m = SPEED_SHARE * THRESHOLDS.speed_m_s / rate.fps() as f32;
-    let mut slowed: [Vec<(usize, f32)>; 2] = [Vec::new(), Vec::new()];
-    for _ in 0..SPEED_ROUNDS {
-        let now = [
-            limit_speed(left, step_m, keys),
-            limit_speed(right, step_m, keys),
-        ];
-        let mut again: Vec<usize> = now.iter().flatten().map(|&(t, _)| t).collect();
-        if again.is_empty() {
-            break;
-        }
-        again.sort_unstable();
-        again.dedup();
-        for t in again {
-            let m = mend(
-                &mut left[t],
-                &mut right[t],
-                bones,
-                [press(0, t), press(1, t)],
-            );
-            mended[t].merge(m);
-        }
-        for (all, now) in slowed.iter_mut().zip(now) {
-            all.extend(now);
-        }
-    }
-    // Last, at 99 % of the limit, whatever the mending left over it, with nothing mended
-    // after: a hand moved bone by bone between two frames whose bones are within the band
-    // keeps them so ([`towards`]).
-    let last_m = 0.99 * THRESHOLDS.speed_m_s / rate.fps() as f32;
-    for (all, frames) in slowed.iter_mut().zip([&mut *left, &mut *right]) {
-        all.extend(limit_speed(frames, last_m, keys));
-    }
-    // A frame slowed in more than one round is counted once, with the most it moved.
-    for s in &mut slowed {
-        s.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
-        s.dedup_by_key(|m| m.0);
-    }
+    let slowed = slow(left, right, bones, &press, keys, rate, &mut mended);
     let mut repairs = Repairs::default();
     for (h, frames) in [&*left, &*right].into_iter().enumerate() {
         let hand = Hand::BOTH[h];
@@ -332,6 +291,61 @@ pub fn keep(
         repairs.hands_left += usize::from(nearest(&left[t], &right[t]) < THRESHOLDS.hands_apart_m);
     }
     repairs
+}
+
+/// Step 4 (module doc) on both hands' frames, the frames slowed mended again into `mended`:
+/// the frames slowed in each hand, with the most a joint of each moved (m).
+fn slow(
+    left: &mut [[Vec3; Joint::COUNT]],
+    right: &mut [[Vec3; Joint::COUNT]],
+    bones: &[[f32; BONES]; 2],
+    press: &dyn Fn(usize, usize) -> [bool; 5],
+    keys: &ContactGeometry,
+    rate: FrameRate,
+    mended: &mut [Mended],
+) -> [Vec<(usize, f32)>; 2] {
+    // Each hand slowed where it moves faster than a hand can, then the frames it changed
+    // mended again, a few rounds (mending moves a joint a few mm, which can take a step just
+    // over the limit again).
+    let step_m = SPEED_SHARE * THRESHOLDS.speed_m_s / rate.fps() as f32;
+    let mut slowed: [Vec<(usize, f32)>; 2] = [Vec::new(), Vec::new()];
+    for _ in 0..SPEED_ROUNDS {
+        let now = [
+            limit_speed(left, step_m, keys),
+            limit_speed(right, step_m, keys),
+        ];
+        let mut again: Vec<usize> = now.iter().flatten().map(|&(t, _)| t).collect();
+        if again.is_empty() {
+            break;
+        }
+        again.sort_unstable();
+        again.dedup();
+        for t in again {
+            let m = mend(
+                &mut left[t],
+                &mut right[t],
+                bones,
+                [press(0, t), press(1, t)],
+            );
+            mended[t].merge(m);
+        }
+        for (all, now) in slowed.iter_mut().zip(now) {
+            all.extend(now);
+        }
+    }
+    // Last, at 99 % of the limit, whatever the mending left over it, with nothing mended
+    // after: a hand moved bone by bone between two frames whose bones are within the band
+    // keeps them so ([`towards`]).
+    let last_m = 0.99 * THRESHOLDS.speed_m_s / rate.fps() as f32;
+    for (all, frames) in slowed.iter_mut().zip([&mut *left, &mut *right]) {
+        all.extend(limit_speed(frames, last_m, keys));
+    }
+    // A frame slowed in more than one round is counted once, with the most it moved.
+    for s in &mut slowed {
+        s.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+        s.dedup_by_key(|m| m.0);
+    }
+    slowed
 }
 
 /// Steps 1–3 (module doc) on one frame of both hands: reach, bones, the hands apart.
