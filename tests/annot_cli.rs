@@ -241,6 +241,10 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
         1 => cells[col("hand")] = "X".into(),
         2 => cells[col("proposed_finger")] = "5".into(),
         3 => cells[col("note_id")] = "999999".into(),
+        4 => {
+            let t: f64 = cells[col("onset_s")].parse().unwrap();
+            cells[col("onset_s")] = format!("{:.3}", t + 1.0);
+        }
         _ => {}
     });
     let before = std::fs::read(Dataset::open(&root).unwrap().fingering_path()).unwrap();
@@ -258,9 +262,10 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     for expected in [
         "line 2, field `finger`: 11 is not a finger",
         "line 3, field `hand`: `X` is not a hand",
-        "line 4, field `checksum`: the row's identity columns",
+        "line 4, field `checksum`: the row's piece_id, note_id, proposed_hand or proposed_finger",
         "line 5, field `note_id`: note 999999",
-        "4 problem(s), nothing applied",
+        "line 6, field `onset_s`:",
+        "5 problem(s), nothing applied",
     ] {
         assert!(err.contains(expected), "missing `{expected}` in:\n{err}");
     }
@@ -282,6 +287,14 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
         if i == 1 {
             let hand = cells[col("proposed_hand")].clone();
             cells[col("finger")] = format!("{hand}{}", cells[col("finger")]);
+        }
+        // Her spreadsheet of another locale rewrote two times: a decimal comma, and the
+        // point read as a thousands separator and dropped.
+        if i == 5 {
+            cells[col("onset_s")] = cells[col("onset_s")].replace('.', ",");
+        }
+        if i == 6 {
+            cells[col("onset_s")] = cells[col("onset_s")].replace('.', "");
         }
     });
     let ben = dir.path().join("ben.csv");
@@ -321,6 +334,7 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
         (a["accepted"].as_u64(), a["changed"].as_u64()),
         (Some(18), Some(2))
     );
+    assert_eq!(a["onsets_of_another_locale"], 2, "{a}");
     // `--check` says what Ben's file would do, and writes nothing of it.
     let files =
         |d: &Dataset| [d.fingering_path(), d.audit_path()].map(|p| std::fs::read(p).unwrap());

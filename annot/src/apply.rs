@@ -105,6 +105,10 @@ pub struct ApplyReport {
     pub conflicts: usize,
     /// Rows this reviewer had already applied in this pass, with the same finger.
     pub repeated: usize,
+    /// Rows whose `onset_s` a spreadsheet of another locale rewrote (`12,5` for 12.5, or
+    /// `263554` for 263.554, its point read as a thousands separator), recognised as the
+    /// note's own time and read as such.
+    pub onsets_of_another_locale: usize,
 }
 
 struct Row {
@@ -165,7 +169,7 @@ fn plan(
 ) -> Result<Plan, ApplyError> {
     let fingering_path = dataset.fingering_path();
     let mut table = fingering::read(&fingering_path)?;
-    let rows = read_rows(dataset, &table, file)?;
+    let (rows, onsets_of_another_locale) = read_rows(dataset, &table, file)?;
     let index: HashMap<(PieceId, u32), usize> = table
         .iter()
         .enumerate()
@@ -181,6 +185,7 @@ fn plan(
     let batch = log.next_batch;
     let mut report = ApplyReport {
         rows: rows.len(),
+        onsets_of_another_locale,
         ..ApplyReport::default()
     };
     let mut decisions = Vec::new();
@@ -289,12 +294,13 @@ fn restore_zeros(piece: PieceId, pieces: &HashSet<&PieceId>) -> PieceId {
     }
 }
 
-/// Reads and validates every row of `file` against the notes and the fingering `table`.
+/// Reads and validates every row of `file` against the notes and the fingering `table`; also
+/// how many rows' `onset_s` were read as another locale wrote them ([`onset_of_another_locale`]).
 fn read_rows(
     dataset: &Dataset,
     table: &[NoteFingering],
     file: &Path,
-) -> Result<Vec<Row>, ApplyError> {
+) -> Result<(Vec<Row>, usize), ApplyError> {
     let review = csv_io::read_with(
         file,
         &REQUIRED,
@@ -306,11 +312,14 @@ fn read_rows(
     )?;
     let has_fingering: HashSet<(&PieceId, u32)> =
         table.iter().map(|r| (&r.piece_id, r.note_id)).collect();
-    // Each note's hand where notes.parquet knows it (a track name, the score's staff).
-    let known_notes: HashMap<(PieceId, u32), Option<Hand>> = notes::read(&dataset.notes_path())?
-        .into_iter()
-        .map(|n| ((n.piece_id, n.note_id), n.hand))
-        .collect();
+    // Each note's hand where notes.parquet knows it (a track name, the score's staff), and
+    // the time and key the review file was written with.
+    let known_notes: HashMap<(PieceId, u32), (Option<Hand>, f64, data_schema::Key)> =
+        notes::read(&dataset.notes_path())?
+            .into_iter()
+            .map(|n| ((n.piece_id, n.note_id), (n.hand, n.onset_s, n.key)))
+            .collect();
+    let mut of_another_locale = 0;
     let pieces: HashSet<&PieceId> = known_notes.keys().map(|(p, _)| p).collect();
     let mut problems = Vec::new();
     let mut rows = Vec::new();
@@ -351,7 +360,8 @@ fn read_rows(
             );
             continue;
         };
-        let Some(&note_hand) = known_notes.get(&(piece.clone(), note_id)) else {
+        let Some(&(note_hand, note_onset_s, note_key)) = known_notes.get(&(piece.clone(), note_id))
+        else {
             problem(
                 "note_id",
                 format!("note {note_id} of piece {piece} is not in notes.parquet"),
@@ -375,26 +385,33 @@ fn read_rows(
                 continue;
             }
         };
-        let onset_s: f64 = match cell("onset_s").parse() {
-            Ok(t) => t,
-            Err(_) => {
-                problem(
-                    "onset_s",
-                    format!("`{}` is not a time in seconds", cell("onset_s")),
-                );
-                continue;
-            }
-        };
-        let identity = Identity {
+        let written = cell("onset_s");
+        let identity = |onset_s: f64| Identity {
             piece_id: piece.to_string(),
             note_id,
             onset_s,
             pitch: cell("pitch").to_string(),
             proposed,
         };
-        if identity.checksum() != cell("checksum") {
-            problem("checksum", "the row's identity columns (piece_id, note_id, onset_s, pitch, proposed_hand, proposed_finger) were changed: restore them from the original file".into());
-            continue;
+        let as_written = written.parse::<f64>().ok();
+        if as_written.is_none_or(|t| identity(t).checksum() != cell("checksum")) {
+            // The note's own time, as the queue wrote it, where another locale's spreadsheet
+            // rewrote it and the rest of the row is as it was: read as what it was.
+            let mended = onset_of_another_locale(written, note_onset_s)
+                .filter(|&t| identity(t).checksum() == cell("checksum"));
+            if mended.is_some() {
+                of_another_locale += 1;
+            } else {
+                let (field, message) = identity_changed(
+                    written,
+                    as_written,
+                    note_onset_s,
+                    cell("pitch"),
+                    &note_key.name(),
+                );
+                problem(field, message);
+                continue;
+            }
         }
         let hand = parse_hand(cell("hand"));
         let finger = parse_hand_finger(cell("finger"));
@@ -465,5 +482,90 @@ fn read_rows(
             problems,
         });
     }
-    Ok(rows)
+    Ok((rows, of_another_locale))
+}
+
+/// `written`, an `onset_s` cell, read as the note's time `onset_s` where a spreadsheet of
+/// another locale rewrote it and nothing else: a decimal comma (`12,500`), or the point read as
+/// a thousands separator and dropped (`263554` for 263.554, or `263.554` back as `263,554`).
+/// `None` where it is not that time in any of these readings.
+fn onset_of_another_locale(written: &str, onset_s: f64) -> Option<f64> {
+    let same = |t: f64| (t - onset_s).abs() < 0.0005;
+    let comma = written.replace(',', ".");
+    let digits: String = written.chars().filter(|c| c.is_ascii_digit()).collect();
+    let thousandths = (onset_s * 1000.0).round();
+    let readings = [
+        comma.parse::<f64>().ok().filter(|&t| same(t)),
+        digits
+            .parse::<f64>()
+            .ok()
+            .filter(|&n| n == thousandths && !digits.is_empty()),
+    ];
+    readings.into_iter().flatten().next().map(|_| onset_s)
+}
+
+/// Which identity column of a row changed, and how, said as plainly as the file shows it:
+/// `written` the row's `onset_s` (`as_written` its number), `pitch` its pitch; `onset_s` and
+/// `key_name` what the queue wrote for the note.
+fn identity_changed(
+    written: &str,
+    as_written: Option<f64>,
+    onset_s: f64,
+    pitch: &str,
+    key_name: &str,
+) -> (&'static str, String) {
+    let queued = format!("{onset_s:.3}");
+    if as_written.is_none_or(|t| (t - onset_s).abs() >= 0.0005) {
+        let how = if as_written.is_none() {
+            "not a time in seconds"
+        } else {
+            "another time"
+        };
+        return (
+            "onset_s",
+            format!(
+                "`{written}` ({how}) where the file was written with {queued} for this note: \
+                 restore it (a spreadsheet of another locale reads 263.554 as 263554: reimport \
+                 the file with `.` as its decimal separator)"
+            ),
+        );
+    }
+    if pitch.trim() != key_name {
+        return (
+            "pitch",
+            format!("`{pitch}` where the file was written with {key_name}: restore it"),
+        );
+    }
+    (
+        "checksum",
+        "the row's piece_id, note_id, proposed_hand or proposed_finger (or its checksum) was \
+         changed: restore them from the original file (fill in `hand` and `finger` for a \
+         decision)"
+            .into(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_time_another_locale_rewrote_is_read_as_the_note_s_own_and_no_other() {
+        for written in ["263,554", "263554", "263.554.", "263 554"] {
+            assert_eq!(
+                onset_of_another_locale(written, 263.554),
+                Some(263.554),
+                "{written}"
+            );
+        }
+        for written in ["263,555", "26355", "", "x", "264.554"] {
+            assert_eq!(onset_of_another_locale(written, 263.554), None, "{written}");
+        }
+        // A changed time is named with the time the file was written with.
+        let (field, message) = identity_changed("264.554", Some(264.554), 263.554, "C4", "C4");
+        assert_eq!(field, "onset_s");
+        assert!(message.contains("`264.554` (another time)") && message.contains("263.554"));
+        let (field, _) = identity_changed("263.554", Some(263.554), 263.554, "D4", "C4");
+        assert_eq!(field, "pitch");
+    }
 }

@@ -234,6 +234,14 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                     ""
                 }
             );
+            if report.onsets_of_another_locale > 0 {
+                outln!(
+                    "  {} rows' onset_s as a spreadsheet of another locale rewrote them (a \
+                     decimal comma, or the point dropped as a thousands separator): each the \
+                     note's own time, read as such",
+                    report.onsets_of_another_locale
+                );
+            }
             Ok(())
         }
         AnnotCommand::Status { dataset, json } => {
