@@ -188,11 +188,7 @@ pub fn check(
     rate: FrameRate,
     limits: &Thresholds,
 ) -> PieceValidity {
-    let frames: [Vec<[Vec3; Joint::COUNT]>; 2] = Hand::BOTH.map(|hand| {
-        (0..motion.n_frames())
-            .map_while(|t| skeleton::full_frame(motion, hand, t))
-            .collect()
-    });
+    let frames = whole_frames(motion);
     let hands = Hand::BOTH.map(|hand| {
         let own = &frames[hand.index()];
         if motion.n_frames() == 0 || motion.joints().is_empty() {
@@ -443,11 +439,7 @@ pub fn series(
     rate: FrameRate,
     limits: &Thresholds,
 ) -> PieceSeries {
-    let frames: [Vec<[Vec3; Joint::COUNT]>; 2] = Hand::BOTH.map(|hand| {
-        (0..motion.n_frames())
-            .map_while(|t| skeleton::full_frame(motion, hand, t))
-            .collect()
-    });
+    let frames = whole_frames(motion);
     let hands = Hand::BOTH.map(|hand| {
         let own = &frames[hand.index()];
         if own.is_empty() || own.len() < motion.n_frames() {
@@ -471,17 +463,40 @@ pub fn series(
     let far = SERIES_APART_MM / 1000.0;
     let apart_mm = (0..motion.n_frames())
         .map(|t| match (frames[0].get(t), frames[1].get(t)) {
-            (Some(l), Some(r)) if box_gap(l, r) < far => {
-                let closest = l
-                    .iter()
-                    .flat_map(|a| r.iter().map(move |b| a.distance(*b)))
-                    .fold(f32::INFINITY, f32::min);
-                closest.min(far) * 1000.0
-            }
+            (Some(l), Some(r)) if box_gap(l, r) < far => nearest_joints(l, r).0.min(far) * 1000.0,
             _ => SERIES_APART_MM,
         })
         .collect();
     PieceSeries { hands, apart_mm }
+}
+
+/// Each hand's frames with all 21 joints, from the first, up to the first that lacks one (all of
+/// them for a motion of whole hands, none for fingertips and wrists).
+fn whole_frames(motion: &Motion) -> [Vec<[Vec3; Joint::COUNT]>; 2] {
+    Hand::BOTH.map(|hand| {
+        (0..motion.n_frames())
+            .map_while(|t| skeleton::full_frame(motion, hand, t))
+            .collect()
+    })
+}
+
+/// The two nearest joints of two hands: how far apart (m), the left hand's joint, the right
+/// hand's (indices in MANO order). Every pair is measured; [`box_gap`] first tells where that
+/// is not needed.
+pub fn nearest_joints(
+    left: &[Vec3; Joint::COUNT],
+    right: &[Vec3; Joint::COUNT],
+) -> (f32, usize, usize) {
+    let mut best = (f32::INFINITY, 0, 0);
+    for (a, p) in left.iter().enumerate() {
+        for (b, q) in right.iter().enumerate() {
+            let d = p.distance(*q);
+            if d < best.0 {
+                best = (d, a, b);
+            }
+        }
+    }
+    best
 }
 
 /// Frames where a joint of each hand come closer than the limit, and the closest they come.
@@ -498,24 +513,17 @@ fn hands_apart(
         if gap >= closest && gap >= limits.hands_apart_m {
             continue;
         }
-        let mut best = (f32::INFINITY, Joint::WRIST, Joint::WRIST);
-        for a in Joint::all() {
-            for b in Joint::all() {
-                let d = left[a.index()].distance(right[b.index()]);
-                if d < best.0 {
-                    best = (d, a, b);
-                }
-            }
-        }
-        closest = closest.min(best.0);
-        if best.0 < limits.hands_apart_m {
+        let (d, a, b) = nearest_joints(left, right);
+        closest = closest.min(d);
+        if d < limits.hands_apart_m {
+            let name = |j: usize| Joint::all().nth(j).expect("a joint index");
             tally.count(Moment {
                 time_s: rate.time_of(t as u32),
                 frame: t,
                 hand: "both",
-                what: format!("left {} and right {}", best.1, best.2),
+                what: format!("left {} and right {}", name(a), name(b)),
                 // Closer is worse: the moments are kept largest first.
-                value: -f64::from(best.0) * 1000.0,
+                value: -f64::from(d) * 1000.0,
             });
         }
     }

@@ -48,7 +48,7 @@ use data_schema::{Hand, Joint};
 use glam::Vec3;
 use metrics::contact::ContactGeometry;
 use metrics::skeleton::{self, BONES};
-use metrics::validity::{Moment, THRESHOLDS, Tally, box_gap, inside_key};
+use metrics::validity::{Moment, THRESHOLDS, Tally, box_gap, inside_key, nearest_joints};
 
 /// How far a bone may be from the hand's, as a share: 4 %, inside the 5 % a frame is checked
 /// against, so rounding and the last round's residue stay within it.
@@ -425,19 +425,7 @@ fn closest_pair(
     left: &[Vec3; Joint::COUNT],
     right: &[Vec3; Joint::COUNT],
 ) -> Option<(f32, usize, usize)> {
-    if box_gap(left, right) >= APART_M {
-        return None;
-    }
-    let mut best = (f32::INFINITY, 0, 0);
-    for (a, p) in left.iter().enumerate() {
-        for (b, q) in right.iter().enumerate() {
-            let d = p.distance(*q);
-            if d < best.0 {
-                best = (d, a, b);
-            }
-        }
-    }
-    Some(best)
+    (box_gap(left, right) < APART_M).then(|| nearest_joints(left, right))
 }
 
 /// Step 4 (module doc): where a joint of the hand moves more than `step_m` to the next frame,
