@@ -400,6 +400,34 @@ fn an_impossible_stretch_is_repaired_when_it_happens_and_the_motion_stays_a_hand
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"));
     assert!(text.contains("right hand: the fastest joint, m/s — 0 frames beyond 5"));
+    // The picture is never drawn over a file that exists without --force, nor for a piece the
+    // dataset does not have; either way the file is as it was.
+    let again = |extra: &[&str]| {
+        let mut args = vec![
+            "metrics",
+            "validity",
+            "--dataset",
+            out.to_str().unwrap(),
+            "--motion",
+            "synthesized",
+            "--svg",
+            svg.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        tipiano(&args)
+    };
+    std::fs::write(&svg, "mine").unwrap();
+    let refused = again(&[]);
+    assert!(!refused.status.success());
+    assert!(stderr(&refused).contains("--force"), "{}", stderr(&refused));
+    let unknown = again(&["--piece", "nope", "--force"]);
+    assert!(!unknown.status.success());
+    assert!(
+        stderr(&unknown).contains("--piece nope: no such piece"),
+        "{}",
+        stderr(&unknown)
+    );
+    assert_eq!(std::fs::read_to_string(&svg).unwrap(), "mine");
     // Pose errors need a reference a dataset from MIDI alone does not have: the error says
     // so and names the command that needs none.
     let pose = tipiano(&[
