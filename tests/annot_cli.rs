@@ -2,7 +2,7 @@
 //! re-import (validation, audit log, conflicts, kappa, a process killed mid-apply), gesture
 //! boundaries, the per-frame matrix.
 
-use crate::common::{assert_fails, stderr, stdout, tipiano};
+use crate::common::{accept_blank_rows, assert_fails, stderr, stdout, tipiano};
 use data_schema::Hand;
 use data_schema::dataset::Dataset;
 use data_schema::lock::WriteLock;
@@ -37,7 +37,8 @@ fn extracted_corpus(dir: &Path) -> std::path::PathBuf {
     root
 }
 
-/// [`extracted_corpus`] with a review file `q.csv` of its `max` most doubtful notes.
+/// [`extracted_corpus`] with a review file `q.csv` of its `max` most doubtful notes, every
+/// row decided: the note's own hand where the proposal is the other's, `ok` on the rest.
 fn queued_corpus(dir: &Path, max: usize) -> (std::path::PathBuf, std::path::PathBuf) {
     let root = extracted_corpus(dir);
     let queue = dir.join("q.csv");
@@ -53,12 +54,13 @@ fn queued_corpus(dir: &Path, max: usize) -> (std::path::PathBuf, std::path::Path
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     give_the_notes_own_hand(&root, &queue);
+    accept_blank_rows(&queue);
     (root, queue)
 }
 
 /// Fills in `hand` and `finger` on the rows of the review file `queue` whose proposal is a
 /// finger of the other hand than the note's (`notes.parquet`), as a reviewer must: `apply`
-/// refuses to record a blank (an acceptance) of such a proposal.
+/// refuses to record an acceptance of such a proposal.
 fn give_the_notes_own_hand(root: &Path, queue: &Path) {
     let dataset = Dataset::open(root).unwrap();
     let hands: std::collections::HashMap<(String, String), Hand> =
@@ -281,6 +283,7 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     };
     let ann = dir.path().join("ann.csv");
     write(&ann, &|i, cells| {
+        cells[col("finger")] = "ok".into();
         if i < 2 {
             finger_other(cells)
         }
@@ -299,6 +302,7 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
     });
     let ben = dir.path().join("ben.csv");
     write(&ben, &|i, cells| {
+        cells[col("finger")] = "ok".into();
         if i == 1 {
             finger_other(cells)
         }
@@ -401,6 +405,7 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
         "3",
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
+    accept_blank_rows(&r2);
     let text = std::fs::read_to_string(&r2).unwrap();
     let mut reader = csv::Reader::from_reader(text.as_bytes());
     let first = reader.records().next().unwrap().unwrap();
@@ -431,6 +436,171 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
             .all(|r| r.reviewer.as_deref() == Some("ann")
                 && r.reviewed_at.as_ref().map(|t| t.as_str()) == Some("2026-12-13T09:00:00Z"))
     );
+}
+
+#[test]
+fn a_half_reviewed_file_records_only_its_decisions_and_the_unsure_stay_queued() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = extracted_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let queue = dir.path().join("half.csv");
+    let q = queue.to_str().unwrap();
+    let out = tipiano(&["annot", "queue", "--dataset", r, "--out", q, "--max", "10"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut reader = csv::Reader::from_path(&queue).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let records: Vec<Vec<String>> = reader
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    assert_eq!(records.len(), 10);
+    let note = |i: usize| records[i][col("note_id")].parse::<u32>().unwrap();
+    let write = |rows: &[Vec<String>]| {
+        let mut w = csv::Writer::from_path(&queue).unwrap();
+        w.write_record(&header).unwrap();
+        for row in rows {
+            w.write_record(row).unwrap();
+        }
+        w.flush().unwrap();
+    };
+    // Two fingers changed, three accepted, two unsure (one saying why), one blank with a
+    // comment, two blank.
+    let mut rows = records.clone();
+    for (i, row) in rows.iter_mut().enumerate() {
+        let proposed: u8 = row[col("proposed_finger")].parse().unwrap();
+        match i {
+            0 | 1 => row[col("finger")] = (proposed % 5 + 1).to_string(),
+            2 => row[col("finger")] = "ok".into(),
+            3 => row[col("finger")] = "Ok".into(),
+            4 => row[col("finger")] = proposed.to_string(),
+            5 => {
+                row[col("finger")] = "?".into();
+                row[col("comment")] = "can't tell: thumb or 2?".into();
+            }
+            6 => row[col("finger")] = "?".into(),
+            7 => row[col("comment")] = "can't tell".into(),
+            _ => {}
+        }
+    }
+    write(&rows);
+    let apply = [
+        "annot",
+        "apply",
+        q,
+        "--dataset",
+        r,
+        "--reviewer",
+        "ann",
+        "--json",
+    ];
+    // A comment without a decision would be lost: refused, naming the row.
+    let dataset = Dataset::open(&root).unwrap();
+    let before = std::fs::read(dataset.fingering_path()).unwrap();
+    assert_fails(
+        &tipiano(&apply),
+        1,
+        &["line 9, field `finger`: a comment but no decision", "`?`"],
+    );
+    assert_eq!(std::fs::read(dataset.fingering_path()).unwrap(), before);
+    rows[7][col("comment")].clear();
+    write(&rows);
+    let report = json(&tipiano(&apply));
+    let counts: Vec<u64> = ["rows", "changed", "accepted", "unsure", "not_reviewed"]
+        .iter()
+        .map(|k| report[k].as_u64().unwrap())
+        .collect();
+    assert_eq!(counts, [10, 2, 3, 2, 3], "{report}");
+    let human = |i: usize| {
+        fingering::read(&dataset.fingering_path())
+            .unwrap()
+            .into_iter()
+            .find(|f| f.note_id == note(i) && f.piece_id.as_str() == records[i][col("piece_id")])
+            .unwrap()
+    };
+    for i in 0..5 {
+        assert_eq!(human(i).source, Source::Human, "row {i}");
+    }
+    for i in 5..10 {
+        let row = human(i);
+        assert!(row.source.is_automatic(), "row {i}: {:?}", row.source);
+        assert_eq!(row.review, fingering::ReviewState::Queued, "row {i}");
+    }
+    // The log holds the seven decisions, the unsure ones with their comment.
+    let audit = std::fs::read_to_string(dataset.audit_path()).unwrap();
+    assert_eq!(audit.matches("\"kind\":\"decision\"").count(), 7, "{audit}");
+    assert_eq!(
+        audit.matches("\"outcome\":\"unsure\"").count(),
+        2,
+        "{audit}"
+    );
+    let s = json(&tipiano(&["annot", "status", "--dataset", r, "--json"]));
+    assert_eq!(s["total"]["reviewed"]["r1"], 5, "{s}");
+    assert_eq!(s["total"]["unsure"]["r1"], 2, "{s}");
+    assert_eq!(s["total"]["queued"], 5, "{s}");
+    let comments = s["comments"].as_array().unwrap();
+    assert_eq!(comments.len(), 1, "{s}");
+    assert_eq!(comments[0]["outcome"], "unsure");
+    assert_eq!(comments[0]["note_id"], note(5));
+    let table = stdout(&tipiano(&["annot", "status", "--dataset", r]));
+    assert!(
+        table.contains("can't tell: thumb or 2?") && table.contains("unsure"),
+        "{table}"
+    );
+    // The same file again records nothing new.
+    let again = json(&tipiano(&apply));
+    assert_eq!(again["repeated"], 7, "{again}");
+    assert_eq!(
+        std::fs::read_to_string(dataset.audit_path()).unwrap(),
+        audit
+    );
+    // The next queue of the pass starts with exactly the notes not yet given a finger (the
+    // most doubtful ten minus the five decided).
+    let next = dir.path().join("next.csv");
+    let out = tipiano(&[
+        "annot",
+        "queue",
+        "--dataset",
+        r,
+        "--out",
+        next.to_str().unwrap(),
+        "--max",
+        "10",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut queued: Vec<u32> = csv::Reader::from_path(&next)
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap()[col("note_id")].parse().unwrap())
+        .collect();
+    queued.truncate(5);
+    let mut left: Vec<u32> = (5..10).map(note).collect();
+    queued.sort_unstable();
+    left.sort_unstable();
+    assert_eq!(queued, left);
+    // A second reviewer's "unsure" is no finger: kappa counts only notes given two fingers.
+    let mut ben = records.clone();
+    ben[2][col("finger")] = "?".into();
+    ben[3][col("finger")] = "ok".into();
+    write(&ben);
+    let b = json(&tipiano(&[
+        "annot",
+        "apply",
+        q,
+        "--dataset",
+        r,
+        "--reviewer",
+        "ben",
+        "--json",
+    ]));
+    assert_eq!(
+        (b["unsure"].as_u64(), b["agreed"].as_u64()),
+        (Some(1), Some(1)),
+        "{b}"
+    );
+    let s = json(&tipiano(&["annot", "status", "--dataset", r, "--json"]));
+    assert_eq!(s["doubly_reviewed"], 1, "{s}");
+    assert_eq!(s["total"]["reviewed"]["r1"], 5, "{s}");
 }
 
 #[test]
@@ -664,8 +834,9 @@ fn a_review_file_edited_in_a_real_spreadsheet_program_applies() {
     let dir = tempfile::tempdir().unwrap();
     let (root, queue) = queued_furelise_fixture(dir.path());
     let r = root.to_str().unwrap();
-    // The reviewer's entries: another finger on the first row, a comment with a comma on the
-    // third, and one a spreadsheet would take for a formula on the fourth.
+    // The reviewer's entries: another finger on the first row, `ok` on the second and third
+    // (a comment with a comma on the third), and `?` on the fourth with a comment a
+    // spreadsheet would take for a formula.
     let mut reader = csv::Reader::from_path(&queue).unwrap();
     let header = reader.headers().unwrap().clone();
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
@@ -676,7 +847,10 @@ fn a_review_file_edited_in_a_real_spreadsheet_program_applies() {
     assert_eq!(rows.len(), 4);
     assert_eq!(rows[0][col("proposed_finger")], "1");
     rows[0][col("finger")] = "3".into();
+    rows[1][col("finger")] = "ok".into();
+    rows[2][col("finger")] = "OK".into();
     rows[2][col("comment")] = "thumb under, as in bar 2".into();
+    rows[3][col("finger")] = "?".into();
     rows[3][col("comment")] = "'=not a formula".into();
     let mut w = csv::Writer::from_path(&queue).unwrap();
     w.write_record(&header).unwrap();
@@ -722,7 +896,10 @@ fn a_review_file_edited_in_a_real_spreadsheet_program_applies() {
         (report["rows"].as_u64(), report["changed"].as_u64()),
         (Some(4), Some(1))
     );
-    assert_eq!(report["accepted"], 3);
+    assert_eq!(
+        (report["accepted"].as_u64(), report["unsure"].as_u64()),
+        (Some(2), Some(1))
+    );
     let dataset = Dataset::open(&root).unwrap();
     let table = fingering::read(&dataset.fingering_path()).unwrap();
     let first = table
@@ -744,7 +921,15 @@ fn a_review_file_that_went_through_a_spreadsheet_still_applies() {
     let r = root.to_str().unwrap();
     let text = std::fs::read_to_string(&queue).unwrap();
     assert!(text.contains(",000,") && text.contains(",001,"), "{text}");
-    let saved = text.replace(",000,", ",0,").replace(",001,", ",1,");
+    let saved = text
+        .replace(",000,", ",0,")
+        .replace(",001,", ",1,")
+        .replace(",,,,x", ",,ok,,x");
+    assert_eq!(
+        saved.matches(",,ok,,x").count(),
+        4,
+        "every row accepted: {saved}"
+    );
     let file = dir.path().join("saved.csv");
     std::fs::write(&file, saved).unwrap();
     let report = json(&tipiano(&[

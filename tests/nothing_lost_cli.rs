@@ -746,8 +746,13 @@ fn a_read_only_dataset_is_read_without_writing_and_readers_do_not_lock_each_othe
             .status
             .success()
     );
+    crate::common::accept_blank_rows(&queue);
     let apply = ["annot", "apply", q, "--dataset", r, "--reviewer", "kim"];
     assert!(tipiano(&apply).status.success());
+    assert!(
+        root.join("audit.jsonl").is_file(),
+        "the review was recorded"
+    );
     // A prior build stopped after its commit: its pair waits in .tipiano-commit/.
     let commit = root.join(".tipiano-commit");
     std::fs::create_dir(&commit).unwrap();

@@ -1,9 +1,9 @@
 //! Applying a review file: validate every row, then record every decision in one crash-safe
 //! step ([`crate::audit`]).
 
-use crate::audit::{self, Decision, Entry, Outcome};
+use crate::audit::{self, Decision, Entry, Outcome, Verdict};
 use crate::review_file::{
-    Identity, REQUIRED, from_cell, parse_finger, parse_hand, parse_hand_finger,
+    Identity, Mark, REQUIRED, from_cell, parse_finger, parse_hand, parse_mark, short,
 };
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::lock::{ReadLock, WriteLock};
@@ -95,10 +95,14 @@ impl From<DataError> for ApplyError {
 pub struct ApplyReport {
     /// Rows read.
     pub rows: usize,
-    /// Proposals kept.
+    /// Rows left blank: not reviewed, nothing recorded (the notes stay queued).
+    pub not_reviewed: usize,
+    /// Proposals kept (`ok`, or the proposed finger written out).
     pub accepted: usize,
     /// Fingers changed.
     pub changed: usize,
+    /// Rows marked `?`: recorded with their comments, the notes still queued.
+    pub unsure: usize,
     /// Same finger as another reviewer of the pass.
     pub agreed: usize,
     /// A different finger from another reviewer of the pass.
@@ -111,11 +115,22 @@ pub struct ApplyReport {
     pub onsets_of_another_locale: usize,
 }
 
+/// A row with a decision.
 struct Row {
     piece: PieceId,
     note_id: u32,
-    code: FingeringCode,
+    verdict: Verdict,
     comment: Option<String>,
+}
+
+/// The rows of a review file as [`read_rows`] finds them.
+struct Rows {
+    /// The rows with a decision.
+    decided: Vec<Row>,
+    /// Rows left blank.
+    not_reviewed: usize,
+    /// Rows whose `onset_s` another locale rewrote ([`onset_of_another_locale`]).
+    onsets_of_another_locale: usize,
 }
 
 /// What applying a review file changes: the new fingering table, the audit log's entries for
@@ -169,7 +184,11 @@ fn plan(
 ) -> Result<Plan, ApplyError> {
     let fingering_path = dataset.fingering_path();
     let mut table = fingering::read(&fingering_path)?;
-    let (rows, onsets_of_another_locale) = read_rows(dataset, &table, file)?;
+    let Rows {
+        decided: rows,
+        not_reviewed,
+        onsets_of_another_locale,
+    } = read_rows(dataset, &table, file)?;
     let index: HashMap<(PieceId, u32), usize> = table
         .iter()
         .enumerate()
@@ -184,7 +203,8 @@ fn plan(
     }
     let batch = log.next_batch;
     let mut report = ApplyReport {
-        rows: rows.len(),
+        rows: rows.len() + not_reviewed,
+        not_reviewed,
         onsets_of_another_locale,
         ..ApplyReport::default()
     };
@@ -206,32 +226,34 @@ fn plan(
             .get(&(row.piece.clone(), row.note_id))
             .map(Vec::as_slice)
             .unwrap_or_default();
-        if before
-            .iter()
-            .any(|d| d.reviewer == options.reviewer && d.new_code == row.code)
-        {
+        // The same as this reviewer's latest word on the note in this pass: nothing new.
+        let latest = before.iter().rev().find(|d| d.reviewer == options.reviewer);
+        if latest.is_some_and(|d| d.verdict() == row.verdict) {
             report.repeated += 1;
             continue;
         }
-        let others: Vec<&&Decision> = before
+        // The fingers the pass's other reviewers gave (an unsure decision gives none).
+        let others: Vec<FingeringCode> = before
             .iter()
             .filter(|d| d.reviewer != options.reviewer)
+            .filter_map(|d| match d.verdict() {
+                Verdict::Finger(code) => Some(code),
+                Verdict::Unsure => None,
+            })
             .collect();
-        let outcome = if others.is_empty() {
-            if row.code == old.code {
-                Outcome::Accepted
-            } else {
-                Outcome::Changed
+        let (outcome, code) = match row.verdict {
+            Verdict::Unsure => (Outcome::Unsure, old.code),
+            Verdict::Finger(code) if others.is_empty() && code == old.code => {
+                (Outcome::Accepted, code)
             }
-        } else if others.iter().all(|d| d.new_code == row.code) {
-            Outcome::Agreed
-        } else {
-            Outcome::Conflict
+            Verdict::Finger(code) if others.is_empty() => (Outcome::Changed, code),
+            Verdict::Finger(code) if others.iter().all(|&c| c == code) => (Outcome::Agreed, code),
+            Verdict::Finger(code) => (Outcome::Conflict, code),
         };
         match outcome {
             Outcome::Accepted | Outcome::Changed => {
                 table[i] = NoteFingering {
-                    code: row.code,
+                    code,
                     confidence: 1.0,
                     source: Source::Human,
                     review: ReviewState::Reviewed,
@@ -241,7 +263,7 @@ fn plan(
                     ..old.clone()
                 };
             }
-            Outcome::Agreed => {}
+            Outcome::Agreed | Outcome::Unsure => {}
             Outcome::Conflict => table[i].review = ReviewState::Conflict,
         }
         match outcome {
@@ -249,6 +271,7 @@ fn plan(
             Outcome::Changed => report.changed += 1,
             Outcome::Agreed => report.agreed += 1,
             Outcome::Conflict => report.conflicts += 1,
+            Outcome::Unsure => report.unsure += 1,
         }
         decisions.push(Entry::Decision(Decision {
             batch,
@@ -259,7 +282,7 @@ fn plan(
             at: options.at.clone(),
             old_code: old.code,
             old_source: old.source,
-            new_code: row.code,
+            new_code: code,
             outcome,
             comment: row.comment.clone(),
             file: file.display().to_string(),
@@ -294,13 +317,9 @@ fn restore_zeros(piece: PieceId, pieces: &HashSet<&PieceId>) -> PieceId {
     }
 }
 
-/// Reads and validates every row of `file` against the notes and the fingering `table`; also
-/// how many rows' `onset_s` were read as another locale wrote them ([`onset_of_another_locale`]).
-fn read_rows(
-    dataset: &Dataset,
-    table: &[NoteFingering],
-    file: &Path,
-) -> Result<(Vec<Row>, usize), ApplyError> {
+/// Reads and validates every row of `file` against the notes and the fingering `table`, blank
+/// ones too (a blank row with a changed identity is still a file gone wrong).
+fn read_rows(dataset: &Dataset, table: &[NoteFingering], file: &Path) -> Result<Rows, ApplyError> {
     let review = csv_io::read_with(
         file,
         &REQUIRED,
@@ -320,6 +339,7 @@ fn read_rows(
             .map(|n| ((n.piece_id, n.note_id), (n.hand, n.onset_s, n.key)))
             .collect();
     let mut of_another_locale = 0;
+    let mut not_reviewed = 0;
     let pieces: HashSet<&PieceId> = known_notes.keys().map(|(p, _)| p).collect();
     let mut problems = Vec::new();
     let mut rows = Vec::new();
@@ -413,9 +433,8 @@ fn read_rows(
                 continue;
             }
         }
-        let hand = parse_hand(cell("hand"));
-        let finger = parse_hand_finger(cell("finger"));
-        let code = match (hand, finger) {
+        let comment = Some(cell("comment").to_string()).filter(|c| !c.trim().is_empty());
+        let verdict = match (parse_hand(cell("hand")), parse_mark(cell("finger"))) {
             (Err(m), _) => {
                 problem("hand", m);
                 continue;
@@ -424,13 +443,40 @@ fn read_rows(
                 problem("finger", m);
                 continue;
             }
-            (Ok(None), Ok(None)) => proposed,
-            (Ok(Some(h)), Ok(None)) if Some(h) == proposed.hand() => proposed,
-            (Ok(Some(_)), Ok(None)) => {
-                problem("finger", "the hand was changed but no finger given".into());
+            (Ok(_), Ok(Mark::Unsure)) => Some(Verdict::Unsure),
+            (Ok(None), Ok(Mark::Blank)) if comment.is_some() => {
+                problem(
+                    "finger",
+                    "a comment but no decision: write `?` to record it as unsure (the note \
+                     stays queued), or a finger, or `ok` to accept the proposal"
+                        .into(),
+                );
                 continue;
             }
-            (Ok(Some(h)), Ok(Some((Some(named), _)))) if h != named => {
+            (Ok(None), Ok(Mark::Blank)) => None,
+            (Ok(Some(h)), Ok(Mark::Blank)) => {
+                problem(
+                    "finger",
+                    format!(
+                        "the hand says {h} but no finger is given: write the finger, or `ok` \
+                         to accept the proposal"
+                    ),
+                );
+                continue;
+            }
+            (Ok(Some(h)), Ok(Mark::Accept)) if Some(h) != proposed.hand() => {
+                problem(
+                    "finger",
+                    format!(
+                        "`ok` accepts the proposal, {}, but the hand column says {h}: give \
+                         the finger",
+                        short(proposed)
+                    ),
+                );
+                continue;
+            }
+            (Ok(_), Ok(Mark::Accept)) => Some(Verdict::Finger(proposed)),
+            (Ok(Some(h)), Ok(Mark::Finger(Some(named), _))) if h != named => {
                 problem(
                     "finger",
                     format!(
@@ -441,15 +487,19 @@ fn read_rows(
                 );
                 continue;
             }
-            (Ok(h), Ok(Some((named, f)))) => FingeringCode::of(
+            (Ok(h), Ok(Mark::Finger(named, f))) => Some(Verdict::Finger(FingeringCode::of(
                 named
                     .or(h)
                     .or(proposed.hand())
                     .expect("proposal has a hand"),
                 f,
-            ),
+            ))),
         };
-        if let (Some(note_hand), Some(hand)) = (note_hand, code.hand())
+        let code = match verdict {
+            Some(Verdict::Finger(code)) => Some(code),
+            _ => None,
+        };
+        if let (Some(note_hand), Some(hand)) = (note_hand, code.and_then(|c| c.hand()))
             && note_hand != hand
         {
             problem(
@@ -468,13 +518,15 @@ fn read_rows(
             );
             continue;
         }
-        let comment = Some(cell("comment").to_string()).filter(|c| !c.is_empty());
-        rows.push(Row {
-            piece,
-            note_id,
-            code,
-            comment,
-        });
+        match verdict {
+            Some(verdict) => rows.push(Row {
+                piece,
+                note_id,
+                verdict,
+                comment,
+            }),
+            None => not_reviewed += 1,
+        }
     }
     if !problems.is_empty() {
         return Err(ApplyError::Rows {
@@ -482,7 +534,11 @@ fn read_rows(
             problems,
         });
     }
-    Ok((rows, of_another_locale))
+    Ok(Rows {
+        decided: rows,
+        not_reviewed,
+        onsets_of_another_locale: of_another_locale,
+    })
 }
 
 /// `written`, an `onset_s` cell, read as the note's time `onset_s` where a spreadsheet of

@@ -31,6 +31,28 @@ pub enum Outcome {
     /// Another reviewer of the same pass had given a different finger: both kept, the note
     /// marked `conflict`.
     Conflict,
+    /// The reviewer could not tell (`?`): recorded with its comment, the note left as it was
+    /// (still queued), and no finger counted for agreement.
+    Unsure,
+}
+
+/// What a reviewer said of a note: a finger, or that they could not tell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// This finger (the proposal's, when accepted).
+    Finger(FingeringCode),
+    /// Unsure.
+    Unsure,
+}
+
+impl Decision {
+    /// What the reviewer said.
+    pub fn verdict(&self) -> Verdict {
+        match self.outcome {
+            Outcome::Unsure => Verdict::Unsure,
+            _ => Verdict::Finger(self.new_code),
+        }
+    }
 }
 
 /// One reviewer's decision on one note. Every field is checked when the log is read: a line
@@ -55,7 +77,7 @@ pub struct Decision {
     pub old_code: FingeringCode,
     /// Who had set it.
     pub old_source: Source,
-    /// The reviewer's code.
+    /// The reviewer's code (for an unsure decision, the code as it stays).
     pub new_code: FingeringCode,
     /// What it did.
     pub outcome: Outcome,
@@ -154,6 +176,8 @@ fn next_batch(entries: &[Entry]) -> u64 {
 fn reflects(row: Option<&NoteFingering>, d: &Decision) -> bool {
     let Some(row) = row else { return false };
     match d.outcome {
+        // An unsure decision leaves the table as it was: there is nothing to see.
+        Outcome::Unsure => true,
         Outcome::Conflict => row.review == ReviewState::Conflict,
         Outcome::Agreed => row.code == d.new_code,
         Outcome::Accepted | Outcome::Changed => {
@@ -194,6 +218,22 @@ pub struct Log {
     pub decisions: Vec<Decision>,
     /// The number the next batch gets.
     pub next_batch: u64,
+}
+
+impl Log {
+    /// The notes given a finger in `pass`: a reviewer's latest word on a note counts, so a
+    /// note whose only word is "unsure" is not decided (it stays in the queue).
+    pub fn decided_in(&self, pass: ReviewPass) -> std::collections::HashSet<(PieceId, u32)> {
+        let mut latest: HashMap<(&PieceId, u32, &str), Verdict> = HashMap::new();
+        for d in self.decisions.iter().filter(|d| d.pass == pass) {
+            latest.insert((&d.piece_id, d.note_id, &d.reviewer), d.verdict());
+        }
+        latest
+            .into_iter()
+            .filter(|(_, v)| matches!(v, Verdict::Finger(_)))
+            .map(|((piece, note, _), _)| (piece.clone(), note))
+            .collect()
+    }
 }
 
 /// Settles a batch left pending by a killed `apply` (cutting a half-written last line first),

@@ -173,12 +173,7 @@ pub fn queue(
         Access::Write(lock) => audit::recover(dataset, lock)?,
         Access::Read(lock) => audit::committed(dataset, lock)?,
     };
-    let decided: HashSet<(PieceId, u32)> = log
-        .decisions
-        .into_iter()
-        .filter(|d| d.pass == options.pass)
-        .map(|d| (d.piece_id, d.note_id))
-        .collect();
+    let decided = log.decided_in(options.pass);
     let queue = select(dataset, options, &decided)?;
     let views = write(
         dataset,

@@ -5,6 +5,11 @@
 //! (numbers re-formatted, so a spreadsheet that writes `12.5` for `12.500` still matches)
 //! catches a row that was edited or shifted by mistake. Reviewers fill in `hand`, `finger`
 //! and `comment`; everything else is for reading.
+//!
+//! A decision is explicit ([`parse_mark`]): a finger (`3`, `R3`) gives that finger, `ok`
+//! accepts the proposal, `?` says "unsure" (recorded, the note stays queued), and a blank
+//! finger cell means the row was not reviewed: nothing is recorded for it, so a file reviewed
+//! halfway records only the half that was.
 
 use data_schema::{Finger, FingeringCode, Hand};
 
@@ -170,6 +175,41 @@ pub fn parse_hand_finger(cell: &str) -> Result<Option<(Option<Hand>, Finger)>, S
     Ok(parse_finger(number)?.map(|finger| (hand, finger)))
 }
 
+/// What a reviewer wrote in a row's `finger` cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mark {
+    /// Blank: the row was not reviewed.
+    Blank,
+    /// `ok`: the proposal is right.
+    Accept,
+    /// `?`: the reviewer cannot tell.
+    Unsure,
+    /// A finger, with its hand where the cell names one (`R3`).
+    Finger(Option<Hand>, Finger),
+}
+
+/// Parses the `finger` cell of a row: `ok` (any case), `?`, blank, or a finger in either
+/// notation ([`parse_hand_finger`]).
+pub fn parse_mark(cell: &str) -> Result<Mark, String> {
+    let cell = cell.trim();
+    if cell.is_empty() {
+        return Ok(Mark::Blank);
+    }
+    if cell.eq_ignore_ascii_case("ok") {
+        return Ok(Mark::Accept);
+    }
+    if cell == "?" {
+        return Ok(Mark::Unsure);
+    }
+    match parse_hand_finger(cell) {
+        Ok(Some((hand, finger))) => Ok(Mark::Finger(hand, finger)),
+        Ok(None) => Ok(Mark::Blank),
+        Err(e) => Err(format!(
+            "{e}; or `ok` to accept the proposal, `?` if unsure, blank if not reviewed"
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,6 +273,21 @@ mod tests {
         );
         assert!(parse_hand_finger("X3").is_err());
         assert_eq!(parse_hand("r"), Ok(Some(Hand::Right)));
+        // Decisions are explicit: blank is no decision.
+        assert_eq!(parse_mark(" "), Ok(Mark::Blank));
+        assert_eq!(parse_mark("OK"), Ok(Mark::Accept));
+        assert_eq!(parse_mark(" ? "), Ok(Mark::Unsure));
+        assert_eq!(
+            parse_mark("L2"),
+            Ok(Mark::Finger(Some(Hand::Left), Finger::Index))
+        );
+        assert_eq!(parse_mark("4"), Ok(Mark::Finger(None, Finger::Ring)));
+        for wrong in ["11", "yes", "??", "R"] {
+            assert!(
+                parse_mark(wrong).unwrap_err().contains("`ok` to accept"),
+                "{wrong}"
+            );
+        }
         assert!(parse_hand("X").is_err());
         assert_eq!(clock(83.0456), "1:23.046");
     }

@@ -1,6 +1,6 @@
 //! Where review stands: per piece and in total, and how far reviewers agree.
 
-use crate::audit::{self, Decision};
+use crate::audit::{self, Decision, Outcome, Verdict};
 use data_schema::dataset::{Dataset, PieceId};
 use data_schema::lock::ReadLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState};
@@ -46,8 +46,10 @@ pub struct Counts {
     pub automatic: usize,
     /// Waiting in a queue.
     pub queued: usize,
-    /// Notes with a committed decision, per pass.
+    /// Notes with a committed finger, per pass.
     pub reviewed: PerPass,
+    /// Notes whose reviewers said only "unsure" (`?`) in a pass, per pass: still queued.
+    pub unsure: PerPass,
     /// Notes whose reviewers disagree.
     pub conflicts: usize,
 }
@@ -65,6 +67,25 @@ pub struct Conflict {
     pub decisions: Vec<(String, FingeringCode)>,
 }
 
+/// A reviewer's comment on a note, with what they decided.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Comment {
+    /// The note.
+    pub piece_id: PieceId,
+    /// See `piece_id`.
+    pub note_id: u32,
+    /// The pass.
+    pub pass: ReviewPass,
+    /// Who wrote it.
+    pub reviewer: String,
+    /// What their decision did.
+    pub outcome: Outcome,
+    /// Their finger (for an unsure decision, the code as it stayed).
+    pub code: FingeringCode,
+    /// The comment.
+    pub comment: String,
+}
+
 /// The whole picture.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Status {
@@ -78,6 +99,9 @@ pub struct Status {
     pub doubly_reviewed: usize,
     /// Cohen's kappa over those (first two reviewers of each note), when there are any.
     pub kappa: Option<f64>,
+    /// Every reviewer's latest comment on a note in a pass, by piece, note and pass; the unsure ones
+    /// ([`Outcome::Unsure`]) are the notes a reviewer could not tell.
+    pub comments: Vec<Comment>,
 }
 
 /// The status of `dataset`'s review, read as it stands ([`audit::committed`]: a batch a
@@ -113,37 +137,56 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
             _ => {}
         }
     }
-    // Per (note, pass): each reviewer's latest finger, in first-decision order.
-    let mut by_note: BTreeMap<(PieceId, u32, ReviewPass), Vec<(String, FingeringCode)>> =
-        BTreeMap::new();
+    // Per (note, pass): each reviewer's latest word, in first-decision order.
+    let mut by_note: BTreeMap<(PieceId, u32, ReviewPass), Vec<&Decision>> = BTreeMap::new();
     for d in decisions {
         let list = by_note
             .entry((d.piece_id.clone(), d.note_id, d.pass))
             .or_default();
-        match list.iter_mut().find(|(who, _)| *who == d.reviewer) {
-            Some(slot) => slot.1 = d.new_code,
-            None => list.push((d.reviewer.clone(), d.new_code)),
+        match list.iter_mut().find(|e| e.reviewer == d.reviewer) {
+            Some(slot) => *slot = d,
+            None => list.push(d),
         }
     }
     let mut conflicts = Vec::new();
     let mut pairs = Vec::new();
+    let mut comments = Vec::new();
     for ((piece, note, pass), list) in &by_note {
-        *pieces
-            .entry(piece.to_string())
-            .or_default()
-            .reviewed
-            .get_mut(*pass) += 1;
-        if list.len() >= 2 {
-            pairs.push((list[0].1.get(), list[1].1.get()));
-            if list.iter().any(|d| d.1 != list[0].1) && open.contains(&(piece, *note)) {
+        let fingers: Vec<(String, FingeringCode)> = list
+            .iter()
+            .filter_map(|d| match d.verdict() {
+                Verdict::Finger(code) => Some((d.reviewer.clone(), code)),
+                Verdict::Unsure => None,
+            })
+            .collect();
+        let counts = pieces.entry(piece.to_string()).or_default();
+        if fingers.is_empty() {
+            *counts.unsure.get_mut(*pass) += 1;
+        } else {
+            *counts.reviewed.get_mut(*pass) += 1;
+        }
+        if fingers.len() >= 2 {
+            pairs.push((fingers[0].1.get(), fingers[1].1.get()));
+            if fingers.iter().any(|d| d.1 != fingers[0].1) && open.contains(&(piece, *note)) {
                 conflicts.push(Conflict {
                     piece_id: piece.clone(),
                     note_id: *note,
                     pass: *pass,
-                    decisions: list.clone(),
+                    decisions: fingers.clone(),
                 });
             }
         }
+        comments.extend(list.iter().filter_map(|d| {
+            Some(Comment {
+                piece_id: piece.clone(),
+                note_id: *note,
+                pass: *pass,
+                reviewer: d.reviewer.clone(),
+                outcome: d.outcome,
+                code: d.new_code,
+                comment: d.comment.clone()?,
+            })
+        }));
     }
     let mut total = Counts::default();
     for c in pieces.values() {
@@ -153,6 +196,7 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         total.conflicts += c.conflicts;
         for &pass in ReviewPass::ALL {
             *total.reviewed.get_mut(pass) += c.reviewed.get(pass);
+            *total.unsure.get_mut(pass) += c.unsure.get(pass);
         }
     }
     Status {
@@ -161,6 +205,7 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         conflicts,
         doubly_reviewed: pairs.len(),
         kappa: cohen_kappa(&pairs),
+        comments,
     }
 }
 

@@ -263,7 +263,7 @@ impl Review {
         let plain = std::fs::read(&file).map_err(|e| data_schema::DataError::file(&file, e))?;
         let text = String::from_utf8_lossy(&plain);
         // As a reviewer hands it back: fingers (of the note's own hand, as `apply` asks),
-        // hands and comments filled in on some rows.
+        // hands and comments filled in on some rows, `ok` and `?` on others, the rest blank.
         let hands: std::collections::HashMap<(String, String), &str> =
             data_schema::tables::notes::read(&dataset.notes_path())?
                 .iter()
@@ -280,6 +280,12 @@ impl Review {
                 cells[15] = hands.get(&note).copied().unwrap_or("R");
                 cells[16] = ["1", "2", "3", "4", "5"][i % 5];
                 cells[17] = "\"looks like 3, \"\"see bar 4\"\"\"";
+            } else if i > 0 && i % 3 == 1 && cells.len() >= 19 {
+                let note = (cells[1].to_string(), cells[2].to_string());
+                let own_hand = hands
+                    .get(&note)
+                    .is_none_or(|h| h.is_empty() || *h == cells[7]);
+                cells[16] = if i % 2 == 0 && own_hand { "ok" } else { "?" };
             }
             reviewed.push_str(&cells.join(","));
             reviewed.push('\n');
@@ -573,6 +579,10 @@ mod tests {
                 assert_eq!(report.rows, 30, "seed {i}");
                 if i > 0 {
                     assert!(report.changed > 0, "seed {i}: {report:?}");
+                    assert!(
+                        report.unsure > 0 && report.accepted > 0,
+                        "seed {i}: {report:?}"
+                    );
                 }
             }
         });

@@ -219,12 +219,14 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                 return print_json(&report);
             }
             outln!(
-                "{} {}: {} rows — {} accepted, {} changed, {} agreed with another reviewer, {} conflicts, {} already applied{}",
+                "{} {}: {} rows — {} accepted, {} changed, {} unsure, {} not reviewed, {} agreed with another reviewer, {} conflicts, {} already applied{}",
                 if check { "checked" } else { "applied" },
                 file.display(),
                 report.rows,
                 report.accepted,
                 report.changed,
+                report.unsure,
+                report.not_reviewed,
                 report.agreed,
                 report.conflicts,
                 report.repeated,
@@ -234,6 +236,13 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                     ""
                 }
             );
+            if report.not_reviewed > 0 {
+                outln!(
+                    "  {} rows left blank: nothing recorded for them, their notes still queued \
+                     (write a finger, `ok` to accept, or `?` if unsure)",
+                    report.not_reviewed
+                );
+            }
             if report.onsets_of_another_locale > 0 {
                 outln!(
                     "  {} rows' onset_s as a spreadsheet of another locale rewrote them (a \
@@ -302,7 +311,7 @@ fn print_extract(report: &ExtractReport) {
 
 fn print_status(s: &status::Status) {
     outln!(
-        "{:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
+        "{:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>7} {:>9}",
         "piece",
         "notes",
         "automatic",
@@ -310,17 +319,19 @@ fn print_status(s: &status::Status) {
         "R1",
         "R2",
         "R3",
+        "unsure",
         "conflicts"
     );
     let line = |name: &str, c: &status::Counts| {
         outln!(
-            "{name:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>9}",
+            "{name:<24} {:>7} {:>9} {:>7} {:>6} {:>6} {:>6} {:>7} {:>9}",
             c.notes,
             c.automatic,
             c.queued,
             c.reviewed.r1,
             c.reviewed.r2,
             c.reviewed.r3,
+            c.unsure.r1 + c.unsure.r2 + c.unsure.r3,
             c.conflicts
         )
     };
@@ -349,7 +360,33 @@ fn print_status(s: &status::Status) {
             who.join(", ")
         );
     }
+    if !s.comments.is_empty() {
+        outln!("\ncomments ({}):", s.comments.len());
+    }
+    for c in s.comments.iter().take(SHOWN_COMMENTS) {
+        let said = match c.outcome {
+            annot::audit::Outcome::Unsure => "unsure".to_string(),
+            _ => short(c.code),
+        };
+        outln!(
+            "  {} note {} ({}) {}, {said}: {}",
+            c.piece_id,
+            c.note_id,
+            c.pass.as_str(),
+            c.reviewer,
+            c.comment
+        );
+    }
+    if s.comments.len() > SHOWN_COMMENTS {
+        outln!(
+            "  … and {} more (--json lists them all)",
+            s.comments.len() - SHOWN_COMMENTS
+        );
+    }
 }
+
+/// Comments `annot status` prints (`--json` has them all).
+const SHOWN_COMMENTS: usize = 30;
 
 fn print_boundaries(report: &BoundaryReport) {
     outln!(

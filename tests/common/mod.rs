@@ -301,6 +301,30 @@ pub fn assert_fails(out: &Output, code: i32, expected: &[&str]) {
     }
 }
 
+/// Writes `ok` (accept the proposal) into every blank `finger` cell of the review file
+/// `queue`, as a reviewer who checked every row and agreed does: a blank cell records nothing.
+pub fn accept_blank_rows(queue: &Path) {
+    let mut reader = csv::Reader::from_path(queue).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let finger = header.iter().position(|h| h == "finger").unwrap();
+    let rows: Vec<Vec<String>> = reader
+        .records()
+        .map(|r| {
+            let mut row: Vec<String> = r.unwrap().iter().map(str::to_string).collect();
+            if row[finger].trim().is_empty() {
+                row[finger] = "ok".into();
+            }
+            row
+        })
+        .collect();
+    let mut writer = csv::Writer::from_path(queue).unwrap();
+    writer.write_record(&header).unwrap();
+    for row in rows {
+        writer.write_record(&row).unwrap();
+    }
+    writer.flush().unwrap();
+}
+
 /// A copy of `from` at `to`, to change one file of a fixture.
 pub fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
