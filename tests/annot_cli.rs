@@ -223,7 +223,37 @@ fn a_review_round_trip_validates_records_and_measures_agreement() {
                 near.name()
             );
         }
+        // A legend, the confidence as the file has it, and the runner-up always drawn (its
+        // ring, or said to be missing from the capture at this frame).
+        assert!(svg.contains("the note's key") && svg.contains("below the white key tops"));
+        assert!(
+            svg.contains(&format!("(confidence {})", &rec[10])),
+            "{}",
+            &rec[10]
+        );
+        if !rec[9].is_empty() {
+            assert!(
+                svg.contains(r##"stroke="#ef6c00""##)
+                    || svg.contains(&format!("runner-up {}: not captured", &rec[9])),
+                "runner-up {} not drawn",
+                &rec[9]
+            );
+        }
     }
+    // The least confident notes read as the numbers they are, not all 0.000.
+    assert!(records.iter().any(|r| &r[10] != "0.000"), "{records:?}");
+    // The notes sounding around a queued one are marked with their fingers.
+    let marked = records
+        .iter()
+        .filter(|rec| {
+            let svg = std::fs::read_to_string(dir.path().join(&rec[14])).unwrap();
+            svg.contains(r##"fill="#6a1b9a">L"##) || svg.contains(r##"fill="#6a1b9a">R"##)
+        })
+        .count();
+    assert!(
+        marked > 10,
+        "{marked} of 20 pictures mark the notes around theirs"
+    );
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let write = |path: &Path, edit: &dyn Fn(usize, &mut Vec<String>)| {
         let mut w = csv::Writer::from_path(path).unwrap();

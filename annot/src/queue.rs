@@ -3,7 +3,7 @@
 
 use crate::audit;
 use crate::picture;
-use crate::review_file::{COLUMNS, Identity, clock, short, to_cell};
+use crate::review_file::{COLUMNS, Identity, clock, confidence, short, to_cell};
 use data_schema::atomic::write_atomic;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
@@ -41,7 +41,15 @@ pub struct QueuedNote {
     pub fingering: NoteFingering,
     /// Previous and next proposal in the same hand.
     pub neighbours: [Option<FingeringCode>; 2],
+    /// The notes sounding near it ([`AROUND_S`], at most [`AROUND_MAX`], nearest in time
+    /// first) with their fingers, for its picture.
+    pub around: Vec<(Note, FingeringCode)>,
 }
+
+/// How far from a queued note's onset its picture shows other notes, seconds.
+pub const AROUND_S: f64 = 1.0;
+/// At most this many of them.
+pub const AROUND_MAX: usize = 8;
 
 /// A queue and the fingering table it was chosen from (written back, with the queued notes
 /// marked, by [`write`]).
@@ -117,10 +125,27 @@ pub fn select(
                 .iter()
                 .find(same_hand)
                 .and_then(|r| r.map(|r| r.code));
+            // The list is in onset order: the window by two binary searches.
+            let lo = list.partition_point(|n| n.onset_s < note.onset_s - AROUND_S);
+            let hi = list.partition_point(|n| n.onset_s <= note.onset_s + AROUND_S);
+            let mut around: Vec<(Note, FingeringCode)> = (lo..hi)
+                .filter(|&j| j != i)
+                .filter_map(|j| {
+                    let code = codes[j].filter(|c| c.code.get() > 0)?.code;
+                    Some((list[j].clone(), code))
+                })
+                .collect();
+            around.sort_by(|a, b| {
+                (a.0.onset_s - note.onset_s)
+                    .abs()
+                    .total_cmp(&(b.0.onset_s - note.onset_s).abs())
+            });
+            around.truncate(AROUND_MAX);
             queued.push(QueuedNote {
                 note: note.clone(),
                 fingering: f.clone(),
                 neighbours: [prev, next],
+                around,
             });
         }
     }
@@ -264,7 +289,7 @@ fn draw_pictures(
         let motion = dataset.read_motion(&MotionSource::Captured, meta, &Joint::fingertips())?;
         for q in list {
             let frame = (fps.frame_at_or_after(q.note.onset_s) as usize).min(motion.n_frames() - 1);
-            let svg = picture::render(&keyboard, &motion, frame, &q.note, &q.fingering);
+            let svg = picture::render(&keyboard, &motion, frame, q);
             let path = dir.join(picture_name(q));
             write_atomic(&path, |w| std::io::Write::write_all(w, svg.as_bytes()))?;
         }
@@ -352,7 +377,7 @@ fn write_review_file(queue: &Queue, pictures: &Path, out: &Path) -> Result<(), D
                 hand.letter().to_string(),
                 finger.number().to_string(),
                 f.runner_up.map(short).unwrap_or_default(),
-                format!("{:.3}", f.confidence),
+                confidence(f.confidence),
                 if f.review == ReviewState::Conflict {
                     "reviewers-disagree".to_string()
                 } else {

@@ -118,6 +118,17 @@ pub fn short(code: FingeringCode) -> String {
     }
 }
 
+/// A confidence as stored, readable: three decimals down to 0.001, below that three
+/// significant digits (`7.47e-20`), so that the least confident notes of a queue (the ones it
+/// lists first) do not all read `0.000`.
+pub fn confidence(c: f32) -> String {
+    if c >= 0.001 || c == 0.0 {
+        format!("{c:.3}")
+    } else {
+        format!("{c:.2e}")
+    }
+}
+
 /// `m:ss.mmm` for a time in seconds.
 pub fn clock(seconds: f64) -> String {
     let ms = (seconds * 1000.0).round().max(0.0) as u64;
@@ -290,5 +301,13 @@ mod tests {
         }
         assert!(parse_hand("X").is_err());
         assert_eq!(clock(83.0456), "1:23.046");
+        assert_eq!(confidence(0.9512), "0.951");
+        assert_eq!(confidence(7.467_376e-20), "7.47e-20");
+        assert_eq!(confidence(0.0), "0.000");
+        assert_eq!(
+            "7.47e-20".parse::<f32>(),
+            Ok(7.47e-20),
+            "a spreadsheet reads it back"
+        );
     }
 }
