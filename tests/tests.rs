@@ -23,6 +23,7 @@ mod plan_cli;
 mod prior_pandas_agreement;
 mod pyarrow_interop;
 mod quantile_numpy_agreement;
+mod serve_cli;
 mod synth_cli;
 mod synth_midi_cli;
 mod view_cli;

@@ -115,18 +115,23 @@ pub struct ApplyReport {
     pub onsets_of_another_locale: usize,
 }
 
-/// A row with a decision.
-struct Row {
-    piece: PieceId,
-    note_id: u32,
-    verdict: Verdict,
-    comment: Option<String>,
+/// A decision on one note: a review file's row, or a key pressed in `annot serve`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decided {
+    /// The note.
+    pub piece: PieceId,
+    /// See `piece`.
+    pub note_id: u32,
+    /// What the reviewer said.
+    pub verdict: Verdict,
+    /// Their comment.
+    pub comment: Option<String>,
 }
 
 /// The rows of a review file as [`read_rows`] finds them.
 struct Rows {
     /// The rows with a decision.
-    decided: Vec<Row>,
+    decided: Vec<Decided>,
     /// Rows left blank.
     not_reviewed: usize,
     /// Rows whose `onset_s` another locale rewrote ([`onset_of_another_locale`]).
@@ -150,7 +155,73 @@ pub fn apply(
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    let plan = plan(dataset, audit::recover(dataset, lock)?, file, options)?;
+    let log = audit::recover(dataset, lock)?;
+    let table = fingering::read(&dataset.fingering_path())?;
+    let rows = read_rows(dataset, &table, file)?;
+    let plan = plan(
+        dataset,
+        log,
+        table,
+        rows,
+        &file.display().to_string(),
+        options,
+    )?;
+    commit(dataset, lock, plan)
+}
+
+/// One decision recorded by [`decide`]: the log's line, and the note's row as it was before
+/// (what an [`undo`] puts back).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recorded {
+    /// The decision as logged.
+    pub decision: Decision,
+    /// The row before it.
+    pub before: NoteFingering,
+}
+
+/// Records `row`, a decision made elsewhere than in a review file (`annot serve`: one at a
+/// time, as the keys are pressed), through the same crash-safe step as [`apply`], `source`
+/// naming where it came from in the log; `None` where it is the reviewer's standing word
+/// already. The note must have a fingering row and the finger be of the note's hand (the
+/// caller checks, as [`apply`] checks a file's rows).
+pub fn decide(
+    dataset: &Dataset,
+    lock: &WriteLock,
+    row: Decided,
+    source: &str,
+    options: &ApplyOptions,
+) -> Result<Option<Recorded>, ApplyError> {
+    let log = audit::recover(dataset, lock)?;
+    let table = fingering::read(&dataset.fingering_path())?;
+    let before = table
+        .iter()
+        .find(|r| r.piece_id == row.piece && r.note_id == row.note_id)
+        .cloned()
+        .ok_or_else(|| {
+            DataError::invalid(
+                dataset.fingering_path(),
+                format!(
+                    "note {} of piece {} has no fingering",
+                    row.note_id, row.piece
+                ),
+            )
+        })?;
+    let rows = Rows {
+        decided: vec![row],
+        not_reviewed: 0,
+        onsets_of_another_locale: 0,
+    };
+    let plan = plan(dataset, log, table, rows, source, options)?;
+    let decision = plan.decisions.iter().find_map(|e| match e {
+        Entry::Decision(d) => Some(d.clone()),
+        _ => None,
+    });
+    commit(dataset, lock, plan)?;
+    Ok(decision.map(|decision| Recorded { decision, before }))
+}
+
+/// Writes `plan`: its decisions to the log as a pending batch, the table, the commit line.
+fn commit(dataset: &Dataset, lock: &WriteLock, plan: Plan) -> Result<ApplyReport, ApplyError> {
     if plan.decisions.is_empty() {
         return Ok(plan.report);
     }
@@ -172,35 +243,41 @@ pub fn check(
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    Ok(plan(dataset, audit::committed(dataset, lock)?, file, options)?.report)
+    let log = audit::committed(dataset, lock)?;
+    let table = fingering::read(&dataset.fingering_path())?;
+    let rows = read_rows(dataset, &table, file)?;
+    Ok(plan(
+        dataset,
+        log,
+        table,
+        rows,
+        &file.display().to_string(),
+        options,
+    )?
+    .report)
 }
 
 /// What applying `file` over the committed decisions `log` changes.
 fn plan(
     dataset: &Dataset,
     log: audit::Log,
-    file: &Path,
+    mut table: Vec<NoteFingering>,
+    rows: Rows,
+    source: &str,
     options: &ApplyOptions,
 ) -> Result<Plan, ApplyError> {
     let fingering_path = dataset.fingering_path();
-    let mut table = fingering::read(&fingering_path)?;
     let Rows {
         decided: rows,
         not_reviewed,
         onsets_of_another_locale,
-    } = read_rows(dataset, &table, file)?;
+    } = rows;
     let index: HashMap<(PieceId, u32), usize> = table
         .iter()
         .enumerate()
         .map(|(i, r)| ((r.piece_id.clone(), r.note_id), i))
         .collect();
-    let mut earlier: HashMap<(PieceId, u32), Vec<&Decision>> = HashMap::new();
-    for d in log.decisions.iter().filter(|d| d.pass == options.pass) {
-        earlier
-            .entry((d.piece_id.clone(), d.note_id))
-            .or_default()
-            .push(d);
-    }
+    let standing = audit::standing(&log.decisions);
     let batch = log.next_batch;
     let mut report = ApplyReport {
         rows: rows.len() + not_reviewed,
@@ -222,13 +299,13 @@ fn plan(
                 )
             })?;
         let old = table[i].clone();
-        let before = earlier
-            .get(&(row.piece.clone(), row.note_id))
+        let before = standing
+            .get(&(row.piece.clone(), row.note_id, options.pass))
             .map(Vec::as_slice)
             .unwrap_or_default();
-        // The same as this reviewer's latest word on the note in this pass: nothing new.
-        let latest = before.iter().rev().find(|d| d.reviewer == options.reviewer);
-        if latest.is_some_and(|d| d.verdict() == row.verdict) {
+        // The same as this reviewer's standing word on the note in this pass: nothing new.
+        let mine = before.iter().find(|d| d.reviewer == options.reviewer);
+        if mine.is_some_and(|d| d.verdict() == Some(row.verdict)) {
             report.repeated += 1;
             continue;
         }
@@ -237,8 +314,8 @@ fn plan(
             .iter()
             .filter(|d| d.reviewer != options.reviewer)
             .filter_map(|d| match d.verdict() {
-                Verdict::Finger(code) => Some(code),
-                Verdict::Unsure => None,
+                Some(Verdict::Finger(code)) => Some(code),
+                _ => None,
             })
             .collect();
         let (outcome, code) = match row.verdict {
@@ -262,16 +339,19 @@ fn plan(
                     reviewed_at: Some(options.at.clone()),
                     ..old.clone()
                 };
+                if outcome == Outcome::Accepted {
+                    report.accepted += 1;
+                } else {
+                    report.changed += 1;
+                }
             }
-            Outcome::Agreed | Outcome::Unsure => {}
-            Outcome::Conflict => table[i].review = ReviewState::Conflict,
-        }
-        match outcome {
-            Outcome::Accepted => report.accepted += 1,
-            Outcome::Changed => report.changed += 1,
             Outcome::Agreed => report.agreed += 1,
-            Outcome::Conflict => report.conflicts += 1,
+            Outcome::Conflict => {
+                table[i].review = ReviewState::Conflict;
+                report.conflicts += 1;
+            }
             Outcome::Unsure => report.unsure += 1,
+            Outcome::Undone => unreachable!("a verdict is never an undo"),
         }
         decisions.push(Entry::Decision(Decision {
             batch,
@@ -285,7 +365,8 @@ fn plan(
             new_code: code,
             outcome,
             comment: row.comment.clone(),
-            file: file.display().to_string(),
+            file: source.to_string(),
+            restores: None,
         }));
     }
     Ok(Plan {
@@ -294,6 +375,92 @@ fn plan(
         decisions,
         batch,
     })
+}
+
+/// Takes back `undone`, its reviewer's standing decision on its note (`annot serve`'s undo),
+/// through the same crash-safe step as [`apply`]: the note's row as it was before (`before`,
+/// which the caller kept when the decision was made) where the decision had changed it, and an
+/// [`Outcome::Undone`] line in the log, after which the reviewer's word before that one stands
+/// again. Refused, changing nothing, where the decision is no longer the reviewer's standing
+/// word or the row has changed since (another reviewer, a later `apply`).
+pub fn undo(
+    dataset: &Dataset,
+    lock: &WriteLock,
+    undone: &Decision,
+    before: &NoteFingering,
+    source: &str,
+    at: &Timestamp,
+) -> Result<(), ApplyError> {
+    let log = audit::recover(dataset, lock)?;
+    let path = dataset.fingering_path();
+    let refuse = |why: String| ApplyError::Data(DataError::invalid(&path, why));
+    let note = (undone.piece_id.clone(), undone.note_id, undone.pass);
+    let standing = audit::standing(&log.decisions);
+    let mine = standing
+        .get(&note)
+        .and_then(|words| words.iter().find(|d| d.reviewer == undone.reviewer));
+    if mine.copied() != Some(undone) {
+        return Err(refuse(format!(
+            "note {} of piece {}: that decision is no longer {}'s latest there: nothing undone",
+            undone.note_id, undone.piece_id, undone.reviewer
+        )));
+    }
+    let mut table = fingering::read(&path)?;
+    let i = table
+        .iter()
+        .position(|r| r.piece_id == undone.piece_id && r.note_id == undone.note_id)
+        .ok_or_else(|| {
+            refuse(format!(
+                "note {} of piece {} has no fingering",
+                undone.note_id, undone.piece_id
+            ))
+        })?;
+    let now = table[i].clone();
+    if !audit::reflects(Some(&now), undone) {
+        return Err(refuse(format!(
+            "note {} of piece {} was changed since: nothing undone",
+            undone.note_id, undone.piece_id
+        )));
+    }
+    let restored = match undone.outcome {
+        Outcome::Accepted | Outcome::Changed => before.clone(),
+        Outcome::Conflict => NoteFingering {
+            review: before.review,
+            ..now.clone()
+        },
+        Outcome::Agreed | Outcome::Unsure | Outcome::Undone => now.clone(),
+    };
+    let batch = log.next_batch;
+    let entry = Decision {
+        batch,
+        piece_id: undone.piece_id.clone(),
+        note_id: undone.note_id,
+        pass: undone.pass,
+        reviewer: undone.reviewer.clone(),
+        at: at.clone(),
+        old_code: now.code,
+        old_source: now.source,
+        new_code: restored.code,
+        outcome: Outcome::Undone,
+        comment: None,
+        file: source.to_string(),
+        restores: Some(audit::Restored {
+            source: restored.source,
+            review: restored.review,
+        }),
+    };
+    table[i] = restored;
+    commit(
+        dataset,
+        lock,
+        Plan {
+            report: ApplyReport::default(),
+            table,
+            decisions: vec![Entry::Decision(entry)],
+            batch,
+        },
+    )
+    .map(|_| ())
 }
 
 /// `piece` as the dataset spells it: a spreadsheet reads an id like `001` as the number 1 and
@@ -519,7 +686,7 @@ fn read_rows(dataset: &Dataset, table: &[NoteFingering], file: &Path) -> Result<
             continue;
         }
         match verdict {
-            Some(verdict) => rows.push(Row {
+            Some(verdict) => rows.push(Decided {
                 piece,
                 note_id,
                 verdict,

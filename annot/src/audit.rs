@@ -14,7 +14,7 @@ use data_schema::lock::{ReadLock, WriteLock};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::{DataError, FingeringCode, Location, Timestamp};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::io::{BufRead, Write};
 use std::path::Path;
 
@@ -34,6 +34,20 @@ pub enum Outcome {
     /// The reviewer could not tell (`?`): recorded with its comment, the note left as it was
     /// (still queued), and no finger counted for agreement.
     Unsure,
+    /// The reviewer took back their latest decision on the note (`annot serve`'s undo): the
+    /// note is as it was before it ([`Decision::restores`]), and their word before that one
+    /// stands again.
+    Undone,
+}
+
+/// What an undo put back into the note's row, beside its code (`new_code`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Restored {
+    /// The source the row had again.
+    pub source: Source,
+    /// Its review state again.
+    pub review: ReviewState,
 }
 
 /// What a reviewer said of a note: a finger, or that they could not tell.
@@ -46,13 +60,53 @@ pub enum Verdict {
 }
 
 impl Decision {
-    /// What the reviewer said.
-    pub fn verdict(&self) -> Verdict {
+    /// What the reviewer said; `None` for an undo, which says nothing of its own.
+    pub fn verdict(&self) -> Option<Verdict> {
         match self.outcome {
-            Outcome::Unsure => Verdict::Unsure,
-            _ => Verdict::Finger(self.new_code),
+            Outcome::Unsure => Some(Verdict::Unsure),
+            Outcome::Undone => None,
+            _ => Some(Verdict::Finger(self.new_code)),
         }
     }
+}
+
+/// A note in a review pass.
+pub type NoteInPass = (PieceId, u32, ReviewPass);
+
+/// Each reviewer's standing decision on each note in each pass, the reviewers in the order
+/// they first decided it: a reviewer's latest decision stands, and an undo takes it back so
+/// that the one before stands again (or none).
+pub fn standing(decisions: &[Decision]) -> BTreeMap<NoteInPass, Vec<&Decision>> {
+    // Per note: each reviewer's decisions, an undo popping the latest.
+    type Stacks<'a> = Vec<(&'a str, Vec<&'a Decision>)>;
+    let mut stacks: BTreeMap<NoteInPass, Stacks> = BTreeMap::new();
+    for d in decisions {
+        let list = stacks
+            .entry((d.piece_id.clone(), d.note_id, d.pass))
+            .or_default();
+        let at = match list.iter().position(|(who, _)| *who == d.reviewer) {
+            Some(at) => at,
+            None => {
+                list.push((&d.reviewer, Vec::new()));
+                list.len() - 1
+            }
+        };
+        match d.outcome {
+            Outcome::Undone => {
+                list[at].1.pop();
+            }
+            _ => list[at].1.push(d),
+        }
+    }
+    stacks
+        .into_iter()
+        .map(|(note, list)| {
+            let words: Vec<&Decision> =
+                list.iter().filter_map(|(_, s)| s.last().copied()).collect();
+            (note, words)
+        })
+        .filter(|(_, words)| !words.is_empty())
+        .collect()
 }
 
 /// One reviewer's decision on one note. Every field is checked when the log is read: a line
@@ -84,8 +138,11 @@ pub struct Decision {
     /// The reviewer's comment, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub comment: Option<String>,
-    /// The review file it came from.
+    /// The review file it came from (`annot serve` for the app's).
     pub file: String,
+    /// For an undo: what the row had again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restores: Option<Restored>,
 }
 
 /// A line of the log.
@@ -173,11 +230,19 @@ fn next_batch(entries: &[Entry]) -> u64 {
 }
 
 /// Whether `row` shows `d` applied.
-fn reflects(row: Option<&NoteFingering>, d: &Decision) -> bool {
+pub(crate) fn reflects(row: Option<&NoteFingering>, d: &Decision) -> bool {
     let Some(row) = row else { return false };
     match d.outcome {
         // An unsure decision leaves the table as it was: there is nothing to see.
         Outcome::Unsure => true,
+        Outcome::Undone => {
+            row.code == d.new_code
+                && d.restores
+                    == Some(Restored {
+                        source: row.source,
+                        review: row.review,
+                    })
+        }
         Outcome::Conflict => row.review == ReviewState::Conflict,
         Outcome::Agreed => row.code == d.new_code,
         Outcome::Accepted | Outcome::Changed => {
@@ -221,17 +286,18 @@ pub struct Log {
 }
 
 impl Log {
-    /// The notes given a finger in `pass`: a reviewer's latest word on a note counts, so a
-    /// note whose only word is "unsure" is not decided (it stays in the queue).
+    /// The notes given a finger in `pass` ([`standing`]): a note whose reviewers' standing
+    /// word is only "unsure", or was undone, is not decided (it stays in the queue).
     pub fn decided_in(&self, pass: ReviewPass) -> std::collections::HashSet<(PieceId, u32)> {
-        let mut latest: HashMap<(&PieceId, u32, &str), Verdict> = HashMap::new();
-        for d in self.decisions.iter().filter(|d| d.pass == pass) {
-            latest.insert((&d.piece_id, d.note_id, &d.reviewer), d.verdict());
-        }
-        latest
+        standing(&self.decisions)
             .into_iter()
-            .filter(|(_, v)| matches!(v, Verdict::Finger(_)))
-            .map(|((piece, note, _), _)| (piece.clone(), note))
+            .filter(|((_, _, p), words)| {
+                *p == pass
+                    && words
+                        .iter()
+                        .any(|d| matches!(d.verdict(), Some(Verdict::Finger(_))))
+            })
+            .map(|((piece, note, _), _)| (piece, note))
             .collect()
     }
 }

@@ -25,5 +25,6 @@ mod picture;
 pub mod queue;
 pub mod review_file;
 mod sequence;
+pub mod serve;
 pub mod status;
 pub mod views;

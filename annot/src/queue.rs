@@ -64,12 +64,17 @@ pub struct Queue {
 /// The notes to queue: automatic proposals below the confidence threshold and, in passes
 /// r2 and r3, notes whose reviewers disagree; conflicts first, then highest expected error
 /// (1 − confidence); ties by piece, note. `decided` holds the notes with a decision in the pass
-/// already (from the audit log).
+/// already (from the audit log), left out; `first` notes to put before all others in its
+/// order, whatever their state (`annot serve`: the ones its reviewer decided, so that the app
+/// shows them done).
 pub fn select(
     dataset: &Dataset,
     options: &QueueOptions,
     decided: &HashSet<(PieceId, u32)>,
+    first: &[(PieceId, u32)],
 ) -> Result<Queue, DataError> {
+    let first: HashMap<&(PieceId, u32), usize> =
+        first.iter().enumerate().map(|(i, n)| (n, i)).collect();
     let path = dataset.fingering_path();
     if !path.exists() {
         return Err(DataError::missing(
@@ -109,7 +114,9 @@ pub fn select(
             let disputed = options.pass != ReviewPass::R1
                 && f.review == ReviewState::Conflict
                 && f.code.get() > 0;
-            if !(doubtful || disputed) || decided.contains(&(piece.clone(), note.note_id)) {
+            let id = (piece.clone(), note.note_id);
+            let rank = first.get(&id).copied();
+            if rank.is_none() && (!(doubtful || disputed) || decided.contains(&id)) {
                 continue;
             }
             let hand = f.code.hand();
@@ -141,25 +148,32 @@ pub fn select(
                     .total_cmp(&(b.0.onset_s - note.onset_s).abs())
             });
             around.truncate(AROUND_MAX);
-            queued.push(QueuedNote {
-                note: note.clone(),
-                fingering: f.clone(),
-                neighbours: [prev, next],
-                around,
-            });
+            queued.push((
+                rank,
+                QueuedNote {
+                    note: note.clone(),
+                    fingering: f.clone(),
+                    neighbours: [prev, next],
+                    around,
+                },
+            ));
         }
     }
-    // Conflicts first (reviewers already disagree), then the least confident proposals.
+    // `first` in its order; then conflicts (reviewers already disagree), then the least
+    // confident proposals.
     let priority = |q: &QueuedNote| match q.fingering.review {
         ReviewState::Conflict => -1.0,
         _ => q.fingering.confidence,
     };
-    queued.sort_by(|a, b| {
-        priority(a)
-            .total_cmp(&priority(b))
+    queued.sort_by(|(ra, a), (rb, b)| {
+        rb.is_some()
+            .cmp(&ra.is_some())
+            .then(ra.cmp(rb))
+            .then_with(|| priority(a).total_cmp(&priority(b)))
             .then_with(|| a.note.piece_id.cmp(&b.note.piece_id))
             .then(a.note.note_id.cmp(&b.note.note_id))
     });
+    let mut queued: Vec<QueuedNote> = queued.into_iter().map(|(_, q)| q).collect();
     if let Some(max) = options.max {
         queued.truncate(max);
     }
@@ -199,7 +213,7 @@ pub fn queue(
         Access::Read(lock) => audit::committed(dataset, lock)?,
     };
     let decided = log.decided_in(options.pass);
-    let queue = select(dataset, options, &decided)?;
+    let queue = select(dataset, options, &decided, &[])?;
     let views = write(
         dataset,
         access.write(),
@@ -402,7 +416,7 @@ pub(crate) fn picture_name(q: &QueuedNote) -> String {
 }
 
 /// Writes the queue's table back with `review = queued` on its unreviewed rows.
-fn mark_queued(dataset: &Dataset, queue: &Queue) -> Result<(), DataError> {
+pub(crate) fn mark_queued(dataset: &Dataset, queue: &Queue) -> Result<(), DataError> {
     let ids: HashSet<(&PieceId, u32)> = queue
         .notes
         .iter()

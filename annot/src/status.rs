@@ -137,17 +137,8 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
             _ => {}
         }
     }
-    // Per (note, pass): each reviewer's latest word, in first-decision order.
-    let mut by_note: BTreeMap<(PieceId, u32, ReviewPass), Vec<&Decision>> = BTreeMap::new();
-    for d in decisions {
-        let list = by_note
-            .entry((d.piece_id.clone(), d.note_id, d.pass))
-            .or_default();
-        match list.iter_mut().find(|e| e.reviewer == d.reviewer) {
-            Some(slot) => *slot = d,
-            None => list.push(d),
-        }
-    }
+    // Per (note, pass): each reviewer's standing word.
+    let by_note = audit::standing(decisions);
     let mut conflicts = Vec::new();
     let mut pairs = Vec::new();
     let mut comments = Vec::new();
@@ -155,8 +146,8 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         let fingers: Vec<(String, FingeringCode)> = list
             .iter()
             .filter_map(|d| match d.verdict() {
-                Verdict::Finger(code) => Some((d.reviewer.clone(), code)),
-                Verdict::Unsure => None,
+                Some(Verdict::Finger(code)) => Some((d.reviewer.clone(), code)),
+                _ => None,
             })
             .collect();
         let counts = pieces.entry(piece.to_string()).or_default();
@@ -207,6 +198,90 @@ pub fn status(rows: &[NoteFingering], decisions: &[Decision]) -> Status {
         kappa: cohen_kappa(&pairs),
         comments,
     }
+}
+
+/// `s` as a page (`annot serve`'s status): per piece and pass, kappa, conflicts, and every
+/// comment, the unsure notes first.
+pub fn html(s: &Status) -> String {
+    let esc = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+            .replace('"', "&quot;")
+    };
+    let mut out = String::from(
+        "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Review status</title>\
+         <style>body{font:14px system-ui,sans-serif;margin:2em}td,th{padding:2px 10px;text-align:right}\
+         td:first-child,th:first-child,.text td{text-align:left}tr:nth-child(even){background:#f2f2f2}</style>\
+         </head><body><h1>Review status</h1><p><a href=\"/\">back to the queue</a></p><table><tr><th>piece</th>\
+         <th>notes</th><th>automatic</th><th>queued</th><th>R1</th><th>R2</th><th>R3</th>\
+         <th>unsure</th><th>conflicts</th></tr>",
+    );
+    let row = |out: &mut String, name: &str, c: &Counts| {
+        out.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(name),
+            c.notes,
+            c.automatic,
+            c.queued,
+            c.reviewed.r1,
+            c.reviewed.r2,
+            c.reviewed.r3,
+            c.unsure.r1 + c.unsure.r2 + c.unsure.r3,
+            c.conflicts
+        ))
+    };
+    for (piece, c) in &s.pieces {
+        row(&mut out, piece, c);
+    }
+    row(&mut out, "total", &s.total);
+    out.push_str("</table>");
+    out.push_str(&match s.kappa {
+        Some(k) => format!(
+            "<p>Cohen's kappa over {} doubly reviewed notes: {k:.3}</p>",
+            s.doubly_reviewed
+        ),
+        None => "<p>No doubly reviewed notes: kappa undefined.</p>".into(),
+    });
+    out.push_str(&format!("<h2>Conflicts ({})</h2><ul>", s.conflicts.len()));
+    for c in &s.conflicts {
+        let who: Vec<String> = c
+            .decisions
+            .iter()
+            .map(|(r, code)| format!("{}: {}", esc(r), crate::review_file::short(*code)))
+            .collect();
+        out.push_str(&format!(
+            "<li>{} note {} ({}): {}</li>",
+            esc(c.piece_id.as_str()),
+            c.note_id,
+            c.pass.as_str(),
+            who.join(", ")
+        ));
+    }
+    out.push_str("</ul>");
+    let mut comments: Vec<&Comment> = s.comments.iter().collect();
+    comments.sort_by_key(|c| c.outcome != Outcome::Unsure);
+    out.push_str(&format!(
+        "<h2>Comments ({}; unsure first)</h2><table class=\"text\"><tr><th>piece</th><th>note</th>\
+         <th>pass</th><th>reviewer</th><th>said</th><th>comment</th></tr>",
+        comments.len()
+    ));
+    for c in comments {
+        let said = match c.outcome {
+            Outcome::Unsure => "unsure".to_string(),
+            _ => crate::review_file::short(c.code),
+        };
+        out.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{said}</td><td>{}</td></tr>",
+            esc(c.piece_id.as_str()),
+            c.note_id,
+            c.pass.as_str(),
+            esc(&c.reviewer),
+            esc(&c.comment)
+        ));
+    }
+    out.push_str("</table></body></html>\n");
+    out
 }
 
 /// Cohen's kappa of two raters over `pairs` of categories; `None` without pairs or when

@@ -158,6 +158,31 @@ impl<'d> Pages<'d> {
         flags: &[Vec<Flag>],
         out: &Path,
     ) -> Result<PageSummary, DataError> {
+        let (html, mut summary) = self.page(piece, motions, flags, out)?;
+        data_schema::atomic::write_bytes_atomic(out, html.as_bytes())?;
+        summary.out = out.to_path_buf();
+        Ok(summary)
+    }
+
+    /// The page [`Pages::write`] would write, as text (`annot serve` sends it); `named` is
+    /// where errors say it was for.
+    pub fn html(
+        &self,
+        piece: &PieceId,
+        motions: &[MotionSource],
+        named: &Path,
+    ) -> Result<String, DataError> {
+        Ok(self.page(piece, motions, &[], named)?.0)
+    }
+
+    /// The page's text and what it holds (`out` left empty for the caller).
+    fn page(
+        &self,
+        piece: &PieceId,
+        motions: &[MotionSource],
+        flags: &[Vec<Flag>],
+        out: &Path,
+    ) -> Result<(String, PageSummary), DataError> {
         crate::one_or_two(motions, out)?;
         let dataset = self.dataset;
         let meta = crate::find_piece(dataset, &self.pieces, piece)?;
@@ -193,9 +218,8 @@ impl<'d> Pages<'d> {
             .replace("{{IMPORTMAP}}", &self.import_map)
             .replace("{{VIEWER}}", VIEWER)
             .replace("{{DATA}}", &json);
-        data_schema::atomic::write_bytes_atomic(out, html.as_bytes())?;
-        Ok(PageSummary {
-            out: out.to_path_buf(),
+        let summary = PageSummary {
+            out: std::path::PathBuf::new(),
             piece: piece.to_string(),
             motions: data.motions.iter().map(|m| m.label.clone()).collect(),
             frames: data.motions.iter().map(|m| m.frames).max().unwrap_or(0),
@@ -203,7 +227,8 @@ impl<'d> Pages<'d> {
             out_of_range,
             flags: data.motions.iter().map(|m| m.flags.len()).sum(),
             bytes: html.len(),
-        })
+        };
+        Ok((html, summary))
     }
 }
 

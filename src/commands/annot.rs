@@ -88,6 +88,35 @@ pub enum AnnotCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Review the queue in a local web app, one key per decision (1–5, Enter, ?, ←/→, z):
+    /// each decision written at once through the same crash-safe step as `apply`.
+    Serve {
+        /// The dataset folder.
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Who reviews.
+        #[arg(long)]
+        reviewer: String,
+        /// The review pass.
+        #[arg(long, default_value = "r1", value_parser = parse_pass)]
+        pass: ReviewPass,
+        /// At most this many notes.
+        #[arg(long)]
+        max: Option<usize>,
+        /// Notes proposed with confidence below this.
+        #[arg(long, default_value_t = 0.9)]
+        below: f64,
+        /// Only these pieces.
+        #[arg(long, num_args = 1..)]
+        pieces: Vec<String>,
+        /// The port on 127.0.0.1 (0: any free one).
+        #[arg(long, default_value_t = 8080)]
+        port: u16,
+        /// Listen on this address instead (IP:PORT), e.g. to review from another machine of
+        /// a network you trust: the app has no passwords.
+        #[arg(long)]
+        listen: Option<std::net::SocketAddr>,
+    },
     /// Review progress per piece and in total: automatic, queued, reviewed per pass,
     /// conflicts, and Cohen's kappa between reviewers.
     Status {
@@ -251,6 +280,49 @@ pub fn run(command: AnnotCommand) -> CommandResult {
                     report.onsets_of_another_locale
                 );
             }
+            Ok(())
+        }
+        AnnotCommand::Serve {
+            dataset,
+            reviewer,
+            pass,
+            max,
+            below,
+            pieces,
+            port,
+            listen,
+        } => {
+            let dataset = Dataset::open(&dataset)?;
+            let reviewer = reviewer.trim().to_string();
+            if reviewer.is_empty() {
+                return Err("--reviewer: give the reviewer's name".into());
+            }
+            let pieces = pieces
+                .iter()
+                .map(|p| PieceId::new(p).map_err(|e| format!("--pieces {p}: {e}")))
+                .collect::<Result<Vec<_>, _>>()?;
+            let root = dataset.root().display().to_string();
+            let options = annot::serve::ServeOptions {
+                reviewer: reviewer.clone(),
+                pass,
+                below,
+                max,
+                pieces,
+                listen: listen.unwrap_or_else(|| {
+                    std::net::SocketAddr::from((std::net::Ipv4Addr::LOCALHOST, port))
+                }),
+            };
+            let server = annot::serve::Server::bind(dataset, options)?;
+            outln!(
+                "reviewing {} queued notes of {root} (pass {}) as {reviewer}: open {}",
+                server.queued(),
+                pass.as_str(),
+                server.url()
+            );
+            outln!(
+                "  every decision is on disk when the page shows it; Ctrl-C stops (nothing is lost)"
+            );
+            server.run()?;
             Ok(())
         }
         AnnotCommand::Status { dataset, json } => {

@@ -1,7 +1,8 @@
 // Tipiano's viewer: one piece's keys and hands, played back from the data embedded in the page.
 // Piano frame (metres, X front–back, Y along the keyboard, Z up) drawn in three.js's Y-up frame
 // as (x, z, −y), as in the glTF export. The page keeps its state in #tipiano-state (JSON) for
-// the tests and anyone scripting it; `#t=12.5` opens it at that time.
+// the tests and anyone scripting it; `#t=12.5` opens it at that time. `window.tipianoViewer`
+// lets a page that holds this one in a frame (`annot serve`) seek, step and play a stretch.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
@@ -202,6 +203,18 @@ function render() {
     label.style.top = ((1 - v.y) / 2 * h) + 'px';
   }
   for (let i = used; i < labelPool.length; i++) labelPool[i].hidden = true;
+  // Marked fingers (`&mark=8:proposed,7:runner-up`), a tag over each fingertip.
+  marks.forEach((mk, i) => {
+    const hand = mk.code <= 5 ? 0 : 1;
+    const s = first ? first.joints.indexOf(4 * ((mk.code - 1) % 5 + 1)) : -1;
+    const p = s >= 0 ? first.hands[hand].points[s] : null;
+    mk.el.hidden = !p;
+    if (!p) return;
+    const v = toScene(p[0] + first.offsetX, p[1], p[2] - 0.004).project(camera);
+    mk.el.style.left = ((v.x + 1) / 2 * w) + 'px';
+    mk.el.style.top = ((1 - v.y) / 2 * h) + 'px';
+    mk.el.style.transform = `translate(-50%, ${i === 0 ? 20 : 40}%)`;
+  });
   document.getElementById('readout').textContent = `t = ${t.toFixed(2)} s · frame ${current} / ${frames - 1}`;
   document.getElementById('scrub').value = String(current);
   const names = active.map((n) => data.keys[n.key].name).sort();
@@ -213,11 +226,13 @@ function render() {
 }
 
 let playing = false, speed = 1, startWall = 0, startFrame = 0;
+let stopFrame = null;
 function tick(now) {
   if (playing) {
     const f = startFrame + Math.floor((now - startWall) / 1000 * speed / frameS);
-    current = Math.min(f, frames - 1);
-    if (current === frames - 1) setPlaying(false);
+    const last = stopFrame === null ? frames - 1 : Math.min(stopFrame, frames - 1);
+    current = Math.min(f, last);
+    if (current === last) { setPlaying(false); stopFrame = null; }
     render();
   }
   requestAnimationFrame(tick);
@@ -244,7 +259,36 @@ function fromHash() {
   }
   const m = /(?:^|[#&])t=([0-9.]+)/.exec(location.hash);
   if (m) seekSeconds(parseFloat(m[1]));
+  // `&look=x,y,z` (piano metres): the camera close on that point, from the front and above,
+  // near enough that a hand there fills the view.
+  const lk = /(?:^|[#&])look=(-?[0-9.]+),(-?[0-9.]+),(-?[0-9.]+)/.exec(location.hash);
+  if (lk) {
+    const [x, y, z] = lk.slice(1, 4).map(parseFloat);
+    controls.target.copy(toScene(x, y, z));
+    camera.position.copy(toScene(x + (frontIsLow ? -0.24 : 0.24), y, z + 0.2));
+    controls.update();
+  }
+  const mk = /(?:^|[#&])mark=([0-9:,A-Za-z-]+)/.exec(location.hash);
+  marks.forEach((old) => old.el.remove());
+  marks.length = 0;
+  for (const [i, part] of (mk ? mk[1].split(',') : []).entries()) {
+    const [code, name] = part.split(':');
+    const el = document.createElement('div');
+    el.className = 'mark';
+    el.style.background = i === 0 ? '#2e7d32' : '#ef6c00';
+    el.textContent = name || '';
+    labels.appendChild(el);
+    marks.push({ code: parseInt(code, 10), el });
+  }
+  render();
 }
+const marks = [];
+window.tipianoViewer = {
+  seek: (seconds) => { setPlaying(false); seekSeconds(seconds); },
+  step: (n) => { setPlaying(false); current = Math.max(0, Math.min(frames - 1, current + n)); render(); },
+  play: (from, to) => { seekSeconds(from); stopFrame = Math.round(to / frameS); setPlaying(true); },
+  playing: () => playing,
+};
 
 document.getElementById('play').onclick = () => setPlaying(!playing);
 const scrub = document.getElementById('scrub');
