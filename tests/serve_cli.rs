@@ -26,12 +26,17 @@ fn extracted(dir: &Path) -> PathBuf {
     root
 }
 
-/// `annot serve` on a free port, and the address it printed.
+/// `annot serve` for ann on a free port, and the address it printed.
 fn serve(root: &Path) -> (Child, String) {
+    serve_as(root, "ann")
+}
+
+/// [`serve`] for `reviewer`.
+fn serve_as(root: &Path, reviewer: &str) -> (Child, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_tipiano"))
         .args(["annot", "serve", "--dataset"])
         .arg(root)
-        .args(["--reviewer", "ann", "--port", "0", "--max", "20"])
+        .args(["--reviewer", reviewer, "--port", "0", "--max", "20"])
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -192,8 +197,51 @@ fn the_review_app_records_what_its_own_page_sends_and_refuses_everything_else() 
     );
     assert_eq!(status, 400, "{answer}");
     assert!(answer.contains("hand's (notes.parquet)"), "{answer}");
-    child.kill().unwrap();
-    child.wait().unwrap();
+    // A second reviewer's app, started now, has the note ann decided first, with her word,
+    // and ben's agreeing finger is recorded as agreement.
+    let (mut ben, ben_address) = serve_as(&root, "ben");
+    let ben_own = [("Host", ben_address.as_str())];
+    let (_, ben_page) = request(&ben_address, "GET", "/", &ben_own, "");
+    let ben_token = {
+        let at = ben_page.find("\"token\":\"").unwrap() + 9;
+        ben_page[at..at + 32].to_string()
+    };
+    assert_ne!(ben_token, token, "each server its own token");
+    let (_, ben_queue) = request(&ben_address, "GET", "/api/queue", &ben_own, "");
+    let ben_queue: serde_json::Value = serde_json::from_str(&ben_queue).unwrap();
+    assert_eq!(ben_queue["notes"][0]["note"], first["note"]);
+    assert_eq!(
+        ben_queue["notes"][0]["others"][0]["reviewer"], "ann",
+        "{ben_queue}"
+    );
+    let ben_origin = format!("http://{ben_address}");
+    let ben_mine = [
+        ("Host", ben_address.as_str()),
+        ("Origin", ben_origin.as_str()),
+        ("X-Tipiano-Token", ben_token.as_str()),
+    ];
+    let (status, answer) = request(
+        &ben_address,
+        "POST",
+        "/api/decide",
+        &ben_mine,
+        r#"{"index": 0, "verdict": "ok"}"#,
+    );
+    assert_eq!(status, 200, "{answer}");
+    assert!(answer.contains("\"outcome\":\"agreed\""), "{answer}");
+    for server in [&mut child, &mut ben] {
+        server.kill().unwrap();
+        server.wait().unwrap();
+    }
+    let status = tipiano(&[
+        "annot",
+        "status",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--json",
+    ]);
+    let status: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
+    assert_eq!(status["doubly_reviewed"], 1, "{status}");
     let rows = fingering::read(&dataset.fingering_path()).unwrap();
     let row = rows
         .iter()

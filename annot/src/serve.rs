@@ -40,6 +40,9 @@ pub const UNDO_DEPTH: usize = 10;
 /// The largest request body read, bytes (a decision with its comment is well under 1 KB).
 const MAX_BODY: usize = 64 * 1024;
 
+/// How long a decision waits for the dataset's lock before saying who holds it.
+const LOCK_WAIT: std::time::Duration = std::time::Duration::from_secs(3);
+
 /// The log's name for the app's decisions (a review file's are named by its path).
 const SOURCE: &str = "annot serve";
 
@@ -102,19 +105,22 @@ impl Server {
         let queue = {
             let lock = WriteLock::acquire(&dataset, "tipiano annot serve")?;
             let log = audit::recover(&dataset, &lock)?;
-            // The notes this reviewer decided in the pass come first, in the order decided,
-            // so that the app shows them done after a restart; then the queue as ranked.
+            // The notes decided in the pass come first, in the order first decided (this
+            // reviewer's, so that the app shows them done after a restart; another's, for a
+            // second opinion), then the queue as ranked.
             let standing = audit::standing(&log.decisions);
             let stands = |d: &audit::Decision| {
                 standing
                     .get(&(d.piece_id.clone(), d.note_id, d.pass))
                     .is_some_and(|words| words.iter().any(|w| std::ptr::eq(*w, d)))
             };
+            let mut seen = std::collections::HashSet::new();
             let first: Vec<(PieceId, u32)> = log
                 .decisions
                 .iter()
-                .filter(|d| d.reviewer == options.reviewer && d.pass == options.pass && stands(d))
+                .filter(|d| d.pass == options.pass && stands(d))
                 .map(|d| (d.piece_id.clone(), d.note_id))
+                .filter(|note| seen.insert(note.clone()))
                 .collect();
             let queue = queue::select(
                 &dataset,
@@ -525,8 +531,7 @@ impl Server {
             at: Timestamp::now(),
         };
         let mut undo = self.undo.lock().unwrap_or_else(|p| p.into_inner());
-        let lock =
-            WriteLock::acquire(&self.dataset, "tipiano annot serve").map_err(Failure::data)?;
+        let lock = self.lock()?;
         let recorded =
             apply::decide(&self.dataset, &lock, row, SOURCE, &options).map_err(Failure::data)?;
         drop(lock);
@@ -544,13 +549,26 @@ impl Server {
         )
     }
 
+    /// The dataset's lock, waited for a moment: another reviewer's server, or an `apply`,
+    /// holds it for the few milliseconds of their own write.
+    fn lock(&self) -> Result<WriteLock, Failure> {
+        let deadline = std::time::Instant::now() + LOCK_WAIT;
+        loop {
+            match WriteLock::acquire(&self.dataset, "tipiano annot serve") {
+                Ok(lock) => return Ok(lock),
+                Err(e) if WriteLock::is_read_only_error(&e) => return Err(Failure::data(e)),
+                Err(e) if std::time::Instant::now() >= deadline => return Err(Failure::data(e)),
+                Err(_) => std::thread::sleep(std::time::Duration::from_millis(10)),
+            }
+        }
+    }
+
     fn undo(&self) -> Result<Value, Failure> {
         let mut undo = self.undo.lock().unwrap_or_else(|p| p.into_inner());
         let Some(last) = undo.last() else {
             return Err(Failure::Bad("nothing to undo".into()));
         };
-        let lock =
-            WriteLock::acquire(&self.dataset, "tipiano annot serve").map_err(Failure::data)?;
+        let lock = self.lock()?;
         apply::undo(
             &self.dataset,
             &lock,
