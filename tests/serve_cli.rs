@@ -289,8 +289,8 @@ fn a_review_in_a_browser_with_keys_only_survives_kills_and_is_recorded_exactly()
         serde_json::from_slice(&std::fs::read(&log_path).unwrap()).unwrap();
     // Measured, said, not asserted as timings.
     eprintln!(
-        "review app: key to disk {} ms, the server's write {} ms, page open {} ms",
-        log["key_to_disk_ms"], log["server_write_ms"], log["opened_ms"]
+        "review app: key to disk {} ms, key to the page's answer {} ms, the server's write {} ms, page open {} ms",
+        log["key_to_disk_ms"], log["key_to_answer_ms"], log["server_write_ms"], log["opened_ms"]
     );
     assert_eq!(log["review_keypresses"], 20);
     assert!(log["keypresses"].as_u64().unwrap() <= 45, "{log}");

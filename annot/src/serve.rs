@@ -542,11 +542,19 @@ impl Server {
                 undo.remove(0);
             }
         }
-        // How long the server took to have it on disk (the page adds the way there and back).
+        // How long the server took to have it on disk, and when it was (ms since 1970, the
+        // clock the page's key times can be read against on the same machine).
         let write_ms = started.elapsed().as_secs_f64() * 1000.0;
-        Ok(
-            json!({"index": i, "outcome": outcome, "repeated": outcome.is_none(), "write_ms": write_ms}),
-        )
+        let on_disk_at_ms = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64() * 1000.0);
+        Ok(json!({
+            "index": i,
+            "outcome": outcome,
+            "repeated": outcome.is_none(),
+            "write_ms": write_ms,
+            "on_disk_at_ms": on_disk_at_ms,
+        }))
     }
 
     /// The dataset's lock, waited for a moment: another reviewer's server, or an `apply`,

@@ -75,7 +75,7 @@ const plan = notes.map((n, k) => {
   return { key: '?', verdict: '?', outcome: 'unsure' };
 });
 let keypresses = 0;
-const timings = [], writes = [];
+const timings = [], writes = [], onDisk = [];
 const press = async (key) => { keypresses += 1; await page.keyboard.press(key); };
 let fingers = 0, unsure = 0;
 for (const [k, step] of plan.entries()) {
@@ -91,6 +91,7 @@ for (const [k, step] of plan.entries()) {
   if (step.outcome) {
     timings.push(after.timings_ms[after.timings_ms.length - 1]);
     writes.push(after.write_ms[after.write_ms.length - 1]);
+    onDisk.push(after.on_disk_ms[after.on_disk_ms.length - 1]);
   }
   if (step.outcome === 'unsure') unsure += 1; else if (step.outcome) fingers += 1;
   if (k < 10) {
@@ -162,9 +163,11 @@ writeFileSync(logPath, JSON.stringify({
   notes: notes.map((n, k) => ({ piece: n.piece, note: n.note, proposed: n.proposed, verdict: plan[k].verdict, outcome: plan[k].outcome })),
   review_keypresses: reviewKeys,
   keypresses,
-  // From the key to the page holding the server's answer that the decision is on disk, and
-  // the server's part of it (the request read, the lock, the log, the table, the commit).
-  key_to_disk_ms: timings,
+  // From the key to the decision on disk (the server's clock at its commit against the key's
+  // time, one machine), to the page holding the server's answer, and the server's part (the
+  // request read, the lock, the log, the table, the commit).
+  key_to_disk_ms: onDisk,
+  key_to_answer_ms: timings,
   server_write_ms: writes,
   opened_ms,
   refused,

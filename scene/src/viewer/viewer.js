@@ -78,7 +78,10 @@ function hands(motion, index) {
 }
 
 const motions = data.motions.map((m, index) => {
-  const bytes = Uint8Array.from(atob(m.data), (c) => c.charCodeAt(0));
+  // A plain loop: Uint8Array.from with a function takes seconds on a long piece's millions.
+  const text = atob(m.data);
+  const bytes = new Uint8Array(text.length);
+  for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
   const values = new Int16Array(bytes.buffer);
   return { ...m, index, values, hands: hands(m, index) };
 });
