@@ -292,7 +292,8 @@ fn a_review_in_a_browser_with_keys_only_survives_kills_and_is_recorded_exactly()
         "review app: key to disk {} ms, key to the page's answer {} ms, the server's write {} ms, page open {} ms",
         log["key_to_disk_ms"], log["key_to_answer_ms"], log["server_write_ms"], log["opened_ms"]
     );
-    assert_eq!(log["review_keypresses"], 20);
+    // 20 decisions and skips, and `c` and Enter around the one comment (its words typed).
+    assert_eq!(log["review_keypresses"], 22);
     assert!(log["keypresses"].as_u64().unwrap() <= 45, "{log}");
 
     // fingering.parquet holds exactly the decisions made: 5 changed and 10 accepted by ann,
@@ -337,6 +338,12 @@ fn a_review_in_a_browser_with_keys_only_survives_kills_and_is_recorded_exactly()
         ],
         [5, 11, 6, 4],
         "{audit}"
+    );
+    let comment = serde_json::to_string(&log["comment"]).unwrap();
+    assert_eq!(
+        audit.matches(&format!("\"comment\":{comment}")).count(),
+        2,
+        "the unsure note's comment, made again after the undo: {audit}"
     );
     let decisions = audit.matches("\"kind\":\"decision\"").count();
     assert_eq!(audit.matches("\"kind\":\"commit\"").count(), decisions);

@@ -1,7 +1,8 @@
 // `tipiano annot serve` in Debian's Chromium, driven by keys only (run by tests/serve_cli.rs).
 // Usage: node review_app.mjs TIPIANO DATASET CHROMIUM LOG.json [SCREENSHOT.png]
 //
-// Reviews the 20 most doubtful notes: changes 5, accepts 10, skips 2, marks 3 unsure; kills the
+// Reviews the 20 most doubtful notes: changes 5, accepts 10, skips 2, marks 3 unsure (the first
+// with a comment, typed after `c`); kills the
 // server with SIGKILL after each of the first 10 decisions (checking with `annot status` that
 // every decision made so far is on disk) and starts it again; undoes four decisions and makes
 // them again; tries to post from another origin and without the token. Writes what it did and
@@ -76,11 +77,18 @@ const plan = notes.map((n, k) => {
 });
 let keypresses = 0;
 const timings = [], writes = [], onDisk = [];
+const COMMENT = "can't tell: thumb or 2?";
 const press = async (key) => { keypresses += 1; await page.keyboard.press(key); };
 let fingers = 0, unsure = 0;
 for (const [k, step] of plan.entries()) {
   const before = await state();
   if (before.index !== k) fail(`note ${k}: the app shows note ${before.index}`);
+  // The first unsure note says why: `c`, the words, Enter keep the comment for the decision.
+  if (k === 17) {
+    await press('c');
+    await page.keyboard.type(COMMENT);
+    await press('Enter');
+  }
   await press(step.key);
   // The app has moved on once the decision is on disk.
   await page.waitForFunction((k) => {
@@ -124,6 +132,11 @@ if ((await state()).index !== 14) fail(`the last undo shows note ${(await state(
 for (const [k, key] of [[14, 'Enter'], [15, 'ArrowRight'], [16, 'ArrowRight'], [17, '?'], [18, '?'], [19, '?']]) {
   const s = await state();
   if (s.index !== k) fail(`redo: the app shows note ${s.index}, not ${k}`);
+  if (k === 17) {
+    await press('c');
+    await page.keyboard.type(COMMENT);
+    await press('Enter');
+  }
   await press(key);
   await page.waitForFunction((k) => {
     const s = JSON.parse(document.getElementById('tipiano-review').textContent || '{}');
@@ -132,6 +145,9 @@ for (const [k, key] of [[14, 'Enter'], [15, 'ArrowRight'], [16, 'ArrowRight'], [
 }
 const final = status();
 if (final.reviewed.r1 !== 15 || final.unsure.r1 !== 3) fail(`after redoing: ${JSON.stringify(final)}`);
+// The status page lists the unsure note with its comment.
+const statusPage = await page.evaluate(() => fetch('/status').then((r) => r.text()));
+if (!statusPage.includes('thumb or 2?') || !statusPage.includes('unsure')) fail(`the status page lacks the comment: ${statusPage}`);
 
 // Another origin cannot post decisions, with the token or without; nor can a request without it.
 const token = await page.evaluate(() => JSON.parse(document.getElementById('config').textContent).token);
@@ -162,6 +178,7 @@ await browser.close();
 writeFileSync(logPath, JSON.stringify({
   notes: notes.map((n, k) => ({ piece: n.piece, note: n.note, proposed: n.proposed, verdict: plan[k].verdict, outcome: plan[k].outcome })),
   review_keypresses: reviewKeys,
+  comment: COMMENT,
   keypresses,
   // From the key to the decision on disk (the server's clock at its commit against the key's
   // time, one machine), to the page holding the server's answer, and the server's part (the
