@@ -500,12 +500,6 @@ impl Server {
                     .ok()
                     .and_then(Finger::from_number)
                     .ok_or_else(|| Failure::Bad(format!("`{other}` is not a finger")))?;
-                if item.queued.note.hand.is_some_and(|h| h != hand) {
-                    return Err(Failure::Bad(format!(
-                        "note {} of piece {} is the {} hand's (notes.parquet): give a finger of that hand",
-                        item.queued.note.note_id, item.queued.note.piece_id, item.hand
-                    )));
-                }
                 Verdict::Finger(FingeringCode::of(hand, finger))
             }
             None => {
@@ -514,6 +508,15 @@ impl Server {
                 ));
             }
         };
+        // As `apply` checks a file's rows: a finger (accepted or given) of the note's own hand.
+        if let (Verdict::Finger(code), Some(hand)) = (verdict, item.queued.note.hand)
+            && code.hand() != Some(hand)
+        {
+            return Err(Failure::Bad(format!(
+                "note {} of piece {} is the {hand} hand's (notes.parquet): give a finger of that hand",
+                item.queued.note.note_id, item.queued.note.piece_id
+            )));
+        }
         let comment = request["comment"]
             .as_str()
             .map(str::trim)
