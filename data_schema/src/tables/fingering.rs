@@ -26,7 +26,12 @@ pub const COLUMNS: [ColumnSpec; 11] = [
         false,
         "how sure the source is, 0..=1 (1 for truth and human)",
     ),
-    col("source", "utf8", false, "truth | rule | model | human"),
+    col(
+        "source",
+        "utf8",
+        false,
+        "truth | rule | model | auto | human",
+    ),
     col(
         "review",
         "utf8",
@@ -343,6 +348,16 @@ struct CoreRow {
     review: ReviewState,
 }
 
+/// `a, b or c`: the values an error names, from the enumeration itself.
+fn one_of<T: Copy>(values: &[T], name: fn(T) -> &'static str) -> String {
+    let names: Vec<&str> = values.iter().map(|&v| name(v)).collect();
+    match names.as_slice() {
+        [] => String::new(),
+        [only] => (*only).to_string(),
+        [rest @ .., last] => format!("{} or {last}", rest.join(", ")),
+    }
+}
+
 /// The columns of [`CoreRow`], validated: note ids, codes 0..=10, known sources and states,
 /// unique `(piece_id, note_id)`.
 fn read_core(t: &Table) -> Result<Vec<CoreRow>, DataError> {
@@ -350,11 +365,16 @@ fn read_core(t: &Table) -> Result<Vec<CoreRow>, DataError> {
     let ids = t.required_ints("note_id")?;
     let codes = t.required_ints("code")?;
     let sources = t.parse_strings("source", |s| {
-        Source::parse(s).ok_or_else(|| format!("`{s}` is not truth, rule, model or human"))
+        Source::parse(s)
+            .ok_or_else(|| format!("`{s}` is not {}", one_of(Source::ALL, Source::as_str)))
     })?;
     let reviews = t.parse_strings("review", |s| {
-        ReviewState::parse(s)
-            .ok_or_else(|| format!("`{s}` is not unreviewed, queued, reviewed or conflict"))
+        ReviewState::parse(s).ok_or_else(|| {
+            format!(
+                "`{s}` is not {}",
+                one_of(ReviewState::ALL, ReviewState::as_str)
+            )
+        })
     })?;
     let rows = (0..t.height())
         .map(|row| {
@@ -505,4 +525,29 @@ pub fn chosen(dataset: &crate::dataset::Dataset, choice: Choice) -> Result<Finge
             )
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `dataset schema` prints these meanings: they list the values the code writes, `auto`
+    /// among them (it once said `truth | rule | model | human`).
+    #[test]
+    fn the_schema_and_the_errors_name_the_code_s_own_values() {
+        let meaning = |name: &str| COLUMNS.iter().find(|c| c.name == name).unwrap().meaning;
+        let listed = |names: Vec<&str>| names.join(" | ");
+        assert_eq!(
+            meaning("source"),
+            listed(Source::ALL.iter().map(|s| s.as_str()).collect())
+        );
+        assert_eq!(
+            meaning("review"),
+            listed(ReviewState::ALL.iter().map(|s| s.as_str()).collect())
+        );
+        assert_eq!(
+            one_of(Source::ALL, Source::as_str),
+            "truth, rule, model, auto or human"
+        );
+    }
 }
