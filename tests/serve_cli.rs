@@ -50,6 +50,12 @@ fn serve_as(root: &Path, reviewer: &str) -> (Child, String) {
     (child, address)
 }
 
+/// The token a page of the app carries (32 hex digits in its configuration).
+fn token_of(page: &str) -> String {
+    let at = page.find("\"token\":\"").unwrap() + 9;
+    page[at..at + 32].to_string()
+}
+
 /// One HTTP/1.1 request to `address`, its status and body.
 fn request(
     address: &str,
@@ -88,10 +94,7 @@ fn the_review_app_records_what_its_own_page_sends_and_refuses_everything_else() 
     let own = [("Host", address.as_str())];
     let (status, page) = request(&address, "GET", "/", &own, "");
     assert_eq!(status, 200);
-    let token = {
-        let at = page.find("\"token\":\"").unwrap() + 9;
-        page[at..at + 32].to_string()
-    };
+    let token = token_of(&page);
     let (status, queue) = request(&address, "GET", "/api/queue", &own, "");
     assert_eq!(status, 200);
     let queue: serde_json::Value = serde_json::from_str(&queue).unwrap();
@@ -202,10 +205,7 @@ fn the_review_app_records_what_its_own_page_sends_and_refuses_everything_else() 
     let (mut ben, ben_address) = serve_as(&root, "ben");
     let ben_own = [("Host", ben_address.as_str())];
     let (_, ben_page) = request(&ben_address, "GET", "/", &ben_own, "");
-    let ben_token = {
-        let at = ben_page.find("\"token\":\"").unwrap() + 9;
-        ben_page[at..at + 32].to_string()
-    };
+    let ben_token = token_of(&ben_page);
     assert_ne!(ben_token, token, "each server its own token");
     let (_, ben_queue) = request(&ben_address, "GET", "/api/queue", &ben_own, "");
     let ben_queue: serde_json::Value = serde_json::from_str(&ben_queue).unwrap();

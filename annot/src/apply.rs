@@ -155,17 +155,7 @@ pub fn apply(
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    let log = audit::recover(dataset, lock)?;
-    let table = fingering::read(&dataset.fingering_path())?;
-    let rows = read_rows(dataset, &table, file)?;
-    let plan = plan(
-        dataset,
-        log,
-        table,
-        rows,
-        &file.display().to_string(),
-        options,
-    )?;
+    let plan = plan_file(dataset, audit::recover(dataset, lock)?, file, options)?;
     commit(dataset, lock, plan)
 }
 
@@ -243,18 +233,27 @@ pub fn check(
     file: &Path,
     options: &ApplyOptions,
 ) -> Result<ApplyReport, ApplyError> {
-    let log = audit::committed(dataset, lock)?;
+    Ok(plan_file(dataset, audit::committed(dataset, lock)?, file, options)?.report)
+}
+
+/// What applying the review file `file` over the committed decisions `log` changes: its rows
+/// read and validated against the table as it stands, then planned.
+fn plan_file(
+    dataset: &Dataset,
+    log: audit::Log,
+    file: &Path,
+    options: &ApplyOptions,
+) -> Result<Plan, ApplyError> {
     let table = fingering::read(&dataset.fingering_path())?;
     let rows = read_rows(dataset, &table, file)?;
-    Ok(plan(
+    plan(
         dataset,
         log,
         table,
         rows,
         &file.display().to_string(),
         options,
-    )?
-    .report)
+    )
 }
 
 /// What applying `file` over the committed decisions `log` changes.

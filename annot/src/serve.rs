@@ -23,7 +23,7 @@ use crate::status;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::keyboard::Keyboard;
 use data_schema::lock::{ReadLock, WriteLock};
-use data_schema::tables::fingering::{Choice, ReviewPass};
+use data_schema::tables::fingering::Choice;
 use data_schema::tables::motion::Motion;
 use data_schema::{DataError, Finger, FingeringCode, Hand, Joint, Timestamp};
 use serde_json::{Value, json};
@@ -51,14 +51,8 @@ const SOURCE: &str = "annot serve";
 pub struct ServeOptions {
     /// Who reviews.
     pub reviewer: String,
-    /// The pass.
-    pub pass: ReviewPass,
-    /// Queue the notes proposed with confidence below this (as `annot queue --below`).
-    pub below: f64,
-    /// At most this many.
-    pub max: Option<usize>,
-    /// Only these pieces (all when empty).
-    pub pieces: Vec<PieceId>,
+    /// Which notes, as `annot queue` chooses them (`views` is not used).
+    pub queue: QueueOptions,
     /// Where to listen.
     pub listen: SocketAddr,
 }
@@ -95,13 +89,7 @@ impl Server {
     /// Chooses the queue (marking its notes `queued`, under the dataset's lock, as `annot
     /// queue` does) and binds `options.listen`.
     pub fn bind(dataset: Dataset, options: ServeOptions) -> Result<Server, DataError> {
-        let queue_options = QueueOptions {
-            pass: options.pass,
-            below: options.below,
-            max: options.max,
-            pieces: options.pieces.clone(),
-            views: false,
-        };
+        let pass = options.queue.pass;
         let queue = {
             let lock = WriteLock::acquire(&dataset, "tipiano annot serve")?;
             let log = audit::recover(&dataset, &lock)?;
@@ -118,16 +106,11 @@ impl Server {
             let first: Vec<(PieceId, u32)> = log
                 .decisions
                 .iter()
-                .filter(|d| d.pass == options.pass && stands(d))
+                .filter(|d| d.pass == pass && stands(d))
                 .map(|d| (d.piece_id.clone(), d.note_id))
                 .filter(|note| seen.insert(note.clone()))
                 .collect();
-            let queue = queue::select(
-                &dataset,
-                &queue_options,
-                &log.decided_in(options.pass),
-                &first,
-            )?;
+            let queue = queue::select(&dataset, &options.queue, &log.decided_in(pass), &first)?;
             queue::mark_queued(&dataset, &queue)?;
             queue
         };
@@ -309,7 +292,7 @@ impl Server {
         let config = json!({
             "token": self.token,
             "reviewer": self.options.reviewer,
-            "pass": self.options.pass.as_str(),
+            "pass": self.options.queue.pass.as_str(),
             "dataset": self.dataset.root().display().to_string(),
             "undo_depth": UNDO_DEPTH,
         });
@@ -327,7 +310,11 @@ impl Server {
             .enumerate()
             .map(|(i, item)| {
                 let q = &item.queued;
-                let key = (q.note.piece_id.clone(), q.note.note_id, self.options.pass);
+                let key = (
+                    q.note.piece_id.clone(),
+                    q.note.note_id,
+                    self.options.queue.pass,
+                );
                 let words = standing.get(&key).map(Vec::as_slice).unwrap_or_default();
                 let word = |d: &audit::Decision| match d.verdict() {
                     Some(Verdict::Finger(code)) => short(code),
@@ -530,7 +517,7 @@ impl Server {
         };
         let options = ApplyOptions {
             reviewer: self.options.reviewer.clone(),
-            pass: self.options.pass,
+            pass: self.options.queue.pass,
             at: Timestamp::now(),
         };
         let mut undo = self.undo.lock().unwrap_or_else(|p| p.into_inner());

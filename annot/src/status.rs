@@ -28,6 +28,11 @@ impl PerPass {
         }
     }
 
+    /// All passes together.
+    pub fn total(&self) -> usize {
+        self.r1 + self.r2 + self.r3
+    }
+
     fn get_mut(&mut self, pass: ReviewPass) -> &mut usize {
         match pass {
             ReviewPass::R1 => &mut self.r1,
@@ -227,7 +232,7 @@ pub fn html(s: &Status) -> String {
             c.reviewed.r1,
             c.reviewed.r2,
             c.reviewed.r3,
-            c.unsure.r1 + c.unsure.r2 + c.unsure.r3,
+            c.unsure.total(),
             c.conflicts
         ))
     };

@@ -10,12 +10,47 @@ use annot::extract::{self, ExtractOptions, ExtractReport};
 use annot::queue::{self, QueueOptions};
 use annot::review_file::short;
 use annot::status;
-use clap::Subcommand;
+use clap::{Args, Subcommand};
 use data_schema::Timestamp;
 use data_schema::dataset::{Dataset, MotionSource, PieceId};
 use data_schema::lock::{Access, ReadLock, WriteLock};
 use data_schema::tables::fingering::{Choice, ReviewPass};
 use std::path::PathBuf;
+
+/// Which notes a review queue holds: `annot queue`'s and `annot serve`'s, one set of options.
+#[derive(Args)]
+pub struct Selection {
+    /// The review pass (a queue file leaves out the notes already decided in it).
+    #[arg(long, default_value = "r1", value_parser = parse_pass)]
+    pass: ReviewPass,
+    /// At most this many notes.
+    #[arg(long)]
+    max: Option<usize>,
+    /// Notes proposed with confidence below this.
+    #[arg(long, default_value_t = 0.9)]
+    below: f64,
+    /// Only these pieces.
+    #[arg(long, num_args = 1..)]
+    pieces: Vec<String>,
+}
+
+impl Selection {
+    /// The queue's options, `views` beside them.
+    fn options(self, views: bool) -> Result<QueueOptions, String> {
+        let pieces = self
+            .pieces
+            .iter()
+            .map(|p| PieceId::new(p).map_err(|e| format!("--pieces {p}: {e}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(QueueOptions {
+            pass: self.pass,
+            below: self.below,
+            max: self.max,
+            pieces,
+            views,
+        })
+    }
+}
 
 #[derive(Subcommand)]
 pub enum AnnotCommand {
@@ -46,18 +81,8 @@ pub enum AnnotCommand {
         /// The review file to write.
         #[arg(long)]
         out: PathBuf,
-        /// The pass: notes already decided in it are left out.
-        #[arg(long, default_value = "r1", value_parser = parse_pass)]
-        pass: ReviewPass,
-        /// At most this many notes.
-        #[arg(long)]
-        max: Option<usize>,
-        /// Notes proposed with confidence below this.
-        #[arg(long, default_value_t = 0.9)]
-        below: f64,
-        /// Only these pieces.
-        #[arg(long, num_args = 1..)]
-        pieces: Vec<String>,
+        #[command(flatten)]
+        selection: Selection,
         /// Also a viewer page per queued piece among the pictures (as `tipiano view` writes
         /// it: the captured motion, fingers numbered by the proposals) and `index.html` there,
         /// linking each queued note to its page a second before its onset.
@@ -97,18 +122,8 @@ pub enum AnnotCommand {
         /// Who reviews.
         #[arg(long)]
         reviewer: String,
-        /// The review pass.
-        #[arg(long, default_value = "r1", value_parser = parse_pass)]
-        pass: ReviewPass,
-        /// At most this many notes.
-        #[arg(long)]
-        max: Option<usize>,
-        /// Notes proposed with confidence below this.
-        #[arg(long, default_value_t = 0.9)]
-        below: f64,
-        /// Only these pieces.
-        #[arg(long, num_args = 1..)]
-        pieces: Vec<String>,
+        #[command(flatten)]
+        selection: Selection,
         /// The port on 127.0.0.1 (0: any free one).
         #[arg(long, default_value_t = 8080)]
         port: u16,
@@ -175,24 +190,11 @@ pub fn run(command: AnnotCommand) -> CommandResult {
         AnnotCommand::Queue {
             dataset,
             out,
-            pass,
-            max,
-            below,
-            pieces,
+            selection,
             view,
         } => {
             let dataset = Dataset::open(&dataset)?;
-            let pieces = pieces
-                .iter()
-                .map(|p| PieceId::new(p).map_err(|e| format!("--pieces {p}: {e}")))
-                .collect::<Result<Vec<_>, _>>()?;
-            let options = QueueOptions {
-                pass,
-                below,
-                max,
-                pieces,
-                views: view,
-            };
+            let options = selection.options(view)?;
             let access = Access::acquire(&dataset, "tipiano annot queue")?;
             let report = queue::queue(&dataset, &access, &options, &out)?;
             outln!(
@@ -285,10 +287,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
         AnnotCommand::Serve {
             dataset,
             reviewer,
-            pass,
-            max,
-            below,
-            pieces,
+            selection,
             port,
             listen,
         } => {
@@ -297,17 +296,12 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             if reviewer.is_empty() {
                 return Err("--reviewer: give the reviewer's name".into());
             }
-            let pieces = pieces
-                .iter()
-                .map(|p| PieceId::new(p).map_err(|e| format!("--pieces {p}: {e}")))
-                .collect::<Result<Vec<_>, _>>()?;
+            let queue = selection.options(false)?;
+            let pass = queue.pass;
             let root = dataset.root().display().to_string();
             let options = annot::serve::ServeOptions {
                 reviewer: reviewer.clone(),
-                pass,
-                below,
-                max,
-                pieces,
+                queue,
                 listen: listen.unwrap_or_else(|| {
                     std::net::SocketAddr::from((std::net::Ipv4Addr::LOCALHOST, port))
                 }),
@@ -403,7 +397,7 @@ fn print_status(s: &status::Status) {
             c.reviewed.r1,
             c.reviewed.r2,
             c.reviewed.r3,
-            c.unsure.r1 + c.unsure.r2 + c.unsure.r3,
+            c.unsure.total(),
             c.conflicts
         )
     };
