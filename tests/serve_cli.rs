@@ -178,6 +178,21 @@ fn the_review_app_records_what_its_own_page_sends_and_refuses_everything_else() 
     let (status, answer) = request(&address, "POST", "/api/decide", &mine, decision);
     assert_eq!(status, 200, "{answer}");
     assert!(answer.contains("\"outcome\":\"accepted\""), "{answer}");
+    // A request the page would never send is refused by what is wrong with it.
+    for (body, expected) in [
+        ("not json", "not JSON"),
+        (
+            r#"{"index": 999, "verdict": "ok"}"#,
+            "not a note of the queue",
+        ),
+        (r#"{"index": 1, "verdict": "X9"}"#, "`X9` is not a decision"),
+        (r#"{"index": 1, "verdict": "R9"}"#, "`R9` is not a finger"),
+        (r#"{"index": 1}"#, "give `ok`, `?` or a finger"),
+    ] {
+        let (status, answer) = request(&address, "POST", "/api/decide", &mine, body);
+        assert_eq!(status, 400, "{body}: {answer}");
+        assert!(answer.contains(expected), "{body}: {answer}");
+    }
     // A finger of the other hand than notes.parquet gives the note is refused, saying so.
     let second = &queue["notes"][1];
     let hands = data_schema::tables::notes::read(&dataset.notes_path()).unwrap();
