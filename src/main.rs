@@ -81,7 +81,7 @@ fn long_version() -> &'static str {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Err(e) = data_schema::signals::clean_up_on_signals() {
+    if let Err(e) = data_schema::durable::signals::clean_up_on_signals() {
         // Not fatal: without it a signal's leftovers are swept by the next run instead.
         eprintln!(
             "warning: cannot watch for signals ({e}); an interrupted run may leave temporary files until the next"

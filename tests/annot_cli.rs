@@ -5,7 +5,7 @@
 use crate::common::{accept_blank_rows, assert_fails, stderr, stdout, tipiano};
 use data_schema::Hand;
 use data_schema::dataset::Dataset;
-use data_schema::lock::WriteLock;
+use data_schema::durable::lock::WriteLock;
 use data_schema::tables::fingering::{self, Source};
 use data_schema::tables::frame_fingering;
 use data_schema::tables::notes;

@@ -142,7 +142,7 @@ fn dataset_check_names_the_file_and_row_of_a_cross_table_problem() {
 fn dataset_check_refuses_motion_of_the_wrong_length() {
     let dir = tempfile::tempdir().unwrap();
     let dataset = write_tiny_dataset(dir.path());
-    let p1 = data_schema::dataset::PieceId::new("p1").unwrap();
+    let p1 = data_schema::PieceId::new("p1").unwrap();
     let motion = data_schema::tables::motion::read(&dataset.motion_path(&p1)).unwrap();
     let short = data_schema::tables::motion::Motion::new(
         motion.joints().to_vec(),
@@ -167,4 +167,69 @@ fn dataset_schema_lists_every_table() {
     assert_eq!(tables["notes.parquet"][4]["name"], "pitch");
     assert_eq!(tables["fingering.parquet"][2]["name"], "code");
     assert!(tables["metadata.csv"].as_array().unwrap().len() == 8);
+    // Once left out: the prior, and the windows file Rust writes for the trainer.
+    assert_eq!(tables["prior.parquet"][4]["name"], "basis");
+    assert_eq!(
+        tables["windows.parquet (synth windows --out)"][0]["name"],
+        "piece_id"
+    );
+}
+
+/// Every table file the workflow writes is what `dataset schema` says, read back by pyarrow:
+/// the columns in order and of the contract's types. Writers name their columns from the
+/// same lists the schema prints; this holds the two equal on files, written by every step
+/// from `corpus generate` to `synth windows`.
+#[test]
+fn every_table_written_is_the_schema_s() {
+    let Some(python) = crate::common::python_with(&["pyarrow"]) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let root = crate::common::mozart_corpus(dir.path());
+    let r = root.to_str().unwrap();
+    let windows = dir.path().join("windows.parquet");
+    for args in [
+        vec!["annot", "extract", "--dataset", r],
+        vec!["annot", "boundaries", "--dataset", r],
+        vec!["annot", "frames", "--dataset", r],
+        vec!["split", "--dataset", r, "--ratios", "1/0/0"],
+        vec!["prior", "build", "--dataset", r],
+        vec![
+            "synth",
+            "windows",
+            "--dataset",
+            r,
+            "--out",
+            windows.to_str().unwrap(),
+        ],
+    ] {
+        let out = tipiano(&args);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    }
+    let schema = dir.path().join("schema.json");
+    std::fs::write(&schema, tipiano(&["dataset", "schema", "--json"]).stdout).unwrap();
+    let checked = crate::common::run_python(
+        &python,
+        "tests/schema_with_pyarrow.py",
+        &[schema.as_os_str(), root.as_os_str(), windows.as_os_str()],
+    );
+    let mut checked: Vec<&str> = checked.lines().collect();
+    checked.sort();
+    assert_eq!(
+        checked,
+        [
+            "boundaries.parquet",
+            "fingering.parquet",
+            "frames/<piece>.parquet",
+            "metadata.csv",
+            "motion/<piece>.parquet",
+            "notes.parquet",
+            "prior.parquet",
+            "splits.csv",
+            "truth/<piece>.parquet",
+            "truth_boundaries.parquet",
+            "truth_fingering.parquet",
+            "windows.parquet (synth windows --out)",
+        ]
+    );
 }

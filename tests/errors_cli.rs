@@ -10,7 +10,9 @@ fn an_io_error_is_printed_once() {
     let root = dir.path().join("tiny");
     write_tiny_dataset(&root);
     let r = root.to_str().unwrap();
+    // A folder that exists, without the piece's file.
     let nowhere = dir.path().join("no-such-motion");
+    std::fs::create_dir(&nowhere).unwrap();
     let out = tipiano(&[
         "metrics",
         "f1",

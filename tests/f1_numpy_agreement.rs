@@ -4,7 +4,8 @@
 //! thresholds) and notes at random times.
 
 use crate::common::{stderr, stdout, tipiano};
-use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{DataSource, Dataset, DatasetInfo};
 use data_schema::mesh::PianoMesh;
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::motion::{self, Motion};

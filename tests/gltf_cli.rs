@@ -3,7 +3,8 @@
 //! down exactly while its note sounds.
 
 use crate::common::{assert_fails, mozart_corpus, node_with, stderr, tipiano};
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::{motion, notes};
 use data_schema::{Hand, Joint};
 use gltf_json as json;
@@ -199,7 +200,9 @@ fn a_piece_exports_as_a_valid_gltf_whose_joints_and_keys_move_as_the_data_say() 
         f,
     ];
     assert_fails(&tipiano(&unknown), 1, &["metadata.csv", "nocturne"]);
+    // A folder of motion without the piece's file.
     let missing = dir.path().join("nowhere");
+    std::fs::create_dir(&missing).unwrap();
     let m = missing.to_str().unwrap();
     let absent = [
         "export",

@@ -427,7 +427,7 @@ fn a_furelise_release_as_published_imports_joints_as_stored() {
     // Joints as stored, moved down with the meshes: the pressing thumb 4 mm into C4, at the
     // key's centre line (the fixture's numbers, not the importer's).
     let motion = data_schema::tables::motion::read(
-        &dataset.motion_path(&data_schema::dataset::PieceId::new("000").unwrap()),
+        &dataset.motion_path(&data_schema::PieceId::new("000").unwrap()),
     )
     .unwrap();
     let thumb = motion

@@ -2,7 +2,8 @@
 //! that every count is known.
 
 use crate::common::{assert_fails, stderr, stdout, tipiano};
-use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{DataSource, Dataset, DatasetInfo};
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
@@ -292,15 +293,26 @@ fn bad_arguments_and_missing_files_are_clear_errors() {
     assert!(stderr(&out).contains("give both thresholds"));
     let out = tipiano(&["metrics", "f1", "--dataset", d, "--split", "test"]);
     assert_fails(&out, 1, &["no splits.csv"]);
+    // A misspelt motion is not taken for a folder: refused with the choices before any work.
+    let out = tipiano(&["metrics", "f1", "--dataset", d, "--motion", "captued"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("`captued` is not captured, truth, synthesized or a folder that exists"),
+        "{}",
+        stderr(&out)
+    );
+    // A folder without the piece's file names the file.
+    let empty = dir.path().join("pred");
+    std::fs::create_dir(&empty).unwrap();
     let out = tipiano(&[
         "metrics",
         "f1",
         "--dataset",
         d,
         "--motion",
-        "/nonexistent/pred",
+        empty.to_str().unwrap(),
     ]);
-    assert_fails(&out, 1, &["/nonexistent/pred/p1.parquet"]);
+    assert_fails(&out, 1, &["pred/p1.parquet"]);
 }
 
 #[test]

@@ -40,7 +40,7 @@ def main(midi, root, piece):
         (r["pitch"], r["onset_s"], r["offset_s"]) for r in table if r["piece_id"] == piece
     )
     assert len(got) == len(expected), (len(got), len(expected))
-    for (p, on, off), (q, on2, off2) in zip(expected, got):
+    for (p, on, off), (q, on2, off2) in zip(expected, got, strict=False):
         assert p == q, (p, on, q, on2)
         assert abs(on - on2) < 1e-3, (p, on, on2)
         assert abs((off - on) - (off2 - on2)) < 1e-3, (p, on, off - on, off2 - on2)

@@ -93,7 +93,7 @@ fn synth_never_writes_over_a_datasets_motion_nor_a_folder_it_did_not_make() {
                 &[
                     &format!("`{own}` of the dataset"),
                     owner,
-                    "even with --force",
+                    "not even to be replaced",
                 ],
             );
         }
@@ -227,7 +227,7 @@ fn outputs_never_replace_a_datasets_own_files_and_read_only_commands_write_nothi
             "tipiano import",
         ),
     ] {
-        assert_fails(&tipiano(&args), 1, &[owner, "even with --force"]);
+        assert_fails(&tipiano(&args), 1, &[owner, "not even to be replaced"]);
     }
     assert_eq!(snapshot(&root), before, "no table was replaced");
     // An output that exists is replaced only with --force.
@@ -894,9 +894,9 @@ fn messages_say_what_is_wrong_and_who_holds_what() {
     let f = file.to_str().unwrap();
     // Another command writing the same --out: refused before the work, naming it.
     let out = d.join("out");
-    let held = data_schema::output::claim(
+    let held = data_schema::durable::output::claim(
         &out,
-        data_schema::output::Output::Dataset,
+        data_schema::durable::output::Output::Dataset,
         false,
         "tipiano synth --midi",
     )
@@ -956,7 +956,7 @@ fn messages_say_what_is_wrong_and_who_holds_what() {
             page.to_str().unwrap(),
         ]),
         1,
-        &["no captured motion of piece tune", "--motion synthesized"],
+        &["no captured motion of piece tune", "synthesized motion of the piece", "--motion"],
     );
     // A fingering CSV saved by a spreadsheet of another locale, with a .CSV extension; a note
     // fingered twice is said to be.

@@ -887,3 +887,102 @@ fn sign(dir: &Path, name: &str) {
     card["sha256"] = onnx::store::sha256(&onnx).into();
     std::fs::write(&card_path, card.to_string()).unwrap();
 }
+
+/// Every sub-stage is scored from memory as the cascade makes it; `--keep-stages` writes them
+/// too, and `metrics` scoring each kept folder from the disk gives the report's row to the
+/// last digit: the in-memory scores are the files' scores. Without it only the output is
+/// written, and a rerun that no longer keeps them takes the earlier run's `stages/` away.
+#[test]
+fn kept_stages_score_from_the_disk_as_their_rows_scored_in_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let piece = test_piece(&root);
+    let out = dir.path().join("s3");
+    let report = json(&synth(&root, &out, &["--stage", "3", "--keep-stages"]));
+    let stages = out.join("stages");
+    let kept: Vec<String> = {
+        let mut names: Vec<String> = std::fs::read_dir(&stages)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(kept, ["stage-1", "stage-2.1", "stage-2.2", "stage-2.3"]);
+    assert!(
+        out.join(format!("{piece}.parquet")).is_file(),
+        "Stage 3 is the output"
+    );
+    let rows = report["rows"].as_array().unwrap();
+    let row = |label: &str| rows.iter().find(|r| r["method"] == label).unwrap();
+    let r = root.to_str().unwrap();
+    for (folder, label) in [
+        ("stage-1", "Stage 1"),
+        ("stage-2.1", "Stage 2.1"),
+        ("stage-2.3", "Stage 2.3"),
+    ] {
+        let motion = stages.join(folder);
+        assert!(motion.join(format!("{piece}.parquet")).is_file());
+        let m = motion.to_str().unwrap();
+        let f1 = json(&tipiano(&[
+            "metrics",
+            "f1",
+            "--dataset",
+            r,
+            "--split",
+            "test",
+            "--motion",
+            m,
+            "--json",
+        ]));
+        for figure in ["precision", "recall", "f1"] {
+            assert_eq!(
+                f1["summary"]["both"][figure],
+                row(label)["f1"][figure],
+                "{label}: key-contact {figure}"
+            );
+        }
+        let pose = json(&tipiano(&[
+            "metrics",
+            "pose",
+            "--dataset",
+            r,
+            "--split",
+            "test",
+            "--motion",
+            m,
+            "--json",
+        ]));
+        assert_eq!(
+            pose["tip_mm"],
+            row(label)["vs_reference"]["tip_mm"],
+            "{label}: fingertip error"
+        );
+    }
+    let f1 = json(&tipiano(&[
+        "metrics",
+        "f1",
+        "--dataset",
+        r,
+        "--split",
+        "test",
+        "--motion",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(f1["summary"]["both"]["f1"], row("Stage 3")["f1"]["f1"]);
+
+    json(&synth(&root, &out, &["--stage", "3", "--force"]));
+    assert!(
+        !stages.exists(),
+        "a stages/ of another run is not left beside new motion"
+    );
+    let plain = dir.path().join("plain");
+    json(&synth(&root, &plain, &["--stage", "2"]));
+    let written: Vec<String> = std::fs::read_dir(&plain)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    assert_eq!(written, [format!("{piece}.parquet")], "the output alone");
+}

@@ -4,7 +4,7 @@
 
 use crate::extract::Proposal;
 use data_schema::Hand;
-use data_schema::dataset::PieceId;
+use data_schema::PieceId;
 use data_schema::tables::fingering::Fingerings;
 use data_schema::tables::metadata::PieceMeta;
 use std::collections::{BTreeMap, HashMap};

@@ -5,8 +5,9 @@ use crate::audit::{self, Decision, Entry, Outcome, Verdict};
 use crate::review_file::{
     Identity, Mark, REQUIRED, from_cell, parse_finger, parse_hand, parse_mark, short,
 };
-use data_schema::dataset::{Dataset, PieceId};
-use data_schema::lock::{ReadLock, WriteLock};
+use data_schema::PieceId;
+use data_schema::dataset::Dataset;
+use data_schema::durable::lock::{ReadLock, WriteLock};
 use data_schema::tables::csv_io::{self, Leniency};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::tables::notes;

@@ -8,9 +8,10 @@
 //! accordingly. Either way the dataset holds exactly the old or exactly the new state, and the
 //! log says which.
 
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::Dataset;
+use data_schema::durable::lock::{ReadLock, WriteLock};
 use data_schema::input::Cap;
-use data_schema::lock::{ReadLock, WriteLock};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::{DataError, FingeringCode, Location, Timestamp};
 use serde::{Deserialize, Serialize};

@@ -6,7 +6,8 @@
 //! of them does not chop a gesture up, and minimum durations so that a finger dipping for a
 //! moment is not a gesture. Gestures closer than [`MIN_GAP_S`] are merged.
 
-use data_schema::dataset::{MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::MotionSource;
 use data_schema::tables::boundaries::Gesture;
 use data_schema::tables::fingering::Source;
 use data_schema::tables::motion::Motion;
@@ -241,7 +242,7 @@ pub fn score(
 /// reviewer has decided (`source = human`) exactly as it is.
 pub fn merge(
     dataset: &data_schema::dataset::Dataset,
-    _lock: &data_schema::lock::WriteLock,
+    _lock: &data_schema::durable::lock::WriteLock,
     detected: Vec<Gesture>,
 ) -> Result<usize, data_schema::DataError> {
     use data_schema::tables::boundaries;
@@ -298,7 +299,7 @@ pub struct BoundaryReport {
 /// and merges them into `boundaries.parquet` ([`merge`]).
 pub fn run(
     dataset: &data_schema::dataset::Dataset,
-    lock: &data_schema::lock::WriteLock,
+    lock: &data_schema::durable::lock::WriteLock,
     pieces: &[data_schema::tables::metadata::PieceMeta],
     tick: impl Fn() + Sync,
 ) -> Result<BoundaryReport, data_schema::DataError> {

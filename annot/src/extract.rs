@@ -9,9 +9,10 @@ use crate::accuracy::{self, Accuracy};
 use crate::assign::{self, CHORD_S, GroupNote};
 use crate::evidence::{Evidence, Scorer};
 use crate::sequence::{self, SequenceNote};
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
+use data_schema::durable::lock::WriteLock;
 use data_schema::keyboard::Keyboard;
-use data_schema::lock::WriteLock;
 use data_schema::parallel::map_pieces;
 use data_schema::tables::fingering::{self, Choice, NoteFingering, ReviewState, Source};
 use data_schema::tables::metadata::PieceMeta;
@@ -215,6 +216,15 @@ fn chords(
 pub struct ExtractOptions {
     /// Captured motion (the real task) or, to check the rules, the truth.
     pub motion: MotionSource,
+}
+
+/// From the captured motion: the real task.
+impl Default for ExtractOptions {
+    fn default() -> ExtractOptions {
+        ExtractOptions {
+            motion: MotionSource::Captured,
+        }
+    }
 }
 
 /// The proposals of every piece, in `pieces` order.

@@ -1,6 +1,7 @@
 //! The per-frame fingering matrix of each piece, from notes and a chosen fingering.
 
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::Dataset;
 use data_schema::tables::fingering::{self, Choice, Fingerings};
 use data_schema::tables::frame_fingering::{self, FrameFingering};
 use data_schema::tables::metadata::PieceMeta;

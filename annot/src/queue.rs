@@ -4,11 +4,12 @@
 use crate::audit;
 use crate::picture;
 use crate::review_file::{COLUMNS, Identity, clock, confidence, short, to_cell};
-use data_schema::atomic::write_atomic;
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
+use data_schema::durable::atomic::write_atomic;
+use data_schema::durable::lock::{Access, WriteLock};
+use data_schema::durable::output::{Output, claim};
 use data_schema::keyboard::Keyboard;
-use data_schema::lock::{Access, WriteLock};
-use data_schema::output::{Output, claim};
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::notes::{self, Note};
@@ -259,7 +260,7 @@ pub fn write(
     let pictures = pictures_dir(out);
     // Its pictures may join those of another queue of the same name.
     let _pictures = claim(&pictures, Output::Folder, true, command)?;
-    let staging = data_schema::staging::folder_beside(&pictures, ".tipiano-staging-")?;
+    let staging = data_schema::durable::staging::folder_beside(&pictures, ".tipiano-staging-")?;
     draw_pictures(dataset, pieces, queue, staging.path())?;
     let views = if views {
         Some(crate::views::write(dataset, queue, staging.path())?)
@@ -337,7 +338,7 @@ impl Published {
 /// Moves the drawn pictures to `pictures`: the whole folder by one rename, or file by file
 /// into a folder of that name that is there already.
 fn publish_pictures(
-    staging: &data_schema::staging::StagingFolder,
+    staging: &data_schema::durable::staging::StagingFolder,
     pictures: &Path,
 ) -> Result<Published, DataError> {
     staging.finish(|drawn| {

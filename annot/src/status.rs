@@ -1,8 +1,9 @@
 //! Where review stands: per piece and in total, and how far reviewers agree.
 
 use crate::audit::{self, Decision, Outcome, Verdict};
-use data_schema::dataset::{Dataset, PieceId};
-use data_schema::lock::ReadLock;
+use data_schema::PieceId;
+use data_schema::dataset::Dataset;
+use data_schema::durable::lock::ReadLock;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState};
 use data_schema::{DataError, FingeringCode, Missing};
 use std::collections::{BTreeMap, HashMap, HashSet};

@@ -10,7 +10,8 @@
 
 use crate::queue::{Queue, picture_name};
 use data_schema::DataError;
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::Choice;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -79,7 +80,7 @@ pub fn write(dataset: &Dataset, queue: &Queue, dir: &Path) -> Result<ViewsSummar
         ));
     }
     html.push_str("</table>\n</body></html>\n");
-    data_schema::atomic::write_bytes_atomic(&dir.join(INDEX), html.as_bytes())?;
+    data_schema::durable::atomic::write_bytes_atomic(&dir.join(INDEX), html.as_bytes())?;
     summary.bytes += html.len();
     Ok(summary)
 }

@@ -13,11 +13,12 @@ use crate::noise::{NoiseModel, demand_factors};
 use crate::performer::{HandPerformer, Press};
 use crate::rng::Rng;
 use ::fingering::planner::{PlanNote, Rules, plan_with};
-use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{DataSource, Dataset, DatasetInfo};
+use data_schema::durable::staging::{build_dataset, piece_id_for};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
 use data_schema::parallel::map_pieces;
-use data_schema::staging::{build_dataset, piece_id_for};
 use data_schema::tables::boundaries::{self, Gesture};
 use data_schema::tables::fingering::{self, NoteFingering, Source};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
@@ -47,6 +48,23 @@ pub struct CorpusOptions {
     pub midi: Vec<PathBuf>,
     /// The period recorded for MIDI pieces (a MIDI file does not say).
     pub midi_period: Period,
+}
+
+/// The FürElise-sized corpus the shipped networks were trained on: 153 pieces (about ten
+/// hours) by 15 pianists, seed 0, the calibrated capture noise. `corpus generate` and `demo`
+/// both start from it.
+impl Default for CorpusOptions {
+    fn default() -> CorpusOptions {
+        CorpusOptions {
+            pieces: 153,
+            pianists: 15,
+            seed: 0,
+            noise: Some(NoiseModel::furelise()),
+            noise_name: "furelise".into(),
+            midi: Vec::new(),
+            midi_period: Period::Classical,
+        }
+    }
 }
 
 /// What a run produced.

@@ -95,5 +95,5 @@ pub fn encode(notes: &[PlayedNote]) -> Vec<u8> {
 
 /// Writes `notes` to `path` atomically.
 pub fn write(path: &Path, notes: &[PlayedNote]) -> Result<(), DataError> {
-    data_schema::atomic::write_bytes_atomic(path, &encode(notes))
+    data_schema::durable::atomic::write_bytes_atomic(path, &encode(notes))
 }

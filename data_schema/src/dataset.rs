@@ -1,4 +1,4 @@
-//! The dataset directory: where each table lives, `dataset.json`, and piece identifiers.
+//! The dataset directory: where each table lives, and `dataset.json`.
 //!
 //! ```text
 //! DIR/dataset.json            name, schema_version, fps, source, provenance
@@ -14,63 +14,17 @@
 //! DIR/midi/<piece>.mid        the performance as MIDI
 //! ```
 
-use crate::atomic::write_bytes_atomic;
+use crate::durable::atomic::write_bytes_atomic;
 use crate::error::Missing;
 use crate::mesh::PianoMesh;
 use crate::tables::metadata::{self, PieceMeta};
 use crate::tables::motion::{self, Motion};
 use crate::tables::splits::{self, Split};
 use crate::units::FrameRate;
-use crate::{DataError, ErrorKind, Joint, Location, SCHEMA_VERSION};
+use crate::{DataError, ErrorKind, Joint, Location, PieceId, SCHEMA_VERSION};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
-use std::fmt;
 use std::path::{Path, PathBuf};
-
-/// A piece's identifier: 1–64 characters of `A-Z a-z 0-9 _ - .`, not starting with a dot, so
-/// that it can name the piece's files (`motion/<piece>.parquet`) on every platform. Shared, so
-/// that the 300 000 notes of a corpus hold 153 strings, not 300 000.
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct PieceId(std::sync::Arc<str>);
-
-impl Serialize for PieceId {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.serialize_str(&self.0)
-    }
-}
-
-/// Checked as [`PieceId::new`] checks.
-impl<'de> Deserialize<'de> for PieceId {
-    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<PieceId, D::Error> {
-        let text = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
-        PieceId::new(&text).map_err(serde::de::Error::custom)
-    }
-}
-
-impl PieceId {
-    /// A checked identifier.
-    pub fn new(id: &str) -> Result<PieceId, String> {
-        let ok_char = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
-        if id.is_empty() || id.len() > 64 || id.starts_with('.') || !id.chars().all(ok_char) {
-            Err(format!(
-                "`{id}` is not a piece id (1–64 of A-Z a-z 0-9 _ - ., not starting with a dot)"
-            ))
-        } else {
-            Ok(PieceId(id.into()))
-        }
-    }
-
-    /// The identifier.
-    pub fn as_str(&self) -> &str {
-        &self.0
-    }
-}
-
-impl fmt::Display for PieceId {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
 
 /// Where a dataset's data came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -155,13 +109,13 @@ pub mod files {
     pub const FRAMES_DIR: &str = "frames";
     /// MIDI, one file per piece.
     pub const MIDI_DIR: &str = "midi";
-    /// Held by the command changing the annotation tables (see [`crate::lock`]).
+    /// Held by the command changing the annotation tables (see [`crate::durable::lock`]).
     pub const LOCK: &str = ".tipiano.lock";
     /// `prior.json`, the description written together with `prior.parquet`.
     pub const PRIOR_JSON: &str = "prior.json";
 
     /// A dataset's own files and folders, each with the command that writes it: never an
-    /// output a user names, even with `--force` ([`crate::output`]). A name ending in `*` is a
+    /// output a user names, even with `--force` ([`crate::durable::output`]). A name ending in `*` is a
     /// prefix (`prior.*`: the prior's pair and anything a user might call after it; `.tipiano*`:
     /// locks, commits and staging folders).
     pub const OWNED: &[(&str, &str)] = &[
@@ -228,6 +182,16 @@ impl MotionSource {
             "truth" => MotionSource::Truth,
             "synthesized" => MotionSource::Synthesized,
             path => MotionSource::Dir(PathBuf::from(path)),
+        }
+    }
+
+    /// The text [`MotionSource::parse`] reads as this source, for a command to repeat.
+    pub fn text(&self) -> String {
+        match self {
+            MotionSource::Captured => "captured".into(),
+            MotionSource::Truth => "truth".into(),
+            MotionSource::Synthesized => "synthesized".into(),
+            MotionSource::Dir(dir) => dir.display().to_string(),
         }
     }
 
@@ -506,19 +470,21 @@ impl Dataset {
         .into_iter()
         .find(|(s, _)| s != source && s.path(self, &piece.piece_id).exists());
         let instead = match other {
-            Some((_, name)) => {
-                format!("; it has {name} motion of the piece: give `--motion {name}`")
-            }
+            Some((_, name)) => format!("; it has {name} motion of the piece: read that"),
             None => String::new(),
         };
-        Err(DataError::invalid(
+        let error = DataError::invalid(
             &path,
             format!(
                 "the dataset has no {} of piece {} (the file is missing){instead}",
                 source.label(),
                 piece.piece_id
             ),
-        ))
+        );
+        Err(match other {
+            Some(_) => error.decided_by(crate::Setting::Motion),
+            None => error,
+        })
     }
 
     /// `motion`, read from `path`, refused unless it has the frames `metadata.csv` gives.
@@ -565,15 +531,6 @@ impl Dataset {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn piece_ids_must_be_safe_file_names() {
-        assert!(PieceId::new("001").is_ok());
-        assert!(PieceId::new("sim-042_v2.1").is_ok());
-        for bad in ["", "../etc", "a/b", ".hidden", "a b", "é"] {
-            assert!(PieceId::new(bad).is_err(), "{bad:?}");
-        }
-    }
 
     #[test]
     fn dataset_json_round_trips_and_is_never_overwritten() {

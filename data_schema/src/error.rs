@@ -72,6 +72,25 @@ pub enum Missing {
     Prior,
 }
 
+/// A choice of the caller's that decides an error: replacing what exists, going on despite a
+/// check. The library's message says what is wrong and that it must be asked for; the command
+/// line names the flag that asks ([`DataError::setting`]), so no library names a flag.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Setting {
+    /// Replacing an output that exists.
+    Force,
+    /// Scoring pieces the networks were trained or validated on.
+    AllowLeakage,
+    /// The stage of the cascade to run.
+    Stage,
+    /// The pieces of a release to import.
+    Pieces,
+    /// Importing motion the plausibility check against the key meshes refuses.
+    SkipPlausibility,
+    /// Which of a dataset's motions a command reads.
+    Motion,
+}
+
 /// A problem with one file of a dataset, with enough context to find and fix it.
 #[derive(Debug)]
 pub struct DataError {
@@ -83,6 +102,8 @@ pub struct DataError {
     pub field: Option<String>,
     /// What went wrong.
     pub kind: ErrorKind,
+    /// The caller's choice that would change the outcome, where one would.
+    pub setting: Option<Setting>,
 }
 
 impl DataError {
@@ -93,6 +114,7 @@ impl DataError {
             location: None,
             field: None,
             kind: kind.into(),
+            setting: None,
         }
     }
 
@@ -130,6 +152,17 @@ impl DataError {
     pub fn in_field(mut self, field: impl Into<String>) -> DataError {
         self.field = Some(field.into());
         self
+    }
+
+    /// The same error, decided by the caller's `setting`.
+    pub fn decided_by(mut self, setting: Setting) -> DataError {
+        self.setting = Some(setting);
+        self
+    }
+
+    /// The caller's choice that would change the outcome, where one would.
+    pub fn setting(&self) -> Option<Setting> {
+        self.setting
     }
 }
 

@@ -16,7 +16,7 @@
 //! Value types that cannot hold an invalid value ([`Key`], [`Hand`], [`Finger`],
 //! [`FingeringCode`], [`Joint`]), the standard keyboard and its meshes ([`keyboard`], [`mesh`]),
 //! the on-disk dataset contract ([`dataset`], [`tables`]) with validating readers and atomic
-//! writers ([`atomic`]). Nothing here decides *behaviour* (how to annotate, score or
+//! writers ([`durable`]). Nothing here decides *behaviour* (how to annotate, score or
 //! synthesise): that lives in the crates above, which depend on this one and never the reverse.
 //!
 //! The one design decision worth knowing: readers validate everything they load and fail with a
@@ -24,38 +24,34 @@
 //! trust the values it is handed.
 #![deny(missing_docs)]
 
-pub mod atomic;
-pub mod contain;
 pub mod dataset;
+pub mod durable;
 mod error;
 pub mod hand;
 pub mod input;
 pub mod joint;
 pub mod key;
 pub mod keyboard;
-mod leftovers;
-pub mod lock;
 pub mod mesh;
-pub mod output;
+pub mod panics;
 pub mod parallel;
 mod parquet_io;
 mod parquet_pages;
 pub mod per_hand;
+mod piece_id;
 pub mod quantile;
-pub mod signals;
-pub mod staging;
 pub mod tables;
 pub mod timestamp;
-pub mod together;
 pub mod units;
 pub mod validate;
 
-pub use error::{DataError, ErrorKind, Location, Missing};
+pub use error::{DataError, ErrorKind, Location, Missing, Setting};
 pub use hand::{Finger, FingeringCode, Hand};
 pub use joint::{Joint, Segment};
 pub use key::Key;
 pub use parquet_io::write_batches;
 pub use per_hand::PerHand;
+pub use piece_id::PieceId;
 pub use timestamp::Timestamp;
 
 /// Version of the on-disk contract described in `data_schema/README.md`. Stored in

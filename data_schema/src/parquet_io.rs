@@ -1,7 +1,7 @@
 //! Parquet reading and writing for the tables: schema metadata, atomic writes, and typed column
 //! access that turns every surprise into a [`DataError`] naming file, row and column.
 
-use crate::atomic::write_atomic;
+use crate::durable::atomic::write_atomic;
 use crate::{DataError, ErrorKind, Location, SCHEMA_VERSION};
 use polars::prelude::*;
 use std::io::{Read, Seek, SeekFrom};
@@ -127,14 +127,12 @@ pub(crate) fn read_table_columns(
     let file = crate::input::open(path, CAP)?;
     let length = file.metadata().map_err(|e| DataError::file(path, e))?.len();
     let pages = file.try_clone().map_err(|e| DataError::file(path, e))?;
-    crate::contain::catching(|| decode(path, file, pages, length, table, keep)).map_err(
-        |panic| {
-            DataError::file(
-                path,
-                ErrorKind::Format(format!("the Parquet decoder failed on it ({panic})")),
-            )
-        },
-    )?
+    crate::panics::catching(|| decode(path, file, pages, length, table, keep)).map_err(|panic| {
+        DataError::file(
+            path,
+            ErrorKind::Format(format!("the Parquet decoder failed on it ({panic})")),
+        )
+    })?
 }
 
 /// [`read_table`] of a file held in memory (a prior built into the program); `path` names it
@@ -142,7 +140,7 @@ pub(crate) fn read_table_columns(
 pub(crate) fn read_table_bytes(path: &Path, bytes: &[u8], table: &str) -> Result<Table, DataError> {
     let (reader, pages) = (std::io::Cursor::new(bytes), std::io::Cursor::new(bytes));
     let length = bytes.len() as u64;
-    crate::contain::catching(|| decode(path, reader, pages, length, table, &|_| true)).map_err(
+    crate::panics::catching(|| decode(path, reader, pages, length, table, &|_| true)).map_err(
         |panic| {
             DataError::file(
                 path,
@@ -501,12 +499,12 @@ impl Table {
 
     /// Piece ids of column `name`, parsed once per run of equal values (tables hold a piece's
     /// rows together) and shared.
-    pub fn piece_ids(&self, name: &str) -> Result<Vec<crate::dataset::PieceId>, DataError> {
-        let mut last: Option<crate::dataset::PieceId> = None;
+    pub fn piece_ids(&self, name: &str) -> Result<Vec<crate::PieceId>, DataError> {
+        let mut last: Option<crate::PieceId> = None;
         self.parse_strings(name, |s| match &last {
             Some(id) if id.as_str() == s => Ok(id.clone()),
             _ => {
-                let id = crate::dataset::PieceId::new(s)?;
+                let id = crate::PieceId::new(s)?;
                 last = Some(id.clone());
                 Ok(id)
             }

@@ -1,7 +1,9 @@
 //! Whole-dataset validation: every table read and checked, then checked against each other.
 
-use crate::dataset::{Dataset, PieceId, files};
+use crate::PieceId;
+use crate::dataset::{Dataset, files};
 use crate::mesh::PianoMesh;
+use crate::tables::Place;
 use crate::tables::splits::Split;
 use crate::tables::{boundaries, fingering, metadata, motion, notes, pedal, splits};
 use crate::{DataError, Key, Location};
@@ -53,6 +55,45 @@ pub struct DatasetReport {
     /// A prior build's committed pair still waits in `.tipiano-commit/` (a build stopped after
     /// its commit, on a dataset this user cannot write): read there, moved by the next writer.
     pub prior_commit_pending: bool,
+    /// Every dataset table of [`crate::tables::ALL`], by file, and whether this dataset has it.
+    pub tables: Vec<TablePresence>,
+}
+
+/// Whether a dataset has one table of the contract.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TablePresence {
+    /// Its file or files ([`crate::tables::TableSpec::file`]).
+    pub file: &'static str,
+    /// Whether the dataset has it (a per-piece table: its folder).
+    pub present: bool,
+    /// The command that writes it.
+    pub written_by: &'static str,
+}
+
+/// The dataset tables of [`crate::tables::ALL`] and whether `dataset` has each; an error for a
+/// table every dataset has ([`Place::Dataset`]) that it lacks, naming its writer.
+fn tables_of(dataset: &Dataset) -> Result<Vec<TablePresence>, DataError> {
+    let mut out = Vec::new();
+    for table in &crate::tables::ALL {
+        let Some(entry) = table.entry else { continue };
+        let path = dataset.root().join(entry);
+        let present = path.exists();
+        if table.place == Place::Dataset && !present {
+            return Err(DataError::invalid(
+                &path,
+                format!(
+                    "is missing: every dataset has it (written by {})",
+                    table.written_by
+                ),
+            ));
+        }
+        out.push(TablePresence {
+            file: table.file,
+            present,
+            written_by: table.written_by,
+        });
+    }
+    Ok(out)
 }
 
 /// The largest audit log read (`audit.jsonl`): a gigabyte is three million decisions, ten
@@ -96,6 +137,7 @@ impl MeshReport {
 /// one motion file per piece with the frame count `metadata.csv` gives, key meshes with tops
 /// key contact can use ([`PianoMesh::read_dir`]).
 pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
+    let tables = tables_of(dataset)?;
     let info = dataset.info();
     let meta_path = dataset.metadata_path();
     let pieces = metadata::read(&meta_path, info.fps)?;
@@ -155,9 +197,9 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
 
     // A prior build stopped after its commit is finished first (it is the new pair), or, on
     // a dataset this user cannot write, read where it waits.
-    let parquet = crate::together::current(dataset.root(), files::PRIOR)?;
-    let json = crate::together::current(dataset.root(), files::PRIOR_JSON)?;
-    let prior_commit_pending = crate::together::pending(dataset.root());
+    let parquet = crate::durable::paired::current(dataset.root(), files::PRIOR)?;
+    let json = crate::durable::paired::current(dataset.root(), files::PRIOR_JSON)?;
+    let prior_commit_pending = crate::durable::paired::pending(dataset.root());
     let prior_entries = if parquet.exists() {
         let entries = crate::tables::prior::read(&parquet)?.len();
         // The table and its description must come from one build.
@@ -206,6 +248,7 @@ pub fn check(dataset: &Dataset) -> Result<DatasetReport, DataError> {
         frame_fingering_pieces,
         piano,
         prior_commit_pending,
+        tables,
     })
 }
 

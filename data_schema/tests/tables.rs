@@ -1,6 +1,6 @@
 //! Round trips of every table, and the errors a user sees for each kind of bad file.
 
-use data_schema::dataset::PieceId;
+use data_schema::PieceId;
 use data_schema::tables::fingering::{self, NoteFingering, ReviewPass, ReviewState, Source};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
 use data_schema::tables::motion::{self, Motion};

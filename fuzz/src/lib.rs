@@ -217,7 +217,7 @@ fn table_seeds<T>(
 struct Review {
     _dir: tempfile::TempDir,
     dataset: data_schema::dataset::Dataset,
-    lock: data_schema::lock::ReadLock,
+    lock: data_schema::durable::lock::ReadLock,
     seeds: Vec<Vec<u8>>,
 }
 
@@ -239,7 +239,7 @@ impl Review {
         };
         corpus::generate::generate(&root, &options, &|| {})?;
         let dataset = data_schema::dataset::Dataset::open(&root)?;
-        let lock = data_schema::lock::WriteLock::acquire(&dataset, "fuzz review")?;
+        let lock = data_schema::durable::lock::WriteLock::acquire(&dataset, "fuzz review")?;
         let pieces = dataset.pieces(None)?;
         let extract = annot::extract::ExtractOptions {
             motion: data_schema::dataset::MotionSource::Captured,
@@ -255,11 +255,11 @@ impl Review {
         };
         queue(
             &dataset,
-            &data_schema::lock::Access::Write(lock),
+            &data_schema::durable::lock::Access::Write(lock),
             &options,
             &file,
         )?;
-        let lock = data_schema::lock::ReadLock::acquire(&dataset)?;
+        let lock = data_schema::durable::lock::ReadLock::acquire(&dataset)?;
         let plain = std::fs::read(&file).map_err(|e| data_schema::DataError::file(&file, e))?;
         let text = String::from_utf8_lossy(&plain);
         // As a reviewer hands it back: fingers (of the note's own hand, as `apply` asks),

@@ -3,8 +3,9 @@
 use crate::{midi, pig};
 use data_schema::DataError;
 use data_schema::FingeringCode;
-use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
-use data_schema::staging::{build_dataset, piece_id_for};
+use data_schema::PieceId;
+use data_schema::dataset::{DataSource, DatasetInfo};
+use data_schema::durable::staging::{build_dataset, piece_id_for};
 use data_schema::tables::csv_io;
 use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};
@@ -207,7 +208,7 @@ pub fn write_midi(
         skipped.add(perf.skipped);
         hands.add(perf.hand_counts());
         let bytes = data_schema::input::read(path, midi::CAP)?;
-        data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
+        data_schema::durable::atomic::write_bytes_atomic(&dataset.midi_path(&id), &bytes)?;
     }
     write_performances(dataset, &metas, &all_notes, &events, skipped, hands)
 }
@@ -333,6 +334,6 @@ pub fn export_pig(
         }));
         text.push('\n');
     }
-    data_schema::atomic::write_bytes_atomic(out, text.as_bytes())?;
+    data_schema::durable::atomic::write_bytes_atomic(out, text.as_bytes())?;
     Ok(mine.len())
 }

@@ -29,9 +29,10 @@
 use crate::dataset::{ImportMeta, ImportSummary, write_performances};
 use crate::plausibility::{self, Reach};
 use crate::{midi, pickle};
-use data_schema::dataset::{DataSource, DatasetInfo, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{DataSource, DatasetInfo};
+use data_schema::durable::staging::build_dataset;
 use data_schema::mesh::PianoMesh;
-use data_schema::staging::build_dataset;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::units::FrameRate;
@@ -198,8 +199,9 @@ fn select(pieces: Vec<Listed>, wanted: &[String], src: &Path) -> Result<Vec<List
     {
         return Err(DataError::invalid(
             src,
-            format!("the release has no piece {missing} (asked for by --pieces)"),
-        ));
+            format!("the release has no piece {missing}, which was asked for"),
+        )
+        .decided_by(data_schema::Setting::Pieces));
     }
     Ok(pieces
         .into_iter()
@@ -344,11 +346,12 @@ pub fn import_furelise(
             let notes = performance.note_rows(&p.id);
             let reach: Reach = plausibility::reach(&motion, &notes, &keyboard, fps);
             if let Some(problem) = reach.problem().filter(|_| !options.skip_plausibility) {
-                return Err(DataError::invalid(p.folder.join("motion.pkl"), problem));
+                return Err(DataError::invalid(p.folder.join("motion.pkl"), problem)
+                    .decided_by(data_schema::Setting::SkipPlausibility));
             }
             motion::write(&dataset.motion_path(&p.id), &motion)?;
             let bytes = data_schema::input::read(&midi_path, midi::CAP)?;
-            data_schema::atomic::write_bytes_atomic(&dataset.midi_path(&p.id), &bytes)?;
+            data_schema::durable::atomic::write_bytes_atomic(&dataset.midi_path(&p.id), &bytes)?;
             let (period, difficulty) = meta.of(&p.id)?;
             let n_frames = motion.n_frames() as u32;
             metas.push(PieceMeta {

@@ -9,7 +9,7 @@
 //! The design decision: every reader of outside bytes ([`midi`], [`pig`], [`pickle`]) is a
 //! parser that refuses what it does not understand with an error naming the file and place,
 //! and every importer writes into a staging folder renamed into place only when every file
-//! has read cleanly ([`data_schema::staging`]), so a bad file never leaves half a dataset.
+//! has read cleanly ([`data_schema::durable::staging`]), so a bad file never leaves half a dataset.
 #![deny(missing_docs)]
 
 mod dataset;

@@ -23,7 +23,7 @@
 //! end).
 
 use crate::register::{self, TrackNote, TwoTracks};
-use data_schema::dataset::PieceId;
+use data_schema::PieceId;
 use data_schema::tables::notes::Note;
 use data_schema::tables::pedal::PedalEvent;
 use data_schema::{DataError, ErrorKind, Hand, Key};

@@ -70,7 +70,7 @@ impl Reach {
             "at note onsets the nearest fingertip is {:.0} mm from the sounding key on average \
              (at {:+.0} mm from the height of its top), and only {:.0} % of {} notes have a fingertip within \
              {:.0} mm of their key (at least {:.0} % expected): are the joints in another frame \
-             than the key meshes? (--skip-plausibility imports them anyway)",
+             than the key meshes? (they can be imported anyway, unchecked, where that is asked for)",
             1000.0 * self.distance_sum / n,
             1000.0 * self.height_sum / n,
             100.0 * self.share(),
@@ -137,7 +137,7 @@ fn distance_to_top(p: Vec3, shape: &data_schema::keyboard::KeyShape) -> f32 {
 mod tests {
     use super::*;
     use data_schema::Key;
-    use data_schema::dataset::PieceId;
+    use data_schema::PieceId;
 
     /// Both hands' tips at `tip(frame, hand, finger)`, every other joint at the wrist's place.
     fn motion(frames: usize, tip: impl Fn(usize, Hand, Finger) -> Vec3) -> Motion {

@@ -12,17 +12,19 @@
 //! ([`contact`]); a cell grid over the keyboard (`key_grid`) caches the answer wherever it is
 //! the same for a whole 0.5 mm cell, so only points near an edge reach the triangles.
 //!
-//! Each `metrics` command is one call into [`report`]; the per-frame key masks (`frames`), the
-//! grid and the tallies (`f1`) are internal.
+//! Every score goes through a [`scorer::Scorer`], which reads the notes, the fingering and the
+//! key geometry of a dataset once and scores motion held in memory; each `metrics` command is
+//! one call into [`report`], a thin user of it. The per-frame key masks (`frames`), the grid and
+//! the tallies (`f1`) are internal.
 #![deny(missing_docs)]
 
 pub mod contact;
-pub mod evaluate;
 mod f1;
 mod frames;
 mod key_grid;
 pub mod pose;
 pub mod report;
+pub mod scorer;
 pub mod skeleton;
 pub mod stats;
 pub mod validity;

@@ -4,13 +4,13 @@
 //! JSON.
 
 use crate::contact::Thresholds;
-use crate::evaluate::{self, F1Options, PieceF1, PiecePose};
 use crate::f1::{Level, Match, Prf, Tally};
 use crate::pose::{ByGroup, Group, PoseSums};
+use crate::scorer::{self, F1Options, PieceF1, PiecePose, Scorer};
 use crate::skeleton::{HAND_LIMITS, Limits, SkeletonSums};
 use crate::stats::{PairedTest, Summary, paired_t_test, summarize};
-use data_schema::atomic::write_atomic;
 use data_schema::dataset::{Dataset, MotionSource};
+use data_schema::durable::atomic::write_atomic;
 use data_schema::quantile::quantile;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::units::m_to_mm;
@@ -237,13 +237,13 @@ pub struct F1Report {
 
 /// Key contact of `source` on `pieces`, pooled, and stratified `by` when asked.
 pub fn f1_report(
-    dataset: &Dataset,
+    scorer: &Scorer,
     pieces: &[PieceMeta],
     source: &MotionSource,
     options: F1Options,
     by: Option<By>,
 ) -> Result<F1Report, DataError> {
-    let scored = evaluate::f1(dataset, pieces, source, options)?;
+    let scored = scorer.f1_of(pieces, source, options)?;
     let all: Vec<&PieceF1> = scored.iter().collect();
     let summary = summarize_f1(&all, options.level);
     let by = by.map(|by| match by {
@@ -267,7 +267,7 @@ pub fn f1_report(
         level: options.level,
         matching: options.matching,
         motion: source.label(),
-        piano: dataset.piano_source(),
+        piano: scorer.dataset().piano_source(),
         summary,
         thresholds_mm: options.thresholds.into(),
         pieces: scored,
@@ -415,30 +415,38 @@ impl PoseReport {
     }
 }
 
-/// Pose errors of `pred` on `pieces` against `reference` (see [`evaluate::pose`]).
+/// Pose errors of `pred` on `pieces` against `reference` (see [`scorer::pose_of`]).
 pub fn pose_report(
     dataset: &Dataset,
     pieces: &[PieceMeta],
     pred: &MotionSource,
     reference: &MotionSource,
 ) -> Result<PoseReport, DataError> {
-    let scored = evaluate::pose(dataset, pieces, pred, reference)?;
-    let pooled = pool_pose(&scored);
-    let error = |g: Group| pooled.get(g).map(|s| s.map(|s| s.error_mm()));
-    let accel = |g: Group| pooled.get(g).map(|s| s.map(|s| s.accel_ratio()));
-    Ok(PoseReport {
-        accel_ratio_mpjpe: accel(Group::Full),
-        accel_ratio_tip: accel(Group::Fingertips),
-        accel_ratio_wrist: accel(Group::Wrist),
-        motion: pred.label(),
-        mpjpe_mm: error(Group::Full),
-        pieces: scored.len(),
-        reference: reference.label(),
-        skeleton: pool_skeleton(&scored),
-        tip_mm: error(Group::Fingertips),
-        wrist_mm: error(Group::Wrist),
-        per_piece: scored,
-    })
+    let scored = scorer::pose_of(dataset, pieces, pred, reference)?;
+    Ok(PoseReport::pooled(pred.label(), reference.label(), scored))
+}
+
+impl PoseReport {
+    /// The report of `scored`, the pieces of motion `motion` against `reference`, pooled in
+    /// their order.
+    pub fn pooled(motion: String, reference: String, scored: Vec<PiecePose>) -> PoseReport {
+        let pooled = pool_pose(&scored);
+        let error = |g: Group| pooled.get(g).map(|s| s.map(|s| s.error_mm()));
+        let accel = |g: Group| pooled.get(g).map(|s| s.map(|s| s.accel_ratio()));
+        PoseReport {
+            accel_ratio_mpjpe: accel(Group::Full),
+            accel_ratio_tip: accel(Group::Fingertips),
+            accel_ratio_wrist: accel(Group::Wrist),
+            motion,
+            mpjpe_mm: error(Group::Full),
+            pieces: scored.len(),
+            reference,
+            skeleton: pool_skeleton(&scored),
+            tip_mm: error(Group::Fingertips),
+            wrist_mm: error(Group::Wrist),
+            per_piece: scored,
+        }
+    }
 }
 
 /// Quantiles of the tip heights at onsets on one key colour, mm ([`data_schema::quantile`]).
@@ -500,11 +508,11 @@ impl Calibration {
 /// Calibrates press thresholds from `source` on `pieces`: the threshold of each key colour is
 /// the median tip height of the annotated finger at that colour's note onsets.
 pub fn calibrate(
-    dataset: &Dataset,
+    scorer: &Scorer,
     pieces: &[PieceMeta],
     source: &MotionSource,
 ) -> Result<Calibration, DataError> {
-    let heights = evaluate::onset_heights(dataset, pieces, source)?;
+    let heights = scorer.onset_heights(pieces, source)?;
     Ok(Calibration {
         black: HeightQuantiles::of(&heights.black),
         motion: source.label(),
@@ -530,14 +538,15 @@ pub struct Comparison {
 
 /// Compares the per-piece F1 (both hands) of `a` and `b` on `pieces`.
 pub fn compare(
-    dataset: &Dataset,
+    scorer: &Scorer,
     pieces: &[PieceMeta],
     a: &MotionSource,
     b: &MotionSource,
     options: F1Options,
 ) -> Result<Comparison, DataError> {
     let f1_of = |s: &MotionSource| -> Result<Vec<f64>, DataError> {
-        Ok(evaluate::f1(dataset, pieces, s, options)?
+        Ok(scorer
+            .f1_of(pieces, s, options)?
             .iter()
             .map(|p| p.tallies.both.prf(options.level).f1)
             .collect())

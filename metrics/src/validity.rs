@@ -27,6 +27,7 @@
 
 use crate::contact::ContactGeometry;
 use crate::frames::ScoredNote;
+use crate::scorer::Scorer;
 use crate::skeleton::{self, BONES, HAND_LIMITS};
 use data_schema::Finger;
 use data_schema::tables::motion::Motion;
@@ -700,86 +701,119 @@ pub struct ValidityReport {
     pub pieces: Vec<NamedPiece>,
 }
 
-/// Checks `source`'s motion of `pieces` (see [`check`]), each piece against the pianist's bones
-/// where the dataset has a capture of it, else against `networks` (the hand the networks give
-/// a piece without one), else against the motion's own.
+/// Checks `source`'s motion of `pieces` (see [`piece_check`]).
 pub fn report(
-    dataset: &data_schema::dataset::Dataset,
+    scorer: &Scorer,
     pieces: &[data_schema::tables::metadata::PieceMeta],
     source: &data_schema::dataset::MotionSource,
     networks: Option<[f32; BONES]>,
     limits: &Thresholds,
 ) -> Result<ValidityReport, data_schema::DataError> {
-    let keys = ContactGeometry::new(&dataset.piano()?);
-    let rate = dataset.info().fps;
-    let notes = crate::evaluate::load_notes(dataset)?;
+    let dataset = scorer.dataset();
     let all: Vec<Joint> = Joint::all().collect();
     let checked = data_schema::parallel::map_pieces(pieces, |piece| {
         let motion = dataset.read_motion(source, piece, &all)?;
-        let bones = bones_of(dataset, piece, source, &motion, networks)?;
-        let mut validity = check(&motion, bones, &keys, rate, limits);
-        let piece_notes = notes.get(&piece.piece_id).map(Vec::as_slice);
-        for (h, hand) in validity.hands.iter_mut().zip(Hand::BOTH) {
-            if let Some(h) = h {
-                h.reach = reach(piece_notes.unwrap_or_default(), hand, rate);
-            }
-        }
-        Ok(NamedPiece {
-            piece_id: piece.piece_id.to_string(),
-            validity,
-        })
+        let captured = captured_beside(dataset, piece, source)?;
+        let captured =
+            captured.as_ref().or(
+                matches!(source, data_schema::dataset::MotionSource::Captured).then_some(&motion),
+            );
+        Ok(piece_check(
+            scorer, piece, &motion, captured, networks, limits,
+        ))
     })?;
-    let mut hands = [Pooled::default(), Pooled::default()];
-    let mut hands_through_frames = 0;
-    let mut closest_mm: Option<f64> = None;
-    let mut incomplete = Vec::new();
-    for p in &checked {
-        for (pooled, h) in hands.iter_mut().zip(&p.validity.hands) {
-            match h {
-                Some(h) => pooled.add(h),
-                None => incomplete.push(p.piece_id.clone()),
-            }
-        }
-        hands_through_frames += p.validity.hands_through.frames;
-        if let Some(c) = p.validity.closest_mm {
-            closest_mm = Some(closest_mm.map_or(c, |x: f64| x.min(c)));
-        }
-    }
-    incomplete.dedup();
-    Ok(ValidityReport {
-        motion: source.label(),
-        thresholds: *limits,
-        hands,
-        hands_through_frames,
-        closest_mm,
-        incomplete,
-        pieces: checked,
-    })
+    Ok(ValidityReport::pooled(source.label(), *limits, checked))
 }
 
-/// The bones `motion` of `piece` is judged against, and where they come from: the pianist's
-/// where the dataset has a capture of the piece, else `networks`, else (`None`) the motion's
-/// own.
-fn bones_of(
+/// Checks `motion`, a motion of `piece` (see [`check`]), against the pianist's bones as
+/// `captured` (the piece's captured motion, which may be `motion` itself) measures them, else
+/// against `networks` (the hand the networks give a piece without one), else against the
+/// motion's own; with the reach of the notes' fingering.
+pub fn piece_check(
+    scorer: &Scorer,
+    piece: &data_schema::tables::metadata::PieceMeta,
+    motion: &Motion,
+    captured: Option<&Motion>,
+    networks: Option<[f32; BONES]>,
+    limits: &Thresholds,
+) -> NamedPiece {
+    let rate = scorer.dataset().info().fps;
+    let bones = bones_of(captured, networks);
+    let mut validity = check(motion, bones, scorer.geometry(), rate, limits);
+    for (h, hand) in validity.hands.iter_mut().zip(Hand::BOTH) {
+        if let Some(h) = h {
+            h.reach = reach(scorer.notes(piece), hand, rate);
+        }
+    }
+    NamedPiece {
+        piece_id: piece.piece_id.to_string(),
+        validity,
+    }
+}
+
+impl ValidityReport {
+    /// The report of `checked`, the pieces of motion `motion`, pooled in their order.
+    pub fn pooled(motion: String, thresholds: Thresholds, checked: Vec<NamedPiece>) -> Self {
+        let mut hands = [Pooled::default(), Pooled::default()];
+        let mut hands_through_frames = 0;
+        let mut closest_mm: Option<f64> = None;
+        let mut incomplete = Vec::new();
+        for p in &checked {
+            for (pooled, h) in hands.iter_mut().zip(&p.validity.hands) {
+                match h {
+                    Some(h) => pooled.add(h),
+                    None => incomplete.push(p.piece_id.clone()),
+                }
+            }
+            hands_through_frames += p.validity.hands_through.frames;
+            if let Some(c) = p.validity.closest_mm {
+                closest_mm = Some(closest_mm.map_or(c, |x: f64| x.min(c)));
+            }
+        }
+        incomplete.dedup();
+        ValidityReport {
+            motion,
+            thresholds,
+            hands,
+            hands_through_frames,
+            closest_mm,
+            incomplete,
+            pieces: checked,
+        }
+    }
+}
+
+/// The captured motion of `piece` where the dataset has one and `source` is not it (whose
+/// motion the caller holds already).
+fn captured_beside(
     dataset: &data_schema::dataset::Dataset,
     piece: &data_schema::tables::metadata::PieceMeta,
     source: &data_schema::dataset::MotionSource,
-    motion: &Motion,
-    networks: Option<[f32; BONES]>,
-) -> Result<[Option<HandBones>; 2], data_schema::DataError> {
+) -> Result<Option<Motion>, data_schema::DataError> {
     use data_schema::dataset::MotionSource;
-    let pianist = |m: &Motion| {
-        Hand::BOTH.map(|hand| skeleton::hand_bones(m, hand).map(|b| (b, BonesFrom::Capture)))
-    };
-    let captured = MotionSource::Captured.path(dataset, &piece.piece_id);
-    Ok(if *source == MotionSource::Captured {
-        pianist(motion)
-    } else if captured.exists() {
-        let all: Vec<Joint> = Joint::all().collect();
-        pianist(&dataset.read_motion(&MotionSource::Captured, piece, &all)?)
-    } else {
-        [networks.map(|b| (b, BonesFrom::Networks)); 2]
-    })
+    if matches!(source, data_schema::dataset::MotionSource::Captured)
+        || !MotionSource::Captured
+            .path(dataset, &piece.piece_id)
+            .exists()
+    {
+        return Ok(None);
+    }
+    let all: Vec<Joint> = Joint::all().collect();
+    dataset
+        .read_motion(&MotionSource::Captured, piece, &all)
+        .map(Some)
+}
+
+/// The bones a piece's motion is judged against, and where they come from: the pianist's as
+/// the piece's `captured` motion measures them, else `networks`, else (`None`) the motion's
+/// own.
+fn bones_of(captured: Option<&Motion>, networks: Option<[f32; BONES]>) -> [Option<HandBones>; 2] {
+    match captured {
+        Some(c) => {
+            Hand::BOTH.map(|hand| skeleton::hand_bones(c, hand).map(|b| (b, BonesFrom::Capture)))
+        }
+        None => [networks.map(|b| (b, BonesFrom::Networks)); 2],
+    }
 }
 
 /// One piece's checks frame by frame ([`series`]), its bones chosen as [`report`] chooses
@@ -794,7 +828,12 @@ pub fn piece_series(
     let keys = ContactGeometry::new(&dataset.piano()?);
     let all: Vec<Joint> = Joint::all().collect();
     let motion = dataset.read_motion(source, piece, &all)?;
-    let bones = bones_of(dataset, piece, source, &motion, networks)?.map(|b| b.map(|b| b.0));
+    let captured = captured_beside(dataset, piece, source)?;
+    let captured =
+        captured
+            .as_ref()
+            .or(matches!(source, data_schema::dataset::MotionSource::Captured).then_some(&motion));
+    let bones = bones_of(captured, networks).map(|b| b.map(|b| b.0));
     Ok(series(&motion, bones, &keys, dataset.info().fps, limits))
 }
 

@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// Which ONNX implementation runs the networks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// tract, in pure Rust, compiled in: nothing to install. The default.
+    #[default]
     Tract,
     /// ONNX Runtime, loaded at run time from the library `ORT_DYLIB_PATH` names (PyPI's
     /// `onnxruntime` wheel ships one: `site-packages/onnxruntime/capi/libonnxruntime.so.1.NN.0`).
@@ -23,6 +24,14 @@ impl Backend {
             "tract" => Some(Backend::Tract),
             "onnxruntime" => Some(Backend::OnnxRuntime),
             _ => None,
+        }
+    }
+
+    /// Its name, as [`Backend::parse`] reads it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Backend::Tract => "tract",
+            Backend::OnnxRuntime => "onnxruntime",
         }
     }
 }
@@ -46,10 +55,16 @@ pub(crate) fn environment(
     match made {
         Ok((b, env)) if *b == backend => Ok(env),
         Ok((b, _)) => Err(DataError::invalid(
-            Path::new("--backend"),
-            format!("this process already runs networks on {b:?}; one backend per process"),
+            Path::new(backend.as_str()),
+            format!(
+                "this process already runs networks on {}; one backend per process",
+                b.as_str()
+            ),
         )),
-        Err(message) => Err(DataError::invalid(Path::new("--backend"), message.clone())),
+        Err(message) => Err(DataError::invalid(
+            Path::new(backend.as_str()),
+            message.clone(),
+        )),
     }
 }
 
@@ -60,10 +75,12 @@ fn install_api(backend: Backend) -> Result<(), String> {
     let api = match backend {
         Backend::Tract => ort_tract::api(),
         Backend::OnnxRuntime => {
-            let path = std::env::var_os("ORT_DYLIB_PATH").filter(|p| !p.is_empty()).ok_or(
-                "--backend onnxruntime needs ORT_DYLIB_PATH: the path of libonnxruntime.so.1.NN.0 \
+            let path = std::env::var_os("ORT_DYLIB_PATH")
+                .filter(|p| !p.is_empty())
+                .ok_or(
+                    "ONNX Runtime needs ORT_DYLIB_PATH: the path of libonnxruntime.so.1.NN.0 \
                  (`pip install onnxruntime` puts it in site-packages/onnxruntime/capi/)",
-            )?;
+                )?;
             let path = PathBuf::from(path);
             // SAFETY: loading a shared library runs its initialisers; the user named it as
             // ONNX Runtime, and it stays loaded for the rest of the process.

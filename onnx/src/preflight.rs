@@ -24,7 +24,7 @@ pub(crate) fn check(model: &[u8], backend: Backend) -> Result<(), String> {
 }
 
 /// tract-onnx's parse and optimisation of `model`, as ort-tract 0.5 does them
-/// (`Session::from_buffer`), with any panic caught ([`data_schema::contain`]). The cost is a
+/// (`Session::from_buffer`), with any panic caught ([`data_schema::panics`]). The cost is a
 /// second parse of each network at load (lost in the noise of a synthesis run).
 fn tract_parses(model: &[u8]) -> Result<(), String> {
     let attempt = || -> Result<(), String> {
@@ -41,7 +41,7 @@ fn tract_parses(model: &[u8]) -> Result<(), String> {
             .map(drop)
             .map_err(|e| format!("not a usable ONNX model: {e:#}"))
     };
-    data_schema::contain::catching(attempt).unwrap_or_else(|panic| {
+    data_schema::panics::catching(attempt).unwrap_or_else(|panic| {
         Err(format!(
             "not a usable ONNX model: tract cannot read it ({panic})"
         ))

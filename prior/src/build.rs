@@ -1,7 +1,8 @@
 //! Building the prior from a dataset's training split.
 
 use crate::{HandPrior, Prior, PriorExtras, PriorInfo, WristRegion, region_of};
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
 use data_schema::parallel::map_pieces;
 use data_schema::quantile::quantile;
@@ -23,6 +24,18 @@ pub struct BuildOptions {
     pub min_count: u32,
     /// Read val and test pieces too (experiments only: the prior then knows the test set).
     pub allow_leakage: bool,
+}
+
+/// From the best fingering (reviewed, else the rule's), entries of fewer than 10 frames
+/// interpolated, the training split only.
+impl Default for BuildOptions {
+    fn default() -> BuildOptions {
+        BuildOptions {
+            fingering: Choice::Best,
+            min_count: 10,
+            allow_leakage: false,
+        }
+    }
 }
 
 /// Heights binned for the hover median: 0.1 mm bins from −50 to +150 mm.

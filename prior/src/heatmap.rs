@@ -18,7 +18,7 @@ const SIGMA_TICKS_MM: [f32; 5] = [2.0, 5.0, 10.0, 20.0, 40.0];
 
 /// Writes [`render`]'s SVG to `path` atomically.
 pub fn write(prior: &Prior, path: &std::path::Path) -> Result<(), data_schema::DataError> {
-    data_schema::atomic::write_bytes_atomic(path, render(prior).as_bytes())
+    data_schema::durable::atomic::write_bytes_atomic(path, render(prior).as_bytes())
 }
 
 /// The position of `value` on a logarithmic scale from `low` to `high`, 0..=1.

@@ -119,7 +119,7 @@ impl Prior {
     }
 
     /// Writes `prior.parquet` and `prior.json` (with the table's fingerprint), replacing both
-    /// together ([`data_schema::together`]): whoever stops the build at any instant leaves the
+    /// together ([`data_schema::durable::paired`]): whoever stops the build at any instant leaves the
     /// old pair or the new one. The fingerprint still guards against a pair mixed by hand.
     pub fn write(&self, parquet: &Path) -> Result<(), DataError> {
         use data_schema::tables::prior;
@@ -131,7 +131,7 @@ impl Prior {
         } else {
             dir
         };
-        data_schema::together::replace(dir, |staging| {
+        data_schema::durable::paired::replace(dir, |staging| {
             let staged = staging.join(name);
             prior::write(&staged, &self.entries)?;
             let extras = PriorExtras {
@@ -139,20 +139,23 @@ impl Prior {
                 ..self.extras.clone()
             };
             let json = serde_json::to_string_pretty(&extras).expect("the prior serialises");
-            data_schema::atomic::write_bytes_atomic(&Prior::extras_path(&staged), json.as_bytes())
+            data_schema::durable::atomic::write_bytes_atomic(
+                &Prior::extras_path(&staged),
+                json.as_bytes(),
+            )
         })
     }
 
     /// Reads both files, first finishing a build that was stopped after its commit
-    /// ([`data_schema::together::settle`]) — or, where the dataset cannot be written, reading
-    /// that build's files where they wait ([`data_schema::together::current`]).
+    /// ([`data_schema::durable::paired::settle`]) — or, where the dataset cannot be written, reading
+    /// that build's files where they wait ([`data_schema::durable::paired::current`]).
     pub fn read(parquet: &Path) -> Result<Prior, DataError> {
         let (parquet, json) = match (parquet.parent(), parquet.file_name()) {
             (Some(dir), Some(name)) if !dir.as_os_str().is_empty() => {
                 let json = Prior::extras_path(Path::new(name));
                 (
-                    data_schema::together::current(dir, &name.to_string_lossy())?,
-                    data_schema::together::current(dir, &json.to_string_lossy())?,
+                    data_schema::durable::paired::current(dir, &name.to_string_lossy())?,
+                    data_schema::durable::paired::current(dir, &json.to_string_lossy())?,
                 )
             }
             _ => (parquet.to_path_buf(), Prior::extras_path(parquet)),

@@ -16,7 +16,8 @@
 use crate::glb;
 use crate::shapes;
 use crate::y_up;
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
 use data_schema::mesh::PianoMesh;
 use data_schema::tables::metadata::PieceMeta;
@@ -123,7 +124,7 @@ pub fn export(
     }
     let bytes = scene.finish(roots, piece)?;
     summary.bytes = bytes.len();
-    data_schema::atomic::write_bytes_atomic(out, &bytes)?;
+    data_schema::durable::atomic::write_bytes_atomic(out, &bytes)?;
     Ok(summary)
 }
 

@@ -15,7 +15,8 @@ mod shapes;
 pub mod view;
 
 use data_schema::DataError;
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::Dataset;
 use data_schema::tables::metadata::PieceMeta;
 use glam::Vec3;
 

@@ -10,7 +10,8 @@
 //! (156 s, 1040 notes).
 
 use base64::Engine;
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::{self, Choice};
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::motion::Motion;
@@ -159,7 +160,7 @@ impl<'d> Pages<'d> {
         out: &Path,
     ) -> Result<PageSummary, DataError> {
         let (html, mut summary) = self.page(piece, motions, flags, out)?;
-        data_schema::atomic::write_bytes_atomic(out, html.as_bytes())?;
+        data_schema::durable::atomic::write_bytes_atomic(out, html.as_bytes())?;
         summary.out = out.to_path_buf();
         Ok(summary)
     }

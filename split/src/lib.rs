@@ -10,7 +10,8 @@
 #![deny(missing_docs)]
 
 use data_schema::DataError;
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::Dataset;
 use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::splits::{self, Split};
 use std::collections::{BTreeMap, BTreeSet};
@@ -23,6 +24,16 @@ pub enum Ratios {
     Counts([usize; 3]),
     /// Fractions (scaled to add up to 1).
     Fractions([f64; 3]),
+}
+
+/// As [`Ratios::parse`] reads it back.
+impl std::fmt::Display for Ratios {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Ratios::Counts([a, b, c]) => write!(f, "{a}/{b}/{c}"),
+            Ratios::Fractions([a, b, c]) => write!(f, "{a}/{b}/{c}"),
+        }
+    }
 }
 
 impl Ratios {
@@ -94,6 +105,18 @@ pub struct SplitOptions {
     pub seed: u64,
     /// Keep every pianist's pieces in one split.
     pub group_by_pianist: bool,
+}
+
+/// The paper's split: 96 / 28 / 27 of FürElise's 153 pieces (proportions on another count),
+/// seed 0, pianists not kept together.
+impl Default for SplitOptions {
+    fn default() -> SplitOptions {
+        SplitOptions {
+            ratios: Ratios::Counts([96, 28, 27]),
+            seed: 0,
+            group_by_pianist: false,
+        }
+    }
 }
 
 /// A stratum value a split lacks.

@@ -11,9 +11,10 @@ use annot::queue::{self, QueueOptions};
 use annot::review_file::short;
 use annot::status;
 use clap::{Args, Subcommand};
+use data_schema::PieceId;
 use data_schema::Timestamp;
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
-use data_schema::lock::{Access, ReadLock, WriteLock};
+use data_schema::dataset::{Dataset, MotionSource};
+use data_schema::durable::lock::{Access, ReadLock, WriteLock};
 use data_schema::tables::fingering::{Choice, ReviewPass};
 use std::path::PathBuf;
 
@@ -30,25 +31,20 @@ pub struct Selection {
     #[arg(long, default_value_t = 0.9)]
     below: f64,
     /// Only these pieces.
-    #[arg(long, num_args = 1..)]
-    pieces: Vec<String>,
+    #[arg(long, num_args = 1.., value_parser = super::parse_piece)]
+    pieces: Vec<PieceId>,
 }
 
 impl Selection {
     /// The queue's options, `views` beside them.
-    fn options(self, views: bool) -> Result<QueueOptions, String> {
-        let pieces = self
-            .pieces
-            .iter()
-            .map(|p| PieceId::new(p).map_err(|e| format!("--pieces {p}: {e}")))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(QueueOptions {
+    fn options(self, views: bool) -> QueueOptions {
+        QueueOptions {
             pass: self.pass,
             below: self.below,
             max: self.max,
-            pieces,
+            pieces: self.pieces,
             views,
-        })
+        }
     }
 }
 
@@ -65,8 +61,8 @@ pub enum AnnotCommand {
         #[arg(long)]
         dataset: PathBuf,
         /// Motion to extract from: captured, truth (to check the rules), synthesized, or a folder.
-        #[arg(long, default_value = "captured")]
-        motion: String,
+        #[arg(long, default_value = "captured", value_parser = super::parse_motion)]
+        motion: MotionSource,
         /// Print as JSON.
         #[arg(long)]
         json: bool,
@@ -173,9 +169,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
         } => {
             let dataset = Dataset::open(&dataset)?;
             let pieces = dataset.pieces(None)?;
-            let options = ExtractOptions {
-                motion: MotionSource::parse(&motion),
-            };
+            let options = ExtractOptions { motion };
             let lock = WriteLock::acquire(&dataset, "tipiano annot extract")?;
             let bar = pieces_bar("extracting", pieces.len());
             let report = extract::run(&dataset, &lock, &pieces, &options, || bar.inc(1))?;
@@ -194,7 +188,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             view,
         } => {
             let dataset = Dataset::open(&dataset)?;
-            let options = selection.options(view)?;
+            let options = selection.options(view);
             let access = Access::acquire(&dataset, "tipiano annot queue")?;
             let report = queue::queue(&dataset, &access, &options, &out)?;
             outln!(
@@ -296,7 +290,7 @@ pub fn run(command: AnnotCommand) -> CommandResult {
             if reviewer.is_empty() {
                 return Err("--reviewer: give the reviewer's name".into());
             }
-            let queue = selection.options(false)?;
+            let queue = selection.options(false);
             let pass = queue.pass;
             let root = dataset.root().display().to_string();
             let options = annot::serve::ServeOptions {

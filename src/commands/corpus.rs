@@ -27,17 +27,17 @@ pub enum CorpusCommand {
         #[arg(long)]
         out: PathBuf,
         /// Number of pieces (the FürElise-sized default is 153, about ten hours).
-        #[arg(long, default_value_t = 153)]
+        #[arg(long, default_value_t = CorpusOptions::default().pieces)]
         pieces: usize,
         /// Number of simulated pianists.
-        #[arg(long, default_value_t = 15)]
+        #[arg(long, default_value_t = CorpusOptions::default().pianists)]
         pianists: usize,
         /// Seed of every random choice.
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = CorpusOptions::default().seed)]
         seed: u64,
         /// Capture noise: `furelise` (calibrated preset), `none` (captured = truth) or a JSON file
         /// (fields: corpus/README.md).
-        #[arg(long, default_value = "furelise")]
+        #[arg(long, default_value_t = CorpusOptions::default().noise_name)]
         noise: String,
         /// Simulate performances of these real MIDI files instead of composing pieces (one piece
         /// per file; hands from `Right Hand` / `Left Hand` tracks or two unnamed tracks that
@@ -45,7 +45,7 @@ pub enum CorpusCommand {
         #[arg(long, num_args = 1..)]
         midi: Vec<PathBuf>,
         /// The period to record for `--midi` pieces.
-        #[arg(long, default_value = "Classical", value_parser = parse_period)]
+        #[arg(long, default_value_t = CorpusOptions::default().midi_period, value_parser = parse_period)]
         period: Period,
         /// Print the summary as JSON.
         #[arg(long)]
@@ -66,7 +66,7 @@ pub enum CorpusCommand {
         #[arg(long)]
         models: Option<PathBuf>,
         /// Which ONNX implementation runs them: tract (built in) or onnxruntime.
-        #[arg(long, default_value = "tract", value_parser = super::synth::parse_backend)]
+        #[arg(long, default_value = onnx::Backend::default().as_str(), value_parser = super::synth::parse_backend)]
         backend: onnx::Backend,
         /// Print as JSON.
         #[arg(long)]

@@ -4,10 +4,6 @@ use super::{CommandResult, print_json};
 use crate::output::outln;
 use clap::Subcommand;
 use data_schema::dataset::Dataset;
-use data_schema::tables::{
-    ColumnSpec, boundaries, embeddings, fingering, frame_fingering, metadata, motion, notes, pedal,
-    splits,
-};
 use data_schema::units::m_to_mm;
 use data_schema::validate;
 use std::path::PathBuf;
@@ -104,39 +100,23 @@ fn check(dir: PathBuf, json: bool) -> CommandResult {
 }
 
 fn schema(json: bool) -> CommandResult {
-    let tables: [(&str, &[ColumnSpec]); 9] = [
-        ("metadata.csv", &metadata::COLUMNS),
-        ("splits.csv", &splits::COLUMNS),
-        ("notes.parquet", &notes::COLUMNS),
-        ("fingering.parquet", &fingering::COLUMNS),
-        ("boundaries.parquet", &boundaries::COLUMNS),
-        ("pedal.parquet", &pedal::COLUMNS),
-        (
-            "motion/<piece>.parquet, truth/<piece>.parquet",
-            &motion::COLUMNS,
-        ),
-        ("frames/<piece>.parquet", &frame_fingering::COLUMNS),
-        (
-            "embeddings (a user's file for synth --embeddings, not in a dataset)",
-            &embeddings::COLUMNS,
-        ),
-    ];
+    let tables = &data_schema::tables::ALL;
     if json {
         let map: serde_json::Map<String, serde_json::Value> = tables
             .iter()
-            .map(|(name, c)| {
+            .map(|t| {
                 (
-                    name.to_string(),
-                    serde_json::to_value(c).expect("specs serialise"),
+                    t.file.to_string(),
+                    serde_json::to_value(t.columns).expect("specs serialise"),
                 )
             })
             .collect();
         return print_json(&map);
     }
     outln!("schema version {}", data_schema::SCHEMA_VERSION);
-    for (name, columns) in tables {
-        outln!("\n{name}");
-        for c in columns {
+    for table in tables {
+        outln!("\n{}  (written by {})", table.file, table.written_by);
+        for c in table.columns {
             let null = if c.nullable { "nullable" } else { "" };
             outln!(
                 "  {:<20} {:<8} {:<8} {}",

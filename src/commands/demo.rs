@@ -12,20 +12,15 @@ use crate::output::outln;
 use annot::extract::{self, ExtractOptions};
 use clap::Args;
 use corpus::generate::{CorpusOptions, generate};
-use corpus::noise::NoiseModel;
-use data_schema::dataset::{Dataset, MotionSource};
-use data_schema::lock::WriteLock;
-use data_schema::tables::fingering::Choice;
+use data_schema::dataset::Dataset;
+use data_schema::durable::lock::WriteLock;
 use data_schema::tables::splits::Split;
 use prior::build::{BuildOptions, build_into, training_pieces};
-use split::{Ratios, SplitOptions};
+use split::SplitOptions;
 use std::path::PathBuf;
 use std::time::Instant;
-use synth::inputs::FingeringFrom;
 use synth::{Stage, SynthOptions};
 
-/// The default corpus' size: the one the shipped networks were trained on (with seed 0).
-const DEFAULT_PIECES: usize = 153;
 /// Test pieces the demo runs the whole cascade on: the first of the split, the same on every
 /// machine, few enough for the demo to stay within three minutes on two cores.
 const CASCADE_PIECES: usize = 2;
@@ -36,10 +31,10 @@ pub struct DemoArgs {
     #[arg(long, default_value = "tipiano-demo")]
     out: PathBuf,
     /// Pieces to generate (the full corpus has 153).
-    #[arg(long, default_value_t = DEFAULT_PIECES)]
+    #[arg(long, default_value_t = CorpusOptions::default().pieces)]
     pieces: usize,
     /// Seed of the corpus and the split.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = CorpusOptions::default().seed)]
     seed: u64,
 }
 
@@ -61,12 +56,8 @@ pub fn run(args: DemoArgs) -> CommandResult {
     step(1, "generating the simulated corpus");
     let options = CorpusOptions {
         pieces: args.pieces,
-        pianists: 15,
         seed: args.seed,
-        noise: NoiseModel::load("furelise")?,
-        noise_name: "furelise".into(),
-        midi: Vec::new(),
-        midi_period: data_schema::tables::metadata::Period::Classical, // unused without --midi
+        ..CorpusOptions::default()
     };
     let bar = pieces_bar("generating", args.pieces);
     let summary = generate(&args.out, &options, &|| bar.inc(1))?;
@@ -84,15 +75,9 @@ pub fn run(args: DemoArgs) -> CommandResult {
     let pieces = dataset.pieces(None)?;
     let lock = WriteLock::acquire(&dataset, "tipiano demo")?;
     let bar = pieces_bar("extracting", pieces.len());
-    let extracted = extract::run(
-        &dataset,
-        &lock,
-        &pieces,
-        &ExtractOptions {
-            motion: MotionSource::Captured,
-        },
-        || bar.inc(1),
-    )?;
+    let extracted = extract::run(&dataset, &lock, &pieces, &ExtractOptions::default(), || {
+        bar.inc(1)
+    })?;
     bar.finish_and_clear();
     drop(lock);
     let accuracy = extracted
@@ -110,9 +95,8 @@ pub fn run(args: DemoArgs) -> CommandResult {
     let split = split::split_dataset(
         &dataset,
         &SplitOptions {
-            ratios: Ratios::parse("96/28/27")?,
             seed: args.seed,
-            group_by_pianist: false,
+            ..SplitOptions::default()
         },
     )?
     .split;
@@ -131,23 +115,15 @@ pub fn run(args: DemoArgs) -> CommandResult {
     step(4, "building the position prior from the training split");
     let train = training_pieces(&dataset, false)?;
     let bar = pieces_bar("prior", train.len());
-    let built = build_into(
-        &dataset,
-        &train,
-        &BuildOptions {
-            fingering: Choice::Best,
-            min_count: 10,
-            allow_leakage: false,
-        },
-        || bar.inc(1),
-    )?;
+    let built = build_into(&dataset, &train, &BuildOptions::default(), || bar.inc(1))?;
     bar.finish_and_clear();
     super::prior::print_summary(&built.prior.summary(None));
 
     // The shipped networks were trained on the default corpus: its test pieces are new to them.
     // Another corpus reuses the same piece names for other music, which the networks' record
     // of what they saw cannot tell apart, so it gets Stage 1 only.
-    let default_corpus = args.pieces == DEFAULT_PIECES && args.seed == 0;
+    let shipped = CorpusOptions::default();
+    let default_corpus = args.pieces == shipped.pieces && args.seed == shipped.seed;
     let test = dataset.pieces(Some(Split::Test))?;
     let test_pieces = test.len();
     let (stage, pieces) = if default_corpus {
@@ -172,14 +148,7 @@ pub fn run(args: DemoArgs) -> CommandResult {
         &pieces,
         &SynthOptions {
             stage,
-            fingering: FingeringFrom::Dataset(Choice::Best),
-            out: motion_dir.clone(),
-            force: false,
-            models: onnx::store::ModelStore::Shipped,
-            backend: synth::model::Backend::Tract,
-            masking: synth::guarantees::Masking::On,
-            allow_leakage: false,
-            embeddings: None,
+            ..SynthOptions::writing_to(motion_dir.clone())
         },
         || bar.inc(1),
     )?;

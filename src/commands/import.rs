@@ -216,8 +216,8 @@ pub enum ExportCommand {
         #[arg(long)]
         dataset: PathBuf,
         /// The piece to export.
-        #[arg(long)]
-        piece: String,
+        #[arg(long, value_parser = super::parse_piece)]
+        piece: data_schema::PieceId,
         /// The PIG file to write.
         #[arg(long)]
         out: PathBuf,
@@ -260,8 +260,6 @@ pub fn export(command: ExportCommand) -> CommandResult {
     };
     let _claim = super::claim_file(&out, force, "tipiano export pig")?;
     let dataset = data_schema::dataset::Dataset::open(&dataset)?;
-    let piece =
-        data_schema::dataset::PieceId::new(&piece).map_err(|m| format!("--piece {piece}: {m}"))?;
     let n = import::export_pig(&dataset, &piece, &out)?;
     outln!("wrote {n} notes of {piece} to {}", out.display());
     Ok(())

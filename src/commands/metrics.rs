@@ -8,11 +8,11 @@ use data_schema::tables::metadata::PieceMeta;
 use data_schema::tables::splits::Split;
 use data_schema::units::m_to_mm;
 use metrics::contact::Thresholds;
-use metrics::evaluate::F1Options;
 use metrics::pose::Group;
 use metrics::report::{
     self, By, Calibration, Comparison, F1Report, F1Summary, PoseReport, Stratum,
 };
+use metrics::scorer::F1Options;
 use metrics::{Level, Match};
 use std::path::{Path, PathBuf};
 
@@ -30,12 +30,12 @@ pub enum MetricsCommand {
         #[command(flatten)]
         common: Common,
         /// Folder of predicted <piece>.parquet files in the motion layout.
-        #[arg(long)]
-        motion: String,
+        #[arg(long, value_parser = super::parse_motion)]
+        motion: MotionSource,
         /// What to measure against: truth, captured, or a folder [default: truth where the
         /// dataset has it, else captured].
-        #[arg(long)]
-        reference: Option<String>,
+        #[arg(long, value_parser = super::parse_motion)]
+        reference: Option<MotionSource>,
     },
     /// Whether a motion is a hand's, with nothing to compare it with: bone lengths against the
     /// hand's own, joint speed, fingertips inside keys, the hands through each other, joint
@@ -44,8 +44,8 @@ pub enum MetricsCommand {
         #[command(flatten)]
         common: Common,
         /// The motion: captured, truth, synthesized, or a folder of <piece>.parquet files.
-        #[arg(long, default_value = "captured")]
-        motion: String,
+        #[arg(long, default_value = "captured", value_parser = super::parse_motion)]
+        motion: MotionSource,
         /// The models whose default hand a piece without a captured motion is judged against
         /// (that is the hand `synth` gave it): left out, the folder TIPIANO_MODELS names, else
         /// the models built into this program.
@@ -67,15 +67,17 @@ pub enum MetricsCommand {
         #[command(flatten)]
         common: Common,
         /// Motion to read heights from: captured, truth, synthesized, or a folder.
-        #[arg(long, default_value = "captured")]
-        motion: String,
+        #[arg(long, default_value = "captured", value_parser = super::parse_motion)]
+        motion: MotionSource,
     },
     /// Paired t-test of per-piece F1 between two motions on the same pieces.
     Compare {
         /// First motion: captured, truth, synthesized (`synth --midi`), or a folder of <piece>.parquet files.
-        a: String,
+        #[arg(value_parser = super::parse_motion)]
+        a: MotionSource,
         /// Second motion.
-        b: String,
+        #[arg(value_parser = super::parse_motion)]
+        b: MotionSource,
         #[command(flatten)]
         scoring: Scoring,
     },
@@ -117,8 +119,8 @@ pub struct F1Args {
     #[command(flatten)]
     scoring: Scoring,
     /// Motion to score: captured, truth, synthesized (`synth --midi`), or a folder of <piece>.parquet files.
-    #[arg(long, default_value = "captured")]
-    motion: String,
+    #[arg(long, default_value = "captured", value_parser = super::parse_motion)]
+    motion: MotionSource,
     /// Also write one row per piece to this CSV file.
     #[arg(long)]
     per_piece: Option<PathBuf>,
@@ -181,8 +183,9 @@ pub fn run(command: MetricsCommand) -> CommandResult {
                 ByArg::Difficulty => By::Difficulty,
                 ByArg::Period => By::Period,
             });
-            let source = MotionSource::parse(&args.motion);
-            let result = report::f1_report(&dataset, &pieces, &source, options, by)?;
+            let source = args.motion.clone();
+            let scorer = metrics::scorer::Scorer::open(&dataset)?;
+            let result = report::f1_report(&scorer, &pieces, &source, options, by)?;
             if let Some(path) = &args.per_piece {
                 report::write_per_piece_csv(path, &result.pieces, options.level)?;
             }
@@ -200,8 +203,7 @@ pub fn run(command: MetricsCommand) -> CommandResult {
         } => {
             let (dataset, pieces) = open(&common)?;
             let asked = reference.is_some();
-            let reference =
-                reference.map_or_else(|| dataset.reference_motion(), |r| MotionSource::parse(&r));
+            let reference = reference.unwrap_or_else(|| dataset.reference_motion());
             if !asked
                 && let Some(piece) = pieces
                     .iter()
@@ -210,16 +212,16 @@ pub fn run(command: MetricsCommand) -> CommandResult {
                 return Err(format!(
                     "{}: piece {} has neither a true nor a captured motion to compare with (a \
                      dataset `synth --midi` made has none): `tipiano metrics validity --dataset \
-                     {} --motion {motion}` judges a motion with no reference, or name one with \
+                     {} --motion {}` judges a motion with no reference, or name one with \
                      --reference",
                     dataset.root().display(),
                     piece.piece_id,
-                    dataset.root().display()
+                    dataset.root().display(),
+                    motion.text()
                 )
                 .into());
             }
-            let result =
-                report::pose_report(&dataset, &pieces, &MotionSource::parse(&motion), &reference)?;
+            let result = report::pose_report(&dataset, &pieces, &motion, &reference)?;
             if common.json {
                 return print_json(&result);
             }
@@ -241,11 +243,12 @@ pub fn run(command: MetricsCommand) -> CommandResult {
                     Ok((svg, claim, drawn_piece(&pieces, piece.as_deref())?))
                 })
                 .transpose()?;
-            let networks = synth::pose::default_bones(&onnx::ModelStore::chosen(models))?;
-            let source = MotionSource::parse(&motion);
+            let networks = synth::stage4::default_bones(&onnx::ModelStore::chosen(models))?;
+            let source = motion;
             let limits = &metrics::validity::THRESHOLDS;
+            let scorer = metrics::scorer::Scorer::open(&dataset)?;
             let result =
-                metrics::validity::report(&dataset, &pieces, &source, Some(networks), limits)?;
+                metrics::validity::report(&scorer, &pieces, &source, Some(networks), limits)?;
             if let Some((svg, _claim, piece)) = &drawn {
                 let series = metrics::validity::piece_series(
                     &dataset,
@@ -261,7 +264,7 @@ pub fn run(command: MetricsCommand) -> CommandResult {
                     limits,
                     dataset.info().fps,
                 );
-                data_schema::atomic::write_bytes_atomic(svg, text.as_bytes())?;
+                data_schema::durable::atomic::write_bytes_atomic(svg, text.as_bytes())?;
             }
             if common.json {
                 return print_json(&result);
@@ -274,7 +277,8 @@ pub fn run(command: MetricsCommand) -> CommandResult {
         }
         MetricsCommand::Calibrate { common, motion } => {
             let (dataset, pieces) = open(&common)?;
-            let result = report::calibrate(&dataset, &pieces, &MotionSource::parse(&motion))?;
+            let scorer = metrics::scorer::Scorer::open(&dataset)?;
+            let result = report::calibrate(&scorer, &pieces, &motion)?;
             if common.json {
                 return print_json(&result);
             }
@@ -284,8 +288,8 @@ pub fn run(command: MetricsCommand) -> CommandResult {
         MetricsCommand::Compare { a, b, scoring } => {
             let (dataset, pieces) = open(&scoring.common)?;
             let options = scoring.options();
-            let (a, b) = (MotionSource::parse(&a), MotionSource::parse(&b));
-            let result = report::compare(&dataset, &pieces, &a, &b, options)?;
+            let scorer = metrics::scorer::Scorer::open(&dataset)?;
+            let result = report::compare(&scorer, &pieces, &a, &b, options)?;
             if scoring.common.json {
                 return print_json(&result);
             }

@@ -13,41 +13,63 @@ pub mod split;
 pub mod synth;
 pub mod view;
 
-use data_schema::Missing;
+use data_schema::{Missing, Setting};
 
 /// What a command returns: any error is printed and turns into exit code 1.
 pub type CommandResult = Result<(), Box<dyn std::error::Error>>;
 
-/// What to run to make the table an error says is missing, when that is the problem: library
-/// errors say what is wrong, the command line says which command mends it.
+/// What to run to make the table an error says is missing, or which flag makes the choice an
+/// error turns on, when that is the problem: library errors say what is wrong, the command
+/// line says which command or flag mends it.
 pub fn hint(error: &(dyn std::error::Error + 'static)) -> Option<&'static str> {
     let mut cause = Some(error);
     while let Some(e) = cause {
-        if let Some(missing) = e
-            .downcast_ref::<data_schema::DataError>()
-            .and_then(data_schema::DataError::missing_table)
-        {
-            return Some(match missing {
-                Missing::Splits => "run `tipiano split` first",
-                Missing::Fingering => {
-                    "run `tipiano annot extract` first, or choose a fingering the dataset has"
-                }
-                Missing::Prior => "run `tipiano prior build` first",
-            });
+        if let Some(data) = e.downcast_ref::<data_schema::DataError>() {
+            if let Some(missing) = data.missing_table() {
+                return Some(match missing {
+                    Missing::Splits => "run `tipiano split` first",
+                    Missing::Fingering => {
+                        "run `tipiano annot extract` first, or choose a fingering the dataset has"
+                    }
+                    Missing::Prior => "run `tipiano prior build` first",
+                });
+            }
+            if let Some(setting) = data.setting() {
+                return Some(flag_for(setting));
+            }
         }
         cause = e.source();
     }
     None
 }
 
+/// The flag that makes `setting`'s choice, in words.
+fn flag_for(setting: Setting) -> &'static str {
+    match setting {
+        Setting::Force => "--force replaces it",
+        Setting::AllowLeakage => "--allow-leakage scores them all the same, knowingly",
+        Setting::Stage => "--stage 2, 3 or 4 runs the networks",
+        Setting::Pieces => "--pieces names the release's pieces to import (see its folders)",
+        Setting::SkipPlausibility => "--skip-plausibility imports them anyway",
+        Setting::Motion => {
+            "--motion captured, truth, synthesized or a folder chooses the motion read"
+        }
+    }
+}
+
 /// Claims `path` as the file `command` writes, replaced only with `--force` and never one of
-/// a dataset's own ([`data_schema::output`]): held until the file is written.
+/// a dataset's own ([`data_schema::durable::output`]): held until the file is written.
 pub fn claim_file(
     path: &std::path::Path,
     force: bool,
     command: &str,
-) -> Result<data_schema::output::Claim, data_schema::DataError> {
-    data_schema::output::claim(path, data_schema::output::Output::File, force, command)
+) -> Result<data_schema::durable::output::Claim, data_schema::DataError> {
+    data_schema::durable::output::claim(
+        path,
+        data_schema::durable::output::Output::File,
+        force,
+        command,
+    )
 }
 
 /// Prints `value` as pretty JSON on standard output, every object's keys in alphabetical order
@@ -72,6 +94,23 @@ pub fn pieces_bar(prefix: &'static str, total: usize) -> indicatif::ProgressBar 
     );
     bar.set_prefix(prefix);
     bar
+}
+
+/// `--motion` (and the motions `metrics compare` takes): `captured`, `truth`, `synthesized`, or
+/// a folder that exists, so that a misspelt name is an error here and not a folder looked for.
+pub fn parse_motion(text: &str) -> Result<data_schema::dataset::MotionSource, String> {
+    use data_schema::dataset::MotionSource;
+    match MotionSource::parse(text) {
+        MotionSource::Dir(dir) if !dir.is_dir() => Err(format!(
+            "`{text}` is not captured, truth, synthesized or a folder that exists"
+        )),
+        source => Ok(source),
+    }
+}
+
+/// `--piece` / `--pieces`: a piece id as the dataset's tables hold it.
+pub fn parse_piece(text: &str) -> Result<data_schema::PieceId, String> {
+    data_schema::PieceId::new(text)
 }
 
 /// `--split`: train, val or test.

@@ -67,9 +67,9 @@ fn mesh(out: Option<PathBuf>, dataset: Option<PathBuf>, force: bool, json: bool)
     let command = "tipiano piano mesh";
     let (out, _claim) = match (out, dataset) {
         (Some(out), _) => {
-            let claim = data_schema::output::claim(
+            let claim = data_schema::durable::output::claim(
                 &out,
-                data_schema::output::Output::Folder,
+                data_schema::durable::output::Output::Folder,
                 force,
                 command,
             )?;

@@ -20,10 +20,10 @@ pub enum PriorCommand {
         #[arg(long)]
         dataset: PathBuf,
         /// Which fingering says which finger pressed a key: best, truth, rule, human.
-        #[arg(long, default_value = "best", value_parser = parse_choice)]
+        #[arg(long, default_value = BuildOptions::default().fingering.as_str(), value_parser = parse_choice)]
         fingering: Choice,
         /// Entries measured from fewer frames are interpolated from neighbouring keys.
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = BuildOptions::default().min_count)]
         min_count: u32,
         /// Also read val and test pieces (experiments only: the prior then knows them).
         #[arg(long)]
@@ -105,7 +105,7 @@ pub fn run(command: PriorCommand) -> CommandResult {
             if let Some(svg) = &svg {
                 outln!("heatmap: {}", svg.display());
             }
-            if data_schema::together::pending(dataset.root()) {
+            if data_schema::durable::paired::pending(dataset.root()) {
                 outln!(
                     "note: read the prior a stopped build committed, where it waits in \
                      .tipiano-commit/ (this user cannot move it into place)"

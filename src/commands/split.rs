@@ -14,11 +14,11 @@ pub struct SplitArgs {
     #[arg(long)]
     dataset: PathBuf,
     /// Seed of the order within each stratum.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = SplitOptions::default().seed)]
     seed: u64,
     /// TRAIN/VAL/TEST: counts (used as proportions when they do not add up to the number of
     /// pieces: 96/28/27 gives 97/29/27 on 153) or fractions such as 0.63/0.18/0.18.
-    #[arg(long, default_value = "96/28/27", value_parser = Ratios::parse)]
+    #[arg(long, default_value_t = SplitOptions::default().ratios, value_parser = Ratios::parse)]
     ratios: Ratios,
     /// `pianist`: keep each pianist's pieces in one split.
     #[arg(long, value_parser = ["pianist"])]

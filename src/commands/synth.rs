@@ -79,13 +79,17 @@ struct RunArgs {
     /// Replace the motion of a folder an earlier `synth` wrote.
     #[arg(long, conflicts_with = "midi")]
     force: bool,
+    /// Also write every earlier sub-stage's motion, a folder each under `stages/` of --out
+    /// (`stages/stage-2.1`, …), for `metrics` and `view` to read (each is scored either way).
+    #[arg(long, conflicts_with = "midi")]
+    keep_stages: bool,
     /// The networks' folder (r1, r2, wrist, pose, pose_refine .onnx with their cards); when
     /// left out, the folder TIPIANO_MODELS names, else the models built into this program.
     #[arg(long)]
     models: Option<PathBuf>,
     /// Which ONNX implementation runs the networks: tract (built in) or onnxruntime (the
     /// library ORT_DYLIB_PATH names).
-    #[arg(long, default_value = "tract", value_parser = parse_backend)]
+    #[arg(long, default_value = Backend::default().as_str(), value_parser = parse_backend)]
     backend: Backend,
     /// Do not hold a pressing fingertip's Y and Z at Stage 1's (the ablation).
     #[arg(long)]
@@ -166,15 +170,16 @@ fn synthesise(args: RunArgs) -> CommandResult {
         (None, None) => return Err("give --dataset or --midi".into()),
     };
     let pieces = dataset.pieces(Some(args.split))?;
+    let defaults = SynthOptions::writing_to(args.out);
     let fingering = match &args.fingering {
         Some(text) => parse_fingering_from(text)?,
-        None => FingeringFrom::Dataset(Choice::Best),
+        None => defaults.fingering,
     };
     let options = SynthOptions {
-        stage: args.stage.unwrap_or(Stage::One),
+        stage: args.stage.unwrap_or(defaults.stage),
         fingering,
-        out: args.out,
         force: args.force,
+        keep_stages: args.keep_stages,
         models,
         backend: args.backend,
         masking: if args.no_masking {
@@ -184,6 +189,7 @@ fn synthesise(args: RunArgs) -> CommandResult {
         },
         allow_leakage: args.allow_leakage,
         embeddings: args.embeddings,
+        ..defaults
     };
     // With a method on the notes the cascade runs twice: on the annotated fingering, then
     // the method's.

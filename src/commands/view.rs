@@ -3,7 +3,8 @@
 use super::{CommandResult, parse_choice, print_json};
 use crate::output::outln;
 use clap::Args;
-use data_schema::dataset::{Dataset, MotionSource, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::tables::fingering::Choice;
 use std::path::PathBuf;
 
@@ -14,12 +15,13 @@ pub struct Shown {
     #[arg(long)]
     dataset: PathBuf,
     /// The piece to show.
-    #[arg(long)]
-    piece: String,
+    #[arg(long, value_parser = super::parse_piece)]
+    piece: PieceId,
     /// The motion to show: captured, truth, synthesized (`synth --midi`), or a folder of
     /// <piece>.parquet files; give it twice to show two side by side.
-    #[arg(long, default_value = "captured", num_args = 1, action = clap::ArgAction::Append)]
-    motion: Vec<String>,
+    #[arg(long, default_value = "captured", num_args = 1, action = clap::ArgAction::Append,
+          value_parser = super::parse_motion)]
+    motion: Vec<MotionSource>,
 }
 
 impl Shown {
@@ -28,10 +30,7 @@ impl Shown {
         &self,
     ) -> Result<(Dataset, PieceId, Vec<MotionSource>), Box<dyn std::error::Error>> {
         let dataset = Dataset::open(&self.dataset)?;
-        let piece =
-            PieceId::new(&self.piece).map_err(|m| format!("--piece {}: {m}", self.piece))?;
-        let sources = self.motion.iter().map(|m| MotionSource::parse(m)).collect();
-        Ok((dataset, piece, sources))
+        Ok((dataset, self.piece.clone(), self.motion.clone()))
     }
 }
 
@@ -68,9 +67,9 @@ fn flags(
         // The page says the piece is missing, naming the dataset's pieces.
         return Ok(Vec::new());
     };
-    let networks = synth::pose::default_bones(&onnx::ModelStore::chosen(None))?;
+    let networks = synth::stage4::default_bones(&onnx::ModelStore::chosen(None))?;
     let report = metrics::validity::report(
-        dataset,
+        &metrics::scorer::Scorer::open(dataset)?,
         &[meta],
         source,
         Some(networks),

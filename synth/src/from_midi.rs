@@ -10,13 +10,12 @@
 //!
 //! All or nothing: the dataset is built in a staging folder and renamed into place at the end.
 
-use crate::guarantees::Masking;
-use crate::inputs::{FingeringFrom, fingered};
+use crate::inputs::fingered;
 use crate::model::Backend;
 use crate::{Stage, SynthOptions, SynthReport};
 use data_schema::dataset::{DataSource, DatasetInfo, files};
 use data_schema::tables::csv_io;
-use data_schema::tables::fingering::{self as fingering_table, Choice, NoteFingering, Source};
+use data_schema::tables::fingering::{self as fingering_table, NoteFingering, Source};
 use data_schema::tables::metadata::{Difficulty, Period};
 use data_schema::tables::notes::{self, Note};
 use data_schema::tables::splits::{self, Split};
@@ -155,97 +154,108 @@ pub fn run(options: &MidiOptions, tick: impl Fn() + Sync) -> Result<MidiReport, 
         .map(|name| Ok((name, options.models.read(name, onnx::store::PRIOR_CAP)?)))
         .collect::<Result<Vec<_>, DataError>>()?;
     let info = info(options)?;
-    data_schema::staging::build_dataset(&options.out, "tipiano synth --midi", info, |dataset| {
-        let imported = import::write_midi(dataset, &files, &performances, &meta)?;
-        let all = notes::read(&dataset.notes_path())?;
-        let pieces = dataset.pieces(None)?;
-        let piece = pieces[0].piece_id.clone();
-        if all.is_empty() {
-            return Err(DataError::invalid(
-                &options.midi,
-                "has no note the keyboard can play: nothing to synthesise",
-            ));
-        }
-        let (codes, playable, repair) = match &mut fingers {
-            Fingers::Given(path, given) => {
-                let codes = matched(&all, given, path, &options.midi)?;
-                let playable = playability(&all, &codes);
-                (codes, playable, None)
+    data_schema::durable::staging::build_dataset(
+        &options.out,
+        "tipiano synth --midi",
+        info,
+        |dataset| {
+            let imported = import::write_midi(dataset, &files, &performances, &meta)?;
+            let all = notes::read(&dataset.notes_path())?;
+            let pieces = dataset.pieces(None)?;
+            let piece = pieces[0].piece_id.clone();
+            if all.is_empty() {
+                return Err(DataError::invalid(
+                    &options.midi,
+                    "has no note the keyboard can play: nothing to synthesise",
+                ));
             }
-            Fingers::Notes(fingerer) => {
-                let (codes, judged) = fingered(&all, &Default::default(), fingerer.as_mut())?;
-                let codes = codes
-                    .into_iter()
-                    .map(|((_, note), code)| (note, code))
-                    .collect();
-                let repair = judged[&piece].repair;
-                (codes, repair.left, Some(repair))
+            let (codes, playable, repair) = match &mut fingers {
+                Fingers::Given(path, given) => {
+                    let codes = matched(&all, given, path, &options.midi)?;
+                    let playable = playability(&all, &codes);
+                    (codes, playable, None)
+                }
+                Fingers::Notes(fingerer) => {
+                    let (codes, judged) = fingered(&all, &Default::default(), fingerer.as_mut())?;
+                    let codes = codes
+                        .into_iter()
+                        .map(|((_, note), code)| (note, code))
+                        .collect();
+                    let repair = judged[&piece].repair;
+                    (codes, repair.left, Some(repair))
+                }
+            };
+            let source = match options.fingering {
+                MidiFingering::Notes(_) => Source::Auto,
+                _ => Source::Truth,
+            };
+            let rows: Vec<NoteFingering> = all
+                .iter()
+                .map(|n| NoteFingering {
+                    source,
+                    ..NoteFingering::truth(piece.clone(), n.note_id, codes[&n.note_id])
+                })
+                .collect();
+            fingering_table::write(&dataset.fingering_path(), &rows)?;
+            // Each note with the hand that plays it: the file's where it names one (the fingering
+            // agrees, `matched` checked), else the one it was assigned.
+            let handed: Vec<Note> = all
+                .iter()
+                .map(|n| Note {
+                    hand: codes[&n.note_id].hand(),
+                    ..n.clone()
+                })
+                .collect();
+            notes::write(&dataset.notes_path(), &handed)?;
+            splits::write(&dataset.splits_path(), &[(piece.clone(), Split::Test)])?;
+            // The keyboard the motion was made for (synthesis plays the standard one), so that
+            // key contact and pictures are judged on the same keys.
+            data_schema::mesh::PianoMesh::standard()
+                .write_dir(&dataset.root().join(files::PIANO_DIR))?;
+            for (name, bytes) in &prior_files {
+                data_schema::durable::atomic::write_bytes_atomic(
+                    &dataset.root().join(name),
+                    bytes,
+                )?;
             }
-        };
-        let source = match options.fingering {
-            MidiFingering::Notes(_) => Source::Auto,
-            _ => Source::Truth,
-        };
-        let rows: Vec<NoteFingering> = all
-            .iter()
-            .map(|n| NoteFingering {
-                source,
-                ..NoteFingering::truth(piece.clone(), n.note_id, codes[&n.note_id])
+            let synth = crate::run::run_unclaimed(
+                dataset,
+                &pieces,
+                &SynthOptions {
+                    stage: options.stage,
+                    models: options.models.clone(),
+                    backend: options.backend,
+                    ..SynthOptions::writing_to(dataset.root().join(files::SYNTHESIZED_DIR))
+                },
+                &tick,
+            )?;
+            Ok(MidiReport {
+                dataset: options.out.clone(),
+                piece: piece.to_string(),
+                hands_from: performances[0].hands_from,
+                hands: imported.hands.unwrap_or_default(),
+                import: imported,
+                fingering: options.fingering.label(),
+                playability: playable,
+                repair,
+                metadata_stand_in: options.period.is_none(),
+                // Where the files are once the staging folder is in place.
+                synth: SynthReport {
+                    out: options.out.join(files::SYNTHESIZED_DIR),
+                    prior: options.out.join(files::PRIOR),
+                    validity: synth.validity.map(|v| metrics::validity::ValidityReport {
+                        motion: options
+                            .out
+                            .join(files::SYNTHESIZED_DIR)
+                            .display()
+                            .to_string(),
+                        ..v
+                    }),
+                    ..synth
+                },
             })
-            .collect();
-        fingering_table::write(&dataset.fingering_path(), &rows)?;
-        // Each note with the hand that plays it: the file's where it names one (the fingering
-        // agrees, `matched` checked), else the one it was assigned.
-        let handed: Vec<Note> = all
-            .iter()
-            .map(|n| Note {
-                hand: codes[&n.note_id].hand(),
-                ..n.clone()
-            })
-            .collect();
-        notes::write(&dataset.notes_path(), &handed)?;
-        splits::write(&dataset.splits_path(), &[(piece.clone(), Split::Test)])?;
-        // The keyboard the motion was made for (synthesis plays the standard one), so that
-        // key contact and pictures are judged on the same keys.
-        data_schema::mesh::PianoMesh::standard()
-            .write_dir(&dataset.root().join(files::PIANO_DIR))?;
-        for (name, bytes) in &prior_files {
-            data_schema::atomic::write_bytes_atomic(&dataset.root().join(name), bytes)?;
-        }
-        let synth = crate::run_unclaimed(
-            dataset,
-            &pieces,
-            &SynthOptions {
-                stage: options.stage,
-                fingering: FingeringFrom::Dataset(Choice::Best),
-                out: dataset.root().join(files::SYNTHESIZED_DIR),
-                force: false,
-                models: options.models.clone(),
-                backend: options.backend,
-                masking: Masking::On,
-                allow_leakage: false,
-                embeddings: None,
-            },
-            &tick,
-        )?;
-        Ok(MidiReport {
-            dataset: options.out.clone(),
-            piece: piece.to_string(),
-            hands_from: performances[0].hands_from,
-            hands: imported.hands.unwrap_or_default(),
-            import: imported,
-            fingering: options.fingering.label(),
-            playability: playable,
-            repair,
-            metadata_stand_in: options.period.is_none(),
-            // Where the files are once the staging folder is in place.
-            synth: SynthReport {
-                out: options.out.join(files::SYNTHESIZED_DIR),
-                prior: options.out.join(files::PRIOR),
-                ..synth
-            },
-        })
-    })
+        },
+    )
 }
 
 /// `dataset.json`: a MIDI import, with how its motion and fingering were made (the networks

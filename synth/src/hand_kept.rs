@@ -27,7 +27,7 @@
 //!    along their bones alone, by position-based projection, 9.7 %; this bend without step 1
 //!    keeping the knuckles off tips nearer than a curled finger reaches, 4.5 %, nearly all of
 //!    them overflexed; forcing a finger's miss into its last bone broke the most. A full fit
-//!    of every finger to its exact bones was dropped earlier, see [`crate::pose`].)
+//!    of every finger to its exact bones was dropped earlier, see [`crate::stage4`].)
 //! 3. **Hands apart.** A joint of one hand closer than [`APART_M`] to one of the other is
 //!    pushed away along the line between them, the joints between the anchors most, a wrist
 //!    or a fingertip that presses nothing less ([`FREE_ANCHOR`]), a pressing fingertip not at

@@ -5,7 +5,8 @@
 use crate::features::{self, CONTEXT_WIDTH, FINGERING_WIDTH};
 use crate::stage1::{Press, fill_gaps, hand_tips, press_spans};
 use crate::window::{LEN, LowPass};
-use data_schema::dataset::{Dataset, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::Dataset;
 use data_schema::keyboard::Keyboard;
 use data_schema::tables::embeddings::Embeddings;
 use data_schema::tables::fingering::Choice;

@@ -1,12 +1,17 @@
-//! Scoring a stage's output beside other motions: the rows of the paper's table.
+//! Scoring each sub-stage's motion beside the captured motion: the rows of the paper's table.
+//! Each piece's motion is scored in memory as the cascade makes it ([`PieceRow::score`]); the
+//! pieces' scores of a row are gathered in piece order ([`RowScores`]) and pooled at the end
+//! ([`rows`]), as `metrics f1` and `metrics pose` pool theirs.
 
-use data_schema::dataset::{Dataset, MotionSource};
+use crate::SubStage;
+use data_schema::PerHand;
 use data_schema::tables::metadata::PieceMeta;
-use data_schema::{DataError, PerHand};
+use data_schema::tables::motion::Motion;
+use fingering::method::Method;
 use metrics::contact::Thresholds;
-use metrics::evaluate::F1Options;
 use metrics::pose::Group;
-use metrics::report::{F1Report, GroupFigures, PoseReport, f1_report, pose_report};
+use metrics::report::{GroupFigures, PoseReport, summarize_f1};
+use metrics::scorer::{F1Options, PieceF1, PiecePose, Scorer, piece_pose};
 use metrics::stats::{PairedTest, Summary, paired_t_test, summarize};
 use metrics::{Level, Match, Prf};
 
@@ -127,17 +132,6 @@ pub struct SkeletonFigures {
 }
 
 impl PoseFigures {
-    fn measure(
-        dataset: &Dataset,
-        pieces: &[PieceMeta],
-        motion: &MotionSource,
-        reference: &MotionSource,
-    ) -> Result<PoseFigures, DataError> {
-        Ok(PoseFigures::of(&pose_report(
-            dataset, pieces, motion, reference,
-        )?))
-    }
-
     fn of(pose: &PoseReport) -> PoseFigures {
         PoseFigures {
             tip_mm: *pose.error_mm(Group::Fingertips),
@@ -155,9 +149,105 @@ impl PoseFigures {
     }
 }
 
+/// Whose motion a row scores.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RowOf {
+    /// The dataset's captured motion, as a user with real data has it.
+    Captured,
+    /// A sub-stage's, driven by the fingering of a method on the notes where one is named
+    /// (the paper's Tipiano_auto beside Tipiano), else by the dataset's.
+    Stage(SubStage, Option<Method>),
+}
+
+impl RowOf {
+    /// Its label in tables: `captured motion`, `Stage 2.1`, `Stage 2.1 (auto)`.
+    pub fn label(self) -> String {
+        match self {
+            RowOf::Captured => "captured motion".to_string(),
+            RowOf::Stage(sub, None) => sub.label(),
+            RowOf::Stage(sub, Some(method)) => format!("{} ({method})", sub.label()),
+        }
+    }
+}
+
+/// The motions of one piece every row is measured against: the dataset's reference (the
+/// truth, else the capture) and its captured motion, each read once.
+pub struct PieceReferences {
+    /// The reference motion; `None` where the run has no reference (a MIDI file alone).
+    pub reference: Option<Motion>,
+    /// The captured motion where it is not the reference and the dataset has it.
+    pub captured: Option<Motion>,
+    /// Whether the reference is the captured motion.
+    pub reference_is_captured: bool,
+}
+
+impl PieceReferences {
+    /// The piece's captured motion, where the dataset has one.
+    pub fn captured(&self) -> Option<&Motion> {
+        match self.reference_is_captured {
+            true => self.reference.as_ref(),
+            false => self.captured.as_ref(),
+        }
+    }
+}
+
+/// One piece's scores of one row.
+pub struct PieceRow {
+    f1: PieceF1,
+    vs_reference: Option<PiecePose>,
+    vs_captured: Option<PiecePose>,
+}
+
+impl PieceRow {
+    /// Scores `motion`, `piece`'s motion of `row`: key contact with [`TABLE_OPTIONS`], and the
+    /// pose against the reference and, where the reference is the truth, against the captured
+    /// motion (`against_captured`: every piece has one).
+    pub fn score(
+        scorer: &Scorer,
+        piece: &PieceMeta,
+        row: RowOf,
+        motion: &Motion,
+        references: &PieceReferences,
+        against_captured: bool,
+    ) -> PieceRow {
+        let captured = references.captured();
+        let vs_captured = match captured {
+            Some(c) if against_captured && !references.reference_is_captured => {
+                (row != RowOf::Captured).then(|| piece_pose(piece, motion, c, Some(c)))
+            }
+            _ => None,
+        };
+        PieceRow {
+            f1: scorer.f1(piece, motion, TABLE_OPTIONS),
+            vs_reference: references
+                .reference
+                .as_ref()
+                .map(|r| piece_pose(piece, motion, r, captured)),
+            vs_captured,
+        }
+    }
+}
+
+/// One row's pieces' scores, in piece order.
+#[derive(Default)]
+pub struct RowScores {
+    f1: Vec<PieceF1>,
+    vs_reference: Vec<PiecePose>,
+    vs_captured: Vec<PiecePose>,
+}
+
+impl RowScores {
+    /// Adds the next piece's.
+    pub fn push(&mut self, piece: PieceRow) {
+        self.f1.push(piece.f1);
+        self.vs_reference.extend(piece.vs_reference);
+        self.vs_captured.extend(piece.vs_captured);
+    }
+}
+
 /// Each piece's figures of one row, in piece order: every piece's value, or `None` when a
 /// piece lacks it (or there is no reference to measure errors against).
-fn per_piece_values(contact: &F1Report, pose: Option<&PoseReport>) -> PerPiece<Option<Vec<f64>>> {
+fn per_piece_values(contact: &[PieceF1], pose: Option<&PoseReport>) -> PerPiece<Option<Vec<f64>>> {
     let error = |group: Group| -> Option<Vec<f64>> {
         pose?
             .per_piece
@@ -168,7 +258,6 @@ fn per_piece_values(contact: &F1Report, pose: Option<&PoseReport>) -> PerPiece<O
     PerPiece {
         f1: Some(
             contact
-                .pieces
                 .iter()
                 .map(|p| p.tallies.both.prf(TABLE_OPTIONS.level).f1)
                 .collect(),
@@ -179,55 +268,45 @@ fn per_piece_values(contact: &F1Report, pose: Option<&PoseReport>) -> PerPiece<O
     }
 }
 
-/// Scores each `(label, motion)` on `pieces`: key contact with [`TABLE_OPTIONS`], and the
-/// fingertip and wrist figures of each hand against `reference` and (where the reference is
-/// the truth) the capture, where every piece has one (`captured`), pooled and piece by piece,
-/// each row tested against `motions[baseline]` over the pieces. Without a reference, key
-/// contact alone.
-pub fn score(
-    dataset: &Dataset,
-    pieces: &[PieceMeta],
-    motions: &[(String, MotionSource)],
+/// The table's rows from each row's scores, in order, pooled over the pieces; each row tested
+/// against the row `baseline` over the pieces. `reference` names the motion the poses were
+/// measured against, `None` where there was none (key contact alone).
+pub fn rows(
+    scored: Vec<(RowOf, RowScores)>,
     baseline: usize,
-    reference: Option<&MotionSource>,
-    captured: bool,
-) -> Result<Vec<MethodRow>, DataError> {
-    let mut values = Vec::with_capacity(motions.len());
-    let mut rows = motions
-        .iter()
-        .map(|(label, source)| {
-            let contact = f1_report(dataset, pieces, source, TABLE_OPTIONS, None)?;
-            let pose = match reference {
-                Some(reference) => Some(pose_report(dataset, pieces, source, reference)?),
-                None => None,
+    reference: Option<&str>,
+) -> Vec<MethodRow> {
+    let mut values = Vec::with_capacity(scored.len());
+    let labels: Vec<String> = scored.iter().map(|(row, _)| row.label()).collect();
+    let mut rows: Vec<MethodRow> = scored
+        .into_iter()
+        .zip(&labels)
+        .map(|((_, scores), label)| {
+            let contact: Vec<&PieceF1> = scores.f1.iter().collect();
+            let contact = summarize_f1(&contact, TABLE_OPTIONS.level);
+            let pooled = |against: &str, pieces: Vec<PiecePose>| {
+                PoseReport::pooled(label.clone(), against.to_string(), pieces)
             };
-            let piece_values = per_piece_values(&contact, pose.as_ref());
+            let pose = reference.map(|r| pooled(r, scores.vs_reference));
+            let piece_values = per_piece_values(&scores.f1, pose.as_ref());
             let per_piece = piece_values.clone().map(|v| v.and_then(|v| summarize(&v)));
             values.push(piece_values);
-            let vs_captured = match (reference, source) {
-                _ if !captured => None,
-                (None | Some(MotionSource::Captured), _) | (_, MotionSource::Captured) => None,
-                _ => Some(PoseFigures::measure(
-                    dataset,
-                    pieces,
-                    source,
-                    &MotionSource::Captured,
-                )?),
-            };
-            Ok(MethodRow {
+            let vs_captured = (!scores.vs_captured.is_empty())
+                .then(|| PoseFigures::of(&pooled("captured motion", scores.vs_captured)));
+            MethodRow {
                 method: label.clone(),
-                f1: contact.summary.both.prf,
-                f1_left: contact.summary.left.map(|s| s.prf),
-                f1_right: contact.summary.right.map(|s| s.prf),
+                f1: contact.both.prf,
+                f1_left: contact.left.map(|s| s.prf),
+                f1_right: contact.right.map(|s| s.prf),
                 per_piece,
                 vs_baseline: None,
                 vs_reference: pose.as_ref().map(PoseFigures::of),
                 vs_captured,
-            })
+            }
         })
-        .collect::<Result<Vec<_>, DataError>>()?;
+        .collect();
     let Some(base) = values.get(baseline).cloned() else {
-        return Ok(rows);
+        return rows;
     };
     for (i, (row, row_values)) in rows.iter_mut().zip(values).enumerate() {
         if i == baseline {
@@ -235,11 +314,11 @@ pub fn score(
         }
         let tests = row_values.zip(base.clone(), |a, b| paired_t_test(&a?, &b?));
         row.vs_baseline = Some(Paired {
-            against: motions[baseline].0.clone(),
+            against: labels[baseline].clone(),
             tests,
         });
     }
-    Ok(rows)
+    rows
 }
 
 /// Fingertip error split by whether the finger presses (the frames the masking holds): the

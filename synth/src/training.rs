@@ -11,7 +11,7 @@
 //! `fing_{0..20}`, the context `ctx_{0..12}` (more with external embeddings: `ctx_12` on are
 //! theirs), the wrist's region offset `offset_{x|y|z}`, and the target: `tip_{f}_{x|y|z}`,
 //! `wrist_{x|y|z}` and, for Stage 4, the other 15 joints `j{i}_{x|y|z}` (MANO index i: each
-//! finger's MCP, PIP and DIP, [`crate::pose::pose_joints`]); last the pianist's bone lengths `bone_{0..19}`
+//! finger's MCP, PIP and DIP, [`crate::stage4::pose_joints`]); last the pianist's bone lengths `bone_{0..19}`
 //! (metres, [`metrics::skeleton::bones`] order: the same on every row of a piece and hand),
 //! measured from the captured motion as metrics measure them. The file's metadata says the
 //! target, the fingering and the embeddings.
@@ -19,7 +19,7 @@
 use crate::features::FINGERING_WIDTH;
 
 use crate::inputs::{HandInputs, Music, piece_inputs};
-use crate::pose::{pianist_bones, pose_joints};
+use crate::stage4::{pianist_bones, pose_joints};
 use crate::window::{LEN, cut, starts};
 use data_schema::dataset::{Dataset, MotionSource};
 use data_schema::keyboard::Keyboard;
@@ -35,8 +35,8 @@ use polars::prelude::{Column, DataFrame};
 use prior::Prior;
 use std::path::PathBuf;
 
-/// Table name in the file's metadata.
-pub const TABLE: &str = "windows";
+/// Table name in the file's metadata ([`data_schema::tables::windows`]).
+pub const TABLE: &str = data_schema::tables::windows::TABLE;
 
 /// What the networks are trained to reproduce.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -123,6 +123,99 @@ pub fn columns(context_width: usize) -> Vec<String> {
     );
     out.extend((0..BONES).map(|b| format!("bone_{b}")));
     out
+}
+
+/// What the Python trainer shares with this code, in `train/contract.json`: the windows' column
+/// groups, the window length, the guarantees' clamps, the hand's joints and bones, and the
+/// joint limits its Stage 4 loss penalises. `train/contract.py` reads the file; a test holds
+/// it equal to [`contract`], so a constant changed here fails the tests until the file is
+/// written again (`TIPIANO_WRITE_CONTRACT=1 cargo test --workspace contract`).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Contract {
+    /// The table name the windows file's metadata carries.
+    pub table: &'static str,
+    /// Frames per window.
+    pub window: usize,
+    /// Frames between window starts.
+    pub stride: usize,
+    /// A refined fingertip stays within this of Stage 1's, per axis, metres.
+    pub tip_limit_m: f32,
+    /// The wrist stays within this of its base, per axis, metres.
+    pub wrist_limit_m: f32,
+    /// Joints per hand (MANO order).
+    pub joints: usize,
+    /// The fingertips' joint indices, thumb first.
+    pub tips: [usize; 5],
+    /// The 20 bones, parent joint first ([`metrics::skeleton::bones`]).
+    pub bones: Vec<[usize; 2]>,
+    /// The 15 joints Stage 4 places ([`crate::stage4::pose_joints`]).
+    pub pose_joints: Vec<usize>,
+    /// The joint limits Stage 4's loss keeps within ([`metrics::skeleton::HAND_LIMITS`]).
+    pub limits: metrics::skeleton::Limits,
+    /// Each group of columns the trainer reads, by name, in order.
+    pub columns: std::collections::BTreeMap<&'static str, Vec<String>>,
+    /// The groups whose width the file decides (the context grows with embeddings): their
+    /// columns are `{prefix}0`, `{prefix}1`, … as far as the file has them.
+    pub prefixed: std::collections::BTreeMap<&'static str, &'static str>,
+    /// Those groups' widths without embeddings ([`FINGERING_WIDTH`],
+    /// [`crate::features::CONTEXT_WIDTH`]).
+    pub widths: std::collections::BTreeMap<&'static str, usize>,
+}
+
+/// The contract this version writes windows by ([`Contract`]).
+pub fn contract() -> Contract {
+    let names = columns(0);
+    let group = |prefix: &str| -> Vec<String> {
+        names
+            .iter()
+            .filter(|n| n.starts_with(prefix))
+            .cloned()
+            .collect()
+    };
+    let columns = [
+        ("stage1", group("s1_")),
+        ("mask", group("mask_")),
+        ("offset", group("offset_")),
+        ("tips", group("tip_")),
+        ("wrist", group("wrist_")),
+        ("joints", {
+            let joints: Vec<String> = names
+                .iter()
+                .filter(|n| n.starts_with('j') && n[1..2].chars().all(|c| c.is_ascii_digit()))
+                .cloned()
+                .collect();
+            joints
+        }),
+        ("bones", group("bone_")),
+        ("hand", vec!["hand".to_string()]),
+    ]
+    .into_iter()
+    .collect();
+    Contract {
+        table: TABLE,
+        window: LEN,
+        stride: crate::window::STRIDE,
+        tip_limit_m: crate::guarantees::TIP_LIMIT,
+        wrist_limit_m: crate::guarantees::WRIST_LIMIT,
+        joints: Joint::COUNT,
+        tips: Joint::fingertips().map(|j| j.index()),
+        bones: metrics::skeleton::bones()
+            .iter()
+            .map(|(a, b)| [a.index(), b.index()])
+            .collect(),
+        pose_joints: pose_joints().iter().map(|j| j.index()).collect(),
+        limits: metrics::skeleton::HAND_LIMITS,
+        columns,
+        prefixed: [("fingering", "fing_"), ("context", "ctx_")]
+            .into_iter()
+            .collect(),
+        widths: [
+            ("fingering", FINGERING_WIDTH),
+            ("context", crate::features::CONTEXT_WIDTH),
+        ]
+        .into_iter()
+        .collect(),
+    }
 }
 
 /// Writes the windows of the training and validation pieces to `options.out`.
@@ -268,13 +361,14 @@ fn piece_frame(
         }
     }
     let height = hands.len();
+    let c = |i: usize| data_schema::tables::windows::COLUMNS[i].name.into();
     let mut cols = vec![
-        Column::new("piece_id".into(), vec![piece.piece_id.as_str(); height]),
-        Column::new("split".into(), vec![split.to_string(); height]),
-        Column::new("hand".into(), hands),
-        Column::new("window".into(), windows),
-        Column::new("t".into(), ts),
-        Column::new("valid".into(), valid),
+        Column::new(c(0), vec![piece.piece_id.as_str(); height]),
+        Column::new(c(1), vec![split.to_string(); height]),
+        Column::new(c(2), hands),
+        Column::new(c(3), windows),
+        Column::new(c(4), ts),
+        Column::new(c(5), valid),
     ];
     cols.extend(
         names
@@ -283,4 +377,66 @@ fn piece_frame(
             .map(|(name, v)| Column::new(name.as_str().into(), v)),
     );
     DataFrame::new(height, cols).expect("columns of equal length")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `train/contract.json` is what this code writes windows by: the trainer reads its
+    /// constants from there instead of copies of its own.
+    #[test]
+    fn the_trainer_s_contract_is_the_code_s() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../train/contract.json");
+        let ours = serde_json::to_string_pretty(&contract()).unwrap() + "\n";
+        if std::env::var_os("TIPIANO_WRITE_CONTRACT").is_some() {
+            std::fs::write(&path, &ours).unwrap();
+        }
+        let theirs = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            theirs == ours,
+            "{} differs from the code's contract: write it again with \
+             `TIPIANO_WRITE_CONTRACT=1 cargo test --workspace contract`",
+            path.display()
+        );
+    }
+
+    /// The columns a windows file has are the families `dataset schema` prints, in order.
+    #[test]
+    fn the_columns_are_the_schema_s_families_in_order() {
+        let specs = &data_schema::tables::windows::COLUMNS;
+        let matches = |pattern: &str, name: &str| -> bool {
+            // `{…}` is a number or an axis; everything else is literal.
+            let mut rest = name;
+            let mut pattern = pattern;
+            while let Some(open) = pattern.find('{') {
+                let Some(after) = rest.strip_prefix(&pattern[..open]) else {
+                    return false;
+                };
+                let close = open + pattern[open..].find('}').unwrap();
+                let taken = after
+                    .find(|c: char| !c.is_ascii_alphanumeric())
+                    .unwrap_or(after.len());
+                if taken == 0 {
+                    return false;
+                }
+                rest = &after[taken..];
+                pattern = &pattern[close + 1..];
+            }
+            rest == pattern
+        };
+        let mut names: Vec<String> = specs[..6].iter().map(|c| c.name.to_string()).collect();
+        names.extend(columns(14));
+        let mut spec = 0;
+        for name in &names {
+            while !matches(specs[spec].name, name) {
+                spec += 1;
+                assert!(
+                    spec < specs.len(),
+                    "{name} is in no family of the schema, or out of order"
+                );
+            }
+        }
+        assert_eq!(spec, specs.len() - 1, "every family has columns");
+    }
 }

@@ -1,7 +1,8 @@
 //! A small but complete dataset, built through the library the way importers will build one,
 //! and a runner for the `tipiano` binary.
 
-use data_schema::dataset::{DataSource, Dataset, DatasetInfo, PieceId};
+use data_schema::PieceId;
+use data_schema::dataset::{DataSource, Dataset, DatasetInfo};
 use data_schema::mesh::PianoMesh;
 use data_schema::tables::fingering::{self, NoteFingering};
 use data_schema::tables::metadata::{self, Difficulty, Period, PieceMeta};

@@ -14,7 +14,7 @@ pub mod top;
 pub use obj::WELD;
 
 use crate::DataError;
-use crate::atomic::write_atomic;
+use crate::durable::atomic::write_atomic;
 use crate::key::Key;
 use crate::keyboard::{KeyShape, Keyboard, Outline, standard_travel};
 use glam::{Vec2, Vec3};

@@ -6,7 +6,7 @@
 
 use super::fingering::Source;
 use super::{ColumnSpec, col};
-use crate::dataset::PieceId;
+use crate::PieceId;
 use crate::parquet_io::{frame, read_table, write_table};
 use crate::{DataError, Hand};
 use polars::prelude::*;

@@ -2,7 +2,7 @@
 //! dataset's own tables are read strictly ([`read`]); files that pass through people's
 //! spreadsheets (review files) with the [`Leniency`] a spreadsheet needs ([`read_with`]).
 
-use crate::atomic::write_atomic;
+use crate::durable::atomic::write_atomic;
 use crate::{DataError, ErrorKind, Location};
 use std::path::{Path, PathBuf};
 

@@ -8,7 +8,7 @@
 
 use super::{ColumnSpec, col};
 use crate::DataError;
-use crate::dataset::PieceId;
+use crate::PieceId;
 use crate::parquet_io::read_table;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! `fingering.parquet`: which finger played each note, who said so, and its review state.
 
 use super::{ColumnSpec, check_unique_notes, col};
-use crate::dataset::PieceId;
+use crate::PieceId;
 use crate::parquet_io::{Table, frame, read_table, write_table};
 use crate::{DataError, FingeringCode, Timestamp};
 use polars::prelude::*;

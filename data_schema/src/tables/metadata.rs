@@ -3,7 +3,7 @@
 use super::csv_io;
 use super::{ColumnSpec, col};
 use crate::DataError;
-use crate::dataset::PieceId;
+use crate::PieceId;
 use crate::units::FrameRate;
 use std::fmt;
 use std::path::Path;

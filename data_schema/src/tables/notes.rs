@@ -1,7 +1,7 @@
 //! `notes.parquet`: every note of every piece.
 
 use super::{ColumnSpec, check_unique_notes, col};
-use crate::dataset::PieceId;
+use crate::PieceId;
 use crate::parquet_io::{frame, read_table, write_table};
 use crate::{DataError, Hand, Key};
 use polars::prelude::*;

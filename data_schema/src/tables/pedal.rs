@@ -3,7 +3,7 @@
 
 use super::{ColumnSpec, col};
 use crate::DataError;
-use crate::dataset::PieceId;
+use crate::PieceId;
 use crate::parquet_io::{frame, read_table, write_table};
 use polars::prelude::*;
 use std::path::Path;

@@ -54,6 +54,9 @@ pub enum Basis {
 }
 
 impl Basis {
+    /// Every basis.
+    pub const ALL: [Basis; 3] = [Basis::Measured, Basis::Interpolated, Basis::Geometric];
+
     /// The stored text.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -64,9 +67,7 @@ impl Basis {
     }
 
     fn parse(text: &str) -> Option<Basis> {
-        [Basis::Measured, Basis::Interpolated, Basis::Geometric]
-            .into_iter()
-            .find(|b| b.as_str() == text)
+        Basis::ALL.into_iter().find(|b| b.as_str() == text)
     }
 }
 
@@ -166,28 +167,29 @@ pub fn check_pair_with(
 
 /// Writes `entries` (complete, in [`index`] order) to `path` atomically.
 pub fn write(path: &Path, entries: &[PriorEntry]) -> Result<(), DataError> {
+    let c = |i: usize| COLUMNS[i].name.into();
     let mut columns = vec![
         Column::new(
-            "hand".into(),
+            c(0),
             entries.iter().map(|e| e.hand.letter()).collect::<Vec<_>>(),
         ),
         Column::new(
-            "finger".into(),
+            c(1),
             entries
                 .iter()
                 .map(|e| e.finger.number())
                 .collect::<Vec<_>>(),
         ),
         Column::new(
-            "key".into(),
+            c(2),
             entries
                 .iter()
                 .map(|e| e.key.index() as u8)
                 .collect::<Vec<_>>(),
         ),
-        Column::new("n".into(), entries.iter().map(|e| e.n).collect::<Vec<_>>()),
+        Column::new(c(3), entries.iter().map(|e| e.n).collect::<Vec<_>>()),
         Column::new(
-            "basis".into(),
+            c(4),
             entries.iter().map(|e| e.basis.as_str()).collect::<Vec<_>>(),
         ),
     ];

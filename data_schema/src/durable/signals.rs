@@ -1,6 +1,6 @@
 //! What a signal leaves behind: nothing. SIGINT (Ctrl-C), SIGTERM, SIGHUP and SIGQUIT end a
 //! process without running destructors, so the temporary file of an atomic write or a staging
-//! folder would stay (the next run sweeps such leftovers, [`crate::leftovers`], but a user
+//! folder would stay (the next run sweeps such leftovers, [`crate::durable::leftovers`], but a user
 //! looking at the folder in between should not find them). Every such path is registered here
 //! while it is made ([`InProgress`]); once [`clean_up_on_signals`] is installed, a signal
 //! removes them all and then ends the process as the signal would have (same exit status).

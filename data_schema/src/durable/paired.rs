@@ -22,13 +22,13 @@ pub fn replace(
     write: impl FnOnce(&Path) -> Result<(), DataError>,
 ) -> Result<(), DataError> {
     settle(dir)?;
-    let staging = crate::staging::folder_beside(&dir.join(COMMIT), ".tipiano-together-")?;
+    let staging = crate::durable::staging::folder_beside(&dir.join(COMMIT), ".tipiano-together-")?;
     write(staging.path())?;
     let commit = dir.join(COMMIT);
     staging.finish(|staged| {
-        crate::atomic::sync_dir(staged).map_err(|e| DataError::file(staged, e))?;
+        crate::durable::atomic::sync_dir(staged).map_err(|e| DataError::file(staged, e))?;
         std::fs::rename(staged, &commit).map_err(|e| DataError::file(&commit, e))?;
-        crate::atomic::sync_dir(dir).map_err(|e| DataError::file(dir, e))
+        crate::durable::atomic::sync_dir(dir).map_err(|e| DataError::file(dir, e))
     })?;
     settle(dir)
 }
@@ -48,7 +48,7 @@ pub fn settle(dir: &Path) -> Result<(), DataError> {
             "holds files an interrupted write committed, and they cannot be moved into place ({e}); \
              make the folder writable and run the command again"
         );
-        if crate::lock::is_read_only(&e) {
+        if crate::durable::lock::is_read_only(&e) {
             DataError::file(&commit, crate::ErrorKind::ReadOnly(message))
         } else {
             DataError::invalid(&commit, message)
@@ -67,7 +67,7 @@ pub fn settle(dir: &Path) -> Result<(), DataError> {
             Err(e) => return Err(unfinished(e)),
         }
     }
-    crate::atomic::sync_dir(dir).map_err(|e| DataError::file(dir, e))?;
+    crate::durable::atomic::sync_dir(dir).map_err(|e| DataError::file(dir, e))?;
     match std::fs::remove_dir(&commit) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
@@ -106,7 +106,7 @@ mod tests {
 
     fn write(dir: &Path, files: &[(&str, &str)]) -> Result<(), DataError> {
         for (name, text) in files {
-            crate::atomic::write_bytes_atomic(&dir.join(name), text.as_bytes())?;
+            crate::durable::atomic::write_bytes_atomic(&dir.join(name), text.as_bytes())?;
         }
         Ok(())
     }

@@ -18,10 +18,10 @@
 //! frames instead of 0.35 %: where a tip lies beyond the finger's reach from its knuckle, the
 //! gap lands on one bone and bends it past its range.
 
-use crate::cascade::HandMotion;
 use crate::features::FINGERING_WIDTH;
 use crate::inputs::HandInputs;
 use crate::model::{Backend, Network};
+use crate::stage2_3::HandMotion;
 use crate::window::{LEN, LowPass, Stitcher, cut, starts};
 use data_schema::tables::motion::Motion;
 use data_schema::units::FrameRate;

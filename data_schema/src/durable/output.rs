@@ -19,7 +19,7 @@
 //! Paths are judged once links and `..` are resolved: `d/new/../motion` is `d/motion`.
 
 use crate::dataset::files;
-use crate::{DataError, ErrorKind};
+use crate::{DataError, ErrorKind, Setting};
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Read, Seek, Write};
 use std::path::{Component, Path, PathBuf};
@@ -88,7 +88,7 @@ pub fn claim(path: &Path, output: Output, force: bool, command: &str) -> Result<
             path,
             format!(
                 "is `{entry}` of the dataset {}, which only {owner} writes: a dataset's own \
-                 files and folders are never an output, even with --force; give a path outside them",
+                 files and folders are never an output, not even to be replaced; give a path outside them",
                 dataset.display()
             ),
         ));
@@ -131,15 +131,16 @@ pub fn claim(path: &Path, output: Output, force: bool, command: &str) -> Result<
     let parent = resolved.parent().ok_or_else(|| {
         DataError::invalid(path, "is the root of the file system: give a folder in it")
     })?;
-    crate::atomic::create_folder(parent)?;
+    crate::durable::atomic::create_folder(parent)?;
     let claim = lock(path, &resolved, output, command)?;
     // Judged once the claim is held: a command that held it a moment ago may have finished.
     let exists = std::fs::symlink_metadata(&resolved).is_ok();
     match output {
         Output::File if exists && !force => Err(DataError::invalid(
             path,
-            "already exists: give --force to replace it, or another name",
-        )),
+            "already exists: replacing it must be asked for, or give another name",
+        )
+        .decided_by(Setting::Force)),
         Output::File => Ok(claim),
         Output::NewFile if exists => Err(DataError::invalid(
             path,
@@ -149,8 +150,9 @@ pub fn claim(path: &Path, output: Output, force: bool, command: &str) -> Result<
         Output::NewFile => Ok(claim),
         Output::Folder if !force && !is_empty(path, &resolved)? => Err(DataError::invalid(
             path,
-            "exists and holds files: give --force to write into it, or a new folder",
-        )),
+            "exists and holds files: writing into it must be asked for, or give a new folder",
+        )
+        .decided_by(Setting::Force)),
         Output::Folder => Ok(claim),
         Output::SynthFolder if is_empty(path, &resolved)? => Ok(claim),
         Output::SynthFolder if !resolved.join(SYNTH_MARKER).is_file() => Err(DataError::invalid(
@@ -162,8 +164,10 @@ pub fn claim(path: &Path, output: Output, force: bool, command: &str) -> Result<
         )),
         Output::SynthFolder if !force => Err(DataError::invalid(
             path,
-            "holds motion `tipiano synth` wrote before: give --force to replace it, or a new folder",
-        )),
+            "holds motion `tipiano synth` wrote before: replacing it must be asked for, or give \
+             a new folder",
+        )
+        .decided_by(Setting::Force)),
         Output::SynthFolder => Ok(claim),
         Output::Dataset if !is_empty(path, &resolved)? => Err(DataError::invalid(
             path,
@@ -309,9 +313,18 @@ mod tests {
     }
 
     fn refused(path: &Path, output: Output, force: bool) -> String {
-        claim(path, output, force, "test")
-            .expect_err("refused")
-            .to_string()
+        refusal(path, output, force).to_string()
+    }
+
+    fn refusal(path: &Path, output: Output, force: bool) -> DataError {
+        claim(path, output, force, "test").expect_err("refused")
+    }
+
+    /// Refused until replacing is asked for: the library says so, the command line names its
+    /// flag.
+    fn until_forced(path: &Path, output: Output) -> bool {
+        let e = refusal(path, output, false);
+        e.setting() == Some(Setting::Force) && !e.to_string().contains("--force")
     }
 
     #[test]
@@ -334,7 +347,7 @@ mod tests {
             for output in [Output::File, Output::SynthFolder, Output::Dataset] {
                 let err = refused(&path, output, true);
                 assert!(
-                    err.contains(owner) && err.contains("even with --force"),
+                    err.contains(owner) && err.contains("not even to be replaced"),
                     "{}: {err}",
                     path.display()
                 );
@@ -364,7 +377,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("out.svg");
         std::fs::write(&file, "mine").unwrap();
-        assert!(refused(&file, Output::File, false).contains("--force"));
+        assert!(until_forced(&file, Output::File));
         assert!(claim(&file, Output::File, true, "t").is_ok());
         assert!(refused(dir.path(), Output::File, true).contains("is a folder"));
         assert!(refused(&file, Output::Dataset, false).contains("is a file"));
@@ -372,7 +385,7 @@ mod tests {
         std::fs::create_dir(&full).unwrap();
         std::fs::write(full.join("a"), "x").unwrap();
         assert!(refused(&full, Output::Dataset, true).contains("not empty"));
-        assert!(refused(&full, Output::Folder, false).contains("--force"));
+        assert!(until_forced(&full, Output::Folder));
         assert!(claim(&full, Output::Folder, true, "t").is_ok());
     }
 
@@ -387,7 +400,7 @@ mod tests {
         std::fs::create_dir(&ours).unwrap();
         std::fs::write(ours.join(SYNTH_MARKER), "").unwrap();
         std::fs::write(ours.join("001.parquet"), "stage 4").unwrap();
-        assert!(refused(&ours, Output::SynthFolder, false).contains("--force"));
+        assert!(until_forced(&ours, Output::SynthFolder));
         assert!(claim(&ours, Output::SynthFolder, true, "t").is_ok());
         assert!(claim(&dir.path().join("new"), Output::SynthFolder, false, "t").is_ok());
     }

@@ -4,8 +4,8 @@
 //! over its destination, and the folder is fsynced so the rename itself survives a power cut.
 //! Whoever kills the process at any instant finds either the old file or the new one, never a
 //! half-written one; a failed write leaves no temporary file behind, and one left by a killed
-//! process is removed by the next write of the same file ([`crate::leftovers`]), and one that a
-//! signal interrupts is removed before the process ends ([`crate::signals`]).
+//! process is removed by the next write of the same file ([`crate::durable::leftovers`]), and one that a
+//! signal interrupts is removed before the process ends ([`crate::durable::signals`]).
 //!
 //! The new file keeps the old one's permissions (a lab whose `fingering.parquet` is group
 //! readable keeps it so after every review); a file that did not exist gets what the umask
@@ -34,17 +34,17 @@ pub fn write_atomic(
             .unwrap_or_default()
     );
     // A killed writer's temporary file of this name is swept before this one is made.
-    crate::leftovers::sweep(dir, &prefix, ".tmp");
+    crate::durable::leftovers::sweep(dir, &prefix, ".tmp");
     let old_permissions = fs::metadata(path).ok().map(|m| m.permissions());
     let mut builder = tempfile::Builder::new();
-    let tagged = format!("{prefix}{}", crate::leftovers::tag());
+    let tagged = format!("{prefix}{}", crate::durable::leftovers::tag());
     builder.prefix(&tagged).suffix(".tmp");
     // What `File::create` asks for (the umask then applies), not the owner-only default of
     // temporary files.
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
     let mut temp = builder.tempfile_in(dir).map_err(io_error)?;
-    let in_progress = crate::signals::InProgress::new(temp.path());
+    let in_progress = crate::durable::signals::InProgress::new(temp.path());
     if let Some(permissions) = old_permissions {
         // Set, not created with: the umask would clear bits the old file had.
         temp.as_file()

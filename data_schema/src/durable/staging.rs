@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 /// Creates the dataset `out` (a new folder, or an empty one) with `info`, filled by `build`,
 /// for `command` (named to a second command asked to write `out` meanwhile,
-/// [`crate::output::claim`]). On any error the destination is untouched and the staging folder
+/// [`crate::durable::output::claim`]). On any error the destination is untouched and the staging folder
 /// removed.
 pub fn build_dataset<T>(
     out: &Path,
@@ -15,7 +15,12 @@ pub fn build_dataset<T>(
     info: DatasetInfo,
     build: impl FnOnce(&Dataset) -> Result<T, DataError>,
 ) -> Result<T, DataError> {
-    let _claim = crate::output::claim(out, crate::output::Output::Dataset, false, command)?;
+    let _claim = crate::durable::output::claim(
+        out,
+        crate::durable::output::Output::Dataset,
+        false,
+        command,
+    )?;
     let staging = folder_beside(out, ".tipiano-staging-")?;
     let dataset = Dataset::create(staging.path(), info)?;
     let result = build(&dataset)?;
@@ -29,12 +34,12 @@ pub fn build_dataset<T>(
 }
 
 /// A hidden staging folder ([`folder_beside`]): removed when dropped, or by a signal that ends
-/// the process ([`crate::signals`]), unless its content was moved into place by
+/// the process ([`crate::durable::signals`]), unless its content was moved into place by
 /// [`StagingFolder::finish`].
 #[derive(Debug)]
 pub struct StagingFolder {
     // Declared first, so it is forgotten before the folder goes.
-    in_progress: crate::signals::InProgress,
+    in_progress: crate::durable::signals::InProgress,
     dir: tempfile::TempDir,
 }
 
@@ -55,17 +60,17 @@ impl StagingFolder {
 /// so that what is staged in it reaches `out` by renames; removed when dropped. It gets what
 /// `mkdir` gives (the umask applies), not the owner-only mode of temporary folders: a folder
 /// renamed from it, or into `out`, must stay readable by the rest of a lab. Such folders left
-/// by a run killed with SIGKILL are removed here ([`crate::leftovers`]).
+/// by a run killed with SIGKILL are removed here ([`crate::durable::leftovers`]).
 pub fn folder_beside(out: &Path, prefix: &str) -> Result<StagingFolder, DataError> {
     let parent = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    crate::atomic::create_folder(&parent)?;
+    crate::durable::atomic::create_folder(&parent)?;
     // A killed run's staging folder of this kind goes first.
-    crate::leftovers::sweep(&parent, prefix, "");
+    crate::durable::leftovers::sweep(&parent, prefix, "");
     let mut builder = tempfile::Builder::new();
-    let tagged = format!("{prefix}{}", crate::leftovers::tag());
+    let tagged = format!("{prefix}{}", crate::durable::leftovers::tag());
     builder.prefix(&tagged);
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
@@ -73,17 +78,14 @@ pub fn folder_beside(out: &Path, prefix: &str) -> Result<StagingFolder, DataErro
         .tempdir_in(&parent)
         .map_err(|e| DataError::file(&parent, e))?;
     Ok(StagingFolder {
-        in_progress: crate::signals::InProgress::new(dir.path()),
+        in_progress: crate::durable::signals::InProgress::new(dir.path()),
         dir,
     })
 }
 
 /// A piece id from a file name: its stem with anything outside `A-Z a-z 0-9 _ - .` replaced by
 /// `_`, made unique among `taken` with a numeric suffix.
-pub fn piece_id_for(
-    path: &Path,
-    taken: &mut std::collections::HashSet<String>,
-) -> crate::dataset::PieceId {
+pub fn piece_id_for(path: &Path, taken: &mut std::collections::HashSet<String>) -> crate::PieceId {
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -109,7 +111,7 @@ pub fn piece_id_for(
         id = format!("{base}-{n}");
         n += 1;
     }
-    crate::dataset::PieceId::new(&id).expect("sanitised ids are valid")
+    crate::PieceId::new(&id).expect("sanitised ids are valid")
 }
 
 #[cfg(test)]
