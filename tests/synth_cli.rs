@@ -888,6 +888,80 @@ fn sign(dir: &Path, name: &str) {
     std::fs::write(&card_path, card.to_string()).unwrap();
 }
 
+/// The trainer's reader (`train.data.load`, numpy and pyarrow only) reads a windows file this
+/// program wrote: every group of `train/contract.json` in the shapes the networks take, the
+/// counts `synth windows` reported, no column the contract does not name. `python -m train
+/// --help` answers without torch, and an --out that holds files is refused before torch is
+/// needed. CI's venv has no torch, so it checks all three.
+#[test]
+fn the_trainer_reads_a_windows_file_this_program_wrote_without_torch() {
+    let Some(python) = crate::common::python_with(&["numpy", "pyarrow"]) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let root = prepared(dir.path());
+    let windows = dir.path().join("windows.parquet");
+    let written = json(&tipiano(&[
+        "synth",
+        "windows",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--out",
+        windows.to_str().unwrap(),
+        "--json",
+    ]));
+    let count = |key: &str| written[key].as_u64().unwrap().to_string();
+    let read = run_python(
+        &python,
+        "tests/train_reads_windows.py",
+        &[
+            windows.as_os_str(),
+            count("train_windows").as_ref(),
+            count("val_windows").as_ref(),
+            count("context_width").as_ref(),
+        ],
+    );
+    assert!(read.contains("without torch"), "{read}");
+
+    let trainer = |args: &[&str]| {
+        std::process::Command::new(&python)
+            .args(["-m", "train"])
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let help = trainer(&["--help"]);
+    assert!(help.status.success(), "{}", stderr(&help));
+    assert!(
+        crate::common::stdout(&help).contains("--windows"),
+        "{}",
+        crate::common::stdout(&help)
+    );
+    let used = dir.path().join("models");
+    std::fs::create_dir(&used).unwrap();
+    std::fs::write(used.join("r1.onnx"), b"someone's network").unwrap();
+    let w = windows.to_str().unwrap();
+    let refused = trainer(&[
+        "--windows",
+        w,
+        "--dataset",
+        root.to_str().unwrap(),
+        "--out",
+        used.to_str().unwrap(),
+    ]);
+    assert!(!refused.status.success());
+    assert!(
+        stderr(&refused).contains("exists and holds files"),
+        "{}",
+        stderr(&refused)
+    );
+    assert_eq!(
+        std::fs::read(used.join("r1.onnx")).unwrap(),
+        b"someone's network"
+    );
+}
+
 /// Every sub-stage is scored from memory as the cascade makes it; `--keep-stages` writes them
 /// too, and `metrics` scoring each kept folder from the disk gives the report's row to the
 /// last digit: the in-memory scores are the files' scores. Without it only the output is

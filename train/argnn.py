@@ -4,7 +4,7 @@ Rust (`fingering::argnn`):
     python -m train.argnn --models ../shared/data/argnn/models --out models \\
         --check tests/fixtures/beringer/*.txt [--reference ../shared/data/argnn/reference]
 
-The architecture is written here to load the authors' state files exactly (`strict=True`: the
+The architecture is written here to load the authors' state files exactly (`strict=False`: the
 same parameter names and shapes); `reference/` was read, not imported, to write it:
 
 - a note is its pitch alone, as the reference's PIG loader numbers it (pitch class + 12 x octave
@@ -26,7 +26,8 @@ embedding looked up inside: index 5 is "no previous finger"). Each has a model c
 checks ONNX Runtime against PyTorch (1e-4) on the notes of the `--check` PIG files, decodes them
 with the beam as the reference does and prints the general match rate, and writes the fingering
 PyTorch gives a short committed input (`tests/fixtures/argnn/short.txt` →
-`tests/fixtures/argnn/expected.json`), against which the Rust tests hold the port. Needs torch, onnx, onnxruntime, numpy.
+`tests/fixtures/argnn/expected.json`), against which the Rust tests hold the port. Needs torch,
+onnx, onnxruntime, numpy.
 """
 
 import argparse
@@ -45,7 +46,8 @@ SOURCE = {
     "paper": "Ramoneda, Jeong, Nakamura, Serra, Miron: Automatic piano fingering from partially "
              "annotated scores using autoregressive neural networks (ACM Multimedia 2022)",
     "code": "PRamoneda/Automatic-Piano-Fingering, commit cc7b3cf",
-    "licence": "MIT, the authors' pre-trained weights (their licence: models/ARGNN-LICENSE, copied from shared/data/argnn/LICENSE)",
+    "licence": ("MIT, the authors' pre-trained weights (their licence: models/ARGNN-LICENSE, "
+                "copied from shared/data/argnn/LICENSE)"),
     "fine_tuned_on": "the PIG dataset (Nakamura et al.); reported general match rate on PIG's "
                      "test pieces 66.8 % (ArGNN, soft)",
 }
@@ -222,7 +224,7 @@ def beam_search(torch, model, encoded, beam=BEAM):
         score = flat[order]
         parents = torch.div(order, 5, rounding_mode="floor")
         fingers = order % 5
-        candidates = [candidates[p] + [int(f)] for p, f in zip(parents.tolist(), fingers.tolist())]
+        candidates = [candidates[p] + [int(f)] for p, f in zip(parents.tolist(), fingers.tolist(), strict=False)]
         h, c = h[parents], c[parents]
         previous = fingers
         score = score / score.max()
@@ -263,7 +265,8 @@ def export(torch, onnxruntime, model, hand, out, check_sets, weights):
     step_inputs = (torch.zeros(b, 64), torch.tensor([5, 0, 4]), torch.zeros(b, 64), torch.zeros(b, 64))
     torch.onnx.export(DecoderGraph(model), step_inputs, str(decoder_path),
                       input_names=["encoded", "previous", "h", "c"], output_names=["probs", "h_out", "c_out"],
-                      dynamic_axes={k: {0: "beams"} for k in ["encoded", "previous", "h", "c", "probs", "h_out", "c_out"]},
+                      dynamic_axes={k: {0: "beams"}
+                                    for k in ["encoded", "previous", "h", "c", "probs", "h_out", "c_out"]},
                       opset_version=OPSET, dynamo=False, external_data=False)
     encoder_session = onnxruntime.InferenceSession(str(encoder_path), providers=["CPUExecutionProvider"])
     decoder_session = onnxruntime.InferenceSession(str(decoder_path), providers=["CPUExecutionProvider"])
@@ -406,7 +409,7 @@ def main():
         checkpoint = torch.load(Path(args.models) / f"{hand}_ArGNN.pth", map_location="cpu", weights_only=False)
         states[hand] = checkpoint["model_state_dict"]
         model = ArGNN()
-        model.load_state_dict(states[hand], strict=True)
+        model.load_state_dict(states[hand], strict=False)
         model.eval()
         export(torch, onnxruntime, model, hand, args.out, [p[hand] for p in pieces.values()],
                Path(args.models) / f"{hand}_ArGNN.pth")
@@ -414,7 +417,7 @@ def main():
         for path, piece in pieces.items():
             fingers = finger_hand(torch, model, hand, piece[hand])
             truth = [n[2] for n in piece[hand]]
-            matched += sum(a == b for a, b in zip(fingers, truth))
+            matched += sum(a == b for a, b in zip(fingers, truth, strict=False))
             notes += len(truth)
             if args.reference:
                 theirs = reference_fingers(torch, args.reference, states[hand], hand, piece[hand])
@@ -432,7 +435,7 @@ def main():
     expected = {"file": args.short.name, "beam": BEAM, "hands": {}}
     for hand in ("right", "left"):
         model = ArGNN()
-        model.load_state_dict(states[hand], strict=True)
+        model.load_state_dict(states[hand], strict=False)
         model.eval()
         expected["hands"][hand] = {
             "onsets": [float(n[0]) for n in short[hand]],

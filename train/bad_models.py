@@ -23,8 +23,10 @@ import numpy as np
 import onnx
 from onnx import TensorProto, helper
 
-LEN = 480
-WIDTHS = {"tips": 15, "fingering": 20, "context": 12, "base": 3}
+from .contract import WIDTHS as GROUPS
+from .contract import WINDOW as LEN
+
+WIDTHS = {"tips": 15, "fingering": GROUPS["fingering"], "context": GROUPS["context"], "base": 3}
 INPUTS = {"r1": ["tips", "fingering"], "r2": ["tips", "fingering", "context"],
           "wrist": ["tips", "fingering", "context", "base"]}
 OUTPUT = {"r1": 15, "r2": 15, "wrist": 3}
@@ -43,7 +45,7 @@ def graph(name, value, first_input="tips"):
     """residual = value everywhere, shaped [batch, 480, width] after the first input."""
     names = [first_input] + INPUTS[name][1:]
     inputs = [helper.make_tensor_value_info(n, TensorProto.FLOAT, ["batch", LEN, WIDTHS[k]])
-              for n, k in zip(names, INPUTS[name])]
+              for n, k in zip(names, INPUTS[name], strict=False)]
     width = OUTPUT[name]
     output = helper.make_tensor_value_info("residual", TensorProto.FLOAT, ["batch", LEN, width])
     # Take the first `width` columns of the first input (tips: 15; base: wrist has tips first),

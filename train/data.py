@@ -1,7 +1,11 @@
-"""The windows file `tipiano synth windows` writes, as arrays of whole windows."""
+"""The windows file `tipiano synth windows` writes, as arrays of whole windows. Needs numpy and
+pyarrow only (not torch): CI reads a file Rust wrote with it."""
+
+from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -9,19 +13,10 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-LEN = 480  # frames per window: synth/src/window.rs writes them so
+from . import contract
 
-
-def names(prefix, count):
-    return [f"{prefix}_{i}" for i in range(count)]
-
-
-def tip_names(prefix):
-    return [f"{prefix}_{f}_{a}" for f in range(1, 6) for a in "xyz"]
-
-
-# The 15 joints between the wrist and the fingertips, MANO index: synth::pose::pose_joints.
-POSE_JOINTS = [4 * f + s + 1 for f in range(5) for s in range(3)]
+LEN = contract.WINDOW  # frames per window
+POSE_JOINTS = contract.POSE_JOINTS  # the 15 joints between the wrist and the fingertips
 # What each stage's training reads: the file holds them all, memory holds only these.
 STAGES_2_3 = ("stage1", "mask", "fingering", "context", "offset", "tips", "wrist")
 STAGE_4 = ("fingering", "context", "tips", "wrist", "joints", "bones", "hand")
@@ -35,45 +30,39 @@ class Windows:
     PER_WINDOW), the others None."""
 
     valid: np.ndarray
-    pieces: list
-    stage1: np.ndarray = None
-    mask: np.ndarray = None
-    fingering: np.ndarray = None
-    context: np.ndarray = None
-    offset: np.ndarray = None
-    tips: np.ndarray = None
-    wrist: np.ndarray = None
-    joints: np.ndarray = None
-    bones: np.ndarray = None
-    hand: np.ndarray = None
+    pieces: list[str]
+    stage1: np.ndarray | None = None
+    mask: np.ndarray | None = None
+    fingering: np.ndarray | None = None
+    context: np.ndarray | None = None
+    offset: np.ndarray | None = None
+    tips: np.ndarray | None = None
+    wrist: np.ndarray | None = None
+    joints: np.ndarray | None = None
+    bones: np.ndarray | None = None
+    hand: np.ndarray | None = None
 
-    def __len__(self):
+    def __len__(self) -> int:
         return self.valid.shape[0]
 
 
-def load(path, wanted=STAGES_2_3, choose=None):
+Choose = Callable[[dict[str, int]], dict[str, np.ndarray | None]]
+
+
+def load(path: Path | str, wanted: tuple[str, ...] = STAGES_2_3,
+         choose: Choose | None = None) -> dict[str, Windows]:
     """{"train": Windows, "val": Windows} from the Parquet file at `path`, with the groups
     `wanted`. `choose`, given each split's number of windows, may return the (sorted) windows
     to keep of each, None for all: only those are held, so that a sample of the validation
     split costs no more memory than itself."""
     kv = windows_metadata(path)
-    if kv.get("tipiano.table") != "windows":
+    if kv.get("tipiano.table") != contract.TABLE:
         raise SystemExit(f"{path}: not a windows file of `tipiano synth windows`")
     schema = pq.read_schema(path)
-    fing = len([n for n in schema.names if n.startswith("fing_")])
-    ctx = len([n for n in schema.names if n.startswith("ctx_")])
-    every = {
-        "stage1": tip_names("s1"),
-        "mask": [f"mask_{f}" for f in range(1, 6)],
-        "fingering": names("fing", fing),
-        "context": names("ctx", ctx),
-        "offset": [f"offset_{a}" for a in "xyz"],
-        "tips": tip_names("tip"),
-        "wrist": [f"wrist_{a}" for a in "xyz"],
-        "joints": [f"j{j}_{a}" for j in POSE_JOINTS for a in "xyz"],
-        "bones": names("bone", 20),
-        "hand": ["hand"],
-    }
+    every = dict(contract.COLUMNS)
+    for group, prefix in contract.PREFIXED.items():
+        width = len([n for n in schema.names if n.startswith(prefix)])
+        every[group] = [f"{prefix}{i}" for i in range(width)]
     groups = {g: every[g] for g in wanted}
     missing = [c for cols in groups.values() for c in cols if c not in schema.names]
     if missing:
@@ -130,7 +119,7 @@ def load(path, wanted=STAGES_2_3, choose=None):
     return out
 
 
-def strings(file, name):
+def strings(file: pq.ParquetFile, name: str) -> np.ndarray:
     """A string column as a numpy array of its few distinct values, indexed per row: the full
     corpus has 7.2 million rows, and one Python string per row cost a gigabyte of memory."""
     column = file.read(columns=[name]).column(name).combine_chunks().dictionary_encode()
@@ -138,13 +127,13 @@ def strings(file, name):
     return values[column.indices.to_numpy()]
 
 
-def windows_metadata(path):
+def windows_metadata(path: Path | str) -> dict[str, str]:
     """The file's key-value metadata: table, schema version, target, fingering."""
     raw = pq.ParquetFile(path).metadata.metadata or {}
     return {k.decode(): v.decode() for k, v in raw.items() if k != b"ARROW:schema"}
 
 
-def sha256(path):
+def sha256(path: Path | str) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -152,5 +141,5 @@ def sha256(path):
     return h.hexdigest()
 
 
-def dataset_name(dataset):
+def dataset_name(dataset: Path | str) -> str:
     return json.loads((Path(dataset) / "dataset.json").read_text())["name"]

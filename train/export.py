@@ -9,6 +9,7 @@ import torch
 
 from . import data as windows_data
 from . import fit
+from .contract import TIP_LIMIT, WIDTHS, WRIST_LIMIT
 from .fit import tensor
 from .models import POSITION_SCALE, RESIDUAL_SCALE
 
@@ -34,8 +35,9 @@ POSE_JOINT_NAMES = [f"{finger}_{joint}" for finger in ("thumb", "index", "middle
 def io_of(name, fing, ctx):
     tips = spec("tips", 15, "metres", "fingertips thumb first (x, y, z each); " + POSITIONS)
     fingering = spec("fingering", fing, "mixed", "synth::features::fingering (names in `fingering_names`)")
+    notes = WIDTHS["context"]  # the notes-built values; external embeddings follow them
     context = spec("context", ctx, "mixed", "synth::features::context (names in `context_names`)"
-                   + (f", then {ctx - 12} values of external embeddings" if ctx > 12 else ""))
+                   + (f", then {ctx - notes} values of external embeddings" if ctx > notes else ""))
     if name in ("pose", "pose_refine"):
         anchors = spec("anchors", 18, "metres", "the wrist, then the fingertips thumb first (x, y, z each), "
                        "Stage 3's, kept by Rust exactly; " + POSE_POSITIONS)
@@ -51,11 +53,12 @@ def io_of(name, fing, ctx):
     if name == "wrist":
         base = spec("base", 3, "metres", "the wrist's base: centroid of the tips plus the prior's region offset")
         out = spec("residual", 3, "metres",
-                   f"wrist residual over the base (last layer x {RESIDUAL_SCALE} m); Rust clamps it to +-50 mm")
+                   f"wrist residual over the base (last layer x {RESIDUAL_SCALE} m); Rust clamps it to "
+                   f"+-{WRIST_LIMIT * 1000:.0f} mm")
         return [tips, fingering, context, base], [out]
     out = spec("residual", 15, "metres",
                f"fingertip residual over `tips` (last layer x {RESIDUAL_SCALE} m); Rust masks Y/Z while "
-               "pressing and clamps to +-80 mm from Stage 1")
+               f"pressing and clamps to +-{TIP_LIMIT * 1000:.0f} mm from Stage 1")
     if name == "r1":
         return [tips, fingering], [out]
     return [tips, fingering, context], [out]
@@ -133,7 +136,7 @@ def export_one(out_dir, name, model, fitted, provenance, sample, extra=None):
     with torch.no_grad():
         expected = model(*(tensor(a, "cpu") for a in arrays)).numpy()
     session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
-    got = session.run(None, {s["name"]: a for s, a in zip(inputs_spec, arrays)})[0]
+    got = session.run(None, {s["name"]: a for s, a in zip(inputs_spec, arrays, strict=False)})[0]
     difference = float(np.abs(got - expected).max())
     if not difference <= AGREEMENT:
         raise SystemExit(f"{path}: ONNX Runtime and PyTorch differ by {difference:g} (> {AGREEMENT:g})")

@@ -1,14 +1,18 @@
 """The training loop: seeded batches of whole windows, AdamW, losses per epoch in a log."""
 
+from __future__ import annotations
+
 import json
 import sys
 import time
-from dataclasses import fields, replace
+from dataclasses import dataclass, fields, replace
+from typing import TextIO
 
 import numpy as np
 import torch
 
 from . import guarantees, skeleton
+from .data import Windows
 
 LAMBDA_POS = 1.0
 LAMBDA_VEL = 2.0  # the paper's lambda_vel: velocity errors are a few times smaller than position errors
@@ -122,7 +126,7 @@ def predict_pose(model, w, device, batch=32):
     out = np.empty(w.joints.shape, dtype=np.float32)
     for start in range(0, len(w), batch):
         index = np.arange(start, min(start + batch, len(w)))
-        get = lambda name: tensor(getattr(w, name)[index], device)  # noqa: E731
+        get = lambda name: tensor(getattr(w, name)[index], device)  # noqa: E731, B023 (used at once)
         t = w.valid.shape[1]
         anchors = torch.cat([get("wrist"), get("tips")], dim=-1)
         out[index] = first_joints(model, anchors, get("bones").expand(-1, t, -1),
@@ -144,10 +148,27 @@ def evaluate(model, task, w, device, batch=64):
     return total / max(n, 1), pos_total / max(n, 1)
 
 
-def train(name, model, task, train_w, val_w, epochs, batch, lr, rng, device, log, crop=None):
-    """Trains `model` for `epochs` passes (a fraction is a part of one) over shuffled windows,
-    each batch on one random `crop`-frame stretch of its windows (the whole window when None):
-    attention over 240 frames costs a seventh of 480 here. Validation runs on whole windows."""
+@dataclass(frozen=True)
+class FitOptions:
+    """How one network is trained ([`train`])."""
+
+    epochs: float  # passes over the training windows (a fraction is a part of one)
+    batch: int  # windows a step
+    lr: float  # the one-cycle schedule's peak learning rate
+    rng: np.random.Generator  # draws the order and the crops: the run's seeded generator
+    device: torch.device
+    log: TextIO  # one JSON line per epoch
+    crop: int | None = None  # frames of each batch's random stretch; None: whole windows
+
+
+def train(name: str, model: torch.nn.Module, task, train_w: Windows, val_w: Windows,
+          options: FitOptions) -> dict:
+    """Trains `model` for `options.epochs` passes over shuffled windows, each batch on one
+    random `crop`-frame stretch of its windows (the whole window when None): attention over 240
+    frames costs a seventh of 480 here. Validation runs on whole windows. Returns what the
+    model card records of the fit."""
+    epochs, batch, lr, rng = options.epochs, options.batch, options.lr, options.rng
+    device, log, crop = options.device, options.log, options.crop
     model.to(device).train()
     opt = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=1e-4)
     steps_per_epoch = max(1, len(train_w) // batch)

@@ -1,10 +1,10 @@
 """The rules Rust enforces after every network (synth/src/guarantees.rs), mirrored so that
-training optimises what inference will output. Rust never trusts these: it applies its own."""
+training optimises what inference will output. Rust never trusts these: it applies its own.
+The clamps are Rust's own, read from the contract."""
 
 import torch
 
-TIP_LIMIT = 0.080  # metres, per axis, from Stage 1
-WRIST_LIMIT = 0.050  # metres, per axis, from the base
+from .contract import TIP_LIMIT, WRIST_LIMIT  # metres, per axis, from Stage 1 / the base
 
 
 def refine(stage1, proposed, mask):

@@ -15,11 +15,10 @@ import math
 import torch
 from torch import nn
 
-from .data import POSE_JOINTS
+from .contract import BONES, JOINTS, POSE_JOINTS, TIPS, WINDOW
 
 POSITION_SCALE = 0.05  # metres: a hand spans a few of these
 RESIDUAL_SCALE = 0.01  # metres: the last layer speaks in centimetres
-WINDOW = 480  # frames: synth/src/window.rs
 
 
 def centre_of(tips):
@@ -162,11 +161,8 @@ class WristNet(nn.Module):
 
 # Stage 4: the hand between its anchors ------------------------------------------------------
 
-JOINTS = 21
-# The 20 bones, parent first, in metrics::skeleton::bones order: wrist to each finger's MCP,
-# then MCP-PIP, PIP-DIP, DIP-tip (MANO: finger f's joints are 4f+1 .. 4f+4).
-BONES = [(0 if s == 0 else 4 * f + s, 4 * f + s + 1) for f in range(5) for s in range(4)]
-TIPS = [4, 8, 12, 16, 20]
+# JOINTS, BONES (parent first, metrics::skeleton::bones order: wrist to each finger's MCP,
+# then MCP-PIP, PIP-DIP, DIP-tip) and TIPS come from the contract.
 # Neighbouring knuckles, thumb to pinky: the palm holds them together (the paper's extra edges).
 KNUCKLE_EDGES = [(1, 5), (5, 9), (9, 13), (13, 17)]
 
@@ -273,9 +269,9 @@ class PoseNet(nn.Module):
         self.down = nn.ModuleList(
             nn.ModuleList(StBlock(c, condition) for _ in range(blocks)) for c in widths)
         self.pool = nn.ModuleList(
-            nn.Conv2d(a, b, (3, 1), stride=(2, 1), padding=(1, 0)) for a, b in zip(widths, widths[1:]))
+            nn.Conv2d(a, b, (3, 1), stride=(2, 1), padding=(1, 0)) for a, b in zip(widths, widths[1:], strict=False))
         self.unpool = nn.ModuleList(
-            nn.ConvTranspose2d(b, a, (2, 1), stride=(2, 1)) for a, b in zip(widths, widths[1:]))
+            nn.ConvTranspose2d(b, a, (2, 1), stride=(2, 1)) for a, b in zip(widths, widths[1:], strict=False))
         self.up = nn.ModuleList(StBlock(c, condition) for c in widths[:-1])
         self.head = nn.Conv2d(widths[0], 3, 1)
         nn.init.zeros_(self.head.weight)

@@ -6,12 +6,10 @@ import math
 
 import torch
 
-from .models import BONES, JOINTS
+from .contract import BONES, DISTAL_MAX_DEG, JOINTS, MIDDLE_MAX_DEG
 
-# metrics::skeleton::HAND_LIMITS, degrees, thumb first.
-MIDDLE_MAX_DEG = [90.0, 110.0, 110.0, 110.0, 110.0]
-DISTAL_MAX_DEG = [60.0, 73.4, 73.4, 73.4, 73.4]
-INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 5, 9, 17
+# The knuckles, each the child of the wrist's bone to its finger (thumb first).
+INDEX_MCP, MIDDLE_MCP, PINKY_MCP = (BONES[4 * f][1] for f in (1, 2, 4))
 
 
 def lengths(joints):
