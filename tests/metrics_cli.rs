@@ -297,7 +297,8 @@ fn bad_arguments_and_missing_files_are_clear_errors() {
     let out = tipiano(&["metrics", "f1", "--dataset", d, "--motion", "captued"]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(
-        stderr(&out).contains("`captued` is not captured, truth, synthesized or a folder that exists"),
+        stderr(&out)
+            .contains("`captued` is not captured, truth, synthesized or a folder that exists"),
         "{}",
         stderr(&out)
     );

@@ -956,7 +956,11 @@ fn messages_say_what_is_wrong_and_who_holds_what() {
             page.to_str().unwrap(),
         ]),
         1,
-        &["no captured motion of piece tune", "synthesized motion of the piece", "--motion"],
+        &[
+            "no captured motion of piece tune",
+            "synthesized motion of the piece",
+            "--motion",
+        ],
     );
     // A fingering CSV saved by a spreadsheet of another locale, with a .CSV extension; a note
     // fingered twice is said to be.
