@@ -464,8 +464,7 @@ struct PieceOutcome {
     validity: Option<NamedPiece>,
 }
 
-/// Stage 4's output of one piece, with the bones it was given (left first) and whether they
-/// are the pianist's.
+/// Stage 4's output of one piece, with the bones it was given (left first).
 struct Posed {
     hands: [HandPose; 2],
     bones: [[f32; BONES]; 2],
