@@ -11,6 +11,36 @@ fn fails(args: &[&str], code: i32, expected: &[&str]) {
     crate::common::assert_fails(&tipiano(args), code, expected);
 }
 
+/// A dataset lacking a table every dataset has (its notes, its metadata) is refused by
+/// `dataset check` with the file's path and the commands that write it, and the check writes
+/// nothing.
+#[test]
+fn dataset_check_names_a_missing_table_and_its_writer() {
+    let dir = tempfile::tempdir().unwrap();
+    for table in ["notes.parquet", "metadata.csv"] {
+        let root = dir.path().join(table);
+        let r = root.to_str().unwrap();
+        assert!(
+            tipiano(&["corpus", "generate", "--out", r, "--pieces", "2"])
+                .status
+                .success()
+        );
+        let path = root.join(table);
+        std::fs::remove_file(&path).unwrap();
+        let before = crate::common::files_under(&root);
+        fails(
+            &["dataset", "check", r],
+            1,
+            &[
+                path.to_str().unwrap(),
+                "is missing: every dataset has it",
+                "`tipiano import`, `corpus generate` or `synth --midi`",
+            ],
+        );
+        assert_eq!(crate::common::files_under(&root), before, "{table}");
+    }
+}
+
 #[test]
 fn commands_refuse_missing_tables_and_malformed_files() {
     let dir = tempfile::tempdir().unwrap();

@@ -61,6 +61,16 @@ fn synth(root: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     synth_command(root, out, extra).output().unwrap()
 }
 
+/// `tipiano synth windows --dataset root --out out --json extra…`: the trainer's file.
+fn windows_of(root: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_tipiano"))
+        .args(["synth", "windows", "--dataset", root.to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap(), "--json"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
 fn json(out: &std::process::Output) -> serde_json::Value {
     assert!(out.status.success(), "{}", stderr(out));
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
@@ -640,17 +650,11 @@ fn external_embeddings_reach_every_window_frame_and_the_networks() {
     };
     let ramp = embeddings("ramp");
     let windows = dir.path().join("windows.parquet");
-    let written = json(&tipiano(&[
-        "synth",
-        "windows",
-        "--dataset",
-        root.to_str().unwrap(),
-        "--out",
-        windows.to_str().unwrap(),
-        "--embeddings",
-        ramp.to_str().unwrap(),
-        "--json",
-    ]));
+    let written = json(&windows_of(
+        &root,
+        &windows,
+        &["--embeddings", ramp.to_str().unwrap()],
+    ));
     assert_eq!(written["context_width"], 16, "{written}");
     // The embeddings frame by frame; Stage 4's joints and the pianist's bones row by row.
     for (mode, says) in [
@@ -747,14 +751,7 @@ fn windows_refuse_a_captured_motion_without_the_whole_hand_naming_its_file() {
     let captured = root.join("motion").join(format!("{piece}.parquet"));
     std::fs::copy(tips.join(format!("{piece}.parquet")), &captured).unwrap();
     let windows = dir.path().join("windows.parquet");
-    let out = tipiano(&[
-        "synth",
-        "windows",
-        "--dataset",
-        root.to_str().unwrap(),
-        "--out",
-        windows.to_str().unwrap(),
-    ]);
+    let out = windows_of(&root, &windows, &[]);
     assert_fails(
         &out,
         1,
@@ -901,15 +898,7 @@ fn the_trainer_reads_a_windows_file_this_program_wrote_without_torch() {
     let dir = tempfile::tempdir().unwrap();
     let root = prepared(dir.path());
     let windows = dir.path().join("windows.parquet");
-    let written = json(&tipiano(&[
-        "synth",
-        "windows",
-        "--dataset",
-        root.to_str().unwrap(),
-        "--out",
-        windows.to_str().unwrap(),
-        "--json",
-    ]));
+    let written = json(&windows_of(&root, &windows, &[]));
     let count = |key: &str| written[key].as_u64().unwrap().to_string();
     let read = run_python(
         &python,

@@ -23,6 +23,7 @@ use crate::tables::splits::{self, Split};
 use crate::units::FrameRate;
 use crate::{DataError, ErrorKind, Joint, Location, PieceId, SCHEMA_VERSION};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
@@ -441,6 +442,28 @@ impl Dataset {
     ) -> Result<Motion, DataError> {
         let path = self.motion_file(source, piece)?;
         self.frames_checked(&path, piece, motion::read_joints(&path, joints)?)
+    }
+
+    /// `piece`'s captured motion, whose bones are the pianist's, read at most once: borrowed
+    /// from `held` (motions the caller has read, with their sources) where one of them is it,
+    /// else read (all 21 joints) where the dataset has it, else `None`.
+    pub fn captured_beside<'a>(
+        &self,
+        piece: &PieceMeta,
+        held: &[(&MotionSource, &'a Motion)],
+    ) -> Result<Option<Cow<'a, Motion>>, DataError> {
+        if let Some((_, motion)) = held
+            .iter()
+            .find(|(source, _)| matches!(source, MotionSource::Captured))
+        {
+            return Ok(Some(Cow::Borrowed(*motion)));
+        }
+        if !MotionSource::Captured.path(self, &piece.piece_id).exists() {
+            return Ok(None);
+        }
+        let all: Vec<Joint> = Joint::all().collect();
+        let read = self.read_motion(&MotionSource::Captured, piece, &all)?;
+        Ok(Some(Cow::Owned(read)))
     }
 
     /// [`Dataset::read_motion`] of every joint the file has.

@@ -267,25 +267,14 @@ pub fn pose_of(
     map_pieces(pieces, |piece| {
         let p = dataset.read_motion(pred, piece, &all)?;
         let r = dataset.read_motion(reference, piece, &all)?;
-        // The pianist's bones come from the captured motion: read a third time only when
-        // neither side is it, and only where the skeleton is measured at all.
+        // The pianist's bones come from the captured motion, read a third time only where
+        // neither side is it and the skeleton is measured at all.
         let whole = p.joints().len() == Joint::COUNT && r.joints().len() == Joint::COUNT;
-        let third = match (pred, reference) {
-            (MotionSource::Captured, _) | (_, MotionSource::Captured) => None,
-            _ if !whole
-                || !MotionSource::Captured
-                    .path(dataset, &piece.piece_id)
-                    .exists() =>
-            {
-                None
-            }
-            _ => Some(dataset.read_motion(&MotionSource::Captured, piece, &all)?),
+        let captured = match whole {
+            true => dataset.captured_beside(piece, &[(pred, &p), (reference, &r)])?,
+            false => None,
         };
-        let captured = match (pred, reference) {
-            (MotionSource::Captured, _) => Some(&p),
-            (_, MotionSource::Captured) => Some(&r),
-            _ => third.as_ref(),
-        };
+        let captured = captured.as_deref();
         Ok(piece_pose(piece, &p, &r, captured))
     })
 }

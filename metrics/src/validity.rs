@@ -713,13 +713,14 @@ pub fn report(
     let all: Vec<Joint> = Joint::all().collect();
     let checked = data_schema::parallel::map_pieces(pieces, |piece| {
         let motion = dataset.read_motion(source, piece, &all)?;
-        let captured = captured_beside(dataset, piece, source)?;
-        let captured =
-            captured.as_ref().or(
-                matches!(source, data_schema::dataset::MotionSource::Captured).then_some(&motion),
-            );
+        let captured = dataset.captured_beside(piece, &[(source, &motion)])?;
         Ok(piece_check(
-            scorer, piece, &motion, captured, networks, limits,
+            scorer,
+            piece,
+            &motion,
+            captured.as_deref(),
+            networks,
+            limits,
         ))
     })?;
     Ok(ValidityReport::pooled(source.label(), *limits, checked))
@@ -783,27 +784,6 @@ impl ValidityReport {
     }
 }
 
-/// The captured motion of `piece` where the dataset has one and `source` is not it (whose
-/// motion the caller holds already).
-fn captured_beside(
-    dataset: &data_schema::dataset::Dataset,
-    piece: &data_schema::tables::metadata::PieceMeta,
-    source: &data_schema::dataset::MotionSource,
-) -> Result<Option<Motion>, data_schema::DataError> {
-    use data_schema::dataset::MotionSource;
-    if matches!(source, data_schema::dataset::MotionSource::Captured)
-        || !MotionSource::Captured
-            .path(dataset, &piece.piece_id)
-            .exists()
-    {
-        return Ok(None);
-    }
-    let all: Vec<Joint> = Joint::all().collect();
-    dataset
-        .read_motion(&MotionSource::Captured, piece, &all)
-        .map(Some)
-}
-
 /// The bones a piece's motion is judged against, and where they come from: the pianist's as
 /// the piece's `captured` motion measures them, else `networks`, else (`None`) the motion's
 /// own.
@@ -828,12 +808,8 @@ pub fn piece_series(
     let keys = ContactGeometry::new(&dataset.piano()?);
     let all: Vec<Joint> = Joint::all().collect();
     let motion = dataset.read_motion(source, piece, &all)?;
-    let captured = captured_beside(dataset, piece, source)?;
-    let captured =
-        captured
-            .as_ref()
-            .or(matches!(source, data_schema::dataset::MotionSource::Captured).then_some(&motion));
-    let bones = bones_of(captured, networks).map(|b| b.map(|b| b.0));
+    let captured = dataset.captured_beside(piece, &[(source, &motion)])?;
+    let bones = bones_of(captured.as_deref(), networks).map(|b| b.map(|b| b.0));
     Ok(series(&motion, bones, &keys, dataset.info().fps, limits))
 }
 

@@ -33,6 +33,7 @@ use metrics::skeleton::BONES;
 use metrics::validity::{NamedPiece, ValidityReport};
 use onnx::ModelStore;
 use prior::Prior;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// Pieces synthesised at once: their inputs are held in memory together.
@@ -590,18 +591,17 @@ impl Pass<'_> {
             None => None,
         };
         let reference_is_captured = self.reference == Some(MotionSource::Captured);
-        // The capture gives the pianist's bones to whole hands (the captured row, Stage 4).
+        // The capture gives the pianist's bones to whole hands (the captured row, Stage 4);
+        // where it is the reference, `PieceReferences::captured` lends that.
         let wanted = self.against_captured || self.options.stage == Stage::Four;
-        let exists = || {
-            MotionSource::Captured
-                .path(dataset, &piece.piece_id)
-                .exists()
+        let held: Vec<_> = self.reference.iter().zip(&reference).collect();
+        let captured = match wanted {
+            true => dataset.captured_beside(piece, &held)?,
+            false => None,
         };
-        let captured = match reference_is_captured {
-            false if wanted && exists() => {
-                Some(dataset.read_motion(&MotionSource::Captured, piece, &all)?)
-            }
-            _ => None,
+        let captured = match captured {
+            Some(Cow::Owned(read)) => Some(read),
+            Some(Cow::Borrowed(_)) | None => None,
         };
         Ok(PieceReferences {
             reference,
