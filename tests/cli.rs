@@ -48,7 +48,8 @@ fn piano_mesh_writes_88_closed_meshes_that_read_back_as_the_standard_keyboard() 
     let report: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
     assert_eq!(report["keys"], 88);
     assert!(
-        (report["width_m"].as_f64().unwrap() - 1.221).abs() < 1e-5,
+        // FürElise's piano: A0 from 1.2 mm to C8 at 1229.8 mm (51 pitches of 23.64 mm and a key).
+        (report["width_m"].as_f64().unwrap() - 1.22854).abs() < 1e-5,
         "{report}"
     );
     for key in Key::all() {
@@ -89,7 +90,7 @@ fn piano_info_reports_a_mesh_folder_and_names_a_missing_file() {
     assert_eq!(rows[39]["name"], "C4");
     assert_eq!(rows[39]["midi"], 60);
     assert_eq!(rows[40]["black"], true);
-    assert!((rows[40]["top_z_mm"].as_f64().unwrap() - 12.5).abs() < 1e-3);
+    assert!((rows[40]["top_z_mm"].as_f64().unwrap() - 10.0).abs() < 1e-3);
 
     std::fs::remove_file(dir.path().join("87.obj")).unwrap();
     let out = tipiano(&["piano", "info", "--mesh", dir.path().to_str().unwrap()]);

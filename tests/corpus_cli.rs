@@ -116,10 +116,11 @@ fn truth_is_plausible_motion_and_capture_degrades_contact_f1() {
                     accels.push(((at(f + 1, tip) - 2.0 * p + at(f - 1, tip)) / (dt * dt)).length());
                 }
             }
-            // Human ranges: fingertips rarely above 2 m/s (leaps), never above 8 m/s; the same
-            // for accelerations with 150 and 600 m/s².
+            // Human ranges: fingertips rarely above 3 m/s (leaps from one register to another),
+            // never above the performer's 4.8 m/s (`metrics validity` calls 5 m/s implausible);
+            // the same for accelerations with 150 and 600 m/s².
             for (what, values, typical, peak) in [
-                ("speed", &mut speeds, 2.0, 8.0),
+                ("speed", &mut speeds, 3.0, 4.85),
                 ("acceleration", &mut accels, 150.0, 600.0),
             ] {
                 values.sort_by(f32::total_cmp);

@@ -368,13 +368,25 @@ fn skeleton_validity_tells_the_performer_s_hands_from_the_noisy_capture() {
     let v = pose("truth", "captured");
     let sk = &v["skeleton"];
     let figure = |key: &str| sk[key]["both"].as_f64().unwrap();
-    // The performer's hands keep their bones and the limits it obeys; the capture's noise
-    // (about 9 mm a joint) stretches bones and bends fingers past them.
-    assert!(figure("bone_error_mm") < 0.5, "{sk}");
-    assert!(figure("reference_bone_error_mm") > 1.0, "{sk}");
-    assert!(figure("breaking_share") < 0.005, "{sk}");
-    assert!(figure("reference_breaking_share") > 0.05, "{sk}");
-    assert_eq!(sk["by_limit"][0]["overflexed"], 0.0, "{sk}");
+    // The performer's hands keep their bones and the limits it obeys; the capture's drifting
+    // error (a few millimetres a joint, each finger on its own) stretches bones and bends
+    // fingers past them, many times as often.
+    assert!(figure("bone_error_mm") < 0.1, "{sk}");
+    assert!(
+        figure("reference_bone_error_mm") > 0.3
+            && figure("reference_bone_error_mm") > 5.0 * figure("bone_error_mm"),
+        "{sk}"
+    );
+    assert!(figure("breaking_share") < 0.002, "{sk}");
+    assert!(
+        figure("reference_breaking_share") > 0.005
+            && figure("reference_breaking_share") > 10.0 * figure("breaking_share"),
+        "{sk}"
+    );
+    assert!(
+        sk["by_limit"][0]["overflexed"].as_f64().unwrap() < 0.001,
+        "{sk}"
+    );
     // The same pair the other way round: the figures swap sides.
     let w = pose("captured", "truth");
     assert_eq!(
@@ -429,24 +441,24 @@ fn validity_needs_no_reference_and_tells_the_performer_s_hands_from_the_noisy_ca
             (&t["bones_from_capture"], &t["bones_from_networks"]),
             (&2.into(), &0.into())
         );
-        // The performer keeps its bones within 5 % in every frame; the capture's noise (about
-        // 9 mm a joint) puts nearly every frame's shortest bones beyond it, and its fingertips
-        // into the keys.
+        // The performer keeps its bones within 5 % in every frame; the capture's drifting error
+        // (a few millimetres a joint) puts most frames' shortest bones beyond it, and its
+        // fingertips into the keys.
         assert_eq!(t["bone_frames"], 0, "{t}");
         assert!(t["squeeze_max_pct"].as_f64().unwrap() < 5.0, "{t}");
         let share = |v: &serde_json::Value, key: &str| {
             v[key].as_f64().unwrap() / v["frames"].as_f64().unwrap()
         };
-        assert!(share(c, "bone_frames") > 0.9, "{c}");
+        assert!(share(c, "bone_frames") > 0.4, "{c}");
         assert!(
-            share(c, "key_frames") > share(t, "key_frames") + 0.05,
+            share(c, "key_frames") > share(t, "key_frames") + 0.02,
             "{c} {t}"
         );
-        // The noise bends the capture's fingers past their limits ten times as often as the
+        // The noise bends the capture's fingers past their limits five times as often as the
         // performer's own.
-        assert!(share(t, "limit_frames") < 0.005, "{t}");
+        assert!(share(t, "limit_frames") < 0.002, "{t}");
         assert!(
-            share(c, "limit_frames") > 10.0 * share(t, "limit_frames").max(0.002),
+            share(c, "limit_frames") > 5.0 * share(t, "limit_frames").max(0.001),
             "{c} {t}"
         );
     }

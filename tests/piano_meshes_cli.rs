@@ -141,18 +141,25 @@ fn piano_compare_names_each_keys_difference() {
     let report = json(&["piano", "compare", "standard", d, "--json"]);
     let keys = report["keys"].as_array().unwrap();
     assert_eq!(keys.len(), 88);
-    // The standard white key is 150 mm long from x = 0, the real one 155 from −7.5.
+    // The standard keyboard is FürElise's piano: every key within 0.5 mm of the release's
+    // meshes in every figure compared (the fixture is generated from their measured figures).
+    for key in keys {
+        for field in [
+            "x_min_mm",
+            "x_max_mm",
+            "y_min_mm",
+            "y_max_mm",
+            "centre_y_mm",
+            "top_z_mm",
+        ] {
+            let difference = key[field].as_f64().unwrap_or(f64::NAN);
+            assert!(difference.abs() < 0.5, "{field}: {key}");
+        }
+    }
     let c4 = &keys[39];
     assert_eq!(c4["name"], "C4");
-    assert!(
-        (c4["x_min_mm"].as_f64().unwrap() + 7.5).abs() < 0.01,
-        "{c4}"
-    );
-    assert!(
-        (c4["x_max_mm"].as_f64().unwrap() + 2.5).abs() < 0.01,
-        "{c4}"
-    );
-    assert!(report["largest_white_mm"].as_f64().unwrap() > 5.0);
+    assert!(report["largest_white_mm"].as_f64().unwrap() < 0.5);
+    assert!(report["largest_black_mm"].as_f64().unwrap() < 0.5);
     assert!((report["z_shift_mm"][1].as_f64().unwrap() - 0.82).abs() < 0.01);
 }
 

@@ -185,6 +185,9 @@ fn the_page_plays_the_piece_in_a_real_browser() {
 
     // The picture at 5 s against the committed reference; the measure sees the hands move.
     let shot = screenshot(&browser, &page, 5.0, &dir.path().join("t5.png"));
+    if let Some(keep) = std::env::var_os("TIPIANO_KEEP_VIEWER_SHOT") {
+        std::fs::copy(dir.path().join("t5.png"), keep).unwrap();
+    }
     let reference = grey_grid(&fixture("viewer/mozart_k265_var1_hands_t5.png"));
     let from_reference = difference(&shot, &reference);
     assert!(

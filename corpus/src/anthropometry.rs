@@ -4,7 +4,8 @@
 //! (Int. J. Morphol. 28(3)), metacarpals and phalanges in millimetres, rounded; the distal
 //! segment adds 4 mm of finger pad beyond the bone, since MANO's tip joint sits at the pad's
 //! end. Each pianist scales the whole hand (adult hand lengths span roughly ±10 % around the
-//! mean) and varies each finger by a few percent, so no two hands are alike.
+//! mean) and varies each finger by a few percent, so no two hands are alike. Each also has a
+//! touch of their own ([`Touch`]): how far onto the keys they play, and how much that varies.
 
 use crate::rng::Rng;
 use glam::Vec3;
@@ -66,6 +67,39 @@ impl HandModel {
     }
 }
 
+/// Where a pianist plays on the keys: pianists differ in how far in from the front edge they
+/// strike (some play near the edge, some well in, towards the black keys), and each note lands
+/// a little differently. Distances in metres from the key's front edge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Touch {
+    /// Usual distance in from a white key's front edge.
+    pub white_in: f32,
+    /// Usual distance in from a black key's front edge.
+    pub black_in: f32,
+    /// Standard deviation of that distance from note to note.
+    pub spread: f32,
+}
+
+impl Touch {
+    /// The touch of the pianist of the middle of the range.
+    pub const MEAN: Touch = Touch {
+        white_in: 0.026,
+        black_in: 0.030,
+        spread: 0.013,
+    };
+
+    /// A pianist's touch: about ±15 mm (white) and ±8 mm (black) around the mean between
+    /// pianists, a note-to-note spread of 8–18 mm.
+    fn draw(rng: &mut Rng) -> Touch {
+        let m = Touch::MEAN;
+        Touch {
+            white_in: (m.white_in + rng.gauss(0.0, 0.015) as f32).clamp(0.006, 0.052),
+            black_in: (m.black_in + rng.gauss(0.0, 0.008) as f32).clamp(0.012, 0.055),
+            spread: rng.uniform(0.008, 0.018) as f32,
+        }
+    }
+}
+
 /// A simulated pianist.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pianist {
@@ -73,10 +107,12 @@ pub struct Pianist {
     pub id: String,
     /// The hand dimensions (left and right mirror each other).
     pub hand: HandModel,
+    /// Where on the keys they play.
+    pub touch: Touch,
 }
 
 /// `count` pianists with hand scales spread evenly over 0.90–1.10 in a seeded order, each
-/// finger varied by up to ±3 %.
+/// finger varied by up to ±3 %, each with a touch of their own.
 pub fn pianists(seed: u64, count: usize) -> Vec<Pianist> {
     let mut rng = Rng::stream(seed, 0xA17);
     let mut scales: Vec<f32> = (0..count)
@@ -95,6 +131,7 @@ pub fn pianists(seed: u64, count: usize) -> Vec<Pianist> {
                 scale,
                 std::array::from_fn(|_| rng.uniform(0.97, 1.03) as f32),
             ),
+            touch: Touch::draw(&mut rng),
         })
         .collect()
 }

@@ -10,7 +10,7 @@ use crate::gestures::gestures;
 use crate::midi_out;
 use crate::music::{PieceSpec, PlayedNote, compose, ms, perform};
 use crate::noise::{NoiseModel, demand_factors};
-use crate::performer::{HandPerformer, Press};
+use crate::performer::{HandPerformer, Press, Shifts};
 use crate::rng::Rng;
 use ::fingering::planner::{PlanNote, Rules, plan_with};
 use data_schema::PieceId;
@@ -82,6 +82,12 @@ pub struct Summary {
     pub gestures: usize,
     /// Notes of `--midi` files the keyboard could not take (none for composed pieces).
     pub skipped: Skipped,
+    /// The true hands' shifts of place along the keyboard (more than 2 cm), over both hands.
+    pub shifts: usize,
+    /// The mean share of a shift done before the first note of the new place is touched.
+    pub shift_share_before: Option<f64>,
+    /// Frames of the true motion (per hand, summed) slowed to the performer's speed limit.
+    pub slowed_frames: usize,
 }
 
 /// One piece's plan: what to write, before any of it is played.
@@ -105,6 +111,8 @@ struct PieceOutput {
     notes: Vec<Note>,
     fingering: Vec<NoteFingering>,
     gestures: Vec<Gesture>,
+    shifts: Shifts,
+    slowed: usize,
 }
 
 /// Mean piece length that makes 153 pieces last ten hours, as FürElise does.
@@ -277,6 +285,10 @@ pub fn generate(
             output
         })?;
 
+        let shifts = outputs.iter().fold(Shifts::default(), |mut all, o| {
+            all.add(o.shifts);
+            all
+        });
         let summary = Summary {
             pieces: outputs.len(),
             hours: outputs.iter().map(|o| o.meta.duration_s).sum::<f64>() / 3600.0,
@@ -287,6 +299,9 @@ pub fn generate(
                 all.add(t.skipped);
                 all
             }),
+            shifts: shifts.count,
+            shift_share_before: shifts.share_before(),
+            slowed_frames: outputs.iter().map(|o| o.slowed).sum(),
         };
         let metas: Vec<PieceMeta> = outputs.iter().map(|o| o.meta.clone()).collect();
         metadata::write(&dataset.metadata_path(), &metas)?;
@@ -332,6 +347,7 @@ fn piece(
     let n_frames = fps.frames_in(duration_s) as usize;
 
     let mut truth: [Vec<[Vec3; Joint::COUNT]>; 2] = Default::default();
+    let (mut shifts, mut slowed) = (Shifts::default(), 0);
     let mut hand_gestures: [Vec<(f64, f64)>; 2] = Default::default();
     for hand in Hand::BOTH {
         let mine: Vec<usize> = (0..played.len())
@@ -357,12 +373,16 @@ fn piece(
         let performer = HandPerformer {
             hand,
             model: &pianist.hand,
+            touch: &pianist.touch,
             keyboard,
             fps,
             n_frames,
             gestures: &hand_gestures[hand.index()],
         };
-        truth[hand.index()] = performer.perform(&presses, &mut rng);
+        let performance = performer.perform(&presses, &mut rng);
+        truth[hand.index()] = performance.joints;
+        shifts.add(performance.shifts);
+        slowed += performance.slowed;
     }
     let captured = match &options.noise {
         None => truth.clone(),
@@ -443,15 +463,22 @@ fn piece(
         notes,
         fingering,
         gestures,
+        shifts,
+        slowed,
     })
 }
 
 /// Mean speed of a fingertip moving to its next key, m/s (peaks are 1.5 times this).
 const TRAVEL_SPEED: f64 = 1.5;
 
+/// The widest a hand holds keys apart, metres between key centres: about a tenth.
+const HAND_SPAN: f32 = 0.19;
+
 /// Plans each hand's fingering, then releases a note early where its finger needs the time to
 /// reach its next key: a pianist cannot hold a key with a finger that has moved on, and lets go
-/// early before a leap. The finger travels at [`TRAVEL_SPEED`] on average.
+/// early before a leap. The finger travels at [`TRAVEL_SPEED`] on average. A note still held
+/// when the hand must play beyond [`HAND_SPAN`] from it is let go in time for the hand to get
+/// there at that speed (it is moving to another register).
 pub fn finger_and_fit(played: &mut [PlayedNote], keyboard: &Keyboard) -> Vec<Finger> {
     let mut fingers = vec![Finger::Thumb; played.len()];
     for hand in Hand::BOTH {
@@ -485,6 +512,24 @@ pub fn finger_and_fit(played: &mut [PlayedNote], keyboard: &Keyboard) -> Vec<Fin
                 }
             }
             last[f] = Some(i);
+        }
+        let mut by_onset = mine.clone();
+        by_onset.sort_by(|&a, &b| played[a].onset_s.total_cmp(&played[b].onset_s));
+        let mut held: Vec<usize> = Vec::new();
+        for &i in &by_onset {
+            let (y, onset) = (keyboard.key(played[i].key).centre_y(), played[i].onset_s);
+            held.retain(|&j| played[j].offset_s > onset - 0.2);
+            for &j in &held {
+                let beyond = (keyboard.key(played[j].key).centre_y() - y).abs() - HAND_SPAN;
+                if beyond > 0.0 {
+                    // Time for the hand to move by what the span cannot take.
+                    let latest = ms(onset - 0.05 - f64::from(beyond) / TRAVEL_SPEED);
+                    if played[j].offset_s > latest {
+                        played[j].offset_s = latest.max(ms(played[j].onset_s + 0.02));
+                    }
+                }
+            }
+            held.push(i);
         }
     }
     fingers

@@ -6,10 +6,16 @@
 //! Each effect here is a parameter of a [`NoiseModel`], read from a JSON file whose fields
 //! `corpus/README.md` documents; `presets/furelise.json` is calibrated with `metrics f1`.
 //!
-//! Displacements are slow (Ornstein–Uhlenbeck processes with a time constant) and move the
-//! whole hand rigidly, plus a smaller per-finger part that grows from knuckle to tip, so that
-//! captured hands keep their shape as a fitted hand model would; jitter is white. A demand
-//! factor scales all of them by difficulty, by the local note rate and by time into the piece.
+//! A markerless capture is a fitted, refined and smoothed hand model, so its errors are
+//! correlated in time, not white: displacements are slow Ornstein–Uhlenbeck processes seen
+//! through the capture's own smoothing ([`NoiseModel::smoothing_s`]: two one-pole low-passes,
+//! so the error has no per-frame jumps and its acceleration stays near the hand's own), moving
+//! the whole hand rigidly plus a smaller per-finger part that grows from knuckle to tip, so
+//! that captured hands keep their shape as a fitted model would. Now and then the tracker
+//! loses a finger or the hand for a moment ([`Failures`]): an offset that swells and fades
+//! within a fraction of a second. A residual white jitter is left configurable (0 in the
+//! preset). A demand factor scales all of them by difficulty, by the local note rate and by
+//! time into the piece.
 
 use crate::rng::Rng;
 use data_schema::Joint;
@@ -55,18 +61,54 @@ pub struct Demand {
     pub per_minute: f64,
 }
 
+/// Short tracking failures: a finger (or the whole hand) pulled away and back.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Failures {
+    /// How often one starts, per hand and minute (times the demand factor).
+    pub per_minute: f64,
+    /// Typical size of the offset at its peak, millimetres (each one 0.5–1.5 times it).
+    pub offset_mm: f64,
+    /// Typical duration, seconds (each one 0.5–1.5 times it), the offset rising and falling
+    /// smoothly over it.
+    pub duration_s: f64,
+}
+
+impl Failures {
+    /// None at all (a noise file that leaves `failures` out).
+    pub const NONE: Failures = Failures {
+        per_minute: 0.0,
+        offset_mm: 0.0,
+        duration_s: 0.2,
+    };
+}
+
+impl Default for Failures {
+    fn default() -> Failures {
+        Failures::NONE
+    }
+}
+
 /// Parameters of the capture noise.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseModel {
     /// White noise per joint and axis, standard deviation, millimetres.
     pub jitter_mm: f64,
+    /// Time constant of the capture's temporal smoothing, seconds: every displacement passes
+    /// through two one-pole low-passes of it (its spread kept as configured). 0 (the default
+    /// when left out): none, the displacements are raw Ornstein–Uhlenbeck paths.
+    #[serde(default)]
+    pub smoothing_s: f64,
     /// Vertical displacement of the whole hand.
     pub vertical: Drift,
     /// Horizontal displacement of the whole hand (along the keyboard; half as much front–back).
     pub horizontal: Drift,
     /// Displacement of each finger on its own, all axes, full at the tip.
     pub finger: Drift,
+    /// Short tracking failures (none when left out).
+    #[serde(default)]
+    pub failures: Failures,
     /// Motion shifted in time against the MIDI.
     pub time_offset: TimeOffset,
     /// Worse in long and demanding passages.
@@ -103,6 +145,9 @@ impl NoiseModel {
     fn check(&self) -> Result<(), String> {
         let values = [
             ("jitter_mm", self.jitter_mm),
+            ("smoothing_s", self.smoothing_s),
+            ("failures.per_minute", self.failures.per_minute),
+            ("failures.offset_mm", self.failures.offset_mm),
             ("vertical.sd_mm", self.vertical.sd_mm),
             ("horizontal.sd_mm", self.horizontal.sd_mm),
             ("finger.sd_mm", self.finger.sd_mm),
@@ -121,9 +166,14 @@ impl NoiseModel {
             ("horizontal", self.horizontal.time_constant_s),
             ("finger", self.finger.time_constant_s),
             ("time_offset", self.time_offset.time_constant_s),
+            ("failures.duration", self.failures.duration_s),
         ] {
             if !(tc.is_finite() && tc > 0.0) {
-                return Err(format!("field `{name}.time_constant_s`: {tc} must be > 0"));
+                let field = match name {
+                    "failures.duration" => "failures.duration_s".to_string(),
+                    _ => format!("{name}.time_constant_s"),
+                };
+                return Err(format!("field `{field}`: {tc} must be > 0"));
             }
         }
         if !self.vertical.mean_mm.is_finite() {
@@ -143,31 +193,20 @@ impl NoiseModel {
     ) -> Vec<[Vec3; Joint::COUNT]> {
         let n = truth.len();
         let dt = 1.0 / fps.fps();
-        let mut vertical = Ou::new(self.vertical, dt, rng);
-        let mut horizontal = [
-            Ou::new(self.horizontal, dt, rng),
-            Ou::new(self.horizontal, dt, rng),
-        ];
-        let mut fingers: Vec<[Ou; 3]> = (0..5)
-            .map(|_| {
-                [
-                    Ou::new(self.finger, dt, rng),
-                    Ou::new(self.finger, dt, rng),
-                    Ou::new(self.finger, dt, rng),
-                ]
-            })
-            .collect();
+        let smoothing = self.smoothing_s;
+        let mut drift = |d: Drift| Smooth::new(d, smoothing, dt, rng);
+        let mut vertical = drift(self.vertical);
+        let mut horizontal = [drift(self.horizontal), drift(self.horizontal)];
+        let mut fingers: [[Smooth; 3]; 5] =
+            std::array::from_fn(|_| std::array::from_fn(|_| drift(self.finger)));
         // The time offset is an OU process too, in milliseconds.
         let time = self.time_offset;
-        let mut shift = Ou::new(
-            Drift {
-                mean_mm: 0.0,
-                sd_mm: time.sd_ms,
-                time_constant_s: time.time_constant_s,
-            },
-            dt,
-            rng,
-        );
+        let mut shift = drift(Drift {
+            mean_mm: 0.0,
+            sd_mm: time.sd_ms,
+            time_constant_s: time.time_constant_s,
+        });
+        let failures = failure_offsets(&self.failures, demand, dt, rng);
         let mm = 0.001;
         (0..n)
             .map(|i| {
@@ -182,36 +221,134 @@ impl NoiseModel {
                     horizontal[1].step(rng) as f32,
                     vertical.step(rng) as f32,
                 ) * mm
-                    * k;
+                    * k
+                    + failures[i].hand;
                 let mut frame = [Vec3::ZERO; Joint::COUNT];
-                let finger_offsets: Vec<Vec3> = fingers
-                    .iter_mut()
-                    .map(|f| {
-                        Vec3::new(
-                            f[0].step(rng) as f32,
-                            f[1].step(rng) as f32,
-                            f[2].step(rng) as f32,
-                        ) * mm
-                            * k
-                    })
-                    .collect();
+                let finger_offsets: [Vec3; 5] = std::array::from_fn(|f| {
+                    let [x, y, z] = &mut fingers[f];
+                    Vec3::new(x.step(rng) as f32, y.step(rng) as f32, z.step(rng) as f32) * mm * k
+                        + failures[i].finger[f]
+                });
                 for j in Joint::all() {
                     let p = truth[lo][j.index()].lerp(truth[hi][j.index()], frac);
                     let own = j.part().map_or(Vec3::ZERO, |(finger, segment)| {
                         finger_offsets[finger.number() as usize - 1]
                             * ((segment as usize + 1) as f32 / 4.0)
                     });
-                    let jitter = Vec3::new(
-                        rng.normal() as f32,
-                        rng.normal() as f32,
-                        rng.normal() as f32,
-                    ) * (self.jitter_mm * mm as f64) as f32
-                        * k;
+                    let jitter = if self.jitter_mm > 0.0 {
+                        Vec3::new(
+                            rng.normal() as f32,
+                            rng.normal() as f32,
+                            rng.normal() as f32,
+                        ) * (self.jitter_mm * mm as f64) as f32
+                            * k
+                    } else {
+                        Vec3::ZERO
+                    };
                     frame[j.index()] = p + hand + own + jitter;
                 }
                 frame
             })
             .collect()
+    }
+}
+
+/// What the tracking failures add at one frame: to the whole hand, and to each finger (full
+/// at the tip, as a finger's drift), metres.
+#[derive(Clone, Copy, Default)]
+struct FailureOffset {
+    hand: Vec3,
+    finger: [Vec3; 5],
+}
+
+/// The tracking failures of one hand, frame by frame: each starts at random (rate times the
+/// demand), takes a finger (or, one time in four, the whole hand) off by an offset in a random
+/// direction that swells and fades as sin² over its duration; one at a time.
+fn failure_offsets(
+    failures: &Failures,
+    demand: &[f64],
+    dt: f64,
+    rng: &mut Rng,
+) -> Vec<FailureOffset> {
+    let mut out = vec![FailureOffset::default(); demand.len()];
+    if failures.per_minute <= 0.0 || failures.offset_mm <= 0.0 {
+        return out;
+    }
+    let mut i = 0;
+    while i < demand.len() {
+        if !rng.chance(failures.per_minute / 60.0 * dt * demand[i]) {
+            i += 1;
+            continue;
+        }
+        let frames = ((failures.duration_s * rng.uniform(0.5, 1.5) / dt).round() as usize).max(2);
+        let size = (failures.offset_mm * rng.uniform(0.5, 1.5) * 0.001) as f32;
+        let direction = Vec3::new(
+            rng.normal() as f32,
+            rng.normal() as f32,
+            rng.normal() as f32,
+        )
+        .normalize_or(Vec3::Z);
+        let target = if rng.chance(0.25) {
+            None
+        } else {
+            Some(rng.int(0, 4) as usize)
+        };
+        for (u, offset) in out[i..].iter_mut().take(frames).enumerate() {
+            let envelope = (std::f64::consts::PI * u as f64 / frames as f64)
+                .sin()
+                .powi(2) as f32;
+            let v = direction * size * envelope;
+            match target {
+                None => offset.hand = v,
+                Some(f) => offset.finger[f] = v,
+            }
+        }
+        i += frames;
+    }
+    out
+}
+
+/// A displacement as the capture reports it: an Ornstein–Uhlenbeck path through two one-pole
+/// low-passes of time constant `smoothing_s`, the path's spread raised so that the smoothed
+/// one keeps the configured standard deviation.
+struct Smooth {
+    ou: Ou,
+    /// Weight of the new value in each low-pass (1: no smoothing).
+    k: f64,
+    y: [f64; 2],
+}
+
+impl Smooth {
+    fn new(drift: Drift, smoothing_s: f64, dt: f64, rng: &mut Rng) -> Smooth {
+        let (k, keep) = if smoothing_s > 0.0 {
+            // Stationary variance of an OU of rate a through two low-passes of rate b: the
+            // integral of its spectrum, b(a + 2b) / (2 (a + b)²) of the OU's.
+            let (a, b) = (1.0 / drift.time_constant_s, 1.0 / smoothing_s);
+            (
+                1.0 - (-dt / smoothing_s).exp(),
+                b * (a + 2.0 * b) / (2.0 * (a + b).powi(2)),
+            )
+        } else {
+            (1.0, 1.0)
+        };
+        let raised = Drift {
+            sd_mm: drift.sd_mm / keep.sqrt(),
+            ..drift
+        };
+        let ou = Ou::new(raised, dt, rng);
+        let start = ou.value;
+        Smooth {
+            ou,
+            k,
+            y: [start; 2],
+        }
+    }
+
+    fn step(&mut self, rng: &mut Rng) -> f64 {
+        let x = self.ou.step(rng) - self.ou.mean;
+        self.y[0] += self.k * (x - self.y[0]);
+        self.y[1] += self.k * (self.y[0] - self.y[1]);
+        self.ou.mean + self.y[1]
     }
 }
 
@@ -286,9 +423,113 @@ mod tests {
         assert_eq!(NoiseModel::load("none").unwrap(), None);
     }
 
+    /// Mean size of a joint's frame-to-frame step and of its second difference, millimetres.
+    fn steps_mm(path: &[Vec3]) -> (f64, f64) {
+        let n = path.len() as f64 - 2.0;
+        let first = path
+            .windows(2)
+            .map(|w| (w[1] - w[0]).length() as f64)
+            .sum::<f64>()
+            / n;
+        let second = path
+            .windows(3)
+            .map(|w| (w[2] - 2.0 * w[1] + w[0]).length() as f64)
+            .sum::<f64>()
+            / n;
+        (1000.0 * first, 1000.0 * second)
+    }
+
+    #[test]
+    fn the_capture_error_drifts_rather_than_jumps() {
+        let fps = FrameRate::FURELISE;
+        let truth = vec![[Vec3::ZERO; Joint::COUNT]; 20000];
+        let tip = |model: &NoiseModel| -> Vec<Vec3> {
+            let captured = model.apply(&truth, &vec![1.0; truth.len()], fps, &mut Rng::new(5));
+            captured
+                .iter()
+                .map(|f| f[Joint::tip(data_schema::Finger::Index).index()])
+                .collect()
+        };
+        let smoothed = NoiseModel {
+            failures: Failures::NONE,
+            ..NoiseModel::furelise()
+        };
+        let raw = NoiseModel {
+            smoothing_s: 0.0,
+            jitter_mm: 1.0,
+            ..smoothed
+        };
+        let (raw_step, raw_acc) = steps_mm(&tip(&raw));
+        let (step, acc) = steps_mm(&tip(&smoothed));
+        // White jitter of 1 mm alone makes a second difference of about 3.5 mm a frame; the
+        // smoothed drifts of a few millimetres change by a few hundredths of a millimetre a
+        // frame, and their steps are a fraction of the raw ones.
+        assert!(
+            raw_acc > 2.0,
+            "raw: step {raw_step} mm, second difference {raw_acc} mm"
+        );
+        assert!(
+            acc < 0.1 && acc * 30.0 < raw_acc,
+            "smoothed: second difference {acc} mm"
+        );
+        assert!(
+            step < 0.5 && step * 4.0 < raw_step,
+            "steps {step} vs {raw_step} mm"
+        );
+    }
+
+    #[test]
+    fn tracking_failures_pull_a_finger_away_and_back() {
+        let still = Drift {
+            mean_mm: 0.0,
+            sd_mm: 0.0,
+            time_constant_s: 1.0,
+        };
+        let model = NoiseModel {
+            jitter_mm: 0.0,
+            vertical: still,
+            horizontal: still,
+            finger: still,
+            failures: Failures {
+                per_minute: 20.0,
+                offset_mm: 12.0,
+                duration_s: 0.25,
+            },
+            ..NoiseModel::furelise()
+        };
+        let fps = FrameRate::FURELISE;
+        let truth = vec![[Vec3::ZERO; Joint::COUNT]; 36_000];
+        let captured = model.apply(&truth, &vec![1.0; truth.len()], fps, &mut Rng::new(9));
+        let off_mm =
+            |f: &[Vec3; Joint::COUNT]| f.iter().map(|p| p.length()).fold(0.0f32, f32::max) * 1000.0;
+        let offsets: Vec<f32> = captured.iter().map(off_mm).collect();
+        // Ten minutes at 20 a minute, each a quarter of a second or so: about 200 of them,
+        // never more than 1.5 × 12 mm, and most of the time the hand is where it is.
+        let starts = offsets
+            .windows(2)
+            .filter(|w| w[0] < 0.01 && w[1] >= 0.01)
+            .count();
+        assert!((120..280).contains(&starts), "{starts} failures");
+        assert!(offsets.iter().all(|&o| o <= 18.0 + 1e-3));
+        assert!(offsets.iter().any(|&o| o > 12.0));
+        let away = offsets.iter().filter(|&&o| o > 0.01).count() as f64 / offsets.len() as f64;
+        assert!((0.03..0.2).contains(&away), "away {away}");
+        // They swell and fade: no frame-to-frame jump larger than a smooth bump allows.
+        let (_, acc) = steps_mm(
+            &captured
+                .iter()
+                .map(|f| f[Joint::tip(data_schema::Finger::Ring).index()])
+                .collect::<Vec<_>>(),
+        );
+        assert!(acc < 0.2, "{acc}");
+    }
+
     #[test]
     fn displacements_have_the_configured_spread() {
-        let model = NoiseModel::furelise();
+        let model = NoiseModel {
+            failures: Failures::NONE,
+            ..NoiseModel::furelise()
+        };
         let fps = FrameRate::FURELISE;
         let truth = vec![[Vec3::ZERO; Joint::COUNT]; 20000];
         let captured = model.apply(&truth, &vec![1.0; truth.len()], fps, &mut Rng::new(3));

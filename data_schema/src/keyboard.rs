@@ -1,41 +1,53 @@
 //! The keyboard as geometry: each key's top-surface outline in XY, its rest height and travel.
 //!
-//! [`Keyboard::standard`] builds the 88 keys from standard dimensions (those of RoboPianist's
-//! piano model: white keys 22.5 mm wide on a 23.5 mm pitch, 150 mm long; black keys 10 mm wide,
-//! 90 mm long, 12.5 mm above the white tops). [`crate::mesh::PianoMesh::keyboard`] builds the
-//! same structure from a folder of key meshes, so a real piano's geometry can replace it.
+//! [`Keyboard::standard`] builds the 88 keys from the dimensions of the FürElise piano, measured
+//! on the release's own key meshes (`piano_meshes/`): white keys 22.9 mm wide on a 23.64 mm
+//! pitch, 155 mm long; black keys 11.4 mm wide, 104 mm long, their tops 10 mm above the white
+//! tops. [`crate::mesh::PianoMesh::keyboard`] builds the same structure from a folder of key
+//! meshes, so a real piano's geometry can replace it, and `tipiano piano compare standard DIR`
+//! shows how far one is from the other.
 //!
-//! Origin (see also the crate docs): `x = 0` at the back end of the keys, `x` growing towards
-//! the pianist; `y = 0` at the low edge of the A0 key slot; `z = 0` on the white key tops.
-//! Every black key is centred on the gap between the two white keys it sits between.
+//! Origin (see also the crate docs): FürElise's piano frame, so that its data and ours share
+//! coordinates. `x` grows towards the pianist from 7.5 mm in front of the keys' back ends
+//! ([`layout::BACK_X`]); `y = 0` is 1.2 mm below the low edge of A0 ([`layout::A0_LOW_Y`]);
+//! `z = 0` on the white key tops. Every black key is centred on the gap between the two white
+//! keys it sits between.
 //!
-//! Key outlines are closed polygons that never touch: a 1 mm gap separates white keys, and the
-//! notch cut into a white key for a black key is 0.5 mm wider (and longer) than the black key
-//! on every side. So each point of the playing surface lies in exactly one key, or in a gap.
+//! Key outlines are closed polygons that never touch: a 0.74 mm gap separates white keys, and
+//! the notch cut into a white key for a black key is 0.5 mm wider (and longer) than the black
+//! key on every side. So each point of the playing surface lies in exactly one key, or in a gap.
 
 use crate::key::Key;
 use glam::Vec2;
 
-/// Standard key dimensions in metres.
+/// Standard key dimensions and places in metres: the FürElise piano's.
 pub mod layout {
     /// Width of a white key's top.
-    pub const WHITE_WIDTH: f32 = 0.0225;
+    pub const WHITE_WIDTH: f32 = 0.0229;
+    /// Distance from one white key to the next: A0 to C8 spans 51 pitches and a width.
+    pub const WHITE_PITCH: f32 = 0.02364;
     /// Gap between neighbouring white keys.
-    pub const WHITE_GAP: f32 = 0.001;
-    /// Distance from one white key to the next (width + gap).
-    pub const WHITE_PITCH: f32 = WHITE_WIDTH + WHITE_GAP;
+    pub const WHITE_GAP: f32 = WHITE_PITCH - WHITE_WIDTH;
+    /// Where the low edge of A0's top lies along Y.
+    pub const A0_LOW_Y: f32 = 0.0012;
+    /// Where every key's top begins at the back.
+    pub const BACK_X: f32 = -0.0075;
     /// Length of a white key's top, front to back.
-    pub const WHITE_LENGTH: f32 = 0.150;
+    pub const WHITE_LENGTH: f32 = 0.155;
+    /// The front edge of the white keys.
+    pub const WHITE_FRONT_X: f32 = BACK_X + WHITE_LENGTH;
     /// Depth of a white key's body below its top (the mesh's bottom face).
     pub const WHITE_BODY_DEPTH: f32 = 0.0225;
     /// How far a white key goes down when fully pressed.
     pub const WHITE_TRAVEL: f32 = 0.010;
     /// Width of a black key's top.
-    pub const BLACK_WIDTH: f32 = 0.010;
+    pub const BLACK_WIDTH: f32 = 0.0114;
     /// Length of a black key's top, from the back end of the keys.
-    pub const BLACK_LENGTH: f32 = 0.090;
+    pub const BLACK_LENGTH: f32 = 0.104;
+    /// The front edge of the black keys.
+    pub const BLACK_FRONT_X: f32 = BACK_X + BLACK_LENGTH;
     /// Height of a black key's top above the white key tops.
-    pub const BLACK_TOP: f32 = 0.0125;
+    pub const BLACK_TOP: f32 = 0.010;
     /// Height of a black key's body (its mesh spans `BLACK_TOP - BLACK_BODY_HEIGHT ..= BLACK_TOP`).
     pub const BLACK_BODY_HEIGHT: f32 = 0.018;
     /// How far a black key goes down when fully pressed.
@@ -44,8 +56,6 @@ pub mod layout {
     pub const NOTCH_CLEARANCE: f32 = 0.0005;
     /// Number of white keys.
     pub const WHITE_KEYS: usize = 52;
-    /// Total width of the keyboard along Y.
-    pub const KEYBOARD_WIDTH: f32 = WHITE_KEYS as f32 * WHITE_PITCH;
 }
 
 use layout::*;
@@ -300,9 +310,14 @@ impl Keyboard {
     }
 }
 
+/// Y of the low edge of white key `white_index`'s top.
+fn white_low(white_index: usize) -> f32 {
+    A0_LOW_Y + white_index as f32 * WHITE_PITCH
+}
+
 /// Y of the centre of the gap above white key `white_index`.
 fn gap_above(white_index: usize) -> f32 {
-    (white_index + 1) as f32 * WHITE_PITCH
+    white_low(white_index) + WHITE_WIDTH + WHITE_GAP / 2.0
 }
 
 fn standard_shape(key: Key) -> KeyShape {
@@ -316,10 +331,10 @@ fn standard_shape(key: Key) -> KeyShape {
             let c = gap_above(below);
             let (y0, y1) = (c - BLACK_WIDTH / 2.0, c + BLACK_WIDTH / 2.0);
             let outline = vec![
-                Vec2::new(BLACK_LENGTH, y0),
-                Vec2::new(BLACK_LENGTH, y1),
-                Vec2::new(0.0, y1),
-                Vec2::new(0.0, y0),
+                Vec2::new(BLACK_FRONT_X, y0),
+                Vec2::new(BLACK_FRONT_X, y1),
+                Vec2::new(BACK_X, y1),
+                Vec2::new(BACK_X, y0),
             ];
             KeyShape {
                 key,
@@ -330,32 +345,32 @@ fn standard_shape(key: Key) -> KeyShape {
             }
         }
         Some(w) => {
-            let y0 = w as f32 * WHITE_PITCH + WHITE_GAP / 2.0;
-            let y1 = gap_above(w) - WHITE_GAP / 2.0;
-            let notch_x = BLACK_LENGTH + NOTCH_CLEARANCE;
+            let y0 = white_low(w);
+            let y1 = y0 + WHITE_WIDTH;
+            let notch_x = BLACK_FRONT_X + NOTCH_CLEARANCE;
             let notch_edge =
                 |gap_y: f32, side: f32| gap_y + side * (BLACK_WIDTH / 2.0 + NOTCH_CLEARANCE);
             // Counter-clockwise from the front-low corner: front edge, high side, back, low side.
-            let mut outline = vec![Vec2::new(WHITE_LENGTH, y0), Vec2::new(WHITE_LENGTH, y1)];
+            let mut outline = vec![Vec2::new(WHITE_FRONT_X, y0), Vec2::new(WHITE_FRONT_X, y1)];
             if key.up().is_some_and(Key::is_black) {
                 let y = notch_edge(gap_above(w), -1.0);
                 outline.extend([
                     Vec2::new(notch_x, y1),
                     Vec2::new(notch_x, y),
-                    Vec2::new(0.0, y),
+                    Vec2::new(BACK_X, y),
                 ]);
             } else {
-                outline.push(Vec2::new(0.0, y1));
+                outline.push(Vec2::new(BACK_X, y1));
             }
             if key.down().is_some_and(Key::is_black) {
-                let y = notch_edge(w as f32 * WHITE_PITCH, 1.0);
+                let y = notch_edge(white_low(w) - WHITE_GAP / 2.0, 1.0);
                 outline.extend([
-                    Vec2::new(0.0, y),
+                    Vec2::new(BACK_X, y),
                     Vec2::new(notch_x, y),
                     Vec2::new(notch_x, y0),
                 ]);
             } else {
-                outline.push(Vec2::new(0.0, y0));
+                outline.push(Vec2::new(BACK_X, y0));
             }
             KeyShape {
                 key,
@@ -391,19 +406,23 @@ mod tests {
         let kb = Keyboard::standard();
         for shape in kb.keys() {
             if shape.key.is_black() {
-                assert!((width(shape) - 0.010).abs() < 1e-6, "{}", shape.key);
-                assert!((length(shape) - 0.090).abs() < 1e-6, "{}", shape.key);
-                assert!((shape.top_z - 0.0125).abs() < 1e-7);
-                assert!((shape.pressed_z() - 0.0045).abs() < 1e-7);
+                assert!((width(shape) - 0.0114).abs() < 1e-6, "{}", shape.key);
+                assert!((length(shape) - 0.104).abs() < 1e-6, "{}", shape.key);
+                assert!((shape.top_z - 0.010).abs() < 1e-7);
+                assert!((shape.pressed_z() - 0.002).abs() < 1e-7);
             } else {
-                assert!((width(shape) - 0.0225).abs() < 1e-6, "{}", shape.key);
-                assert!((length(shape) - 0.150).abs() < 1e-6, "{}", shape.key);
+                assert!((width(shape) - 0.0229).abs() < 1e-6, "{}", shape.key);
+                assert!((length(shape) - 0.155).abs() < 1e-6, "{}", shape.key);
                 assert_eq!(shape.top_z, 0.0);
                 assert!((shape.pressed_z() + 0.010).abs() < 1e-7);
             }
         }
+        // FürElise's piano: A0 from 1.2 mm, C8 ending at 1229.8 mm; every key from x = −7.5 mm.
+        let (min, _) = kb.key(Key::A0).outline.bounds();
+        assert!((min - Vec2::new(-0.0075, 0.0012)).abs().max_element() < 1e-6);
         let (_, max) = kb.key(Key::C8).outline.bounds();
-        assert!((max.y - (1.222 - 0.0005)).abs() < 1e-5);
+        assert!((max.y - 1.2298).abs() < 1e-4, "{}", max.y);
+        assert!((max.x - 0.1475).abs() < 1e-6);
     }
 
     #[test]
@@ -418,7 +437,7 @@ mod tests {
         assert_eq!(corners("B0"), 6);
         assert_eq!(corners("D4"), 8);
         assert_eq!(corners("G4"), 8);
-        // D4 is 22.5 mm wide at the front but only 12.5 mm wide between C#4 and D#4.
+        // D4 is 22.9 mm wide at the front but only 11.2 mm wide between C#4 and D#4.
         let d4 = &kb.key(key("D4")).outline;
         let y_mid = kb.key(key("D4")).centre_y();
         assert!(d4.contains(Vec2::new(0.05, y_mid)));
@@ -434,20 +453,20 @@ mod tests {
         // Front of C4: C4. Over C#4: C#4. In C4's notch beside C#4: C#4 or nothing, never C4.
         assert_eq!(kb.key_at(Vec2::new(0.13, c4.centre_y())), Some(Key::C4));
         assert_eq!(kb.key_at(Vec2::new(0.05, cs4.centre_y())), Some(key("C#4")));
-        let in_notch = Vec2::new(0.05, cs4.centre_y() - 0.00525);
+        let in_notch = Vec2::new(0.05, cs4.centre_y() - 0.0060);
         assert_eq!(
             kb.key_at(in_notch),
             None,
             "clearance between C#4 and C4's notch wall"
         );
-        // The 1 mm gap between E4 and F4, front part: no key.
+        // The 0.74 mm gap between E4 and F4, front part: no key.
         let (_, e4_max) = kb.key(key("E4")).outline.bounds();
         assert_eq!(kb.key_at(Vec2::new(0.13, e4_max.y + 0.0005)), None);
         // Off the keyboard in front, behind, below A0, above C8.
         assert_eq!(kb.key_at(Vec2::new(0.16, 0.5)), None);
-        assert_eq!(kb.key_at(Vec2::new(-0.001, 0.5)), None);
+        assert_eq!(kb.key_at(Vec2::new(-0.008, 0.5)), None);
         assert_eq!(kb.key_at(Vec2::new(0.1, -0.001)), None);
-        assert_eq!(kb.key_at(Vec2::new(0.1, 1.2225)), None);
+        assert_eq!(kb.key_at(Vec2::new(0.1, 1.2302)), None);
     }
 
     #[test]
@@ -456,8 +475,8 @@ mod tests {
         let (mut in_key, mut in_gap) = (0, 0);
         // A 0.5 mm grid over the whole keyboard and a margin around it (0.75 M points); many
         // key edges lie exactly on it.
-        for ix in -2..=306 {
-            for iy in -2..=2446 {
+        for ix in -17..=297 {
+            for iy in -2..=2462 {
                 let p = Vec2::new(ix as f32 * 0.0005, iy as f32 * 0.0005);
                 match kb.keys().iter().filter(|s| s.outline.contains(p)).count() {
                     0 => in_gap += 1,

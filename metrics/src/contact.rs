@@ -424,11 +424,14 @@ mod tests {
         }
         let cs4 = Vec2::new(0.05, kb.key(key("C#4")).centre_y());
         let hit = geo.key_below(cs4).unwrap();
-        assert_eq!((hit.key, hit.surface_z), (key("C#4"), 0.0125));
+        assert_eq!(hit.key, key("C#4"));
+        assert!((hit.surface_z - 0.010).abs() < 1e-6, "{}", hit.surface_z);
+        // The black threshold (10.38 mm) lies above FürElise's black tops (10 mm): a tip joint
+        // 1 mm over the top presses nothing, one on it presses (its skin is 4 mm further down).
         assert_eq!(
-            geo.pressed_key(cs4.extend(0.0125), &t),
+            geo.pressed_key(cs4.extend(0.011), &t),
             None,
-            "resting on the black top"
+            "1 mm above the black top"
         );
         assert_eq!(geo.pressed_key(cs4.extend(0.0100), &t), Some(key("C#4")));
     }
@@ -445,8 +448,8 @@ mod tests {
         );
         // In C4's notch, between the notch wall and C#4: nothing; on C#4: C#4; never C4.
         let cs4_y = kb.key(key("C#4")).centre_y();
-        assert_eq!(geo.key_below(Vec2::new(0.05, cs4_y - 0.00525)), None);
-        for dy in [-0.0049f32, -0.003, 0.0, 0.003, 0.0049] {
+        assert_eq!(geo.key_below(Vec2::new(0.05, cs4_y - 0.0060)), None);
+        for dy in [-0.0056f32, -0.003, 0.0, 0.003, 0.0056] {
             assert_eq!(
                 geo.key_below(Vec2::new(0.05, cs4_y + dy)).map(|h| h.key),
                 Some(key("C#4"))

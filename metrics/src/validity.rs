@@ -923,10 +923,10 @@ mod tests {
             r.fastest_m_s
         );
         assert_eq!((l.keys.frames, frames(&l.keys)), (1, vec![7]));
-        // The deepest tip is the thumb's, over D♯3: a black key's pressed top is 12.5 − 8 =
-        // 4.5 mm high, the tip at −15 mm (a white key's pressed top is at −10 mm).
+        // The deepest tip is the thumb's, over D♯3: a black key's pressed top is 10 − 8 =
+        // 2 mm high, the tip at −15 mm (a white key's pressed top is at −10 mm).
         assert_eq!(l.keys.worst[0].what, "thumb_tip in D#3");
-        assert!((l.keys.worst[0].value - 19.5).abs() < 0.01, "{:?}", l.keys);
+        assert!((l.keys.worst[0].value - 17.0).abs() < 0.01, "{:?}", l.keys);
         assert_eq!(
             (v.hands_through.frames, frames(&v.hands_through)),
             (1, vec![9])

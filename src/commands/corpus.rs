@@ -154,6 +154,18 @@ pub fn run(command: CorpusCommand) -> CommandResult {
             outln!("  notes     {}", summary.notes);
             outln!("  frames    {} per hand", summary.frames);
             outln!("  gestures  {}", summary.gestures);
+            if let Some(share) = summary.shift_share_before {
+                outln!(
+                    "  shifts    {} of the true hands' places, {:.0} % of each done before its first note",
+                    summary.shifts,
+                    100.0 * share
+                );
+            }
+            outln!(
+                "  slowed    {} frames of the true motion to the {} m/s speed limit",
+                summary.slowed_frames,
+                corpus::performer::SPEED_LIMIT
+            );
             let s = summary.skipped;
             if s.left_out() + s.unreleased > 0 {
                 outln!(

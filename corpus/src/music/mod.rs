@@ -130,8 +130,7 @@ pub fn compose(rng: &mut Rng, spec: &PieceSpec) -> Vec<ScoreNote> {
     let mut bar = 0;
     while bar < bars {
         let section = 4.min(bars - bar);
-        let right_centre = 72 + rng.int(-spread, spread) as i32;
-        let left_centre = 48 + rng.int(-spread, spread / 2) as i32;
+        let (right_centre, left_centre) = registers(rng, spread);
         let last_section = bar + section >= bars;
         let rest = |rng: &mut Rng| !last_section && rng.chance(0.12);
         let right = if rest(rng) {
@@ -168,6 +167,23 @@ pub fn compose(rng: &mut Rng, spec: &PieceSpec) -> Vec<ScoreNote> {
         bar += section;
     }
     notes
+}
+
+/// The centres of the two hands' registers for one section, MIDI pitches: around C5 (right)
+/// and C3 (left), wandering further with difficulty, and now and then an octave or two away
+/// (a passage high in the treble, the left hand up in the middle, the right down in the
+/// bass), as real pieces range over the whole keyboard; the left stays below the right.
+fn registers(rng: &mut Rng, spread: i64) -> (i32, i32) {
+    let octaves = [-2, -1, 0, 1, 2];
+    let weights = [0.08, 0.2, 0.44, 0.2, 0.08];
+    let mut right = 72 + rng.int(-spread, spread) as i32 + 12 * octaves[rng.weighted(&weights)];
+    let mut left = 48 + rng.int(-spread, spread / 2) as i32 + 12 * octaves[rng.weighted(&weights)];
+    right = right.clamp(38, 100);
+    left = left.clamp(28, 90);
+    if left > right - 12 {
+        left -= 12;
+    }
+    (right, left)
 }
 
 /// Plays `score` like a person: a tempo that breathes with the phrase and slows at its end,

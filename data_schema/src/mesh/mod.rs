@@ -359,7 +359,8 @@ mod tests {
                 "{} is not closed",
                 mesh.key
             );
-            // The top triangles' area is the outline's: nothing missing, nothing extra.
+            // The top triangles' area is the outline's: nothing missing, nothing extra (to
+            // what f32 corners a metre along the keyboard allow: a few parts in 10⁵).
             let top_area: f32 = mesh
                 .triangles
                 .iter()
@@ -368,7 +369,7 @@ mod tests {
                 .map(|[a, b, c]| (b - a).cross(c - a).z / 2.0)
                 .sum();
             assert!(
-                (top_area / shape.outline.area() - 1.0).abs() < 1e-5,
+                (top_area / shape.outline.area() - 1.0).abs() < 5e-5,
                 "{}: {top_area} vs {}",
                 mesh.key,
                 shape.outline.area()

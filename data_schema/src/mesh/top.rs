@@ -24,7 +24,7 @@ use std::collections::HashMap;
 
 /// Faces within this height of a key's highest point are its top: 3 mm, ten times a real
 /// rounded top's depth and under half the lowest step below a real top (5.2 mm to the shelf
-/// beside a black key in FürElise's meshes; 12.5 mm to a black key's top from a white one).
+/// beside a black key in FürElise's meshes; 10 mm to a black key's top from a white one).
 pub const TOP_BAND: f32 = 0.003;
 
 /// A triangle looks up when its normal lies within 60° of +Z (the z part of the unit normal

@@ -44,7 +44,7 @@ const longest = sounding.reduce((m, n) => Math.max(m, n.off - n.on), 0);
 function keyboard(offsetX) {
   const group = new THREE.Group();
   const meshes = data.keys.map((k) => {
-    const height = k.black ? 0.0125 + 0.01 : 0.02;
+    const height = k.black ? k.top + 0.01 : 0.02;
     const geometry = new THREE.BoxGeometry(k.x[1] - k.x[0], height, k.y[1] - k.y[0]);
     const material = new THREE.MeshLambertMaterial({ color: k.black ? 0x111111 : 0xeeeeea });
     const mesh = new THREE.Mesh(geometry, material);
