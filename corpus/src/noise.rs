@@ -162,18 +162,14 @@ impl NoiseModel {
             }
         }
         for (name, tc) in [
-            ("vertical", self.vertical.time_constant_s),
-            ("horizontal", self.horizontal.time_constant_s),
-            ("finger", self.finger.time_constant_s),
-            ("time_offset", self.time_offset.time_constant_s),
-            ("failures.duration", self.failures.duration_s),
+            ("vertical.time_constant_s", self.vertical.time_constant_s),
+            ("horizontal.time_constant_s", self.horizontal.time_constant_s),
+            ("finger.time_constant_s", self.finger.time_constant_s),
+            ("time_offset.time_constant_s", self.time_offset.time_constant_s),
+            ("failures.duration_s", self.failures.duration_s),
         ] {
             if !(tc.is_finite() && tc > 0.0) {
-                let field = match name {
-                    "failures.duration" => "failures.duration_s".to_string(),
-                    _ => format!("{name}.time_constant_s"),
-                };
-                return Err(format!("field `{field}`: {tc} must be > 0"));
+                return Err(format!("field `{name}`: {tc} must be > 0"));
             }
         }
         if !self.vertical.mean_mm.is_finite() {

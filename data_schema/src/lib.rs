@@ -1,11 +1,12 @@
 //! Tipiano's shared vocabulary: the conventions every other crate builds on, decided once.
 //!
 //! # Coordinate frame and units
-//! Every position is a [`glam::Vec3`] in **metres** in the *piano frame*:
-//! - **X** runs front–back, positive towards the pianist. `x = 0` is the back end of the keys
-//!   (where the black keys start); the white keys' front edge is at `x = 0.150`.
-//! - **Y** runs along the keyboard from low to high. `y = 0` is the low edge of the A0 key slot,
-//!   so the 52 white keys cover `0 ≤ y ≤ 1.222`.
+//! Every position is a [`glam::Vec3`] in **metres** in the *piano frame*, FürElise's (so that
+//! its captures and our keyboard share coordinates):
+//! - **X** runs front–back, positive towards the pianist. The keys' back ends (where the black
+//!   keys start) are at `x = −0.0075`; the white keys' front edge is at `x = 0.1475`.
+//! - **Y** runs along the keyboard from low to high. A0's top begins at `y = 0.0012` and C8's
+//!   ends at `y = 1.2298`.
 //! - **Z** points up, with `z = 0` at the top surface of the white keys at rest.
 //!
 //! The frame is right-handed (X × Y = Z). Millimetres appear only at the edges — thresholds a
