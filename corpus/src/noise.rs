@@ -163,9 +163,15 @@ impl NoiseModel {
         }
         for (name, tc) in [
             ("vertical.time_constant_s", self.vertical.time_constant_s),
-            ("horizontal.time_constant_s", self.horizontal.time_constant_s),
+            (
+                "horizontal.time_constant_s",
+                self.horizontal.time_constant_s,
+            ),
             ("finger.time_constant_s", self.finger.time_constant_s),
-            ("time_offset.time_constant_s", self.time_offset.time_constant_s),
+            (
+                "time_offset.time_constant_s",
+                self.time_offset.time_constant_s,
+            ),
             ("failures.duration_s", self.failures.duration_s),
         ] {
             if !(tc.is_finite() && tc > 0.0) {
