@@ -7,6 +7,7 @@ use crate::common::{
     assert_fails, copy_dir, python_with, run_python, staging_left_in, stderr, tipiano,
 };
 use data_schema::dataset::Dataset;
+use data_schema::keyboard::Keyboard;
 use data_schema::tables::motion::{self, Motion};
 use data_schema::tables::splits::Split;
 use data_schema::{Finger, Hand, Joint};
@@ -721,26 +722,43 @@ fn external_embeddings_reach_every_window_frame_and_the_networks() {
     let stage1_dir = dir.path().join("s1");
     json(&synth(&root, &stage1_dir, &["--stage", "1"]));
     let stage1 = read(&stage1_dir, &piece);
-    let (mut same, mut shifted, mut total) = (0, 0, 0);
+    // X moves a pressing tip only while it stays on its key ("blocked" where 10 mm would take
+    // it off: #29's pianists press 10-40 mm in from a white key's front edge), and Stage 2.3
+    // low-passes the residual after the masking, so the frames within the filter's reach of a
+    // blocked press move less. Every other tip-frame moves the 10 mm.
+    let keyboard = Keyboard::standard();
+    let reach = (0.25_f64 * Dataset::open(&root).unwrap().info().fps.fps()).ceil() as usize;
+    let (mut same, mut shifted, mut movable, mut total) = (0, 0, 0, 0);
     for hand in Hand::BOTH {
-        for t in 0..stage1.n_frames() {
-            for finger in Finger::ALL {
-                let tip = Joint::tip(finger);
+        let mask = pressing(&root, &piece, hand);
+        for (f, finger) in Finger::ALL.into_iter().enumerate() {
+            let tip = Joint::tip(finger);
+            let n = stage1.n_frames();
+            let blocked: Vec<bool> = (0..n)
+                .map(|t| {
+                    let s1 = stage1.position(hand, t, tip).unwrap();
+                    let ahead = (s1 + glam::Vec3::new(0.01, 0.0, 0.0)).truncate();
+                    mask[t][f] && keyboard.key_at(ahead) != keyboard.key_at(s1.truncate())
+                })
+                .collect();
+            for t in 0..n {
                 let s1 = stage1.position(hand, t, tip).unwrap();
                 let z = zero.position(hand, t, tip).unwrap();
                 let o = one.position(hand, t, tip).unwrap();
                 same += usize::from(z.distance(s1) < 1e-5);
-                shifted += usize::from((o.x - z.x - 0.01).abs() < 1e-4);
                 total += 1;
+                if !blocked[t.saturating_sub(reach)..(t + reach + 1).min(n)].contains(&true) {
+                    movable += 1;
+                    shifted += usize::from((o.x - z.x - 0.01).abs() < 1e-4);
+                }
             }
         }
     }
     assert_eq!(same, total, "zero embeddings leave Stage 1 as it is");
-    // X moves a pressing tip only while it stays on its key, so a few presses near a key's
-    // front edge keep Stage 1's X.
-    assert!(
-        shifted as f64 > 0.95 * total as f64,
-        "{shifted} of {total} tip-frames moved 10 mm in X"
+    assert!(movable as f64 > 0.5 * total as f64, "{movable} of {total}");
+    assert_eq!(
+        shifted, movable,
+        "tip-frames away from a blocked press that moved 10 mm in X ({total} in all)"
     );
 }
 
