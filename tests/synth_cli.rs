@@ -727,7 +727,9 @@ fn external_embeddings_reach_every_window_frame_and_the_networks() {
     // low-passes the residual after the masking, so the frames within the filter's reach of a
     // blocked press move less. Every other tip-frame moves the 10 mm.
     let keyboard = Keyboard::standard();
-    let reach = (0.25_f64 * Dataset::open(&root).unwrap().info().fps.fps()).ceil() as usize;
+    // The low-pass's reach: a period and a half of its cut-off (0.25 s at 6 Hz).
+    let reach_s = 1.5 / synth::stage2_3::TIP_CUTOFF_HZ;
+    let reach = (reach_s * Dataset::open(&root).unwrap().info().fps.fps()).ceil() as usize;
     let (mut same, mut shifted, mut movable, mut total) = (0, 0, 0, 0);
     for hand in Hand::BOTH {
         let mask = pressing(&root, &piece, hand);
