@@ -423,6 +423,23 @@ mod tests {
         let message = NoiseModel::load(path.to_str().unwrap()).unwrap_err();
         assert!(message.contains("line 1"), "{message}");
         assert_eq!(NoiseModel::load("none").unwrap(), None);
+        // A time constant of zero would divide by zero in the drift's decay and variance.
+        for (group, field) in [
+            ("vertical", "time_constant_s"),
+            ("horizontal", "time_constant_s"),
+            ("finger", "time_constant_s"),
+            ("time_offset", "time_constant_s"),
+            ("failures", "duration_s"),
+        ] {
+            let mut bad: serde_json::Value = serde_json::from_str(FURELISE).unwrap();
+            bad[group][field] = serde_json::json!(0.0);
+            std::fs::write(&path, bad.to_string()).unwrap();
+            let message = NoiseModel::load(path.to_str().unwrap()).unwrap_err();
+            assert!(
+                message.contains(&format!("`{group}.{field}`")) && message.contains("must be > 0"),
+                "{message}"
+            );
+        }
     }
 
     /// Mean size of a joint's frame-to-frame step and of its second difference, millimetres.
