@@ -253,3 +253,80 @@ impl Network {
         Ok(data.to_vec())
     }
 }
+
+/// How many copies of the networks run batches side by side on `backend`. tract computes each
+/// run on the calling thread (its matrix products aside), so one copy per core, at most four
+/// (each holds its own graphs); ONNX Runtime spreads every run over the cores itself, so one.
+pub fn copies(backend: Backend) -> usize {
+    match backend {
+        Backend::Tract => std::thread::available_parallelism().map_or(1, |n| n.get().min(4)),
+        Backend::OnnxRuntime => 1,
+    }
+}
+
+/// Runs `work` on each of `batches` (at most one per copy), each on its own thread with its
+/// own copy of the networks; the results in the batches' order. The batches are the same
+/// windows whatever the number of copies, so the output does not depend on it.
+pub(crate) fn in_parallel<C: Send, B: Sync, R: Send>(
+    copies: &mut [C],
+    batches: &[B],
+    work: impl Fn(&mut C, &B) -> Result<R, DataError> + Sync,
+) -> Result<Vec<R>, DataError> {
+    debug_assert!(batches.len() <= copies.len());
+    if let [only] = copies {
+        return batches.iter().map(|b| work(only, b)).collect();
+    }
+    let work = &work;
+    std::thread::scope(|scope| {
+        let running: Vec<_> = copies
+            .iter_mut()
+            .zip(batches)
+            .map(|(copy, batch)| scope.spawn(move || work(copy, batch)))
+            .collect();
+        running
+            .into_iter()
+            .map(|r| {
+                r.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .collect()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn batches_run_side_by_side_come_back_in_order_each_on_its_own_copy() {
+        // Each copy records the batches it ran; the results keep the batches' order.
+        let mut copies: Vec<Vec<usize>> = vec![Vec::new(); 3];
+        let batches = [7usize, 8, 9];
+        let out = in_parallel(&mut copies, &batches, |ran, &b| {
+            ran.push(b);
+            Ok(b * 10)
+        })
+        .unwrap();
+        assert_eq!(out, [70, 80, 90]);
+        assert_eq!(copies, [vec![7], vec![8], vec![9]]);
+        // Fewer batches than copies (the last group of a pass): the spare copies idle.
+        let out = in_parallel(&mut copies, &batches[..1], |ran, &b| {
+            ran.push(b);
+            Ok(b)
+        })
+        .unwrap();
+        assert_eq!(out, [7]);
+        assert_eq!(copies[1..], [vec![8], vec![9]]);
+        // A failing batch fails the group with its own error.
+        let failed = in_parallel(&mut copies, &batches, |_, &b| {
+            if b == 8 {
+                Err(DataError::invalid(Path::new("r1.onnx"), "batch 8 failed"))
+            } else {
+                Ok(b)
+            }
+        })
+        .unwrap_err();
+        assert!(failed.to_string().contains("batch 8 failed"), "{failed}");
+    }
+}

@@ -15,7 +15,7 @@
 use crate::features::FINGERING_WIDTH;
 use crate::guarantees::{self, Masking};
 use crate::inputs::HandInputs;
-use crate::model::{Backend, Network};
+use crate::model::{Backend, Network, copies, in_parallel};
 use crate::window::{LEN, LowPass, Stitcher, cut, starts};
 use data_schema::DataError;
 use data_schema::keyboard::Keyboard;
@@ -36,10 +36,16 @@ pub const TIP_CUTOFF_HZ: f64 = 6.0;
 /// 14.4–14.5 mm in every case).
 pub const WRIST_CUTOFF_HZ: f64 = 6.0;
 
-/// The three networks of Stages 2 and 3.
+/// The three networks of Stages 2 and 3, a copy for each batch run side by side
+/// ([`crate::model::copies`]).
 pub struct Models {
     /// Where they were read from.
     pub store: ModelStore,
+    copies: Vec<Networks>,
+}
+
+/// One copy of the three networks.
+struct Networks {
     r1: Network,
     r2: Network,
     wrist: Network,
@@ -58,23 +64,31 @@ impl Models {
             ("fingering", FINGERING_WIDTH),
             ("context", context_width),
         );
+        let copy = || -> Result<Networks, DataError> {
+            Ok(Networks {
+                r1: Network::load(dir, "r1", backend, &[tips, fing], ("residual", 15))?,
+                r2: Network::load(dir, "r2", backend, &[tips, fing, ctx], ("residual", 15))?,
+                wrist: Network::load(
+                    dir,
+                    "wrist",
+                    backend,
+                    &[tips, fing, ctx, ("base", 3)],
+                    ("residual", 3),
+                )?,
+            })
+        };
         Ok(Models {
             store: dir.clone(),
-            r1: Network::load(dir, "r1", backend, &[tips, fing], ("residual", 15))?,
-            r2: Network::load(dir, "r2", backend, &[tips, fing, ctx], ("residual", 15))?,
-            wrist: Network::load(
-                dir,
-                "wrist",
-                backend,
-                &[tips, fing, ctx, ("base", 3)],
-                ("residual", 3),
-            )?,
+            copies: (0..copies(backend))
+                .map(|_| copy())
+                .collect::<Result<_, _>>()?,
         })
     }
 
     /// The three networks, to list what they were trained on.
     pub fn networks(&self) -> [&Network; 3] {
-        [&self.r1, &self.r2, &self.wrist]
+        let first = &self.copies[0];
+        [&first.r1, &first.r2, &first.wrist]
     }
 }
 
@@ -143,24 +157,31 @@ pub fn run(
         })
         .collect();
     let mut next_done = 0;
-    for (b, batch) in jobs.chunks(BATCH).enumerate() {
-        let out = run_batch(models, pieces, batch, masking, keyboard)?;
-        for (job, out) in batch.iter().zip(out) {
-            let p = &mut pending[job.piece].as_mut().expect("pending until done")[job.hand];
-            p.r1.add(job.start, &out.r1);
-            p.r2.add(job.start, &out.r2);
-            p.wrist_base.add(job.start, &out.wrist_base);
-            p.wrist_residual.add(job.start, &out.wrist_residual);
-        }
-        // Pieces whose windows are all in: every job before the next batch's first.
-        let upto = jobs.get((b + 1) * BATCH).map_or(pieces.len(), |j| j.piece);
-        while next_done < upto {
-            let stitched = pending[next_done].take().expect("finished once");
-            done(
-                next_done,
-                finish(&pieces[next_done], stitched, fps, masking, keyboard),
-            )?;
-            next_done += 1;
+    let batches: Vec<&[Job]> = jobs.chunks(BATCH).collect();
+    let side_by_side = models.copies.len();
+    for (g, group) in batches.chunks(side_by_side).enumerate() {
+        let outs = in_parallel(&mut models.copies, group, |networks, batch| {
+            run_batch(networks, pieces, batch, masking, keyboard)
+        })?;
+        for (i, (batch, out)) in group.iter().zip(outs).enumerate() {
+            let b = g * side_by_side + i;
+            for (job, out) in batch.iter().zip(out) {
+                let p = &mut pending[job.piece].as_mut().expect("pending until done")[job.hand];
+                p.r1.add(job.start, &out.r1);
+                p.r2.add(job.start, &out.r2);
+                p.wrist_base.add(job.start, &out.wrist_base);
+                p.wrist_residual.add(job.start, &out.wrist_residual);
+            }
+            // Pieces whose windows are all in: every job before the next batch's first.
+            let upto = jobs.get((b + 1) * BATCH).map_or(pieces.len(), |j| j.piece);
+            while next_done < upto {
+                let stitched = pending[next_done].take().expect("finished once");
+                done(
+                    next_done,
+                    finish(&pieces[next_done], stitched, fps, masking, keyboard),
+                )?;
+                next_done += 1;
+            }
         }
     }
     Ok(())
@@ -176,7 +197,7 @@ struct WindowOut {
 
 /// R1, R2 and the wrist network on one batch of windows, each followed by the guarantees.
 fn run_batch(
-    models: &mut Models,
+    models: &mut Networks,
     pieces: &[[HandInputs; 2]],
     batch: &[Job],
     masking: Masking,

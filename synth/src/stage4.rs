@@ -20,7 +20,7 @@
 
 use crate::features::FINGERING_WIDTH;
 use crate::inputs::HandInputs;
-use crate::model::{Backend, Network};
+use crate::model::{Backend, Network, copies, in_parallel};
 use crate::stage2_3::HandMotion;
 use crate::window::{LEN, LowPass, Stitcher, cut, starts};
 use data_schema::tables::motion::Motion;
@@ -51,10 +51,16 @@ pub fn pianist_bones(captured: &Motion) -> Option<[[f32; BONES]; 2]> {
 
 /// The two networks of Stage 4 and the hand they assume when no motion gives the pianist's.
 pub struct PoseModels {
-    pose: Network,
-    refine: Network,
+    /// A copy for each batch run side by side ([`crate::model::copies`]).
+    copies: Vec<PoseNetworks>,
     /// The median training pianist's bones, metres ([`metrics::skeleton::bones`] order).
     pub default_bones: [f32; BONES],
+}
+
+/// One copy of Stage 4's two networks.
+struct PoseNetworks {
+    pose: Network,
+    refine: Network,
 }
 
 impl PoseModels {
@@ -73,25 +79,31 @@ impl PoseModels {
             ("context", context_width),
         );
         let joints = ("joints", 45);
-        let pose = Network::load(dir, "pose", backend, &[anchors, bones, hand, fing], joints)?;
-        let refine = Network::load(
-            dir,
-            "pose_refine",
-            backend,
-            &[anchors, bones, hand, fing, ctx, ("given", 45)],
-            joints,
-        )?;
-        let default_bones = default_bones_of(&pose.card, &dir.path("pose.json"))?;
+        let copy = || -> Result<PoseNetworks, DataError> {
+            Ok(PoseNetworks {
+                pose: Network::load(dir, "pose", backend, &[anchors, bones, hand, fing], joints)?,
+                refine: Network::load(
+                    dir,
+                    "pose_refine",
+                    backend,
+                    &[anchors, bones, hand, fing, ctx, ("given", 45)],
+                    joints,
+                )?,
+            })
+        };
+        let copies: Vec<PoseNetworks> = (0..copies(backend))
+            .map(|_| copy())
+            .collect::<Result<_, _>>()?;
+        let default_bones = default_bones_of(&copies[0].pose.card, &dir.path("pose.json"))?;
         Ok(PoseModels {
-            pose,
-            refine,
+            copies,
             default_bones,
         })
     }
 
     /// The two networks, to list what they were trained on.
     pub fn networks(&self) -> [&Network; 2] {
-        [&self.pose, &self.refine]
+        [&self.copies[0].pose, &self.copies[0].refine]
     }
 }
 
@@ -173,17 +185,22 @@ pub fn run(
             })
         })
         .collect();
-    for batch in jobs.chunks(BATCH) {
-        let (first, refined) = run_batch(models, pieces, batch)?;
-        for (w, job) in batch.iter().enumerate() {
-            let rows = |values: &[f32]| -> Vec<[f32; 45]> {
-                (0..LEN)
-                    .map(|t| std::array::from_fn(|k| values[(w * LEN + t) * 45 + k]))
-                    .collect()
-            };
-            let s = &mut stitched[job.piece][job.hand];
-            s.0.add(job.start, &rows(&first));
-            s.1.add(job.start, &rows(&refined));
+    let batches: Vec<&[Job]> = jobs.chunks(BATCH).collect();
+    for group in batches.chunks(models.copies.len()) {
+        let outs = in_parallel(&mut models.copies, group, |networks, batch| {
+            run_batch(networks, pieces, batch)
+        })?;
+        for (batch, (first, refined)) in group.iter().zip(outs) {
+            for (w, job) in batch.iter().enumerate() {
+                let rows = |values: &[f32]| -> Vec<[f32; 45]> {
+                    (0..LEN)
+                        .map(|t| std::array::from_fn(|k| values[(w * LEN + t) * 45 + k]))
+                        .collect()
+                };
+                let s = &mut stitched[job.piece][job.hand];
+                s.0.add(job.start, &rows(&first));
+                s.1.add(job.start, &rows(&refined));
+            }
         }
     }
     let lp = LowPass::new(POSE_CUTOFF_HZ, fps.fps());
@@ -264,7 +281,7 @@ fn smooth(
 
 /// Stage 4.1 and 4.2 on one batch of windows: their outputs, `batch × 480 × 45` each.
 fn run_batch(
-    models: &mut PoseModels,
+    models: &mut PoseNetworks,
     pieces: &[PoseInput],
     batch: &[Job],
 ) -> Result<(Vec<f32>, Vec<f32>), DataError> {
