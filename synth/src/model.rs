@@ -264,10 +264,33 @@ pub fn copies(backend: Backend) -> usize {
     }
 }
 
-/// Runs `work` on each of `batches` (at most one per copy), each on its own thread with its
-/// own copy of the networks; the results in the batches' order. The batches are the same
+/// Runs `work` on every one of `batches`, as many side by side as there are `copies` (each on
+/// its own thread with its own copy of the networks), and hands each result to `take` with the
+/// batch's index, in the batches' order, a group of batches at a time, so a caller can finish
+/// what the batches so far complete before the next group runs. The batches are the same
 /// windows whatever the number of copies, so the output does not depend on it.
-pub(crate) fn in_parallel<C: Send, B: Sync, R: Send>(
+pub(crate) fn run_batches<C: Send, B: Sync, R: Send>(
+    copies: &mut [C],
+    batches: &[B],
+    work: impl Fn(&mut C, &B) -> Result<R, DataError> + Sync,
+    mut take: impl FnMut(usize, &B, R) -> Result<(), DataError>,
+) -> Result<(), DataError> {
+    let side_by_side = copies.len();
+    for (g, group) in batches.chunks(side_by_side).enumerate() {
+        for (i, (batch, out)) in group
+            .iter()
+            .zip(in_parallel(copies, group, &work)?)
+            .enumerate()
+        {
+            take(g * side_by_side + i, batch, out)?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs `work` on each of `batches` (at most one per copy), each on its own thread with its
+/// own copy of the networks; the results in the batches' order.
+fn in_parallel<C: Send, B: Sync, R: Send>(
     copies: &mut [C],
     batches: &[B],
     work: impl Fn(&mut C, &B) -> Result<R, DataError> + Sync,
@@ -328,5 +351,20 @@ mod tests {
         })
         .unwrap_err();
         assert!(failed.to_string().contains("batch 8 failed"), "{failed}");
+        // Five batches on two copies: three groups, every result taken once, in order.
+        let mut taken = Vec::new();
+        run_batches(
+            &mut copies[..2],
+            &[1usize, 2, 3, 4, 5],
+            |_, &b| Ok(b * 10),
+            |i, &b, out| {
+                taken.push((i, b, out));
+                Ok(())
+            },
+        )
+        .unwrap();
+        let expected: Vec<(usize, usize, usize)> =
+            (0..5).map(|i| (i, i + 1, 10 * (i + 1))).collect();
+        assert_eq!(taken, expected);
     }
 }

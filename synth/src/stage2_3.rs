@@ -15,7 +15,7 @@
 use crate::features::FINGERING_WIDTH;
 use crate::guarantees::{self, Masking};
 use crate::inputs::HandInputs;
-use crate::model::{Backend, Network, copies, in_parallel};
+use crate::model::{Backend, Network, copies, run_batches};
 use crate::window::{LEN, LowPass, Stitcher, cut, starts};
 use data_schema::DataError;
 use data_schema::keyboard::Keyboard;
@@ -158,13 +158,11 @@ pub fn run(
         .collect();
     let mut next_done = 0;
     let batches: Vec<&[Job]> = jobs.chunks(BATCH).collect();
-    let side_by_side = models.copies.len();
-    for (g, group) in batches.chunks(side_by_side).enumerate() {
-        let outs = in_parallel(&mut models.copies, group, |networks, batch| {
-            run_batch(networks, pieces, batch, masking, keyboard)
-        })?;
-        for (i, (batch, out)) in group.iter().zip(outs).enumerate() {
-            let b = g * side_by_side + i;
+    run_batches(
+        &mut models.copies,
+        &batches,
+        |networks, batch| run_batch(networks, pieces, batch, masking, keyboard),
+        |b, batch, out| {
             for (job, out) in batch.iter().zip(out) {
                 let p = &mut pending[job.piece].as_mut().expect("pending until done")[job.hand];
                 p.r1.add(job.start, &out.r1);
@@ -182,8 +180,9 @@ pub fn run(
                 )?;
                 next_done += 1;
             }
-        }
-    }
+            Ok(())
+        },
+    )?;
     Ok(())
 }
 

@@ -20,7 +20,7 @@
 
 use crate::features::FINGERING_WIDTH;
 use crate::inputs::HandInputs;
-use crate::model::{Backend, Network, copies, in_parallel};
+use crate::model::{Backend, Network, copies, run_batches};
 use crate::stage2_3::HandMotion;
 use crate::window::{LEN, LowPass, Stitcher, cut, starts};
 use data_schema::tables::motion::Motion;
@@ -91,12 +91,12 @@ impl PoseModels {
                 )?,
             })
         };
-        let copies: Vec<PoseNetworks> = (0..copies(backend))
+        let loaded: Vec<PoseNetworks> = (0..copies(backend))
             .map(|_| copy())
             .collect::<Result<_, _>>()?;
-        let default_bones = default_bones_of(&copies[0].pose.card, &dir.path("pose.json"))?;
+        let default_bones = default_bones_of(&loaded[0].pose.card, &dir.path("pose.json"))?;
         Ok(PoseModels {
-            copies,
+            copies: loaded,
             default_bones,
         })
     }
@@ -186,11 +186,11 @@ pub fn run(
         })
         .collect();
     let batches: Vec<&[Job]> = jobs.chunks(BATCH).collect();
-    for group in batches.chunks(models.copies.len()) {
-        let outs = in_parallel(&mut models.copies, group, |networks, batch| {
-            run_batch(networks, pieces, batch)
-        })?;
-        for (batch, (first, refined)) in group.iter().zip(outs) {
+    run_batches(
+        &mut models.copies,
+        &batches,
+        |networks, batch| run_batch(networks, pieces, batch),
+        |_, batch, (first, refined)| {
             for (w, job) in batch.iter().enumerate() {
                 let rows = |values: &[f32]| -> Vec<[f32; 45]> {
                     (0..LEN)
@@ -201,8 +201,9 @@ pub fn run(
                 s.0.add(job.start, &rows(&first));
                 s.1.add(job.start, &rows(&refined));
             }
-        }
-    }
+            Ok(())
+        },
+    )?;
     let lp = LowPass::new(POSE_CUTOFF_HZ, fps.fps());
     Ok(stitched
         .into_iter()
