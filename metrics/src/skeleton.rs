@@ -133,6 +133,15 @@ impl Broken {
     pub fn any(self) -> bool {
         self.backwards || self.overflexed
     }
+
+    /// What either breaks.
+    fn or(self, other: Broken) -> Broken {
+        Broken {
+            backwards: self.backwards || other.backwards,
+            overflexed: self.overflexed || other.overflexed,
+            abducted: self.abducted || other.abducted,
+        }
+    }
 }
 
 /// The limits `frame` (all 21 joints of `hand`) breaks.
@@ -140,40 +149,79 @@ pub fn broken(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Limits) -> Brok
     broken_by(frame, hand, &Cosines::of(limits))
 }
 
+/// The limits each finger of `frame` (all 21 joints of `hand`) breaks, thumb first: what
+/// [`broken`] finds in the hand, finger by finger, so a repair can mend the fingers that
+/// need it and leave the others.
+pub fn broken_fingers(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Limits) -> [Broken; 5] {
+    let hand_axes = HandAxes::of(frame, hand);
+    let cosines = Cosines::of(limits);
+    Finger::ALL.map(|finger| finger_broken(frame, finger, &hand_axes, &cosines))
+}
+
 fn broken_by(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Cosines) -> Broken {
-    let back = dorsal(frame, hand);
-    let axis = flexion_axis(frame, hand);
-    let at = |finger, segment| frame[Joint::of(finger, segment).index()];
-    // The clinical neutral axis of abduction: the hand's long axis, wrist to middle knuckle.
-    let long_axis = at(Finger::Middle, Segment::Mcp) - frame[Joint::WRIST.index()];
-    let mut out = Broken::default();
-    for (f, finger) in Finger::ALL.into_iter().enumerate() {
-        let [mcp, pip, dip, tip] = Segment::ALL.map(|s| at(finger, s));
-        let (proximal, middle_bone, distal_bone) = (pip - mcp, dip - pip, tip - dip);
-        let middle = cos_between(proximal, middle_bone);
-        let distal = cos_between(middle_bone, distal_bone);
-        out.overflexed |= middle < limits.middle_max[f] || distal < limits.distal_max[f];
-        let bent = |cos: f32| cos < limits.tolerance;
-        // A zig-zag: the two joints bend about opposite sides of the finger's plane.
-        let zigzag = bent(middle)
-            && bent(distal)
-            && proximal
-                .cross(middle_bone)
-                .dot(middle_bone.cross(distal_bone))
-                < 0.0;
-        // Bent towards the back of the hand: told by the knuckle line, which says which way
-        // is palmar only while the finger points forwards, within 60° of the hand's long axis
-        // (a curled finger that the performer turns to reach a key under its knuckle points
-        // anywhere, even straight up).
-        let forwards = cos_between(proximal, long_axis) > 0.5;
-        let dorsal_bend = forwards && bent(middle) && proximal.cross(middle_bone).dot(axis) < 0.0;
-        out.backwards |= zigzag || dorsal_bend;
-        if finger != Finger::Thumb {
-            out.abducted |=
-                cos_between(flat(long_axis, back), flat(proximal, back)) < limits.abduction;
+    let hand_axes = HandAxes::of(frame, hand);
+    Finger::ALL
+        .into_iter()
+        .map(|finger| finger_broken(frame, finger, &hand_axes, limits))
+        .fold(Broken::default(), Broken::or)
+}
+
+/// The directions of one frame of a hand that every finger's test needs.
+struct HandAxes {
+    /// The back of the hand ([`dorsal`]).
+    back: Vec3,
+    /// The axis fingers flex about ([`flexion_axis`]).
+    flexion: Vec3,
+    /// The clinical neutral axis of abduction: the hand's long axis, wrist to middle knuckle.
+    long: Vec3,
+}
+
+impl HandAxes {
+    fn of(frame: &[Vec3; Joint::COUNT], hand: Hand) -> HandAxes {
+        let middle_mcp = frame[Joint::of(Finger::Middle, Segment::Mcp).index()];
+        HandAxes {
+            back: dorsal(frame, hand),
+            flexion: flexion_axis(frame, hand),
+            long: middle_mcp - frame[Joint::WRIST.index()],
         }
     }
-    out
+}
+
+/// The limits `finger` of `frame` breaks (the module's doc says what each test means).
+fn finger_broken(
+    frame: &[Vec3; Joint::COUNT],
+    finger: Finger,
+    hand: &HandAxes,
+    limits: &Cosines,
+) -> Broken {
+    let f = usize::from(finger.number() - 1);
+    let [mcp, pip, dip, tip] = Segment::ALL.map(|s| frame[Joint::of(finger, s).index()]);
+    let (proximal, middle_bone, distal_bone) = (pip - mcp, dip - pip, tip - dip);
+    let middle = cos_between(proximal, middle_bone);
+    let distal = cos_between(middle_bone, distal_bone);
+    let overflexed = middle < limits.middle_max[f] || distal < limits.distal_max[f];
+    let bent = |cos: f32| cos < limits.tolerance;
+    // A zig-zag: the two joints bend about opposite sides of the finger's plane.
+    let zigzag = bent(middle)
+        && bent(distal)
+        && proximal
+            .cross(middle_bone)
+            .dot(middle_bone.cross(distal_bone))
+            < 0.0;
+    // Bent towards the back of the hand: told by the knuckle line, which says which way is
+    // palmar only while the finger points forwards, within 60° of the hand's long axis (a
+    // curled finger that the performer turns to reach a key under its knuckle points anywhere,
+    // even straight up).
+    let forwards = cos_between(proximal, hand.long) > 0.5;
+    let dorsal_bend =
+        forwards && bent(middle) && proximal.cross(middle_bone).dot(hand.flexion) < 0.0;
+    let abducted = finger != Finger::Thumb
+        && cos_between(flat(hand.long, hand.back), flat(proximal, hand.back)) < limits.abduction;
+    Broken {
+        backwards: zigzag || dorsal_bend,
+        overflexed,
+        abducted,
+    }
 }
 
 /// A hand's bone lengths in one frame, in [`bones`] order.
@@ -361,6 +409,33 @@ mod tests {
         }
         let b = broken(&spread, Hand::Right, &HAND_LIMITS);
         assert!(b.abducted && !b.backwards && !b.overflexed, "{b:?}");
+    }
+
+    #[test]
+    fn each_finger_is_judged_on_its_own() {
+        let mut hand = flat_right_hand();
+        bend(&mut hand, Finger::Index, 120.0, 2.0 / 3.0);
+        bend(&mut hand, Finger::Ring, -15.0, 2.0 / 3.0);
+        let fingers = broken_fingers(&hand, Hand::Right, &HAND_LIMITS);
+        let overflexed = Broken {
+            overflexed: true,
+            ..Broken::default()
+        };
+        let backwards = Broken {
+            backwards: true,
+            ..Broken::default()
+        };
+        let ok = Broken::default();
+        assert_eq!(fingers, [ok, overflexed, ok, backwards, ok]);
+        // The hand breaks what its fingers break.
+        assert_eq!(
+            broken(&hand, Hand::Right, &HAND_LIMITS),
+            Broken {
+                backwards: true,
+                overflexed: true,
+                abducted: false,
+            }
+        );
     }
 
     #[test]
