@@ -366,10 +366,10 @@ fn an_impossible_stretch_is_repaired_when_it_happens_and_the_motion_stays_a_hand
     let v: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
     for (h, hand) in v["hands"].as_array().unwrap().iter().enumerate() {
         assert_eq!(hand["bones_from_networks"], 1, "{hand}");
-        for field in ["bone_frames", "speed_frames", "key_frames"] {
+        for field in ["bone_frames", "speed_frames", "key_frames", "limit_frames"] {
             assert_eq!(hand[field], 0, "{field}: {hand}");
         }
-        for field in ["bones_left", "speed_left"] {
+        for field in ["bones_left", "speed_left", "limits_left"] {
             assert_eq!(repairs[0]["hands"][h][field], 0, "{field}: {repairs}");
         }
     }

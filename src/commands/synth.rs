@@ -557,16 +557,18 @@ fn print_hand_kept(pieces: &[synth::PieceRepairs]) {
     let slowed = per_hand(|h| h.slowed.frames);
     let bones_left = per_hand(|h| h.bones_left);
     let speed_left = per_hand(|h| h.speed_left);
+    let limits_left = per_hand(|h| h.limits_left);
     let parted = sum(&|r| r.hands_parted.frames);
     let hands_left = sum(&|r| r.hands_left);
     outln!(
-        "Stage 4.4 kept the hands hands: bones fitted in {bones} hand-frames (a fingertip moved \
-         onto its fitted finger in {to_bones}); the hand moved towards a fingertip beyond reach \
+        "Stage 4.4 kept the hands hands: fingers fitted to their bones and joint limits in \
+         {bones} hand-frames (a fingertip moved onto its fitted finger in {to_bones}); the hand moved towards a fingertip beyond reach \
          in {wrist}; a fingertip pulled back in {tips} ({pressing} of them pressing, which leave \
          their keys there); the hands pushed apart in {parted} frames; the hand moved ahead of \
          a leap faster than a hand in {slowed}. Left beyond the checks: {bones_left} \
          hand-frames with a bone beyond ±5 %, {speed_left} with a joint faster than 5 m/s, \
-         {hands_left} frames with the hands nearer than 10 mm (two pressing fingertips are)"
+         {limits_left} beyond a joint limit, {hands_left} frames with the hands nearer than \
+         10 mm (`tipiano metrics validity` names the joints)"
     );
     let mut worst: Vec<(&str, &metrics::validity::Moment, &str)> = Vec::new();
     for p in pieces {

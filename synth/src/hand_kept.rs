@@ -16,18 +16,23 @@
 //!    place reaches every tip (a span wider than the hand's) is a tip pulled back towards its
 //!    knuckle, the free ones where that lets the pressing ones be reached; a pressing tip
 //!    pulled back leaves its key, and the report says when.
-//! 2. **Bones.** A finger with a bone beyond [`BAND`] of the hand's gets each bone's length
-//!    brought just onto the band, keeps its bones' directions, and bends (or straightens) at
-//!    its middle and distal joints together, the least that brings it to its tip, within its
-//!    flexion range ([`fit_bones`]). The wrist stays, and a finger within the band is never
-//!    touched, so the networks' pose is kept wherever it already is a hand's; where nothing
-//!    within its range brings the finger to its tip, the tip moves onto the finger's end (the
-//!    anchor relaxed by the least, counted with its time). (Tried first, on the demo's two
-//!    test pieces, against Stage 4.3's 0.51 % of frames beyond a joint limit: moving joints
-//!    along their bones alone, by position-based projection, 9.7 %; this bend without step 1
-//!    keeping the knuckles off tips nearer than a curled finger reaches, 4.5 %, nearly all of
-//!    them overflexed; forcing a finger's miss into its last bone broke the most. A full fit
-//!    of every finger to its exact bones was dropped earlier, see [`crate::stage4`].)
+//! 2. **Bones and joint limits.** A finger with a bone beyond [`BAND`] of the hand's, or bent
+//!    beyond a joint limit ([`skeleton::broken_fingers`]: backwards, or flexed beyond its
+//!    range), gets each bone's length brought just onto the band, keeps its knuckle's
+//!    direction, and bends (or straightens) at its middle and distal joints together, the
+//!    least that brings it to its tip, each joint within its flexion range ([`fit_bones`]).
+//!    The wrist stays, and a finger within the band and its limits is never touched, so the
+//!    networks' pose is kept wherever it already is a hand's; where nothing within its range
+//!    brings the finger to its tip, the tip moves onto the finger's end (the anchor relaxed by
+//!    the least, counted with its time). (Tried first, on the demo's two test pieces, against
+//!    Stage 4.3's 0.51 % of frames beyond a joint limit: moving joints along their bones
+//!    alone, by position-based projection, 9.7 %; this bend without step 1 keeping the
+//!    knuckles off tips nearer than a curled finger reaches, 4.5 %, nearly all of them
+//!    overflexed; forcing a finger's miss into its last bone broke the most. A full fit of
+//!    every finger to its exact bones was dropped earlier, see [`crate::stage4`]. Fitting only
+//!    the fingers beyond the band kept the networks' own overflexed fingers and bent others
+//!    past their range: 2.2 % of those pieces' frames beyond a limit on #29's networks, against
+//!    1.3 % at Stage 4.3; with the fingers beyond a limit fitted too, 1 frame of 53 974.)
 //! 3. **Hands apart.** A joint of one hand closer than [`APART_M`] to one of the other is
 //!    pushed away along the line between them, the joints between the anchors most, a wrist
 //!    or a fingertip that presses nothing less ([`FREE_ANCHOR`]), a pressing fingertip not at
@@ -40,8 +45,9 @@
 //!    few rounds, and a last pass at 99 % of the limit takes what the mending left.
 //!
 //! Every frame repaired is counted, with its time ([`Repairs`]); what is still beyond a check
-//! after the rounds (two pressing fingertips of different hands nearer than 10 mm; a bone or
-//! a speed the last mending pushed over) is counted as left, never hidden.
+//! after the rounds (two pressing fingertips of different hands nearer than 10 mm, or joints
+//! the pushes and fits did not part; a bone, a speed or a joint limit the last mending pushed
+//! over) is counted as left, never hidden.
 
 use data_schema::units::FrameRate;
 use data_schema::{Hand, Joint};
@@ -60,12 +66,19 @@ pub const APART_M: f32 = 0.012;
 /// which takes up the miss where that keeps it within [`BAND`]); farther, the tip moves onto
 /// the finger's end.
 const MISS_M: f32 = 0.0005;
+/// Steps a slowed frame's pose is searched in, from the most the speed allows towards the
+/// next frame's, for one with no fingertip deeper in a key ([`limit_speed`]).
+const DEPTH_STEPS: usize = 32;
 /// Rounds of alternating projection of the wrist onto the tips' reach.
 const REACH_ROUNDS: usize = 64;
 /// Rounds of slowing the hands and mending the frames slowed.
 const SPEED_ROUNDS: usize = 8;
-/// Rounds of pushing the hands apart and fitting their bones again.
-const APART_ROUNDS: usize = 16;
+/// Rounds of pushing the hands apart and fitting their bones again (each loop of [`mend`]).
+/// The fitting gives back part of each push, the more so since fingers beyond a joint limit
+/// are fitted too: 16 rounds left 9 frames of sim-124 (a test piece of the default corpus)
+/// with the hands within 10 mm, 64 left 2, 256 only the one where two pressing fingertips
+/// meet. Frames whose hands stay apart end after the first round.
+const APART_ROUNDS: usize = 256;
 
 /// The share of the speed limit a frame is brought within: 90 %, so the bones fitted again
 /// after the hand is slowed (a few mm) keep it under [`THRESHOLDS`]'s 5 m/s.
@@ -101,7 +114,8 @@ pub struct HandRepairs {
     pub tips_pulled: Tally,
     /// Of those, frames where a pressing fingertip was pulled back.
     pub pressing_tips_pulled: usize,
-    /// Frames where a bone was brought back within [`BAND`].
+    /// Frames where a finger was fitted: a bone brought back within [`BAND`], or a finger
+    /// bent back within its joint limits.
     pub bones_fitted: usize,
     /// Frames where a fingertip moved onto the end of its finger, fitted as near to it as its
     /// bones and range allow (mm; `what` says whether it pressed a key).
@@ -116,6 +130,8 @@ pub struct HandRepairs {
     pub bones_left: usize,
     /// Frames still with a joint faster than 5 m/s.
     pub speed_left: usize,
+    /// Frames still with a finger beyond a joint limit (`metrics validity`'s joint limits).
+    pub limits_left: usize,
     /// Mean distance a joint moved, mm, over every joint of every frame.
     pub mean_change_mm: f64,
 }
@@ -128,7 +144,8 @@ pub struct Repairs {
     /// Frames where joints of the two hands were pushed apart (mm pushed).
     pub hands_parted: Tally,
     /// Frames still with the hands' joints nearer than 10 mm (`metrics validity`'s hands
-    /// through each other: two pressing fingertips are).
+    /// through each other: two pressing fingertips that meet, or joints the rounds of pushes
+    /// and fits did not part).
     pub hands_left: usize,
 }
 
@@ -145,6 +162,7 @@ impl Repairs {
                     + h.slowed.frames
                     + h.bones_left
                     + h.speed_left
+                    + h.limits_left
                     > 0
             })
     }
@@ -261,6 +279,8 @@ pub fn keep(
                 .any(|j| frame[j] != original[h][t][j]);
             r.anchors_moved += usize::from(anchor_moved);
             r.bones_left += usize::from(beyond(frame, &bones[h], THRESHOLDS.bone_share));
+            r.limits_left +=
+                usize::from(skeleton::broken(frame, hand, &skeleton::HAND_LIMITS).any());
             let fastest = t
                 .checked_sub(1)
                 .map_or(0.0, |s| farthest(frame, &frames[s]));
@@ -463,17 +483,25 @@ fn limit_speed(
                 && depths(pose).iter().zip(&deepest).all(|(d, most)| d <= most)
         };
         // The most of its own pose the frame keeps (1: all of it, 0: the next frame's, which
-        // fits).
+        // fits): the most the speed allows, found by halving, then the most of that below
+        // which no fingertip is deeper in a key, in steps. A fingertip can sweep through a key
+        // only part of the way between two poses, so halving on both at once could settle on
+        // the next frame where a pose nearer this one fits, and then the frame before it, the
+        // hand frozen for dozens of frames.
         let (mut lo, mut hi) = (0.0f32, 1.0f32);
         for _ in 0..24 {
             let mid = 0.5 * (lo + hi);
-            if fits(&towards(&next, &now, mid)) {
+            if farthest(&towards(&next, &now, mid), &next) <= step_m {
                 lo = mid;
             } else {
                 hi = mid;
             }
         }
-        let to = towards(&next, &now, lo);
+        let keep = (0..=DEPTH_STEPS)
+            .map(|i| lo * (1.0 - i as f32 / DEPTH_STEPS as f32))
+            .find(|&keep| fits(&towards(&next, &now, keep)))
+            .unwrap_or(0.0);
+        let to = towards(&next, &now, keep);
         slowed.push((t, farthest(&to, &now)));
         frames[t] = to;
     }
@@ -631,21 +659,25 @@ struct Fit {
     tip: Option<(usize, f64)>,
 }
 
-/// Step 2 (module doc): every bone of `frame` brought within [`BAND`] of `bones`, the wrist
-/// held. A finger whose bones are all within the band is left as it is; one that is not keeps
-/// its knuckle's direction from the wrist and its bones' directions, each bone's length
-/// brought to the band, and bends or straightens at its middle and distal joints together
-/// (the distal by ⅔ of the middle's turn, as tendons couple them), the least that brings its
-/// end to the fingertip, never backwards past straight nor beyond its flexion range; then the
-/// finger turns about its knuckle onto the tip. Where nothing within its range reaches the
-/// tip exactly, the tip moves onto the finger's end, along the line to its knuckle (the
-/// least move of the anchor that keeps the bones and the range; forcing the miss into the
-/// last bone instead broke the most limits).
+/// Step 2 (module doc): every bone of `frame` brought within [`BAND`] of `bones` and every
+/// finger within its joint limits, the wrist held. A finger whose bones are all within the
+/// band and that breaks no limit is left as it is; one that is not keeps its knuckle's
+/// direction from the wrist and its bones' plane, each bone's length brought to the band, and
+/// bends or straightens at its middle and distal joints together (the distal by ⅔ of the
+/// middle's turn, as tendons couple them), the least that brings its end to the fingertip,
+/// each joint's angle kept between straight and its range's end (one beyond them brought back
+/// to them); then the finger turns about its knuckle onto the tip. Where nothing within its
+/// range reaches the tip exactly, or the tip kept where it is would bend the last joint beyond
+/// a limit, the tip moves onto the finger's end, along the line to its knuckle (the least move
+/// of the anchor that keeps the bones and the range; forcing the miss into the last bone
+/// instead broke the most limits).
 fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand) -> Fit {
     // Knuckles in one place (no axis) flex about the keyboard's length.
     let axis = skeleton::flexion_axis(frame, hand)
         .try_normalize()
         .unwrap_or(Vec3::Y);
+    let limits = &skeleton::HAND_LIMITS;
+    let broken = skeleton::broken_fingers(frame, hand, limits);
     let mut fit = Fit::default();
     for f in 0..5 {
         let c = chain(f);
@@ -655,7 +687,7 @@ fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand)
             let l = length(k, frame);
             l >= b[k] * (1.0 - BAND) && l <= b[k] * (1.0 + BAND)
         });
-        if within {
+        if within && !broken[f].any() {
             continue;
         }
         let band = |k: usize, l: f32| l.clamp(b[k] * (1.0 - BAND), b[k] * (1.0 + BAND));
@@ -685,18 +717,22 @@ fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand)
         // and the ranges below hold as `metrics pose` measures them.
         let u = u.map(|d| (d - d.dot(axis) * axis).normalize_or(d));
         let (middle_now, distal_now) = (flexion(u[0], u[1], axis), flexion(u[1], u[2], axis));
-        let limits = &skeleton::HAND_LIMITS;
-        let middle_room = (limits.middle_max_deg[f].to_radians() - middle_now).max(0.0);
-        let distal_room = (limits.distal_max_deg[f].to_radians() - distal_now).max(0.0);
-        // `turn` bends the middle joint by `turn` and the distal by ⅔ of it, each only as far
-        // as it may go: never backwards past straight, never beyond its range.
+        let (middle_max, distal_max) = (
+            limits.middle_max_deg[f].to_radians(),
+            limits.distal_max_deg[f].to_radians(),
+        );
+        let middle_room = (middle_max - middle_now).max(0.0);
+        let distal_room = (distal_max - distal_now).max(0.0);
+        // `turn` bends the middle joint by `turn` and the distal by ⅔ of it, each joint's angle
+        // kept within its range: a joint bent backwards comes to straight at once, one flexed
+        // beyond its range back to the range's end, whatever the turn.
         let bend = |turn: f32| {
-            let middle = turn.clamp(-middle_now.max(0.0), middle_room);
-            let distal = (turn * 2.0 / 3.0).clamp(-distal_now.max(0.0), distal_room);
+            let middle = (middle_now + turn).clamp(0.0, middle_max);
+            let distal = (distal_now + turn * 2.0 / 3.0).clamp(0.0, distal_max);
             [
                 u[0],
-                glam::Quat::from_axis_angle(axis, middle) * u[1],
-                glam::Quat::from_axis_angle(axis, middle + distal) * u[2],
+                glam::Quat::from_axis_angle(axis, middle) * u[0],
+                glam::Quat::from_axis_angle(axis, middle + distal) * u[0],
             ]
         };
         let span = |turn: f32, l: &[f32; 3]| {
@@ -748,7 +784,10 @@ fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand)
         // The distal bone as it ends up takes up a miss under [`MISS_M`], unless that would
         // bring it halfway from the band to the 5 % checked.
         let last = frame[c[3]].distance(tip) / b[3];
-        if miss > MISS_M || (last - 1.0).abs() > (BAND + THRESHOLDS.bone_share) / 2.0 {
+        if miss > MISS_M
+            || (last - 1.0).abs() > (BAND + THRESHOLDS.bone_share) / 2.0
+            || skeleton::broken_fingers(frame, hand, limits)[f].any()
+        {
             frame[c[4]] = mcp + onto * points_at;
             let mm = f64::from(miss) * 1000.0;
             if fit.tip.is_none_or(|(_, most)| mm > most) {
@@ -929,6 +968,118 @@ mod tests {
             assert_eq!(r.hands[h].slowed.frames, 0, "{:?}", r.hands[h]);
         }
         assert_eq!(&frames_fitted(&before.0, &left), &[1, 2, 3, 4, 5]);
+    }
+
+    #[test]
+    fn a_finger_beyond_its_range_with_its_bones_right_is_bent_back_within_it_onto_its_tip() {
+        let hand = flat(Vec3::new(0.05, 0.3, 0.05), Hand::Right);
+        let bones = skeleton::lengths(&hand);
+        let axis = skeleton::flexion_axis(&hand, Hand::Right).normalize();
+        let limits = &skeleton::HAND_LIMITS;
+        // The index finger laid out again with its own bones, bent at its middle and distal
+        // joints by `middle` and `distal` degrees (negative: towards the back of the hand).
+        let bent = |middle: f32, distal: f32| {
+            let mut frame = hand;
+            let c = chain(1);
+            let forward = (hand[c[2]] - hand[c[1]]).normalize();
+            let turns = [0.0, middle, middle + distal];
+            for k in 1..4 {
+                let d = glam::Quat::from_axis_angle(axis, turns[k - 1].to_radians()) * forward;
+                frame[c[k + 1]] = frame[c[k]] + d * bones[4 + k];
+            }
+            frame
+        };
+        let index_tip = Joint::of(Finger::Index, Segment::Tip).index();
+        for (middle, distal, what) in [(125.0, 20.0, "overflexed"), (-15.0, 10.0, "backwards")] {
+            let frame = bent(middle, distal);
+            assert!(
+                !beyond(&frame, &bones, BAND),
+                "{what}: its bones are the hand's"
+            );
+            let before = skeleton::broken(&frame, Hand::Right, limits);
+            assert!(before.any(), "{what}: {before:?}");
+            let mut right = vec![frame];
+            let mut left = vec![flat(Vec3::new(0.05, -0.2, 0.05), Hand::Left)];
+            let r = keep(
+                [&mut left, &mut right],
+                &[bones, bones],
+                [&[[false; 5]], &[[false; 5]]],
+                &ContactGeometry::new(&data_schema::mesh::PianoMesh::standard()),
+                FrameRate::new(1, 1).unwrap(),
+            );
+            let after = skeleton::broken(&right[0], Hand::Right, limits);
+            assert!(!after.any(), "{what}: {after:?}");
+            assert_eq!(
+                right[0][index_tip], frame[index_tip],
+                "{what}: the tip stays"
+            );
+            assert_eq!(right[0][0], frame[0], "{what}: the wrist stays");
+            assert!(!beyond(&right[0], &bones, BAND), "{what}");
+            // The other fingers were a hand's already: untouched.
+            for j in (1..Joint::COUNT).filter(|j| !(5..=8).contains(j)) {
+                assert_eq!(right[0][j], frame[j], "{what}: joint {j}");
+            }
+            assert_eq!(r.hands[1].bones_fitted, 1, "{what}");
+            assert_eq!(r.hands[1].tips_to_bones.frames, 0, "{what}");
+        }
+    }
+
+    #[test]
+    fn a_slowed_frame_keeps_what_the_speed_allows_though_the_way_nearer_the_next_runs_in_a_key() {
+        use data_schema::Key;
+        use data_schema::keyboard::Keyboard;
+        let keyboard = Keyboard::standard();
+        let keys = ContactGeometry::new(&data_schema::mesh::PianoMesh::standard());
+        let rate = FrameRate::new(60000, 1001).unwrap();
+        let step_m = SPEED_SHARE * THRESHOLDS.speed_m_s / rate.fps() as f32;
+        let bounds = |midi: i64| keyboard.key(Key::from_midi(midi).unwrap()).outline.bounds();
+        // The right middle fingertip 8 mm down in C4, at the front end of C#4 and just beside
+        // it, the other fingers raised 40 mm. A frame before, the whole hand was 100 mm away
+        // (6 m/s): 99 mm towards the back along C#4, 5 mm over it and 14.9 mm higher. The way
+        // from the pressed frame back towards it runs low through C#4 from a tenth of the way
+        // to six tenths, and a hand may keep three quarters of it.
+        let ((white_lo, white_hi), (black_lo, black_hi)) = (bounds(60), bounds(61));
+        let back_is_high = (black_hi.x - white_hi.x).abs() < (black_lo.x - white_lo.x).abs();
+        let (front_x, to_back) = if back_is_high {
+            (black_lo.x, 1.0)
+        } else {
+            (black_hi.x, -1.0)
+        };
+        let press = Vec3::new(front_x + to_back * 0.002, black_lo.y - 0.0005, -0.008);
+        let (dy, dz) = (0.005f32, 0.0149f32);
+        let dx = (0.1f32 * 0.1 - dy * dy - dz * dz).sqrt() * to_back;
+        let middle_tip = Joint::of(Finger::Middle, Segment::Tip).index();
+        let mut pressed = flat(Vec3::ZERO, Hand::Right);
+        for (j, p) in pressed.iter_mut().enumerate() {
+            if j > 0 && !(9..=12).contains(&j) {
+                p.z += 0.04;
+            }
+        }
+        let pressed = pressed.map(|p| p + press - pressed[middle_tip]);
+        let before = pressed.map(|p| p + Vec3::new(dx, dy, dz));
+        let deepest = |frame: &[Vec3; Joint::COUNT]| {
+            Joint::fingertips()
+                .iter()
+                .filter_map(|tip| inside_key(&keys, frame[tip.index()], None).map(|(_, d)| d))
+                .fold(f32::NEG_INFINITY, f32::max)
+        };
+        let allowed = THRESHOLDS.key_depth_m / 2.0;
+        assert!(deepest(&pressed) <= allowed && deepest(&before) <= allowed);
+        // Halving on the speed and the keys at once tries a half, a quarter and an eighth of
+        // its own pose, each with the fingertip in C#4, and so settles within a tenth of the
+        // way from the next frame.
+        for share in [0.5, 0.25, 0.125] {
+            let d = deepest(&towards(&pressed, &before, share));
+            assert!(d > allowed, "{share}: {d}");
+        }
+        let mut frames = vec![before, pressed];
+        let slowed = limit_speed(&mut frames, step_m, &keys);
+        assert_eq!(slowed.len(), 1);
+        assert_eq!(frames[1], pressed);
+        assert!(farthest(&frames[0], &frames[1]) <= step_m);
+        assert!(deepest(&frames[0]) <= allowed);
+        // Over 70 mm of the 100 kept.
+        assert!(farthest(&frames[0], &pressed) > 0.07, "{:?}", frames[0][0]);
     }
 
     /// The frames where any joint moved.
