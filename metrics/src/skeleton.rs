@@ -158,6 +158,22 @@ pub fn broken_fingers(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Limits)
     Finger::ALL.map(|finger| finger_broken(frame, finger, &hand_axes, &cosines))
 }
 
+/// The limits `finger` of `frame` (all 21 joints of `hand`) breaks: one entry of
+/// [`broken_fingers`], for a repair that has changed that finger alone.
+pub fn broken_finger(
+    frame: &[Vec3; Joint::COUNT],
+    hand: Hand,
+    finger: Finger,
+    limits: &Limits,
+) -> Broken {
+    finger_broken(
+        frame,
+        finger,
+        &HandAxes::of(frame, hand),
+        &Cosines::of(limits),
+    )
+}
+
 fn broken_by(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Cosines) -> Broken {
     let hand_axes = HandAxes::of(frame, hand);
     Finger::ALL
@@ -427,6 +443,12 @@ mod tests {
         };
         let ok = Broken::default();
         assert_eq!(fingers, [ok, overflexed, ok, backwards, ok]);
+        for (finger, expected) in Finger::ALL.into_iter().zip(fingers) {
+            assert_eq!(
+                broken_finger(&hand, Hand::Right, finger, &HAND_LIMITS),
+                expected
+            );
+        }
         // The hand breaks what its fingers break.
         assert_eq!(
             broken(&hand, Hand::Right, &HAND_LIMITS),

@@ -50,7 +50,7 @@
 //! over) is counted as left, never hidden.
 
 use data_schema::units::FrameRate;
-use data_schema::{Hand, Joint};
+use data_schema::{Finger, Hand, Joint};
 use glam::Vec3;
 use metrics::contact::ContactGeometry;
 use metrics::skeleton::{self, BONES};
@@ -786,7 +786,7 @@ fn fit_bones(frame: &mut [Vec3; Joint::COUNT], bones: &[f32; BONES], hand: Hand)
         let last = frame[c[3]].distance(tip) / b[3];
         if miss > MISS_M
             || (last - 1.0).abs() > (BAND + THRESHOLDS.bone_share) / 2.0
-            || skeleton::broken_fingers(frame, hand, limits)[f].any()
+            || skeleton::broken_finger(frame, hand, Finger::ALL[f], limits).any()
         {
             frame[c[4]] = mcp + onto * points_at;
             let mm = f64::from(miss) * 1000.0;
@@ -867,7 +867,7 @@ fn nearest(left: &[Vec3; Joint::COUNT], right: &[Vec3; Joint::COUNT]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use data_schema::{Finger, Segment};
+    use data_schema::Segment;
 
     /// A hand palm down with its fingers along −x, knuckles 20 mm apart (the thumb's towards
     /// the bass for the right hand, the treble for the left), each finger curling down (3, 12,
@@ -1049,13 +1049,8 @@ mod tests {
         let (dy, dz) = (0.005f32, 0.0149f32);
         let dx = (0.1f32 * 0.1 - dy * dy - dz * dz).sqrt() * to_back;
         let middle_tip = Joint::of(Finger::Middle, Segment::Tip).index();
-        let mut pressed = flat(Vec3::ZERO, Hand::Right);
-        for (j, p) in pressed.iter_mut().enumerate() {
-            if j > 0 && !(9..=12).contains(&j) {
-                p.z += 0.04;
-            }
-        }
-        let pressed = pressed.map(|p| p + press - pressed[middle_tip]);
+        let raised = middle_finger_down();
+        let pressed = raised.map(|p| p + press - raised[middle_tip]);
         let before = pressed.map(|p| p + Vec3::new(dx, dy, dz));
         let deepest = |frame: &[Vec3; Joint::COUNT]| {
             Joint::fingertips()
@@ -1080,6 +1075,17 @@ mod tests {
         assert!(deepest(&frames[0]) <= allowed);
         // Over 70 mm of the 100 kept.
         assert!(farthest(&frames[0], &pressed) > 0.07, "{:?}", frames[0][0]);
+    }
+
+    /// [`flat`]'s right hand at the origin with every finger but the middle raised 40 mm.
+    fn middle_finger_down() -> [Vec3; Joint::COUNT] {
+        let mut hand = flat(Vec3::ZERO, Hand::Right);
+        for (j, p) in hand.iter_mut().enumerate() {
+            if j > 0 && !(9..=12).contains(&j) {
+                p.z += 0.04;
+            }
+        }
+        hand
     }
 
     /// The frames where any joint moved.
@@ -1144,15 +1150,7 @@ mod tests {
         let (lo, hi) = key(61).outline.bounds();
         let x = (lo.x + hi.x) / 2.0;
         let middle_tip = Joint::of(Finger::Middle, Segment::Tip).index();
-        let raised = {
-            let mut h = flat(Vec3::ZERO, Hand::Right);
-            for (j, p) in h.iter_mut().enumerate() {
-                if j > 0 && !(9..=12).contains(&j) {
-                    p.z += 0.04;
-                }
-            }
-            h
-        };
+        let raised = middle_finger_down();
         // Over a white key's own top, not a black key's, near the centre of `midi`.
         let over_white = |midi: i64| {
             (0..24)
