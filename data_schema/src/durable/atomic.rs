@@ -43,8 +43,8 @@ pub fn write_atomic(
     // temporary files.
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let mut temp = builder.tempfile_in(dir).map_err(io_error)?;
-    let in_progress = crate::durable::signals::InProgress::new(temp.path());
+    let (mut temp, in_progress) =
+        crate::durable::signals::InProgress::make(|| builder.tempfile_in(dir).map_err(io_error))?;
     if let Some(permissions) = old_permissions {
         // Set, not created with: the umask would clear bits the old file had.
         temp.as_file()
@@ -65,8 +65,10 @@ pub fn write_atomic(
 
 /// Creates the folder `dir` and its parents where missing. A file in the way is named as such:
 /// the system's own words ("File exists", "Not a directory") do not say which path is wrong.
+/// Not while a signal's clean-up runs: a staging folder it has just removed would be made anew
+/// as a parent of `dir`, and left behind ([`crate::durable::signals`]).
 pub fn create_folder(dir: &Path) -> Result<(), DataError> {
-    fs::create_dir_all(dir).map_err(|e| {
+    crate::durable::signals::while_no_clean_up(|| fs::create_dir_all(dir)).map_err(|e| {
         let blocker = dir.ancestors().find(|a| a.is_file());
         match blocker {
             Some(file) => DataError::invalid(

@@ -74,13 +74,12 @@ pub fn folder_beside(out: &Path, prefix: &str) -> Result<StagingFolder, DataErro
     builder.prefix(&tagged);
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
-    let dir = builder
-        .tempdir_in(&parent)
-        .map_err(|e| DataError::file(&parent, e))?;
-    Ok(StagingFolder {
-        in_progress: crate::durable::signals::InProgress::new(dir.path()),
-        dir,
-    })
+    let (dir, in_progress) = crate::durable::signals::InProgress::make(|| {
+        builder
+            .tempdir_in(&parent)
+            .map_err(|e| DataError::file(&parent, e))
+    })?;
+    Ok(StagingFolder { in_progress, dir })
 }
 
 /// A piece id from a file name: its stem with anything outside `A-Z a-z 0-9 _ - .` replaced by
