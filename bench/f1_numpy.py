@@ -23,6 +23,11 @@ import pyarrow.parquet as pq
 TIPS = ["thumb_tip", "index_tip", "middle_tip", "ring_tip", "pinky_tip"]
 BLACK_CLASSES = {1, 3, 6, 8, 10}
 SLACK = np.float32(1e-9)
+# The band of each key's Y range the triangle test still looks at, as Rust's BVH boxes are
+# padded (BOX_PAD, metrics/src/contact.rs): a point on a key's side edge but one float32 step
+# beyond it lies inside by the edge test's SLACK, and a prefilter on the exact range would
+# drop it (sim-128 of the default corpus, frame 21694: y one step past C1's side).
+PAD = np.float32(1e-5)
 
 
 def read_mesh(folder):
@@ -65,7 +70,8 @@ def keys_under(points, tris, tri_keys):
     ys = points[order, 1]
     for key in range(88):
         kt = tris[tri_keys == key]
-        lo, hi = np.searchsorted(ys, kt[:, :, 1].min()), np.searchsorted(ys, kt[:, :, 1].max(), side="right")
+        lo = np.searchsorted(ys, kt[:, :, 1].min() - PAD)
+        hi = np.searchsorted(ys, kt[:, :, 1].max() + PAD, side="right")
         idx = order[lo:hi]
         if len(idx) == 0:
             continue
