@@ -153,9 +153,7 @@ pub fn broken(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Limits) -> Brok
 /// [`broken`] finds in the hand, finger by finger, so a repair can mend the fingers that
 /// need it and leave the others.
 pub fn broken_fingers(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Limits) -> [Broken; 5] {
-    let hand_axes = HandAxes::of(frame, hand);
-    let cosines = Cosines::of(limits);
-    Finger::ALL.map(|finger| finger_broken(frame, finger, &hand_axes, &cosines))
+    fingers_broken_by(frame, hand, &Cosines::of(limits))
 }
 
 /// The limits `finger` of `frame` (all 21 joints of `hand`) breaks: one entry of
@@ -175,11 +173,14 @@ pub fn broken_finger(
 }
 
 fn broken_by(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Cosines) -> Broken {
-    let hand_axes = HandAxes::of(frame, hand);
-    Finger::ALL
+    fingers_broken_by(frame, hand, limits)
         .into_iter()
-        .map(|finger| finger_broken(frame, finger, &hand_axes, limits))
         .fold(Broken::default(), Broken::or)
+}
+
+fn fingers_broken_by(frame: &[Vec3; Joint::COUNT], hand: Hand, limits: &Cosines) -> [Broken; 5] {
+    let hand_axes = HandAxes::of(frame, hand);
+    Finger::ALL.map(|finger| finger_broken(frame, finger, &hand_axes, limits))
 }
 
 /// The directions of one frame of a hand that every finger's test needs.
