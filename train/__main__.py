@@ -23,7 +23,9 @@ PRESETS = {
     # What the shipped models are trained with on 2 CPU cores (README: "Training").
     "cpu": dict(d=64, layers=3, heads=4, channels=64, blocks=6, batch=16, crop=240,
                 r1_epochs=4.0, r2_epochs=3.0, wrist_epochs=2.0, lr=1e-3, val_windows=512,
-                pose_widths=(16, 32, 64), pose_blocks=2, pose_batch=8, pose_epochs=3.0,
+                # Stage 4 at half the width of (16, 32, 64): chosen on the validation split's
+                # joint limits (train/README.md, "Ablations"), 0.03 mm behind there at the joints.
+                pose_widths=(8, 16, 32), pose_blocks=2, pose_batch=8, pose_epochs=3.0,
                 refine_epochs=2.0),
     # The size ablation (README: "Training"): the paper's Transformer and CNN widths on the same
     # crops, with as many epochs as the 45-minute budget holds on 2 cores. Never shipped.
@@ -77,7 +79,10 @@ def parser() -> argparse.ArgumentParser:
                    help="write into an --out that holds trained networks already (retraining "
                         "some --stages, the others kept)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--preset", choices=sorted(PRESETS), default="cpu")
+    p.add_argument("--preset", choices=sorted(PRESETS), default="cpu",
+                   help="cpu: the shipped models; large: the size ablation (peak RSS 4.77 GiB on "
+                        "the default corpus, beyond the 4 GiB a command may take); paper: the "
+                        "paper's sizes, for a GPU; quick: the whole path on a few windows")
     p.add_argument("--quick", action="store_true", help="same as --preset quick")
     p.add_argument("--r2-conditioning", choices=["film", "concat"], default="film",
                    help="concat: the ablation (context concatenated to R2's input)")

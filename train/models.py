@@ -256,11 +256,12 @@ class PoseNet(nn.Module):
 
     conditioning: "fingering" (Stage 4.1, FiLM on the fingering group) or "context" (Stage 4.2,
     the MIDI-conditioned refinement: FiLM on the fingering and the MIDI context, applied to 4.1's
-    joints, which it takes as its starting point instead of the line)."""
+    joints, which it takes as its starting point instead of the line). widths and blocks: the
+    preset's (`__main__.PRESETS`), channels per level and units a level on the way down."""
 
     FEATURES = 6  # start (3), anchor (1), parent bone (1), height above the keys (1)
 
-    def __init__(self, fingering, context, widths=(16, 32, 64), blocks=2, conditioning="fingering"):
+    def __init__(self, fingering, context, widths, blocks, conditioning="fingering"):
         super().__init__()
         self.conditioning = conditioning
         condition = fingering + (context if conditioning == "context" else 0)
