@@ -159,6 +159,49 @@ fn truth_is_plausible_motion_and_capture_degrades_contact_f1() {
 }
 
 #[test]
+fn without_noise_the_captured_motion_is_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let (clean, noisy) = (dir.path().join("clean"), dir.path().join("noisy"));
+    let out = generate(&clean, &["--noise", "none"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(generate(&noisy, &[]).status.success());
+    let (clean, noisy) = (
+        Dataset::open(&clean).unwrap(),
+        Dataset::open(&noisy).unwrap(),
+    );
+    let fps = clean.info().fps;
+    for piece in metadata::read(&clean.metadata_path(), fps).unwrap() {
+        let id = &piece.piece_id;
+        let truth = motion::read(&clean.truth_path(id)).unwrap();
+        let captured = motion::read(&clean.motion_path(id)).unwrap();
+        // The same seed with the default noise: the same performance, another capture of it.
+        let noisy_truth = motion::read(&noisy.truth_path(id)).unwrap();
+        let noisy_captured = motion::read(&noisy.motion_path(id)).unwrap();
+        for hand in Hand::BOTH {
+            assert_eq!(
+                captured.positions(hand),
+                truth.positions(hand),
+                "{id} {hand:?}"
+            );
+            assert_eq!(
+                noisy_truth.positions(hand),
+                truth.positions(hand),
+                "{id} {hand:?}"
+            );
+            let moved = (noisy_captured.positions(hand).iter())
+                .zip(truth.positions(hand))
+                .filter(|(c, t)| c.distance(**t) > 1e-4)
+                .count();
+            assert!(
+                moved * 2 > truth.positions(hand).len(),
+                "{id} {hand:?}: the default noise moved {moved} of {} joint-frames",
+                truth.positions(hand).len()
+            );
+        }
+    }
+}
+
+#[test]
 fn refuses_a_non_empty_folder_and_a_bad_noise_file() {
     let dir = tempfile::tempdir().unwrap();
     let busy = dir.path().join("busy");
