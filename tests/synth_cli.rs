@@ -504,7 +504,11 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     let stage3 = read(&stage3_dir, &piece);
     assert_eq!(stage3.joints().len(), 6);
     let tract_dir = dir.path().join("tract");
-    let report = json(&synth(&root, &tract_dir, &["--stage", "4"]));
+    let report = json(&synth(
+        &root,
+        &tract_dir,
+        &["--stage", "4", "--keep-stages"],
+    ));
     assert_eq!(report["backend"], "tract");
     assert_eq!(report["models"], onnx::store::BUILT_IN);
     let tract = read(&tract_dir, &piece);
@@ -606,21 +610,51 @@ fn the_shipped_models_run_and_tract_agrees_with_onnx_runtime() {
     let out = synth_command(
         &root,
         &ort_dir,
-        &["--stage", "4", "--backend", "onnxruntime"],
+        &["--stage", "4", "--keep-stages", "--backend", "onnxruntime"],
     )
     .env("ORT_DYLIB_PATH", lib.trim())
     .output()
     .unwrap();
     let ort_report = json(&out);
     assert_eq!(ort_report["backend"], "onnxruntime");
-    let ort = read(&ort_dir, &piece);
-    let mut worst = 0.0f32;
-    for hand in Hand::BOTH {
-        for (a, b) in tract.positions(hand).iter().zip(ort.positions(hand)) {
-            worst = worst.max((*a - *b).abs().max_element());
+    // Per frame, the largest difference of a coordinate between the two backends' motion.
+    let differences = |a: &Motion, b: &Motion| -> Vec<f32> {
+        let joints = a.joints().len();
+        let mut per_frame = vec![0.0f32; a.n_frames()];
+        for hand in Hand::BOTH {
+            let frames = a
+                .positions(hand)
+                .chunks(joints)
+                .zip(b.positions(hand).chunks(joints));
+            for (worst, (p, q)) in per_frame.iter_mut().zip(frames) {
+                for (p, q) in p.iter().zip(q) {
+                    *worst = worst.max((*p - *q).abs().max_element());
+                }
+            }
         }
-    }
-    assert!(worst <= 1e-4, "tract and ONNX Runtime differ by {worst} m");
+        per_frame
+    };
+    // The networks, Stage 4.3 included (its smoothing is Rust's): the same to a tenth of a
+    // millimetre in every frame.
+    let smoothed = |d: &Path| read(&d.join("stages").join("stage-4.3"), &piece);
+    let networks = differences(&smoothed(&tract_dir), &smoothed(&ort_dir));
+    let worst = networks.iter().copied().fold(0.0, f32::max);
+    assert!(
+        worst <= 1e-4,
+        "tract and ONNX Runtime differ by {worst} m at Stage 4.3"
+    );
+    // Stage 4.4's fits are decisions at thresholds, which the backends' last bits can tip the
+    // other way (a 5 µm difference became 0.48 mm in one frame of 1 494 here; on the
+    // simulated test split, up to 64 mm where a hand is slowed a frame more, README): the
+    // motion written agrees in all but a few frames, not in every one.
+    let ort = read(&ort_dir, &piece);
+    let written = differences(&tract, &ort);
+    let apart = written.iter().filter(|&&d| d > 1e-4).count();
+    assert!(
+        apart * 100 <= written.len(),
+        "tract and ONNX Runtime differ by more than 0.1 mm in {apart} of {} frames",
+        written.len()
+    );
     // Without the library named, a clear error instead of a panic.
     let missing = synth_command(
         &root,
