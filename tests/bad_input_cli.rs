@@ -284,6 +284,38 @@ fn a_corrupt_parquet_table_is_refused_by_name_not_a_crash() {
         );
         assert_eq!(files(), before, "{fixture}: nothing written");
     }
+    // Two mutated tables that polars decodes into fewer rows than the file counts (a notes
+    // table with an empty column, a fingering table whose columns hold 3 of 8 rows): a
+    // release build indexed past them and panicked. A debug build of polars checks the frame
+    // itself and panics inside the decoder, caught: either way an error naming the file.
+    let short = ["but the file has", "the Parquet decoder failed on it"];
+    let root = dir.path().join("whole");
+    let r = root.to_str().unwrap();
+    assert!(
+        tipiano(&["corpus", "generate", "--out", r, "--pieces", "2"])
+            .status
+            .success()
+    );
+    let dataset = Dataset::open(&root).unwrap();
+    for (fixture, table) in [
+        ("polars_short_column.parquet", dataset.notes_path()),
+        ("polars_short_table.parquet", dataset.truth_fingering_path()),
+    ] {
+        let kept = std::fs::read(&table).unwrap();
+        std::fs::copy(fixtures.join(fixture), &table).unwrap();
+        let name = table.file_name().unwrap().to_str().unwrap();
+        for args in [
+            vec!["dataset", "check", r],
+            vec!["metrics", "f1", "--dataset", r],
+        ] {
+            let out = tipiano(&args);
+            let err = crate::common::stderr(&out);
+            assert_eq!(out.status.code(), Some(1), "{fixture}: {err}");
+            assert!(err.contains(name), "{fixture}: {err}");
+            assert!(short.iter().any(|s| err.contains(s)), "{fixture}: {err}");
+        }
+        std::fs::write(&table, kept).unwrap();
+    }
 }
 
 /// Every reader of a table validates it as `dataset check` does: a motion file with a fault

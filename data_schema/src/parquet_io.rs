@@ -254,11 +254,33 @@ fn decode(
         .read_parallel(ParallelStrategy::None)
         .finish()
         .map_err(unreadable)?;
+    whole_columns(&df, metadata.num_rows).map_err(corrupt)?;
     Ok(Table {
         path: path.to_path_buf(),
         df,
         vouched,
     })
+}
+
+/// That `df` and every decoded column of it hold the file's `rows` values. A corrupt file can
+/// decode into a column shorter than the table, which polars checks only in a debug build: the fuzz
+/// targets, built for release, found six such files in 2 × 10⁴ inputs, and every reader
+/// indexes its columns up to the table's height.
+fn whole_columns(df: &DataFrame, rows: usize) -> Result<(), String> {
+    if df.height() != rows {
+        return Err(format!(
+            "it decodes to {} rows, but the file has {rows}",
+            df.height()
+        ));
+    }
+    match df.columns().iter().find(|c| c.len() != rows) {
+        Some(short) => Err(format!(
+            "column `{}` decodes to {} values, but the file has {rows} rows",
+            short.name(),
+            short.len()
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Whether the statistics of the file vouch that column `name` is a float column without a
@@ -536,4 +558,26 @@ fn first_not_finite<T: PolarsNumericType>(
         row += slice.len();
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_decoded_shorter_than_its_file_is_refused() {
+        let df = DataFrame::new_infer_height(vec![
+            Column::new("note_id".into(), [1i64, 2, 3]),
+            Column::new("code".into(), [6i64, 7, 8]),
+        ])
+        .unwrap();
+        assert_eq!(whole_columns(&df, 3), Ok(()));
+        // What a release build of polars decoded from a mutated fingering table: fewer rows
+        // than the footer counts. (A column shorter than its frame cannot be built here: a
+        // debug build of polars refuses it, which is why only a release build met one.)
+        assert_eq!(
+            whole_columns(&df, 4),
+            Err("it decodes to 3 rows, but the file has 4".to_string())
+        );
+    }
 }
