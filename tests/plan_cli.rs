@@ -64,7 +64,7 @@ fn the_published_argnn_fingers_beringer_as_its_authors_code_does() {
     assert_eq!(argnn["right"]["matched"], 1452);
     assert_eq!(argnn["left"]["matched"], 1374);
     // auto (the network's search with what the hand pays in passage work) keeps what the
-    // network knows: chosen on studies of our own, it is not a point below it here (87.3 %).
+    // network knows: chosen on studies of our own, it is not a point below it here (88.5 %).
     let auto = v["auto"]["overall"]["rate"].as_f64().unwrap();
     assert!(auto >= rate - 0.01, "auto {auto} against ArGNN {rate}");
 }
@@ -73,8 +73,8 @@ fn the_published_argnn_fingers_beringer_as_its_authors_code_does() {
 fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
     // first exercise and chromatic scales, with the fingerings piano methods teach): the
-    // network alone matches 68.9 % of them, the planner 57.4 %, auto 77.0 %
-    // (fingering/README.md).
+    // network alone matches 68.9 % of them, the planner 57.4 %, auto 83.2 % (fingering/README.md;
+    // before the hand-shape rule, 77.0 %).
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
@@ -90,7 +90,7 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
         ],
     );
     let rate = |m: &str| v[m]["overall"]["rate"].as_f64().unwrap();
-    assert!(rate("auto") > rate("argnn") + 0.05, "{v}");
+    assert!(rate("auto") > rate("argnn") + 0.1, "{v}");
     assert!(rate("auto") > rate("planner") + 0.1, "{v}");
     // In the chromatic scales the thumb passes under every two or three notes whatever the
     // fingering: auto leaves their crossings to the network (50.3 % against its 52.3 %;

@@ -135,8 +135,17 @@ pub const LEAP_SEMITONES: usize = 3;
 /// [`CROSSING`] in one of leaps): in passage work the thumb keeps to the white keys (E♭ major's
 /// arpeggio is 2 1 2 4, thumb on G, not C major's 1 2 3 on E♭, B♭; no scale's thumb takes a
 /// black key); where every key is black the cost falls on every fingering alike. Chosen with
-/// [`CROSSING`].
-pub const THUMB_ON_BLACK_CROSSING: f64 = 3.0;
+/// [`CROSSING`]; raised from 3 to 4 with [`SHAPE`] (the development set, 3 / 4 / 5 / 8:
+/// 80.9 / 83.2 / 82.6 / 82.7 %): the shape rule takes from E♭ major's right hand the
+/// 2 1 2 3 1 that had kept its thumb on G, and at 3 the search then went back to the
+/// network's 1 2 3 1 on E♭.
+pub const THUMB_ON_BLACK_CROSSING: f64 = 4.0;
+
+/// What taking the wrong one of the third and fourth fingers costs in an arpeggio's hand shape
+/// ([`against_the_shape`]), in nats. Chosen on the development set among 3, 5 and 8 (82.6,
+/// 83.2, 83.2 %, with [`THUMB_ON_BLACK_CROSSING`] 4): the smallest that the network's habit
+/// (its C-major 1 2 3 in every inversion) does not outweigh.
+pub const SHAPE: f64 = 5.0;
 
 /// What `auto`'s search charges for playing `note` with `finger` after the notes it shows
 /// ([`Before`]): the hand's physical cost in passage work from the previous note
@@ -162,6 +171,9 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
             cost += THUMB_ON_BLACK_CROSSING;
         }
     }
+    if against_the_shape(hand, &before.recent, note, finger) {
+        cost += SHAPE;
+    }
     for &(held, held_finger) in &before.sounding {
         cost += planner::holding_cost(hand, (held_finger, held), (finger, note));
     }
@@ -176,6 +188,51 @@ fn among_leaps(recent: &[(&PlanNote, Finger)], note: &PlanNote) -> bool {
     line.clone().zip(line.skip(1)).any(|(a, b)| {
         !planner::struck_together(a, b) && a.key.index().abs_diff(b.key.index()) >= LEAP_SEMITONES
     })
+}
+
+/// Whether `finger` on `note` ends three notes of an arpeggio's hand shape with the wrong one
+/// of the third and fourth fingers in the middle. The shape is the index, then the third or
+/// fourth finger, then the little finger or the thumb passing under (or the same the other way
+/// round), the keys moving one way by leaps ([`LEAP_SEMITONES`]): 1 2 3 5 or 1 2 4 5 over an
+/// octave's four notes, 1 2 3 1 or 1 2 4 1 in an arpeggio. Piano methods choose the middle
+/// finger by the gap on its far side: the fourth finger reaches a third from the little finger,
+/// or from the thumb that passes under it, and the third a fourth (right hand: C E G C is
+/// 1 2 3 5, E G C E and G C E G are 1 2 4 5; left hand, root position 5 4 2 1, second inversion
+/// 5 3 2 1). Beringer's broken chords follow it in both hands; the network, without it, fingers
+/// every inversion as it fingers C major (1 2 3 in the right hand, 5 3 2 1 in the left).
+fn against_the_shape(
+    hand: Hand,
+    recent: &[(&PlanNote, Finger)],
+    note: &PlanNote,
+    finger: Finger,
+) -> bool {
+    let [.., (first, first_finger), (middle, middle_finger)] = *recent else {
+        return false;
+    };
+    if !matches!(middle_finger, Finger::Middle | Finger::Ring)
+        || planner::struck_together(first, middle)
+        || planner::struck_together(middle, note)
+    {
+        return false;
+    }
+    let outer = |f: Finger| matches!(f, Finger::Thumb | Finger::Pinky);
+    let (index, outside) = match (first_finger, finger) {
+        (Finger::Index, last) if outer(last) => (first, note),
+        (earlier, Finger::Index) if outer(earlier) => (note, first),
+        _ => return false,
+    };
+    let gap = |a: &PlanNote, b: &PlanNote| a.key.index().abs_diff(b.key.index());
+    // The middle finger on its own side of the index, and the far note beyond it: one way.
+    let in_shape = planner::interval(hand, index.key, middle.key) > 0
+        && planner::interval(hand, middle.key, outside.key) > 0;
+    if !in_shape || gap(index, middle) < LEAP_SEMITONES {
+        return false;
+    }
+    match (middle_finger, gap(middle, outside)) {
+        (Finger::Middle, 3..=4) => true,
+        (Finger::Ring, far) => far >= 5,
+        _ => false,
+    }
 }
 
 impl Fingerer for Auto {

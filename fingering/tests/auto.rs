@@ -1,8 +1,10 @@
 //! `auto` on figures whose fingering every piano method agrees on, judged by what those
 //! methods teach (not by the fingers any code here gave): in passage work the thumb keeps to
 //! the white keys, and a hand crosses as seldom as the figure lets it. ArGNN alone breaks
-//! each on these figures, and the tests check that it does, so that they can fail. Last, what
-//! the search charges for a crossing in an arpeggio and in a scale, priced on its own.
+//! each on these figures, and the tests check that it does, so that they can fail: the thumb
+//! on the white keys, a crossing as seldom as the figure allows, and the third or fourth finger
+//! the gap asks for. Last, what the search charges for a crossing in an arpeggio and in a
+//! scale, and for the wrong one of those two fingers, each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
@@ -113,4 +115,86 @@ fn a_crossing_is_charged_among_an_arpeggios_leaps_not_in_a_scales_seconds() {
     assert_eq!(cost([60, 64, 67, 72]), method::CROSSING);
     assert_eq!(cost([60, 62, 64, 65]), 0.0);
     assert_eq!(cost([65, 67, 69, 70]), method::THUMB_ON_BLACK_CROSSING);
+}
+
+#[test]
+fn the_finger_beside_the_little_finger_or_the_passing_thumb_is_chosen_by_the_gap() {
+    // Index, then the third or fourth finger, then the little finger or the thumb passing
+    // under: the fourth for a third on the far side, the third for a fourth.
+    let cost = |hand: Hand, keys: [i64; 3], fingers: [Finger; 3]| {
+        let notes = line(keys);
+        let before = Before {
+            recent: vec![(&notes[0], fingers[0]), (&notes[1], fingers[1])],
+            sounding: Vec::new(),
+        };
+        method::passage_cost(hand, &before, &notes[2], fingers[2])
+    };
+    use Finger::{Index, Middle, Pinky, Ring, Thumb};
+    // Right hand, up: E G C (G to C a fourth) is 2 3 5; G C E (C to E a third) is 2 4 5.
+    assert_eq!(cost(Hand::Right, [64, 67, 72], [Index, Middle, Pinky]), 0.0);
+    assert_eq!(
+        cost(Hand::Right, [64, 67, 72], [Index, Ring, Pinky]),
+        method::SHAPE
+    );
+    assert_eq!(
+        cost(Hand::Right, [67, 72, 76], [Index, Middle, Pinky]),
+        method::SHAPE
+    );
+    assert_eq!(cost(Hand::Right, [67, 72, 76], [Index, Ring, Pinky]), 0.0);
+    // The thumb passing under the fourth finger by a third (C major's first inversion,
+    // 1 2 4 1), and under the third by one (charged, beside the crossing's own cost).
+    let crossing = method::CROSSING;
+    assert_eq!(
+        cost(Hand::Right, [67, 72, 76], [Index, Ring, Thumb]),
+        crossing
+    );
+    assert_eq!(
+        cost(Hand::Right, [67, 72, 76], [Index, Middle, Thumb]),
+        crossing + method::SHAPE
+    );
+    // The other way round, down from the little finger: C G E is 5 3 2, E C A is 5 4 2.
+    assert_eq!(cost(Hand::Right, [72, 67, 64], [Pinky, Middle, Index]), 0.0);
+    assert_eq!(
+        cost(Hand::Right, [76, 72, 69], [Pinky, Middle, Index]),
+        method::SHAPE
+    );
+    // Left hand, up from the little finger: C E G is 5 4 2 (a third), G C E is 5 3 2.
+    assert_eq!(cost(Hand::Left, [48, 52, 55], [Pinky, Ring, Index]), 0.0);
+    assert_eq!(
+        cost(Hand::Left, [48, 52, 55], [Pinky, Middle, Index]),
+        method::SHAPE
+    );
+    assert_eq!(cost(Hand::Left, [43, 48, 52], [Pinky, Middle, Index]), 0.0);
+    // Not an arpeggio's shape: a tone from the index (F♯ G♯ B, 2 3 5), or keys turning back
+    // (E A F, 2 3 1, the thumb a third below the third finger).
+    assert_eq!(cost(Hand::Right, [66, 68, 71], [Index, Middle, Pinky]), 0.0);
+    assert_eq!(cost(Hand::Right, [64, 69, 65], [Index, Middle, Thumb]), 0.0);
+}
+
+#[test]
+fn arpeggios_take_the_third_or_fourth_finger_the_methods_teach() {
+    // C major's root position in the left hand, 5 4 2 1 4 2 1 up (and back), and its first
+    // inversion in the right, 1 2 4 1 2 4 5: ArGNN alone fingers both as the other hand's root
+    // position (5 3 2 1, 1 2 3 1).
+    let left = arpeggio(36, &[0, 4, 7]);
+    let first_inversion = arpeggio(64, &[0, 3, 8]);
+    let numbers = |fingers: &[Finger]| -> Vec<u8> { fingers.iter().map(|f| f.number()).collect() };
+    let taught_left = [5, 4, 2, 1, 4, 2, 1, 2, 4, 1, 2, 4, 5];
+    let taught_right = [1, 2, 4, 1, 2, 4, 5, 4, 2, 1, 4, 2, 1];
+    assert_eq!(
+        numbers(&finger(Method::Auto, Hand::Left, &left)),
+        taught_left
+    );
+    assert_eq!(
+        numbers(&finger(Method::Auto, Hand::Right, &first_inversion)),
+        taught_right
+    );
+    assert_ne!(
+        numbers(&finger(Method::Argnn, Hand::Left, &left)),
+        taught_left
+    );
+    assert_ne!(
+        numbers(&finger(Method::Argnn, Hand::Right, &first_inversion)),
+        taught_right
+    );
 }
