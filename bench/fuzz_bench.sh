@@ -8,7 +8,9 @@
 #
 # Built with the dev profile on purpose: its overflow checks make an arithmetic overflow a
 # finding (a release build would wrap it into a silently wrong value); the libraries still run
-# at opt-level 1 (Cargo.toml).
+# at opt-level 1 (Cargo.toml). A release build finds what this one cannot: polars checks a
+# decoded frame's column lengths only under debug assertions (README, fuzzing row), so run a
+# burst of `cargo build --release -p fuzz; target/release/fuzz --inputs 10000` as well.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 inputs=${1:-1000000}
