@@ -104,10 +104,11 @@ impl Fingerer for ArGnn {
 /// changes changes the network's next guesses too.
 ///
 /// Chosen on a development set of our own (`bench/fingering_dev/`: arpeggios of every kind,
-/// inversions, sevenths, Hanon's first exercise, with the fingerings piano methods teach), not
-/// on the test fixtures (one decision was taken after their figures had been seen: the thumb is
-/// charged for a black key only where it passes onto it); fingering/README.md has the figures
-/// and what else was tried.
+/// inversions, sevenths, Hanon's first exercise, chromatic scales, with the fingerings piano
+/// methods teach), not on the test fixtures (though some decisions were taken with their
+/// figures in sight: the thumb is charged for a black key only where it passes onto it, and
+/// the others fingering/README.md names); fingering/README.md has the figures and what else
+/// was tried.
 pub struct Auto {
     networks: ArGnn,
 }
@@ -149,8 +150,9 @@ pub const SHAPE: f64 = 5.0;
 
 /// What `auto`'s search charges for playing `note` with `finger` after the notes it shows
 /// ([`Before`]): the hand's physical cost in passage work from the previous note
-/// ([`planner::passage_cost`]) and the crossing's ([`CROSSING`] in a figure of leaps,
-/// [`THUMB_ON_BLACK_CROSSING`]); against every earlier key still sounding, what the
+/// ([`planner::passage_cost`]), the crossing's ([`CROSSING`] in a figure of leaps,
+/// [`THUMB_ON_BLACK_CROSSING`]) and the arpeggio shape's ([`SHAPE`], the wrong one of the
+/// third and fourth fingers: [`against_the_shape`]); against every earlier key still sounding, what the
 /// playability check counts ([`planner::holding_cost`]: its finger asked for a second key, or
 /// the two fingers beyond their practical span).
 pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger) -> f64 {
