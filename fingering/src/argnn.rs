@@ -209,10 +209,14 @@ impl ArGnn {
             let mut before = Before::default();
             for (&j, &c) in context[k].iter().zip(classes) {
                 let shown = (&sorted[j], finger(c));
-                if j + RECENT >= k {
+                // `context` kept the older notes only where they sound; the recent ones are
+                // there whether they sound or not.
+                let recent = j + RECENT >= k;
+                if recent {
                     before.recent.push(shown);
                 }
-                if j + 1 < k && crate::planner::is_held(&sorted[j], sorted[k].onset_s) {
+                if j + 1 < k && (!recent || crate::planner::is_held(&sorted[j], sorted[k].onset_s))
+                {
                     before.sounding.push(shown);
                 }
             }
