@@ -252,6 +252,13 @@ fn a_corrupt_parquet_table_is_refused_by_name_not_a_crash() {
             .success()
     );
     let dataset = Dataset::open(&root).unwrap();
+    // The writers' lock file stays between runs by design; anything else would be new.
+    let files = || {
+        let mut f = crate::common::files_under(&root);
+        f.retain(|p| p.as_os_str() != ".tipiano.lock");
+        f
+    };
+    let notes = std::fs::read(dataset.notes_path()).unwrap();
     for (fixture, expected) in [
         ("negative_num_values.parquet", "num_values is negative (-1)"),
         (
@@ -264,12 +271,6 @@ fn a_corrupt_parquet_table_is_refused_by_name_not_a_crash() {
         ),
     ] {
         std::fs::copy(fixtures.join(fixture), dataset.notes_path()).unwrap();
-        // The writers' lock file stays between runs by design; anything else would be new.
-        let files = || {
-            let mut f = crate::common::files_under(&root);
-            f.retain(|p| p.as_os_str() != ".tipiano.lock");
-            f
-        };
         let before = files();
         fails(&["dataset", "check", r], 1, &["notes.parquet", expected]);
         fails(
@@ -284,25 +285,19 @@ fn a_corrupt_parquet_table_is_refused_by_name_not_a_crash() {
         );
         assert_eq!(files(), before, "{fixture}: nothing written");
     }
+    std::fs::write(dataset.notes_path(), notes).unwrap();
     // Two mutated tables that polars decodes into fewer rows than the file counts (a notes
     // table with an empty column, a fingering table whose columns hold 3 of 8 rows): a
     // release build indexed past them and panicked. A debug build of polars checks the frame
     // itself and panics inside the decoder, caught: either way an error naming the file.
     let short = ["but the file has", "the Parquet decoder failed on it"];
-    let root = dir.path().join("whole");
-    let r = root.to_str().unwrap();
-    assert!(
-        tipiano(&["corpus", "generate", "--out", r, "--pieces", "2"])
-            .status
-            .success()
-    );
-    let dataset = Dataset::open(&root).unwrap();
     for (fixture, table) in [
         ("polars_short_column.parquet", dataset.notes_path()),
         ("polars_short_table.parquet", dataset.truth_fingering_path()),
     ] {
         let kept = std::fs::read(&table).unwrap();
         std::fs::copy(fixtures.join(fixture), &table).unwrap();
+        let before = files();
         let name = table.file_name().unwrap().to_str().unwrap();
         for args in [
             vec!["dataset", "check", r],
@@ -314,6 +309,7 @@ fn a_corrupt_parquet_table_is_refused_by_name_not_a_crash() {
             assert!(err.contains(name), "{fixture}: {err}");
             assert!(short.iter().any(|s| err.contains(s)), "{fixture}: {err}");
         }
+        assert_eq!(files(), before, "{fixture}: nothing written");
         std::fs::write(&table, kept).unwrap();
     }
 }

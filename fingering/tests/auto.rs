@@ -176,25 +176,26 @@ fn arpeggios_take_the_third_or_fourth_finger_the_methods_teach() {
     // C major's root position in the left hand, 5 4 2 1 4 2 1 up (and back), and its first
     // inversion in the right, 1 2 4 1 2 4 5: ArGNN alone fingers both as the other hand's root
     // position (5 3 2 1, 1 2 3 1).
-    let left = arpeggio(36, &[0, 4, 7]);
-    let first_inversion = arpeggio(64, &[0, 3, 8]);
-    let numbers = |fingers: &[Finger]| -> Vec<u8> { fingers.iter().map(|f| f.number()).collect() };
-    let taught_left = [5, 4, 2, 1, 4, 2, 1, 2, 4, 1, 2, 4, 5];
-    let taught_right = [1, 2, 4, 1, 2, 4, 5, 4, 2, 1, 4, 2, 1];
-    assert_eq!(
-        numbers(&finger(Method::Auto, Hand::Left, &left)),
-        taught_left
-    );
-    assert_eq!(
-        numbers(&finger(Method::Auto, Hand::Right, &first_inversion)),
-        taught_right
-    );
-    assert_ne!(
-        numbers(&finger(Method::Argnn, Hand::Left, &left)),
-        taught_left
-    );
-    assert_ne!(
-        numbers(&finger(Method::Argnn, Hand::Right, &first_inversion)),
-        taught_right
-    );
+    let taught: [(Hand, Vec<PlanNote>, [u8; 13]); 2] = [
+        (
+            Hand::Left,
+            arpeggio(36, &[0, 4, 7]),
+            [5, 4, 2, 1, 4, 2, 1, 2, 4, 1, 2, 4, 5],
+        ),
+        (
+            Hand::Right,
+            arpeggio(64, &[0, 3, 8]),
+            [1, 2, 4, 1, 2, 4, 5, 4, 2, 1, 4, 2, 1],
+        ),
+    ];
+    let numbers = |method, hand, notes: &[PlanNote]| -> Vec<u8> {
+        finger(method, hand, notes)
+            .iter()
+            .map(|f| f.number())
+            .collect()
+    };
+    for (hand, notes, fingers) in &taught {
+        assert_eq!(numbers(Method::Auto, *hand, notes), fingers, "{hand:?}");
+        assert_ne!(numbers(Method::Argnn, *hand, notes), fingers, "{hand:?}");
+    }
 }
