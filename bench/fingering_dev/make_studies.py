@@ -154,7 +154,14 @@ def chromatic_scales(out):
     for key, root in {"c": 60, "d": 62, "e": 64, "fsharp": 66}.items():
         up = list(range(root, root + 25))
         notes = up + up[-2::-1]
-        write(out / f"chromatic_{key}.txt", [(p, right[p % 12]) for p in notes],
+
+        def right_finger(k, p):
+            # C after or before B is the octave's 2 (… 3 1 2); the C the scale starts or ends
+            # on has no B beside it and takes the thumb.
+            beside_b = any(notes[j] == p - 1 for j in (k - 1, k + 1) if 0 <= j < len(notes))
+            return 2 if p % 12 == 0 and beside_b else right[p % 12]
+
+        write(out / f"chromatic_{key}.txt", [(p, right_finger(k, p)) for k, p in enumerate(notes)],
               [(p - 24, left[(p - 24) % 12]) for p in notes])
 
 
