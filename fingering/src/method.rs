@@ -7,7 +7,7 @@ use crate::argnn::{self, ArGnn, Before};
 use crate::planner::{self, PlanNote};
 use crate::repair::{self, Repair};
 use crate::stretch::Line;
-use data_schema::{DataError, Finger, Hand, PerHand};
+use data_schema::{DataError, Finger, Hand, Key, PerHand};
 use onnx::{Backend, ModelStore};
 use std::path::PathBuf;
 
@@ -161,26 +161,35 @@ pub const SHAPE: f64 = 5.0;
 /// positions: 52.3 % with `auto` before this, 100 % after).
 pub const MOVED_FOR_NOTHING: f64 = 5.0;
 
+/// What a finger other than the chromatic scale's costs on a note of one ([`Line::chromatic`],
+/// [`chromatic_finger`]), in nats. Without it `auto` kept the network's habit there, a
+/// diatonic scale's 1 2 3 1 2 3 4 or 1 2 1 2 3 with the index on black keys (the development
+/// set's chromatic scales: 50.3 %).
+pub const NOT_CHROMATIC: f64 = 5.0;
+
 /// What `auto`'s search charges for playing `note` with `finger` after the notes it shows
 /// ([`Before`]): the hand's physical cost in passage work from the previous note
 /// ([`planner::passage_cost`]), the crossing's ([`CROSSING`] in a figure of leaps,
 /// [`THUMB_ON_BLACK_CROSSING`]), the arpeggio shape's and the triad's ([`SHAPE`], the wrong
 /// one of the third and fourth fingers: [`against_the_shape`]; the wrong fingers of a triad:
 /// [`against_the_triad`]), the hand's position's ([`MOVED_FOR_NOTHING`], a crossing or a finger
-/// without room where the stretch of the line fits the hand); against every earlier key still
-/// sounding, what the playability check counts ([`planner::holding_cost`]: its finger asked for
-/// a second key, or the two fingers beyond their practical span).
+/// without room where the stretch of the line fits the hand), the chromatic scale's
+/// ([`NOT_CHROMATIC`], a finger other than its own in a run of semitones); against every
+/// earlier key still sounding, what the playability check counts ([`planner::holding_cost`]:
+/// its finger asked for a second key, or the two fingers beyond their practical span).
 pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger) -> f64 {
     let line = Line::around(before, note);
-    let room = if out_of_room(hand, &line, finger) {
-        MOVED_FOR_NOTHING
-    } else {
-        0.0
-    };
+    let mut placed = 0.0;
+    if out_of_room(hand, &line, finger) {
+        placed += MOVED_FOR_NOTHING;
+    }
+    if line.chromatic(line.here()) && finger != chromatic_finger(hand, &line) {
+        placed += NOT_CHROMATIC;
+    }
     let Some((previous, was)) = before.previous() else {
-        return room;
+        return placed;
     };
-    let mut cost = room + planner::passage_cost(hand, (was, previous), (finger, note));
+    let mut cost = placed + planner::passage_cost(hand, (was, previous), (finger, note));
     if planner::is_crossing(hand, (was, previous), (finger, note)) {
         let thumbs_key = if finger == Finger::Thumb {
             note.key
@@ -223,6 +232,37 @@ fn out_of_room(hand: Hand, line: &Line, finger: Finger) -> bool {
         f + left > 5
     } else {
         f < left + 1
+    }
+}
+
+/// The finger piano methods teach first for the line's note in a chromatic scale, the same
+/// either way the scale goes: the third finger on a black key, the thumb on a white one, and
+/// where two white keys follow each other (E F, B C) the index on the one on the little
+/// finger's side (right hand C C♯ D D♯ E F 1 3 1 3 1 2 and B C 1 2 at the octave, but the C a
+/// scale starts or ends on with the thumb; left hand C C♯ D D♯ E F 1 3 1 3 2 1).
+fn chromatic_finger(hand: Hand, line: &Line) -> Finger {
+    let here = line.here();
+    let key = line.at(here).key;
+    if key.is_black() {
+        return Finger::Middle;
+    }
+    let towards_the_thumb = |other: Key| {
+        !other.is_black()
+            && planner::semitones(key, other) == 1
+            && planner::interval(hand, other, key) > 0
+    };
+    let neighbours = [
+        here.checked_sub(1),
+        Some(here + 1).filter(|&i| i < line.len()),
+    ];
+    if neighbours
+        .into_iter()
+        .flatten()
+        .any(|i| towards_the_thumb(line.at(i).key))
+    {
+        Finger::Index
+    } else {
+        Finger::Thumb
     }
 }
 

@@ -15,6 +15,10 @@ const IN_PLACE_SPAN: usize = 12;
 /// ornaments and sequences do (counted from two, `auto` left ArGNN on a quarter of Mozart
 /// K. 265's right hand; fingering/README.md).
 const PLACING_NOTES: usize = 4;
+/// The fewest semitone steps one way that make a chromatic scale's run: five notes (C C♯ D D♯
+/// E). Fewer are a turn's or a leading note's (Für Elise's E D♯ E, a B C♯ D upbeat), which
+/// any finger plays.
+const CHROMATIC_STEPS: usize = 4;
 
 /// A hand's whole line around the note being priced, in the networks' order.
 pub(crate) struct Line<'a> {
@@ -65,9 +69,14 @@ impl<'a> Line<'a> {
     /// up to the turns, make [`PLACING_NOTES`] to [`IN_PLACE_NOTES`] notes within
     /// [`IN_PLACE_SPAN`] semitones (C D E F G and back; Hanon's C E F G A; a broken chord's
     /// C E G C). A scale's or an arpeggio's run, longer or wider, is not: it needs its
-    /// crossings.
+    /// crossings; nor is a chromatic scale's run ([`Line::chromatic`]) where a performance's
+    /// short notes break it into stretches of five (Für Elise's E6 D♯6 D6 C♯6 C6, otherwise
+    /// 5 4 3 2 1).
     pub(crate) fn in_place(&self, i: usize) -> Option<(usize, usize)> {
         let direction = self.step(i).filter(|d| d.is_ne())?;
+        if self.chromatic(i) && self.chromatic(i + 1) {
+            return None;
+        }
         let (mut first, mut last) = (i, i + 1);
         while first > 0 && last - first < IN_PLACE_NOTES && self.step(first - 1) == Some(direction)
         {
@@ -80,5 +89,46 @@ impl<'a> Line<'a> {
         let notes = last - first + 1;
         ((PLACING_NOTES..=IN_PLACE_NOTES).contains(&notes) && span <= IN_PLACE_SPAN)
             .then_some((first, last))
+    }
+
+    /// Whether note `i` is in a chromatic scale's run: [`CHROMATIC_STEPS`] or more semitone
+    /// steps one way, joined as a figure's are ([`Line::step`]), pass through it or end at it.
+    pub(crate) fn chromatic(&self, i: usize) -> bool {
+        let semitone = |j: usize| {
+            let (from, to) = (self.at(j), self.at(j + 1));
+            (planner::semitones(from.key, to.key) == 1 && self.in_time(j))
+                .then(|| to.key.cmp(&from.key))
+        };
+        [Ordering::Less, Ordering::Greater]
+            .into_iter()
+            .any(|direction| {
+                let one_way = |j: &usize| semitone(*j) == Some(direction);
+                let before = (0..i)
+                    .rev()
+                    .take(CHROMATIC_STEPS)
+                    .take_while(one_way)
+                    .count();
+                let after = (i..self.len() - 1)
+                    .take(CHROMATIC_STEPS)
+                    .take_while(one_way)
+                    .count();
+                before + after >= CHROMATIC_STEPS
+            })
+    }
+
+    /// Whether the line goes on from note `i` to the next in the run's time: not struck
+    /// together, and no rest between them longer than the first note or than the step before
+    /// it. A performance's fast run has short notes whose rests are as long as they are (Für
+    /// Elise's chromatic descent: F6 44 ms, then 78 ms to E6), and the hand has no time there to
+    /// move as it could after a rest; [`Line::step`]'s stricter test is the stretch's, which
+    /// counted this way moved Mozart K. 265's trills (agreement with ArGNN 86.3 → 70.8 %).
+    fn in_time(&self, i: usize) -> bool {
+        let (from, to) = (self.at(i), self.at(i + 1));
+        let rest_s = to.onset_s - from.offset_s;
+        let pulse_s = i
+            .checked_sub(1)
+            .map_or(0.0, |p| from.onset_s - self.at(p).onset_s);
+        !planner::struck_together(from, to)
+            && (rest_s < from.offset_s - from.onset_s || rest_s < pulse_s)
     }
 }

@@ -3,10 +3,11 @@
 //! the white keys, and a hand crosses as seldom as the figure lets it. ArGNN alone breaks
 //! each on these figures, and the tests check that it does, so that they can fail: the thumb
 //! on the white keys, a crossing as seldom as the figure allows, the third or fourth finger
-//! the gap asks for, a five-finger position played where the hand stands and a triad's
-//! fingers in every inversion. And what the search charges for each of these — a crossing in
-//! an arpeggio and in a scale, the wrong one of those two fingers, the hand moved for
-//! nothing, a triad's wrong fingers — each priced on its own.
+//! the gap asks for, a five-finger position played where the hand stands, a triad's fingers
+//! in every inversion and a chromatic scale's 1 3 1 3. And what the search charges for each of
+//! these — a crossing in an arpeggio and in a scale, the wrong one of those two fingers, the
+//! hand moved for nothing, a triad's wrong fingers, a finger not the chromatic scale's — each
+//! priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
@@ -235,22 +236,25 @@ fn a_five_finger_position_is_played_where_the_hand_stands_whatever_the_keys() {
     }
 }
 
+/// What the search charges a right hand for `finger` on the note after those the `fingers`
+/// took, the whole line shown around it.
+fn cost_in_line(notes: &[PlanNote], fingers: &[Finger], finger: Finger) -> f64 {
+    let k = fingers.len();
+    let before = Before {
+        recent: (k.saturating_sub(4)..k)
+            .map(|j| (&notes[j], fingers[j]))
+            .collect(),
+        earlier: &notes[..k],
+        later: &notes[k + 1..],
+        ..Before::default()
+    };
+    method::passage_cost(Hand::Right, &before, &notes[k], finger)
+}
+
 #[test]
 fn moving_the_hand_is_charged_only_where_the_stretch_fits_under_it() {
     use Finger::{Index, Middle, Thumb};
-    // `finger` on the note after those `fingers` took, the whole line shown around it.
-    let cost = |notes: &[PlanNote], fingers: &[Finger], finger: Finger| {
-        let k = fingers.len();
-        let before = Before {
-            recent: (k.saturating_sub(4)..k)
-                .map(|j| (&notes[j], fingers[j]))
-                .collect(),
-            earlier: &notes[..k],
-            later: &notes[k + 1..],
-            ..Before::default()
-        };
-        method::passage_cost(Hand::Right, &before, &notes[k], finger)
-    };
+    let cost = cost_in_line;
     let moved = method::MOVED_FOR_NOTHING;
     // C D E F G and back fits the hand: the thumb passing under at E (2 3 1) moves it for
     // nothing; in a scale's run, C D E F G A B C, the same step is its crossing.
@@ -379,4 +383,103 @@ fn solid_triads_take_the_fingers_the_methods_teach_in_every_inversion() {
         assert_eq!(numbers(Method::Auto), expected, "{hand:?}");
         assert_ne!(numbers(Method::Argnn), expected, "{hand:?}");
     }
+}
+
+#[test]
+fn a_chromatic_scale_takes_the_third_finger_on_every_black_key() {
+    // Two octaves up from D and back, as piano methods teach it first: the third finger on
+    // every black key, the thumb on the white ones, and of two white neighbours the one on the
+    // little finger's side with the index (right hand F and C, left hand E and B). ArGNN alone
+    // plays it as a diatonic scale, 1 2 3 1 2 3 4 in the right hand. Played as a performance
+    // plays a fast run, every fifth note short (40 ms, the rest after it longer than the note)
+    // and the stretches between them five notes within the hand, it is still a chromatic scale.
+    let up: Vec<i64> = (62..=86).collect();
+    let pitches: Vec<i64> = up.iter().chain(up.iter().rev().skip(1)).copied().collect();
+    let played = |mut notes: Vec<PlanNote>| {
+        for note in notes.iter_mut().skip(4).step_by(5) {
+            note.offset_s = note.onset_s + 0.04;
+        }
+        notes
+    };
+    let hands = [(Hand::Right, 0, [5, 0]), (Hand::Left, 2, [4, 11])];
+    for ((hand, octaves_down, index_on), performed) in
+        hands.into_iter().flat_map(|h| [(h, false), (h, true)])
+    {
+        let written = line(pitches.iter().map(|p| p - 12 * octaves_down));
+        let notes = if performed { played(written) } else { written };
+        let taught: Vec<u8> = notes
+            .iter()
+            .map(|n| match n.key.midi() % 12 {
+                _ if n.key.is_black() => 3,
+                class if index_on.contains(&class) => 2,
+                _ => 1,
+            })
+            .collect();
+        let numbers = |method| -> Vec<u8> {
+            finger(method, hand, &notes)
+                .iter()
+                .map(|f| f.number())
+                .collect()
+        };
+        assert_eq!(
+            numbers(Method::Auto),
+            taught,
+            "{hand:?}, performed {performed}"
+        );
+        assert_ne!(
+            numbers(Method::Argnn),
+            taught,
+            "{hand:?}, performed {performed}"
+        );
+    }
+}
+
+#[test]
+fn the_chromatic_fingering_is_charged_in_a_run_of_five_notes_not_fewer() {
+    use Finger::{Index, Middle, Thumb};
+    let not_chromatic = method::NOT_CHROMATIC;
+    // G A B C, then C♯ priced: in G A B C C♯ D D♯ E (a run of five semitones through it) the
+    // index on C♯ is charged and the third finger is not; in G A B C C♯ D E F♯ (three) neither.
+    let run = line([55, 57, 59, 60, 61, 62, 63, 64]);
+    let short = line([55, 57, 59, 60, 61, 62, 64, 66]);
+    let fingers = [Thumb, Index, Middle, Thumb];
+    assert_eq!(
+        cost_in_line(&run, &fingers, Index) - cost_in_line(&short, &fingers, Index),
+        not_chromatic
+    );
+    assert_eq!(
+        cost_in_line(&run, &fingers, Middle),
+        cost_in_line(&short, &fingers, Middle)
+    );
+    // A performance's short C, its rest longer than the note but within the run's pulse,
+    // does not break the run (Für Elise's descent); a rest longer than the pulse does.
+    let later_from = |notes: &[PlanNote], from: usize, by_s: f64| -> Vec<PlanNote> {
+        notes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let later = if i >= from { by_s } else { 0.0 };
+                PlanNote {
+                    onset_s: n.onset_s + later,
+                    offset_s: n.offset_s + later,
+                    ..*n
+                }
+            })
+            .collect()
+    };
+    let clipped = |notes: &[PlanNote]| -> Vec<PlanNote> {
+        let mut notes = notes.to_vec();
+        notes[3].offset_s = notes[3].onset_s + 0.04;
+        notes
+    };
+    assert_eq!(
+        cost_in_line(&clipped(&run), &fingers, Index)
+            - cost_in_line(&clipped(&short), &fingers, Index),
+        not_chromatic
+    );
+    let (rested_run, rested_short) = (later_from(&run, 4, 0.2), later_from(&short, 4, 0.2));
+    assert_eq!(
+        cost_in_line(&rested_run, &fingers, Index),
+        cost_in_line(&rested_short, &fingers, Index)
+    );
 }
