@@ -73,8 +73,9 @@ fn the_published_argnn_fingers_beringer_as_its_authors_code_does() {
 fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
     // first exercise, chromatic scales and figures played in one place, with the fingerings
-    // piano methods teach): the network alone matches 64.6 % of them, the planner 62.1 %, auto
-    // 80.1 % (fingering/README.md; before the rules of the hand's position, 74.1 %).
+    // piano methods teach): the network alone matches 64.7 % of them, the planner 62.1 %, auto
+    // 92.6 % (fingering/README.md; before the chromatic and Alberti rules, 80.2 %; before the
+    // rules of the hand's position, 74.1 %).
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
@@ -92,9 +93,8 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     let rate = |m: &str| v[m]["overall"]["rate"].as_f64().unwrap();
     assert!(rate("auto") > rate("argnn") + 0.1, "{v}");
     assert!(rate("auto") > rate("planner") + 0.1, "{v}");
-    // In the chromatic scales the thumb passes under every two or three notes whatever the
-    // fingering: auto leaves their crossings to the network (50.3 % against its 52.3 %;
-    // charged as an arpeggio's, 37.2 %).
+    // The chromatic scales: the network plays them as diatonic ones (53.8 %); auto takes the
+    // third finger on the black keys, as piano methods teach (99.7 %).
     // The match rate of method `m` on the files whose names start with one of `kinds`, and
     // their notes.
     let part = |m: &str, kinds: &[&str]| {
@@ -114,11 +114,11 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     let chromatic = |m| part(m, &["chromatic_"]);
     assert_eq!(chromatic("auto").1, 4 * 98);
     let (auto, argnn) = (chromatic("auto").0, chromatic("argnn").0);
-    assert!(auto > argnn - 0.03, "chromatic: auto {auto}, ArGNN {argnn}");
+    assert!(auto > argnn + 0.3, "chromatic: auto {auto}, ArGNN {argnn}");
     // Figures a hand plays without moving (five-finger positions, triads solid and broken,
     // Alberti bass): the network, used to scales, crosses its thumb under for nothing and
     // plays every inversion as the root position (61.9 %); auto keeps the hand in place
-    // (78.2 %).
+    // (91.9 %).
     let in_place = |m| part(m, &["five_finger_", "solid_", "broken_triads", "alberti_"]);
     assert_eq!(in_place("auto").1, 2976);
     let (auto, argnn) = (in_place("auto").0, in_place("argnn").0);

@@ -145,9 +145,10 @@ pub const LEAP_SEMITONES: usize = 3;
 pub const THUMB_ON_BLACK_CROSSING: f64 = 4.0;
 
 /// What taking the wrong one of the third and fourth fingers costs in an arpeggio's hand shape
-/// ([`against_the_shape`]), and a triad's fingers against the methods' ([`against_the_triad`]:
-/// the same choice of the middle finger by its gap, in a chord; at the same weight, not chosen
-/// apart), in nats. Chosen on the development set among 3, 5 and 8 (82.6,
+/// ([`against_the_shape`]), and a triad's fingers against the methods' ([`triad_finger`]: the
+/// same choice of the middle finger by its gap, in a chord struck, [`against_the_triad`], or
+/// broken where the hand stands over it, [`Line::broken_chords`]; at the same weight, not
+/// chosen apart), in nats. Chosen on the development set among 3, 5 and 8 (82.6,
 /// 83.2, 83.2 %, with [`THUMB_ON_BLACK_CROSSING`] 4): the smallest that the network's habit
 /// (its C-major 1 2 3 in every inversion) does not outweigh.
 pub const SHAPE: f64 = 5.0;
@@ -171,8 +172,9 @@ pub const NOT_CHROMATIC: f64 = 5.0;
 /// ([`Before`]): the hand's physical cost in passage work from the previous note
 /// ([`planner::passage_cost`]), the crossing's ([`CROSSING`] in a figure of leaps,
 /// [`THUMB_ON_BLACK_CROSSING`]), the arpeggio shape's and the triad's ([`SHAPE`], the wrong
-/// one of the third and fourth fingers: [`against_the_shape`]; the wrong fingers of a triad:
-/// [`against_the_triad`]), the hand's position's ([`MOVED_FOR_NOTHING`], a crossing or a finger
+/// one of the third and fourth fingers: [`against_the_shape`]; the wrong fingers of a triad,
+/// struck ([`against_the_triad`]) or broken over a hand that stands ([`Line::broken_chords`],
+/// [`triad_finger`])), the hand's position's ([`MOVED_FOR_NOTHING`], a crossing or a finger
 /// without room where the stretch of the line fits the hand), the chromatic scale's
 /// ([`NOT_CHROMATIC`], a finger other than its own in a run of semitones); against every
 /// earlier key still sounding, what the playability check counts ([`planner::holding_cost`]:
@@ -185,6 +187,13 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     }
     if line.chromatic(line.here()) && finger != chromatic_finger(hand, &line) {
         placed += NOT_CHROMATIC;
+    }
+    let key = note.key;
+    if line
+        .broken_chords(line.here())
+        .any(|chord| finger != triad_finger(hand, chord, key))
+    {
+        placed += SHAPE;
     }
     let Some((previous, was)) = before.previous() else {
         return placed;
@@ -321,6 +330,28 @@ fn against_the_shape(
     }
 }
 
+/// The finger piano methods teach for `key` of a triad (`chord`'s three keys, low to high,
+/// a fifth to an octave) the hand plays where it stands: the thumb and the little finger on the
+/// outer keys, and on the middle one the index where its gap to the little finger's key is a
+/// fourth or more, the third finger where it is a third (right hand C E G 1 3 5, E G C 1 2 5;
+/// left hand C E G 5 3 1, G C E 5 2 1).
+fn triad_finger(hand: Hand, chord: [Key; 3], key: Key) -> Finger {
+    let [low, middle, high] = chord;
+    let (thumbs, pinkys) = match hand {
+        Hand::Right => (low, high),
+        Hand::Left => (high, low),
+    };
+    if key == thumbs {
+        Finger::Thumb
+    } else if key == pinkys {
+        Finger::Pinky
+    } else if key == middle && planner::semitones(middle, pinkys) >= 5 {
+        Finger::Index
+    } else {
+        Finger::Middle
+    }
+}
+
 /// Whether `finger` on the line's note ends a triad struck within the hand (three keys
 /// together and no more, a fifth to an octave from the lowest to the highest; the search takes
 /// a chord lowest first)
@@ -356,19 +387,10 @@ fn against_the_triad(
     if !triad {
         return false;
     }
-    // The thumb on the hand's inner side, the little finger on its outer side.
-    let (thumb, (pinky_key, pinky)) = match hand {
-        Hand::Right => (low_finger, (note, finger)),
-        Hand::Left => (finger, (low, low_finger)),
-    };
-    if thumb != Finger::Thumb || pinky != Finger::Pinky {
-        return true;
-    }
-    match (middle_finger, gap(middle, pinky_key)) {
-        (Finger::Index, far) => far <= 4,
-        (Finger::Middle, far) => far >= 5,
-        _ => false,
-    }
+    let chord = [low.key, middle.key, note.key];
+    [(low, low_finger), (middle, middle_finger), (note, finger)]
+        .into_iter()
+        .any(|(n, f)| f != triad_finger(hand, chord, n.key))
 }
 
 impl Fingerer for Auto {

@@ -4,6 +4,7 @@
 
 use crate::argnn::Before;
 use crate::planner::{self, PlanNote};
+use data_schema::Key;
 use std::cmp::Ordering;
 
 /// The most notes, and the widest span in semitones, of a stretch the hand plays where it
@@ -19,6 +20,9 @@ const PLACING_NOTES: usize = 4;
 /// E). Fewer are a turn's or a leading note's (Für Elise's E D♯ E, a B C♯ D upbeat), which
 /// any finger plays.
 const CHROMATIC_STEPS: usize = 4;
+/// The notes of a broken chord's cell, which played twice running shows a hand standing over
+/// the chord ([`Line::broken_chords`]): an Alberti bass's C G E G.
+const CELL_NOTES: usize = 4;
 
 /// A hand's whole line around the note being priced, in the networks' order.
 pub(crate) struct Line<'a> {
@@ -130,5 +134,37 @@ impl<'a> Line<'a> {
             .map_or(0.0, |p| from.onset_s - self.at(p).onset_s);
         !planner::struck_together(from, to)
             && (rest_s < from.offset_s - from.onset_s || rest_s < pulse_s)
+    }
+
+    /// The triads note `i` is played in as a broken chord with the hand standing over it: a
+    /// cell of [`CELL_NOTES`] notes played twice running through it (an Alberti bass's C G E G
+    /// C G E G), one note at a time with no break ([`Line::step`]), on three keys a third or
+    /// more apart and a fifth to an octave from the lowest to the highest, gives them, low to
+    /// high. A cell that is not repeated is not enough: between one pedal and the next the
+    /// Bach's pedal figures make such cells (G♯3 D♯3 G♯3 C4, then G♯3 C♯4), which the
+    /// hand does not play as a chord (charged, they moved 92 of its 810 notes; not charged,
+    /// a broken triad played once is left to the network: fingering/README.md).
+    pub(crate) fn broken_chords(&self, i: usize) -> impl Iterator<Item = [Key; 3]> + '_ {
+        let figure = 2 * CELL_NOTES;
+        let starts =
+            i.saturating_sub(figure - 1)..(i + 1).min((self.len() + 1).saturating_sub(figure));
+        starts.filter_map(move |start| {
+            let joined = (start..start + figure - 1).all(|j| self.step(j).is_some());
+            let key = |k: usize| self.at(start + k).key;
+            if !joined || (0..CELL_NOTES).any(|k| key(k) != key(CELL_NOTES + k)) {
+                return None;
+            }
+            let mut keys: [Key; CELL_NOTES] = std::array::from_fn(key);
+            keys.sort();
+            if keys.windows(2).filter(|pair| pair[0] != pair[1]).count() != 2 {
+                return None;
+            }
+            let (low, high) = (keys[0], keys[CELL_NOTES - 1]);
+            let middle = keys.into_iter().find(|&k| k != low && k != high)?;
+            let thirds =
+                planner::semitones(low, middle) >= 3 && planner::semitones(middle, high) >= 3;
+            (thirds && (7..=12).contains(&planner::semitones(low, high)))
+                .then_some([low, middle, high])
+        })
     }
 }

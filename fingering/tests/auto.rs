@@ -4,10 +4,10 @@
 //! each on these figures, and the tests check that it does, so that they can fail: the thumb
 //! on the white keys, a crossing as seldom as the figure allows, the third or fourth finger
 //! the gap asks for, a five-finger position played where the hand stands, a triad's fingers
-//! in every inversion and a chromatic scale's 1 3 1 3. And what the search charges for each of
-//! these — a crossing in an arpeggio and in a scale, the wrong one of those two fingers, the
-//! hand moved for nothing, a triad's wrong fingers, a finger not the chromatic scale's — each
-//! priced on its own.
+//! in every inversion, a chromatic scale's 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the
+//! search charges for each of these — a crossing in an arpeggio and in a scale, the wrong one
+//! of those two fingers, the hand moved for nothing, a triad's wrong fingers, struck or
+//! broken, a finger not the chromatic scale's — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
@@ -481,5 +481,53 @@ fn the_chromatic_fingering_is_charged_in_a_run_of_five_notes_not_fewer() {
     assert_eq!(
         cost_in_line(&rested_run, &fingers, Index),
         cost_in_line(&rested_short, &fingers, Index)
+    );
+}
+
+#[test]
+fn an_alberti_bass_is_played_where_the_hand_stands() {
+    // D major's I IV I V I, each chord's cell (low, high, middle, high) twice: left hand
+    // 5 1 3 1, right hand 1 5 3 5, as piano methods teach it; ArGNN alone does not.
+    let cells: Vec<i64> = [0, 5, 0, 7, 0]
+        .iter()
+        .flat_map(|root| [*root, root + 7, root + 4, root + 7].repeat(2))
+        .collect();
+    for (hand, tonic, taught) in [
+        (Hand::Left, 38, [5, 1, 3, 1]),
+        (Hand::Right, 62, [1, 5, 3, 5]),
+    ] {
+        let notes = line(cells.iter().map(|c| tonic + c));
+        let expected: Vec<u8> = taught.repeat(cells.len() / 4);
+        let numbers = |method| -> Vec<u8> {
+            finger(method, hand, &notes)
+                .iter()
+                .map(|f| f.number())
+                .collect()
+        };
+        assert_eq!(numbers(Method::Auto), expected, "{hand:?}");
+        assert_ne!(numbers(Method::Argnn), expected, "{hand:?}");
+    }
+}
+
+#[test]
+fn a_broken_chord_is_charged_only_where_its_cell_is_played_twice() {
+    use Finger::{Index, Middle, Pinky, Thumb};
+    // C G E G C G E G in the right hand: E, the third note, wants the third finger (a third
+    // below the little finger's G); the index there is charged.
+    let alberti = line([60, 67, 64, 67, 60, 67, 64, 67]);
+    // Played once, and the next cell on other keys (C G E G D A F A, as a pedal figure's
+    // other voice moves on), the same cell is no chord the hand stands over: nothing charged.
+    let once = line([60, 67, 64, 67, 62, 69, 65, 69]);
+    let fingers = [Thumb, Pinky];
+    let index_over_middle = |notes: &[PlanNote]| {
+        cost_in_line(notes, &fingers, Index) - cost_in_line(notes, &fingers, Middle)
+    };
+    assert_eq!(
+        index_over_middle(&alberti) - index_over_middle(&once),
+        method::SHAPE
+    );
+    assert_eq!(
+        cost_in_line(&alberti, &fingers, Middle),
+        cost_in_line(&once, &fingers, Middle)
     );
 }
