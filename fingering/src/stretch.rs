@@ -78,9 +78,6 @@ impl<'a> Line<'a> {
     /// 5 4 3 2 1).
     pub(crate) fn in_place(&self, i: usize) -> Option<(usize, usize)> {
         let direction = self.step(i).filter(|d| d.is_ne())?;
-        if self.chromatic(i) && self.chromatic(i + 1) {
-            return None;
-        }
         let (mut first, mut last) = (i, i + 1);
         while first > 0 && last - first < IN_PLACE_NOTES && self.step(first - 1) == Some(direction)
         {
@@ -91,8 +88,8 @@ impl<'a> Line<'a> {
         }
         let span = planner::semitones(self.at(first).key, self.at(last).key);
         let notes = last - first + 1;
-        ((PLACING_NOTES..=IN_PLACE_NOTES).contains(&notes) && span <= IN_PLACE_SPAN)
-            .then_some((first, last))
+        let fits = (PLACING_NOTES..=IN_PLACE_NOTES).contains(&notes) && span <= IN_PLACE_SPAN;
+        (fits && !(self.chromatic(i) && self.chromatic(i + 1))).then_some((first, last))
     }
 
     /// Whether note `i` is in a chromatic scale's run: [`CHROMATIC_STEPS`] or more semitone
@@ -149,9 +146,10 @@ impl<'a> Line<'a> {
         let starts =
             i.saturating_sub(figure - 1)..(i + 1).min((self.len() + 1).saturating_sub(figure));
         starts.filter_map(move |start| {
-            let joined = (start..start + figure - 1).all(|j| self.step(j).is_some());
             let key = |k: usize| self.at(start + k).key;
-            if !joined || (0..CELL_NOTES).any(|k| key(k) != key(CELL_NOTES + k)) {
+            // The keys first: most cells are not repeated, and the steps cost more to judge.
+            let repeated = (0..CELL_NOTES).all(|k| key(k) == key(CELL_NOTES + k));
+            if !repeated || !(start..start + figure - 1).all(|j| self.step(j).is_some()) {
                 return None;
             }
             let mut keys: [Key; CELL_NOTES] = std::array::from_fn(key);
