@@ -165,7 +165,8 @@ pub const MOVED_FOR_NOTHING: f64 = 5.0;
 /// What a finger other than the chromatic scale's costs on a note of one ([`Line::chromatic`],
 /// [`chromatic_finger`]), in nats. Without it `auto` kept the network's habit there, a
 /// diatonic scale's 1 2 3 1 2 3 4 or 1 2 1 2 3 with the index on black keys (the development
-/// set's chromatic scales: 50.3 %).
+/// set's chromatic scales: 51.8 % without it, 99.7 % with it; nothing else there or in
+/// Beringer's studies moved).
 pub const NOT_CHROMATIC: f64 = 5.0;
 
 /// What `auto`'s search charges for playing `note` with `finger` after the notes it shows
