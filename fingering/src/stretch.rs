@@ -63,9 +63,15 @@ impl<'a> Line<'a> {
             return None;
         }
         let (from, to) = (self.at(i), self.at(i + 1));
-        let rest_s = to.onset_s - from.offset_s;
-        let joined = !planner::struck_together(from, to) && rest_s < from.offset_s - from.onset_s;
-        joined.then(|| to.key.cmp(&from.key))
+        self.joined(i, from.offset_s - from.onset_s)
+            .then(|| to.key.cmp(&from.key))
+    }
+
+    /// Whether notes `i` and `i + 1` are steps of one figure: not struck together, and the
+    /// rest between them shorter than `allowance_s`.
+    fn joined(&self, i: usize, allowance_s: f64) -> bool {
+        let (from, to) = (self.at(i), self.at(i + 1));
+        !planner::struck_together(from, to) && to.onset_s - from.offset_s < allowance_s
     }
 
     /// The first and last notes of the stretch through the step from note `i` to the next,
@@ -124,13 +130,11 @@ impl<'a> Line<'a> {
     /// move as it could after a rest; [`Line::step`]'s stricter test is the stretch's, which
     /// counted this way moved Mozart K. 265's trills (agreement with ArGNN 86.3 → 70.8 %).
     fn in_time(&self, i: usize) -> bool {
-        let (from, to) = (self.at(i), self.at(i + 1));
-        let rest_s = to.onset_s - from.offset_s;
+        let from = self.at(i);
         let pulse_s = i
             .checked_sub(1)
             .map_or(0.0, |p| from.onset_s - self.at(p).onset_s);
-        !planner::struck_together(from, to)
-            && (rest_s < from.offset_s - from.onset_s || rest_s < pulse_s)
+        self.joined(i, (from.offset_s - from.onset_s).max(pulse_s))
     }
 
     /// The triads note `i` is played in as a broken chord with the hand standing over it: a

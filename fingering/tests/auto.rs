@@ -45,6 +45,14 @@ fn finger(method: Method, hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
     fingerer.finger(hand, notes).unwrap()
 }
 
+/// [`finger`]'s fingers as numbers (thumb 1), to compare with a method's written fingering.
+fn numbers(method: Method, hand: Hand, notes: &[PlanNote]) -> Vec<u8> {
+    finger(method, hand, notes)
+        .iter()
+        .map(|f| f.number())
+        .collect()
+}
+
 fn crossings(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> usize {
     (1..notes.len())
         .filter(|&i| {
@@ -197,12 +205,6 @@ fn arpeggios_take_the_third_or_fourth_finger_the_methods_teach() {
             [1, 2, 4, 1, 2, 4, 5, 4, 2, 1, 4, 2, 1],
         ),
     ];
-    let numbers = |method, hand, notes: &[PlanNote]| -> Vec<u8> {
-        finger(method, hand, notes)
-            .iter()
-            .map(|f| f.number())
-            .collect()
-    };
     for (hand, notes, fingers) in &taught {
         assert_eq!(numbers(Method::Auto, *hand, notes), fingers, "{hand:?}");
         assert_ne!(numbers(Method::Argnn, *hand, notes), fingers, "{hand:?}");
@@ -225,14 +227,8 @@ fn a_five_finger_position_is_played_where_the_hand_stands_whatever_the_keys() {
                 Hand::Left => 5 - d as u8,
             })
             .collect();
-        let numbers = |method| -> Vec<u8> {
-            finger(method, hand, &notes)
-                .iter()
-                .map(|f| f.number())
-                .collect()
-        };
-        assert_eq!(numbers(Method::Auto), taught, "{hand:?}");
-        assert_ne!(numbers(Method::Argnn), taught, "{hand:?}");
+        assert_eq!(numbers(Method::Auto, hand, &notes), taught, "{hand:?}");
+        assert_ne!(numbers(Method::Argnn, hand, &notes), taught, "{hand:?}");
     }
 }
 
@@ -374,14 +370,8 @@ fn solid_triads_take_the_fingers_the_methods_teach_in_every_inversion() {
             })
             .collect();
         let expected: Vec<u8> = order.iter().flat_map(|&k| taught[k]).collect();
-        let numbers = |method| -> Vec<u8> {
-            finger(method, hand, &notes)
-                .iter()
-                .map(|f| f.number())
-                .collect()
-        };
-        assert_eq!(numbers(Method::Auto), expected, "{hand:?}");
-        assert_ne!(numbers(Method::Argnn), expected, "{hand:?}");
+        assert_eq!(numbers(Method::Auto, hand, &notes), expected, "{hand:?}");
+        assert_ne!(numbers(Method::Argnn, hand, &notes), expected, "{hand:?}");
     }
 }
 
@@ -415,19 +405,13 @@ fn a_chromatic_scale_takes_the_third_finger_on_every_black_key() {
                 _ => 1,
             })
             .collect();
-        let numbers = |method| -> Vec<u8> {
-            finger(method, hand, &notes)
-                .iter()
-                .map(|f| f.number())
-                .collect()
-        };
         assert_eq!(
-            numbers(Method::Auto),
+            numbers(Method::Auto, hand, &notes),
             taught,
             "{hand:?}, performed {performed}"
         );
         assert_ne!(
-            numbers(Method::Argnn),
+            numbers(Method::Argnn, hand, &notes),
             taught,
             "{hand:?}, performed {performed}"
         );
@@ -498,14 +482,8 @@ fn an_alberti_bass_is_played_where_the_hand_stands() {
     ] {
         let notes = line(cells.iter().map(|c| tonic + c));
         let expected: Vec<u8> = taught.repeat(cells.len() / 4);
-        let numbers = |method| -> Vec<u8> {
-            finger(method, hand, &notes)
-                .iter()
-                .map(|f| f.number())
-                .collect()
-        };
-        assert_eq!(numbers(Method::Auto), expected, "{hand:?}");
-        assert_ne!(numbers(Method::Argnn), expected, "{hand:?}");
+        assert_eq!(numbers(Method::Auto, hand, &notes), expected, "{hand:?}");
+        assert_ne!(numbers(Method::Argnn, hand, &notes), expected, "{hand:?}");
     }
 }
 
