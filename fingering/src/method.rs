@@ -162,6 +162,13 @@ pub const SHAPE: f64 = 5.0;
 /// positions: 52.3 % with `auto` before this, 100 % after).
 pub const MOVED_FOR_NOTHING: f64 = 5.0;
 
+/// What a finger beyond its practical span from a key another finger still stands on costs
+/// ([`beyond_the_hand`]: 5 4 3 2 over an octave), in nats, in any figure: the hand would have
+/// to move within what the fingering plays as one position. Chosen on the development set
+/// among 3, 5 and 8 (94.0, 94.2, 94.3 %; at 8 the Bach's left hand moves 9 notes more for
+/// two of ours), the same weight as the other rules of the hand's position.
+pub const BEYOND_THE_HAND: f64 = 5.0;
+
 /// What a finger other than the chromatic scale's costs on a note of one ([`Line::chromatic`],
 /// [`chromatic_finger`]), in nats. Without it `auto` kept the network's habit there, a
 /// diatonic scale's 1 2 3 1 2 3 4 or 1 2 1 2 3 with the index on black keys (the development
@@ -177,7 +184,8 @@ pub const NOT_CHROMATIC: f64 = 5.0;
 /// struck ([`against_the_triad`]) or broken over a hand that stands ([`Line::broken_chords`],
 /// [`triad_finger`])), the hand's position's ([`MOVED_FOR_NOTHING`], a crossing or a finger
 /// without room where the stretch of the line fits the hand), the chromatic scale's
-/// ([`NOT_CHROMATIC`], a finger other than its own in a run of semitones); against every
+/// ([`NOT_CHROMATIC`], a finger other than its own in a run of semitones), a finger beyond
+/// its reach of the position's other keys ([`BEYOND_THE_HAND`]); against every
 /// earlier key still sounding, what the playability check counts ([`planner::holding_cost`]:
 /// its finger asked for a second key, or the two fingers beyond their practical span).
 pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger) -> f64 {
@@ -222,6 +230,9 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     {
         cost += SHAPE;
     }
+    if beyond_the_hand(hand, &before.recent, note, finger) {
+        cost += BEYOND_THE_HAND;
+    }
     for &(held, held_finger) in &before.sounding {
         cost += planner::holding_cost(hand, (held_finger, held), (finger, note));
     }
@@ -243,6 +254,61 @@ fn out_of_room(hand: Hand, line: &Line, finger: Finger) -> bool {
     } else {
         f < left + 1
     }
+}
+
+/// Whether `finger` on `note` lies beyond its practical span ([`planner::spans`]) from a key
+/// another finger still stands on: going back over the `recent` notes as long as the hand has
+/// not moved — each joined to the next (not struck together, no rest as long as the earlier
+/// note), the fingers in the keys' order, no finger on two keys, no thumb. The left hand's
+/// 5 4 3 2 over A♭ C E♭ A♭ puts the little finger and the index an octave apart, two
+/// semitones beyond their reach, though each step on its own is within its two fingers'
+/// (what the search returned for the black-key triads' arpeggios before; and the right hand's
+/// 1 2 3 4 over G B E G puts the index and the fourth finger a sixth apart, where the methods
+/// cross after the fourth finger, 1 2 4 1). The note just before is not judged here:
+/// [`planner::passage_cost`] prices that step with the time it has. Nor is the thumb, whose
+/// reach under the hand and away from it is what passage work stretches (and a rule that
+/// judged it too moved real music: fingering/README.md).
+fn beyond_the_hand(
+    hand: Hand,
+    recent: &[(&PlanNote, Finger)],
+    note: &PlanNote,
+    finger: Finger,
+) -> bool {
+    if finger == Finger::Thumb {
+        return false;
+    }
+    // The key each finger stands on in the position, as far back as it holds.
+    let mut placed: [Option<Key>; 5] = [None; 5];
+    let slot = |f: Finger| usize::from(f.number() - 1);
+    placed[slot(finger)] = Some(note.key);
+    let mut later = (note, finger);
+    for (back, &(earlier, earlier_finger)) in recent.iter().rev().enumerate() {
+        let (next, next_finger) = later;
+        let step = planner::interval(hand, earlier.key, next.key);
+        let order = i32::from(next_finger.number()) - i32::from(earlier_finger.number());
+        let joined = !planner::struck_together(earlier, next)
+            && next.onset_s - earlier.offset_s < earlier.offset_s - earlier.onset_s;
+        let moved = placed[slot(earlier_finger)].is_some_and(|k| k != earlier.key);
+        if earlier_finger == Finger::Thumb || !joined || moved || (order != 0 && step * order <= 0)
+        {
+            return false;
+        }
+        placed[slot(earlier_finger)] = Some(earlier.key);
+        if back > 0 && earlier_finger != finger {
+            let (low, high) = if earlier_finger.number() < finger.number() {
+                ((earlier_finger, earlier), (finger, note))
+            } else {
+                ((finger, note), (earlier_finger, earlier))
+            };
+            let span = planner::interval(hand, low.1.key, high.1.key);
+            let [.., practical] = planner::spans(low.0.number(), high.0.number());
+            if span > practical {
+                return true;
+            }
+        }
+        later = (earlier, earlier_finger);
+    }
+    false
 }
 
 /// The finger piano methods teach first for the line's note in a chromatic scale, the same

@@ -3,10 +3,11 @@
 //! the white keys, and a hand crosses as seldom as the figure lets it. ArGNN alone breaks
 //! each on these figures, and the tests check that it does, so that they can fail: the thumb
 //! on the white keys, a crossing as seldom as the figure allows, the third or fourth finger
-//! the gap asks for, a five-finger position played where the hand stands, a triad's fingers
-//! in every inversion, a chromatic scale's 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the
-//! search charges for each of these — a crossing in an arpeggio and in a scale, the wrong one
-//! of those two fingers, the hand moved for nothing, a triad's wrong fingers, struck or
+//! the gap asks for, a first inversion crossed within the hand's reach, a five-finger position
+//! played where the hand stands, a triad's fingers in every inversion, a chromatic scale's
+//! 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the search charges for each of these — a
+//! crossing in an arpeggio and in a scale, the wrong one of those two fingers, a finger beyond
+//! its reach of the position, the hand moved for nothing, a triad's wrong fingers, struck or
 //! broken, a finger not the chromatic scale's — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
@@ -212,6 +213,55 @@ fn arpeggios_take_the_third_or_fourth_finger_the_methods_teach() {
 }
 
 #[test]
+fn a_first_inversion_crosses_after_the_fourth_finger_not_beyond_its_reach() {
+    // G major's B D G and E minor's G B E in the right hand, 1 2 4 1 2 4 5 up and back: the
+    // fourth finger takes the key a fourth above the index, where 1 2 3 4 would put the two a
+    // sixth apart (their practical span a fifth). `auto` played 1 2 3 4 1 2 4 … before the
+    // hand's reach over the position was charged; ArGNN alone plays C major's 1 2 3 1.
+    let taught = [1, 2, 4, 1, 2, 4, 5, 4, 2, 1, 4, 2, 1];
+    for (root, chord) in [(59, [0, 3, 8]), (67, [0, 4, 9])] {
+        let notes = arpeggio(root, &chord);
+        assert_eq!(numbers(Method::Auto, Hand::Right, &notes), taught, "{root}");
+        assert_ne!(
+            numbers(Method::Argnn, Hand::Right, &notes),
+            taught,
+            "{root}"
+        );
+    }
+}
+
+#[test]
+fn a_finger_beyond_its_reach_of_a_key_the_hand_still_stands_on_is_charged() {
+    use Finger::{Index, Middle, Pinky, Ring};
+    // The left hand up A♭ D♭ F A♭, 5 4 3 2: the little finger and the index an octave apart,
+    // two semitones beyond their practical span, though each step is within its two fingers'
+    // and the fourth finger's D♭ within the index's reach. From B♭ (a minor seventh) the same
+    // fingers reach. What the last note costs otherwise is the same in both: its step from F
+    // and the line around it.
+    let fingers = [Pinky, Ring, Middle];
+    let cost = |notes: &[PlanNote]| hand_cost_in_line(Hand::Left, notes, &fingers, Index);
+    let octave = line([32, 37, 41, 44]);
+    let seventh = line([34, 37, 41, 44]);
+    assert_eq!(cost(&octave) - cost(&seventh), method::BEYOND_THE_HAND);
+    // A rest as long as a note after D♭ frees the hand to move: nothing charged.
+    let rested = |notes: &[PlanNote]| -> Vec<PlanNote> {
+        notes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let later = if i >= 2 { 0.125 } else { 0.0 };
+                PlanNote {
+                    onset_s: n.onset_s + later,
+                    offset_s: n.offset_s + later,
+                    ..*n
+                }
+            })
+            .collect()
+    };
+    assert_eq!(cost(&rested(&octave)), cost(&rested(&seventh)));
+}
+
+#[test]
 fn a_five_finger_position_is_played_where_the_hand_stands_whatever_the_keys() {
     // A♭ B♭ C D♭ E♭ up and back, twice: 1 2 3 4 5 4 3 2 1 … in the right hand, 5 4 3 2 1 … in
     // the left, the thumb on a black key; ArGNN alone passes its thumb under to keep it off.
@@ -235,6 +285,11 @@ fn a_five_finger_position_is_played_where_the_hand_stands_whatever_the_keys() {
 /// What the search charges a right hand for `finger` on the note after those the `fingers`
 /// took, the whole line shown around it.
 fn cost_in_line(notes: &[PlanNote], fingers: &[Finger], finger: Finger) -> f64 {
+    hand_cost_in_line(Hand::Right, notes, fingers, finger)
+}
+
+/// [`cost_in_line`] for either hand.
+fn hand_cost_in_line(hand: Hand, notes: &[PlanNote], fingers: &[Finger], finger: Finger) -> f64 {
     let k = fingers.len();
     let before = Before {
         recent: (k.saturating_sub(4)..k)
@@ -244,7 +299,7 @@ fn cost_in_line(notes: &[PlanNote], fingers: &[Finger], finger: Finger) -> f64 {
         later: &notes[k + 1..],
         ..Before::default()
     };
-    method::passage_cost(Hand::Right, &before, &notes[k], finger)
+    method::passage_cost(hand, &before, &notes[k], finger)
 }
 
 #[test]
