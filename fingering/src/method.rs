@@ -135,9 +135,13 @@ pub const CROSSING: f64 = 1.5;
 pub const LEAP_SEMITONES: usize = 3;
 
 /// What a crossing onto or off a black key with the thumb costs, in any figure (on top of
-/// [`CROSSING`] in one of leaps): in passage work the thumb keeps to the white keys (E♭ major's
-/// arpeggio is 2 1 2 4, thumb on G, not C major's 1 2 3 on E♭, B♭; no scale's thumb takes a
-/// black key); where every key is black the cost falls on every fingering alike. Chosen with
+/// [`CROSSING`] in one of leaps), and the thumb on a black key without crossing in an
+/// arpeggio's run that travels ([`Line::travels`]): in passage work the thumb keeps to the
+/// white keys (E♭ major's arpeggio is 2 1 2 4, thumb on G, not C major's 1 2 3 on E♭, B♭; the
+/// left hand's A♭ major 2 1 4 2 1 4 2, thumb on C, not 5 4 2 1 onto A♭; no scale's thumb takes a
+/// black key); where every key is black the cost falls on every fingering alike. Where the hand
+/// stands (a broken chord, a five-finger position) the thumb takes a black key as any other
+/// finger does, and is not charged. Chosen with
 /// [`CROSSING`]; raised from 3 to 4 with [`SHAPE`] (the development set, 3 / 4 / 5 / 8:
 /// 80.9 / 83.2 / 82.6 / 82.7 %): the shape rule takes from E♭ major's right hand the
 /// 2 1 2 3 1 that had kept its thumb on G, and at 3 the search then went back to the
@@ -224,6 +228,13 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
         if step.is_some_and(|previous| line.in_place(previous).is_some()) {
             cost += MOVED_FOR_NOTHING;
         }
+    } else if finger == Finger::Thumb
+        && key.is_black()
+        && among_leaps(&before.recent, note)
+        && line.travels(line.here())
+    {
+        // Not crossing, but where the run goes on past the hand's five fingers.
+        cost += THUMB_ON_BLACK_CROSSING;
     }
     if against_the_shape(hand, &before.recent, note, finger)
         || against_the_triad(hand, &line, &before.recent, finger)

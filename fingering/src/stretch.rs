@@ -98,6 +98,24 @@ impl<'a> Line<'a> {
         (fits && !(self.chromatic(i) && self.chromatic(i + 1))).then_some((first, last))
     }
 
+    /// Whether note `i` is in a run one way that the hand cannot play where it stands: more
+    /// notes than [`IN_PLACE_NOTES`] over more than [`IN_PLACE_SPAN`] semitones, joined as a
+    /// figure's steps are ([`Line::step`]). An arpeggio over two octaves travels; a five-finger
+    /// position, a broken chord and the step from one position to the next do not.
+    pub(crate) fn travels(&self, i: usize) -> bool {
+        // Every step of a run moves a semitone or more, so past this many the span is wider
+        // than the hand's whatever the keys: no need to look further.
+        let enough = IN_PLACE_SPAN + 1;
+        let run = |direction: Ordering| {
+            let one_way = |j: &usize| self.step(*j) == Some(direction);
+            let back = (0..i).rev().take(enough).take_while(one_way).count();
+            let on = (i..self.len()).take(enough).take_while(one_way).count();
+            back + on + 1 > IN_PLACE_NOTES
+                && planner::semitones(self.at(i - back).key, self.at(i + on).key) > IN_PLACE_SPAN
+        };
+        run(Ordering::Less) || run(Ordering::Greater)
+    }
+
     /// Whether note `i` is in a chromatic scale's run: [`CHROMATIC_STEPS`] or more semitone
     /// steps one way, joined as a figure's are ([`Line::step`]), pass through it or end at it.
     pub(crate) fn chromatic(&self, i: usize) -> bool {

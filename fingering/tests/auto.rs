@@ -6,9 +6,10 @@
 //! the gap asks for, a first inversion crossed within the hand's reach, a five-finger position
 //! played where the hand stands, a triad's fingers in every inversion, a chromatic scale's
 //! 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the search charges for each of these — a
-//! crossing in an arpeggio and in a scale, the wrong one of those two fingers, a finger beyond
-//! its reach of the position, the hand moved for nothing, a triad's wrong fingers, struck or
-//! broken, a finger not the chromatic scale's — each priced on its own.
+//! crossing in an arpeggio and in a scale, the thumb on a black key in a run that travels, the
+//! wrong one of those two fingers, a finger beyond its reach of the position, the hand moved
+//! for nothing, a triad's wrong fingers, struck or broken, a finger not the chromatic scale's
+//! — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
@@ -67,23 +68,40 @@ fn crossings(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> usize {
 }
 
 #[test]
-fn in_a_right_hand_arpeggio_of_e_flat_major_the_thumb_keeps_to_the_white_key() {
-    // E♭ G B♭: the thumb takes G, the only white key (2 1 2 4 1 2 4 up, as piano methods
-    // teach it). (The left hand's thumb still lands on black keys in this figure: what is
-    // left, fingering/README.md.)
-    let notes = arpeggio(51, &[0, 4, 7]);
-    let thumbs_on_black = |fingers: &[Finger]| {
+fn in_an_arpeggio_of_e_flat_major_the_thumb_keeps_to_the_white_key() {
+    // E♭ G B♭: the thumb takes G, the only white key, in either hand (right 2 1 2 4 1 2 4 up,
+    // left 2 1 4 2 1 4 2, as piano methods teach it). ArGNN alone starts the left hand from
+    // the little finger, 5 3 2 1, and its thumb lands on E♭; so did `auto` before the thumb
+    // was charged for a black key where the run travels on without crossing.
+    let thumbs_on_black = |notes: &[PlanNote], fingers: &[Finger]| {
         notes
             .iter()
             .zip(fingers)
             .filter(|(n, f)| **f == Finger::Thumb && n.key.is_black())
             .count()
     };
-    let auto = finger(Method::Auto, Hand::Right, &notes);
-    assert_eq!(thumbs_on_black(&auto), 0, "{auto:?}");
-    assert!(auto.contains(&Finger::Thumb), "{auto:?}");
-    let alone = finger(Method::Argnn, Hand::Right, &notes);
-    assert!(thumbs_on_black(&alone) > 0, "{alone:?}");
+    for (hand, root) in [(Hand::Right, 51), (Hand::Left, 39)] {
+        let notes = arpeggio(root, &[0, 4, 7]);
+        let auto = finger(Method::Auto, hand, &notes);
+        assert_eq!(thumbs_on_black(&notes, &auto), 0, "{hand:?}: {auto:?}");
+        assert!(auto.contains(&Finger::Thumb), "{hand:?}: {auto:?}");
+        let alone = finger(Method::Argnn, hand, &notes);
+        assert!(thumbs_on_black(&notes, &alone) > 0, "{hand:?}: {alone:?}");
+    }
+}
+
+#[test]
+fn the_thumb_on_a_black_key_is_charged_where_the_run_travels_not_where_the_hand_stands() {
+    use Finger::{Index, Pinky, Ring, Thumb};
+    let thumb = method::THUMB_ON_BLACK_CROSSING;
+    // The left hand up A♭ C E♭ A♭, 5 4 2 and the thumb on A♭: in an arpeggio going on up
+    // (two octaves), charged; the same four notes and back, a broken chord, not.
+    let fingers = [Pinky, Ring, Index];
+    let cost = |notes: &[PlanNote]| hand_cost_in_line(Hand::Left, notes, &fingers, Thumb);
+    let run = arpeggio(32, &[0, 4, 7]);
+    let chord = line([32, 36, 39, 44, 39, 36, 32]);
+    assert_eq!(cost(&run) - cost(&chord), thumb);
+    assert_eq!(cost(&chord), 0.0);
 }
 
 #[test]
