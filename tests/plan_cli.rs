@@ -64,7 +64,7 @@ fn the_published_argnn_fingers_beringer_as_its_authors_code_does() {
     assert_eq!(argnn["right"]["matched"], 1452);
     assert_eq!(argnn["left"]["matched"], 1374);
     // auto (the network's search with what the hand pays in passage work) keeps what the
-    // network knows: chosen on studies of our own, it is not a point below it here (88.5 %).
+    // network knows: chosen on studies of our own, it is not a point below it here (89.2 %).
     let auto = v["auto"]["overall"]["rate"].as_f64().unwrap();
     assert!(auto >= rate - 0.01, "auto {auto} against ArGNN {rate}");
 }
@@ -74,8 +74,8 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
     // first exercise, chromatic scales and figures played in one place, with the fingerings
     // piano methods teach): the network alone matches 64.7 % of them, the planner 62.1 %, auto
-    // 92.6 % (fingering/README.md; before the chromatic and Alberti rules, 80.2 %; before the
-    // rules of the hand's position, 74.1 %).
+    // 94.2 % (fingering/README.md; before the hand's reach over its position, 92.6 %; before
+    // the chromatic and Alberti rules, 80.2 %; before the rules of the hand's position, 74.1 %).
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
