@@ -45,34 +45,27 @@ def write(path, right, left):
     Path(path).write_text("\n".join(lines) + "\n")
 
 
-def arpeggio(root, chord, up_right, down_right, up_left, down_left):
-    """Two octaves of `chord` (semitones above the root, an octave's worth) up and down."""
-    up = [root + 12 * o + c for o in range(2) for c in chord] + [root + 24]
+def arpeggio(root, chord, up_right, down_right, up_left, down_left, octaves=2):
+    """`octaves` of `chord` (semitones above the root, an octave's worth) up and down. The
+    fingers are given for two octaves: up, the first octave's, the second's (repeated for every
+    octave more) and the top note's; down, the first octave's (repeated) and the last's."""
+    n = len(chord)
+    up = [root + 12 * o + c for o in range(octaves) for c in chord] + [root + 12 * octaves]
     down = up[-2::-1]
-    return up + down, up_right + down_right, up_left + down_left
+
+    def longer_up(fingers):
+        return fingers[:n] + fingers[n:2 * n] * (octaves - 1) + fingers[2 * n:]
+
+    def longer_down(fingers):
+        return fingers[:n] * (octaves - 1) + fingers[n:]
+
+    return (up + down, longer_up(up_right) + longer_down(down_right),
+            longer_up(up_left) + longer_down(down_left))
 
 
 def main():
     out = Path(__file__).parent
-    major, minor = [0, 4, 7], [0, 3, 7]
-    triads = {"c_major": (60, major), "g_major": (55, major), "f_major": (53, major),
-              "d_major": (50, major), "a_major": (57, major), "e_major": (52, major),
-              "a_minor": (57, minor), "d_minor": (50, minor), "e_minor": (52, minor),
-              "c_minor": (60, minor), "f_minor": (53, minor), "g_minor": (55, minor)}
-    for key, (root, chord) in triads.items():
-        notes, right, left = arpeggio(root, chord, [1, 2, 3, 1, 2, 3, 5], [3, 2, 1, 3, 2, 1],
-                                      [5, 4, 2, 1, 4, 2, 1], [2, 4, 1, 2, 4, 5])
-        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
-    # Rooted on a black key, the thumb keeps to the white one: right 2 1 2 4, left 2 1 4 2.
-    for key, root in {"eb_major": 51, "ab_major": 56, "db_major": 49}.items():
-        notes, right, left = arpeggio(root, major, [2, 1, 2, 4, 1, 2, 4], [2, 1, 4, 2, 1, 2],
-                                      [2, 1, 4, 2, 1, 4, 2], [4, 1, 2, 4, 1, 2])
-        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
-    sevenths = {"g7": 55, "c7": 60, "d7": 50, "f7": 53}
-    for key, root in sevenths.items():
-        notes, right, left = arpeggio(root, [0, 4, 7, 10], [1, 2, 3, 4, 1, 2, 3, 4, 5], [4, 3, 2, 1, 4, 3, 2, 1],
-                                      [5, 4, 3, 2, 1, 4, 3, 2, 1], [2, 3, 4, 1, 2, 3, 4, 5])
-        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
+    first_arpeggios(out, 2)
     scale = [0, 2, 4, 5, 7, 9, 11]
     degree = lambda d: 60 + 12 * (d // 7) + scale[d % 7]  # noqa: E731
     right, left = [], []
@@ -86,6 +79,35 @@ def main():
     more_arpeggios(out)
     chromatic_scales(out)
     hand_in_place(out)
+    # Not part of the set: the first part's arpeggios over four octaves, a check that `auto`
+    # keeps its fingering over runs longer than the set's (fingering/README.md, the seventh
+    # round). The set's `*.txt` does not include the folder.
+    longer = out / "four_octaves"
+    longer.mkdir(exist_ok=True)
+    first_arpeggios(longer, 4)
+
+
+def first_arpeggios(out, octaves):
+    """The first part's arpeggios (the module's docstring), over `octaves`."""
+    major, minor = [0, 4, 7], [0, 3, 7]
+    triads = {"c_major": (60, major), "g_major": (55, major), "f_major": (53, major),
+              "d_major": (50, major), "a_major": (57, major), "e_major": (52, major),
+              "a_minor": (57, minor), "d_minor": (50, minor), "e_minor": (52, minor),
+              "c_minor": (60, minor), "f_minor": (53, minor), "g_minor": (55, minor)}
+    for key, (root, chord) in triads.items():
+        notes, right, left = arpeggio(root, chord, [1, 2, 3, 1, 2, 3, 5], [3, 2, 1, 3, 2, 1],
+                                      [5, 4, 2, 1, 4, 2, 1], [2, 4, 1, 2, 4, 5], octaves)
+        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
+    # Rooted on a black key, the thumb keeps to the white one: right 2 1 2 4, left 2 1 4 2.
+    for key, root in {"eb_major": 51, "ab_major": 56, "db_major": 49}.items():
+        notes, right, left = arpeggio(root, major, [2, 1, 2, 4, 1, 2, 4], [2, 1, 4, 2, 1, 2],
+                                      [2, 1, 4, 2, 1, 4, 2], [4, 1, 2, 4, 1, 2], octaves)
+        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
+    sevenths = {"g7": 55, "c7": 60, "d7": 50, "f7": 53}
+    for key, root in sevenths.items():
+        notes, right, left = arpeggio(root, [0, 4, 7, 10], [1, 2, 3, 4, 1, 2, 3, 4, 5], [4, 3, 2, 1, 4, 3, 2, 1],
+                                      [5, 4, 3, 2, 1, 4, 3, 2, 1], [2, 3, 4, 1, 2, 3, 4, 5], octaves)
+        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([n - 24 for n in notes], left)))
 
 
 def both_ways(up_right, up_left):
