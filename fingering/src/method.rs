@@ -122,6 +122,16 @@ pub struct Auto {
 /// development set with [`THUMB_ON_BLACK_CROSSING`], among the pairs (0, 5), (1, 2), (1, 5),
 /// (1.5, 3), (2, 2) and (2, 5).
 ///
+/// In an arpeggio's run that travels ([`Line::travels`]), a crossing between the thumb and
+/// the index with the index on a white key costs twice as much: piano methods pass the thumb
+/// under the third or fourth finger, and under the index only to keep it off a black key
+/// (E♭ major's right hand 2 1 2 4, the index on E♭). Without it, over four octaves, the left
+/// hand's D7 and G7 passed the thumb under the index on the second note down from the top
+/// (2 1, both keys white) and went on a note off, and C minor's went a third off for the whole
+/// run around such a crossing (4 2 1 3 2 1 …, the thumb on G, where the methods keep it on C:
+/// 5 4 2 1 4 2 1); on the development set only G7's left hand moves (4 → 12 of 17 notes;
+/// weights 1, 1.5 and 2 alike there, 3 and 5 a note less).
+///
 /// In stepwise passage (a scale's seconds, a chromatic scale's semitones) a crossing costs
 /// nothing: the thumb passes under as the line moves on, every few notes whatever the
 /// fingering, and where it does is the key's pattern (C major's 1 2 3 1 2 3 4), which the
@@ -213,13 +223,17 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     };
     let mut cost = placed + planner::passage_cost(hand, (was, previous), (finger, note));
     if planner::is_crossing(hand, (was, previous), (finger, note)) {
-        let thumbs_key = if finger == Finger::Thumb {
-            note.key
+        let (thumbs_key, other) = if finger == Finger::Thumb {
+            (note.key, (was, previous.key))
         } else {
-            previous.key
+            (previous.key, (finger, note.key))
         };
         if among_leaps(&before.recent, note) {
             cost += CROSSING;
+            if other.0 == Finger::Index && !other.1.is_black() && line.travels(line.here()) {
+                // The index's crossing, made for nothing: a second crossing's worth.
+                cost += CROSSING;
+            }
         }
         if thumbs_key.is_black() {
             cost += THUMB_ON_BLACK_CROSSING;

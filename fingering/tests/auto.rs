@@ -33,10 +33,15 @@ fn line(pitches: impl IntoIterator<Item = i64>) -> Vec<PlanNote> {
 /// Two octaves of `chord` (semitones above `root`, an octave's worth) up and down, as a
 /// [`line`].
 fn arpeggio(root: i64, chord: &[i64]) -> Vec<PlanNote> {
-    let mut up: Vec<i64> = (0..2)
+    arpeggio_over(2, root, chord)
+}
+
+/// [`arpeggio`] over `octaves`.
+fn arpeggio_over(octaves: i64, root: i64, chord: &[i64]) -> Vec<PlanNote> {
+    let mut up: Vec<i64> = (0..octaves)
         .flat_map(|octave| chord.iter().map(move |c| root + 12 * octave + c))
         .collect();
-    up.push(root + 24);
+    up.push(root + 12 * octaves);
     let down: Vec<i64> = up.iter().rev().skip(1).copied().collect();
     line(up.into_iter().chain(down))
 }
@@ -123,6 +128,34 @@ fn a_four_note_figure_crosses_once_each_way() {
     }
     let alone = finger(Method::Argnn, Hand::Left, &left);
     assert!(crossings(Hand::Left, &left, &alone) > 2, "{alone:?}");
+}
+
+#[test]
+fn the_thumb_passes_under_the_index_only_to_keep_off_a_black_key() {
+    use Finger::{Index, Thumb};
+    let crossing = method::CROSSING;
+    // The right hand's thumb under the index, E to G after C, in an arpeggio over two octaves:
+    // a crossing, and a second one's worth for the index's, which the methods leave to the
+    // third or fourth finger; from E♭ to G, the index on the black key, a crossing only
+    // (E♭ major's 2 1 2 4); in C E G E C, which does not travel, a crossing only.
+    let cost = |notes: &[PlanNote], fingers: &[Finger]| cost_in_line(notes, fingers, Thumb);
+    assert_eq!(
+        cost(&arpeggio(60, &[0, 4, 7]), &[Thumb, Index]),
+        2.0 * crossing
+    );
+    assert_eq!(cost(&arpeggio(51, &[0, 4, 7]), &[Index]), crossing);
+    assert_eq!(cost(&line([60, 64, 67, 64, 60]), &[Thumb, Index]), crossing);
+    // C minor over four octaves in the left hand, 5 4 2 1 4 2 1 … with the thumb on C: without
+    // the index's charge `auto` went a third off for the whole run (4 2 1 3 2 1 …, the thumb on
+    // G); ArGNN alone plays 5 3 2 1 3 2 1.
+    let notes = arpeggio_over(4, 36, &[0, 3, 7]);
+    let up = [5, 4, 2].into_iter().chain([1, 4, 2].repeat(3)).chain([1]);
+    let taught: Vec<u8> = {
+        let up: Vec<u8> = up.collect();
+        up.iter().chain(up.iter().rev().skip(1)).copied().collect()
+    };
+    assert_eq!(numbers(Method::Auto, Hand::Left, &notes), taught);
+    assert_ne!(numbers(Method::Argnn, Hand::Left, &notes), taught);
 }
 
 #[test]
