@@ -74,7 +74,7 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
     // first exercise, chromatic scales and figures played in one place, with the fingerings
     // piano methods teach): the network alone matches 64.7 % of them, the planner 62.1 %, auto
-    // 94.2 % (fingering/README.md; before the hand's reach over its position, 92.6 %; before
+    // 94.4 % (fingering/README.md; before the hand's reach over its position, 92.6 %; before
     // the chromatic and Alberti rules, 80.2 %; before the rules of the hand's position, 74.1 %).
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
