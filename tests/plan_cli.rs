@@ -126,6 +126,36 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
 }
 
 #[test]
+fn auto_keeps_its_fingering_over_runs_twice_as_long() {
+    // The development set's first-part arpeggios over four octaves (bench/fingering_dev/
+    // four_octaves/, the same fingerings) against the same figures over two: auto 96.0 % on
+    // both, ArGNN alone 59.1 % over four. Before a crossing under the index on white keys was
+    // charged, 89.0 % over four octaves: the left hand went a note or a third off for whole
+    // runs (fingering/README.md, the seventh round).
+    let dev = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
+    let mut long: Vec<PathBuf> = std::fs::read_dir(dev.join("four_octaves"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    long.sort();
+    assert_eq!(long.len(), 19);
+    let short: Vec<PathBuf> = long
+        .iter()
+        .map(|f| dev.join(f.file_name().unwrap()))
+        .collect();
+    let four = plan(&long, &["--method", "auto", "--method", "argnn"]);
+    let two = plan(&short, &["--method", "auto"]);
+    let rate = |v: &serde_json::Value, m: &str| v[m]["overall"]["rate"].as_f64().unwrap();
+    assert_eq!(four["auto"]["overall"]["notes"], 1014);
+    let (long_auto, short_auto) = (rate(&four, "auto"), rate(&two, "auto"));
+    assert!(
+        long_auto >= short_auto - 0.02,
+        "four octaves {long_auto}, two {short_auto}"
+    );
+    assert!(long_auto > rate(&four, "argnn") + 0.3, "{four}");
+}
+
+#[test]
 fn the_methods_are_reported_side_by_side() {
     let files = &beringer()[..2];
     let args: Vec<String> = [
