@@ -179,8 +179,9 @@ pub const MOVED_FOR_NOTHING: f64 = 5.0;
 /// What a finger beyond its practical span from a key another finger still stands on costs
 /// ([`beyond_the_hand`]: 5 4 3 2 over an octave), in nats, in any figure: the hand would have
 /// to move within what the fingering plays as one position. Chosen on the development set
-/// among 3, 5 and 8 (94.0, 94.2, 94.3 %; at 8 the Bach's left hand moves 9 notes more for
-/// two of ours), the same weight as the other rules of the hand's position.
+/// among 3, 5 and 8, with the thumb's rule of a travelling run beside it (94.0, 94.2, 94.3 %;
+/// at 8 the Bach's left hand moves 9 notes more for two of ours), the same weight as the
+/// other rules of the hand's position.
 pub const BEYOND_THE_HAND: f64 = 5.0;
 
 /// What a finger other than the chromatic scale's costs on a note of one ([`Line::chromatic`],
@@ -223,14 +224,15 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     };
     let mut cost = placed + planner::passage_cost(hand, (was, previous), (finger, note));
     if planner::is_crossing(hand, (was, previous), (finger, note)) {
-        let (thumbs_key, other) = if finger == Finger::Thumb {
+        // The thumb's key, and the other finger with its key.
+        let (thumbs_key, (other, others_key)) = if finger == Finger::Thumb {
             (note.key, (was, previous.key))
         } else {
             (previous.key, (finger, note.key))
         };
         if among_leaps(&before.recent, note) {
             cost += CROSSING;
-            if other.0 == Finger::Index && !other.1.is_black() && line.travels(line.here()) {
+            if other == Finger::Index && !others_key.is_black() && line.travels(line.here()) {
                 // The index's crossing, made for nothing: a second crossing's worth.
                 cost += CROSSING;
             }

@@ -6,10 +6,10 @@
 //! the gap asks for, a first inversion crossed within the hand's reach, a five-finger position
 //! played where the hand stands, a triad's fingers in every inversion, a chromatic scale's
 //! 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the search charges for each of these — a
-//! crossing in an arpeggio and in a scale, the thumb on a black key in a run that travels, the
-//! wrong one of those two fingers, a finger beyond its reach of the position, the hand moved
-//! for nothing, a triad's wrong fingers, struck or broken, a finger not the chromatic scale's
-//! — each priced on its own.
+//! crossing in an arpeggio and in a scale, the thumb under the index on a white key, the thumb
+//! on a black key in a run that travels, the wrong one of those two fingers, a finger beyond
+//! its reach of the position, the hand moved for nothing, a triad's wrong fingers, struck or
+//! broken, a finger not the chromatic scale's — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
