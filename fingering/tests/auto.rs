@@ -46,6 +46,22 @@ fn arpeggio_over(octaves: i64, root: i64, chord: &[i64]) -> Vec<PlanNote> {
     line(up.into_iter().chain(down))
 }
 
+/// `notes` with every one from the `from`-th on `by_s` seconds later: a rest before it.
+fn later_from(notes: &[PlanNote], from: usize, by_s: f64) -> Vec<PlanNote> {
+    notes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let later = if i >= from { by_s } else { 0.0 };
+            PlanNote {
+                onset_s: n.onset_s + later,
+                offset_s: n.offset_s + later,
+                ..*n
+            }
+        })
+        .collect()
+}
+
 fn finger(method: Method, hand: Hand, notes: &[PlanNote]) -> Vec<Finger> {
     let store = ModelStore::chosen(None);
     let mut fingerer = method.fingerer(&store, Backend::Tract).unwrap();
@@ -295,20 +311,7 @@ fn a_finger_beyond_its_reach_of_a_key_the_hand_still_stands_on_is_charged() {
     let seventh = line([34, 37, 41, 44]);
     assert_eq!(cost(&octave) - cost(&seventh), method::BEYOND_THE_HAND);
     // A rest as long as a note after D♭ frees the hand to move: nothing charged.
-    let rested = |notes: &[PlanNote]| -> Vec<PlanNote> {
-        notes
-            .iter()
-            .enumerate()
-            .map(|(i, n)| {
-                let later = if i >= 2 { 0.125 } else { 0.0 };
-                PlanNote {
-                    onset_s: n.onset_s + later,
-                    offset_s: n.offset_s + later,
-                    ..*n
-                }
-            })
-            .collect()
-    };
+    let rested = |notes: &[PlanNote]| later_from(notes, 2, 0.125);
     assert_eq!(cost(&rested(&octave)), cost(&rested(&seventh)));
 }
 
@@ -372,18 +375,7 @@ fn moving_the_hand_is_charged_only_where_the_stretch_fits_under_it() {
     assert_eq!(cost(&position, &[], Thumb), 0.0);
     assert_eq!(cost(&scale, &[], Index), 0.0);
     // A rest as long as a note between D and E ends the stretch: C D, then E F G and back.
-    let rested: Vec<PlanNote> = position
-        .iter()
-        .enumerate()
-        .map(|(i, n)| {
-            let later = if i >= 2 { 0.125 } else { 0.0 };
-            PlanNote {
-                onset_s: n.onset_s + later,
-                offset_s: n.offset_s + later,
-                ..*n
-            }
-        })
-        .collect();
+    let rested = later_from(&position, 2, 0.125);
     assert_eq!(
         cost(&rested, &crossing, Thumb),
         cost(&scale, &crossing, Thumb)
@@ -543,20 +535,6 @@ fn the_chromatic_fingering_is_charged_in_a_run_of_five_notes_not_fewer() {
     );
     // A performance's short C, its rest longer than the note but within the run's pulse,
     // does not break the run (Für Elise's descent); a rest longer than the pulse does.
-    let later_from = |notes: &[PlanNote], from: usize, by_s: f64| -> Vec<PlanNote> {
-        notes
-            .iter()
-            .enumerate()
-            .map(|(i, n)| {
-                let later = if i >= from { by_s } else { 0.0 };
-                PlanNote {
-                    onset_s: n.onset_s + later,
-                    offset_s: n.offset_s + later,
-                    ..*n
-                }
-            })
-            .collect()
-    };
     let clipped = |notes: &[PlanNote]| -> Vec<PlanNote> {
         let mut notes = notes.to_vec();
         notes[3].offset_s = notes[3].onset_s + 0.04;
