@@ -127,18 +127,19 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
 
 #[test]
 fn auto_keeps_its_fingering_over_runs_twice_as_long() {
-    // The development set's first-part arpeggios over four octaves (bench/fingering_dev/
-    // four_octaves/, the same fingerings) against the same figures over two: auto 96.0 % on
-    // both, ArGNN alone 59.1 % over four. Before a crossing under the index on white keys was
-    // charged, 89.0 % over four octaves: the left hand went a note or a third off for whole
-    // runs (fingering/README.md, the seventh round).
+    // The development set's first two parts' arpeggios over four octaves (bench/fingering_dev/
+    // four_octaves/, the same fingerings) against the same figures over two: auto 99.6 % over
+    // four, 99.1 % over two, ArGNN alone 58.8 % over four. Before the octave's fingering was
+    // charged, 97.2 % over four octaves (the left hand went a note off for whole runs of
+    // sevenths and of F♯ major); before the seventh round's rules, 85.7 % (fingering/README.md,
+    // the seventh and eighth rounds).
     let dev = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
     let mut long: Vec<PathBuf> = std::fs::read_dir(dev.join("four_octaves"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
     long.sort();
-    assert_eq!(long.len(), 19);
+    assert_eq!(long.len(), 44);
     let short: Vec<PathBuf> = long
         .iter()
         .map(|f| dev.join(f.file_name().unwrap()))
@@ -146,7 +147,7 @@ fn auto_keeps_its_fingering_over_runs_twice_as_long() {
     let four = plan(&long, &["--method", "auto", "--method", "argnn"]);
     let two = plan(&short, &["--method", "auto"]);
     let rate = |v: &serde_json::Value, m: &str| v[m]["overall"]["rate"].as_f64().unwrap();
-    assert_eq!(four["auto"]["overall"]["notes"], 1014);
+    assert_eq!(four["auto"]["overall"]["notes"], 2360);
     let (long_auto, short_auto) = (rate(&four, "auto"), rate(&two, "auto"));
     assert!(
         long_auto >= short_auto - 0.02,

@@ -79,12 +79,13 @@ def main():
     more_arpeggios(out)
     chromatic_scales(out)
     hand_in_place(out)
-    # Not part of the set: the first part's arpeggios over four octaves, a check that `auto`
-    # keeps its fingering over runs longer than the set's (fingering/README.md, the seventh
-    # round). The set's `*.txt` does not include the folder.
+    # Not part of the set: the first two parts' arpeggios over four octaves, a check that
+    # `auto` keeps its fingering over runs longer than the set's (fingering/README.md, the
+    # seventh and eighth rounds). The set's `*.txt` does not include the folder.
     longer = out / "four_octaves"
     longer.mkdir(exist_ok=True)
     first_arpeggios(longer, 4)
+    more_arpeggios(longer, 4)
 
 
 def first_arpeggios(out, octaves):
@@ -116,11 +117,12 @@ def both_ways(up_right, up_left):
     return up_right, up_right[-2::-1], up_left, up_left[-2::-1]
 
 
-def more_arpeggios(out):
-    """The second part of the set, written for `auto`'s second round (more figures of four
+def more_arpeggios(out, octaves=2):
+    """The second part of the set (each arpeggio over `octaves`, an octave lower where its top
+    note would lie above the piano's C8), written for `auto`'s second round (more figures of four
     notes, inversions, every kind of key). Each rule is a piano method's:
 
-    - inversions of the all-white triads (C, F, G major; A, D, E minor), two octaves: the hand
+    - inversions of the all-white triads (C, F, G major; A, D, E minor): the hand
       shape is 1 2 3 5 or 1 2 4 5 and the choice between 3 and 4 is the width of the gaps. The
       thumb passes under the third finger by a fourth and under the fourth by a third, so the
       right hand is 1 2 4 1 2 4 5 in both inversions (the thumb follows a third); the left hand,
@@ -134,6 +136,11 @@ def more_arpeggios(out):
       notes an octave, the thumb on the white root): right 1 2 3 4 1 2 3 4 5, left
       5 4 3 2 1 4 3 2 1, as the sevenths above.
     """
+    def put(name, notes, right, left):
+        low = 12 if max(notes) > 108 else 0
+        notes = [p - low for p in notes]
+        write(out / f"arpeggio_{name}.txt", list(zip(notes, right)), list(zip([p - 24 for p in notes], left)))
+
     major, minor = [0, 4, 7], [0, 3, 7]
     inversion = {1: lambda c: [c[1] - c[0], c[2] - c[0], 12], 2: lambda c: [c[2] - c[0], 12, 12 + c[1] - c[0]]}
     for key, (root, chord) in {"c_major": (60, major), "f_major": (53, major), "g_major": (55, major),
@@ -141,10 +148,8 @@ def more_arpeggios(out):
         for n, left_up in [(1, [5, 4, 2, 1, 4, 2, 1]), (2, [5, 3, 2, 1, 3, 2, 1])]:
             shape = inversion[n](chord)
             start = root + shape[0]
-            notes, right, left = arpeggio(start, [s - shape[0] for s in shape],
-                                          *both_ways([1, 2, 4, 1, 2, 4, 5], left_up))
-            write(out / f"arpeggio_{key}_inversion_{n}.txt", list(zip(notes, right)),
-                  list(zip([p - 24 for p in notes], left)))
+            put(f"{key}_inversion_{n}", *arpeggio(start, [s - shape[0] for s in shape],
+                                                   *both_ways([1, 2, 4, 1, 2, 4, 5], left_up), octaves))
     white_fingering = both_ways([1, 2, 3, 1, 2, 3, 5], [5, 4, 2, 1, 4, 2, 1])
     thumb_on_the_white = both_ways([2, 1, 2, 4, 1, 2, 4], [2, 1, 4, 2, 1, 4, 2])
     for key, (root, chord, fingers) in {
@@ -152,14 +157,12 @@ def more_arpeggios(out):
             "b_minor": (59, minor, white_fingering), "eflat_minor": (51, minor, white_fingering),
             "csharp_minor": (61, minor, thumb_on_the_white), "fsharp_minor": (54, minor, thumb_on_the_white),
             "gsharp_minor": (56, minor, thumb_on_the_white)}.items():
-        notes, right, left = arpeggio(root, chord, *fingers)
-        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([p - 24 for p in notes], left)))
+        put(key, *arpeggio(root, chord, *fingers, octaves))
     four = both_ways([1, 2, 3, 4, 1, 2, 3, 4, 5], [5, 4, 3, 2, 1, 4, 3, 2, 1])
     for key, (root, chord) in {"a7": (57, [0, 4, 7, 10]), "e7": (52, [0, 4, 7, 10]), "b7": (59, [0, 4, 7, 10]),
                                "c_dim7": (60, [0, 3, 6, 9]), "d_dim7": (50, [0, 3, 6, 9]),
                                "e_dim7": (52, [0, 3, 6, 9])}.items():
-        notes, right, left = arpeggio(root, chord, *four)
-        write(out / f"arpeggio_{key}.txt", list(zip(notes, right)), list(zip([p - 24 for p in notes], left)))
+        put(key, *arpeggio(root, chord, *four, octaves))
 
 
 def chromatic_scales(out):

@@ -146,7 +146,8 @@ pub const LEAP_SEMITONES: usize = 3;
 
 /// What a crossing onto or off a black key with the thumb costs, in any figure (on top of
 /// [`CROSSING`] in one of leaps), and the thumb on a black key without crossing in an
-/// arpeggio's run that travels ([`Line::travels`]): in passage work the thumb keeps to the
+/// arpeggio's run that travels ([`in_a_run_of_leaps`], from the run's first note on: F♯7 is
+/// 2 3 4 1 from F♯, the thumb on E): in passage work the thumb keeps to the
 /// white keys (E♭ major's arpeggio is 2 1 2 4, thumb on G, not C major's 1 2 3 on E♭, B♭; the
 /// left hand's A♭ major 2 1 4 2 1 4 2, thumb on C, not 5 4 2 1 onto A♭; no scale's thumb takes a
 /// black key); where every key is black the cost falls on every fingering alike. Where the hand
@@ -184,6 +185,15 @@ pub const MOVED_FOR_NOTHING: f64 = 5.0;
 /// other rules of the hand's position.
 pub const BEYOND_THE_HAND: f64 = 5.0;
 
+/// What a finger other than the one an octave before costs inside an arpeggio's run
+/// ([`off_the_octave`]), in nats, in a run that travels: the methods finger every octave of an
+/// arpeggio alike (the thumb on each C of C7's 1 2 3 4 1 2 3 4), its ends aside. Over four
+/// octaves, without it, the network's habits drifted the left hand a note off for whole runs
+/// (G7's 5 4 2 1 4 3 2 1 …, then two crossings running at the top, 4 3 1 2 1; F♯ major's
+/// 4 3 2 1 4 3 2 1 4 2 1 2 1). Chosen on the development set among 1.5, 3 and 5 (94.5, 94.6,
+/// 94.6 %; its arpeggios over four octaves 99.6 % at each): the smallest that holds.
+pub const OFF_THE_OCTAVE: f64 = 3.0;
+
 /// What a finger other than the chromatic scale's costs on a note of one ([`Line::chromatic`],
 /// [`chromatic_finger`]), in nats. Without it `auto` kept the network's habit there, a
 /// diatonic scale's 1 2 3 1 2 3 4 or 1 2 1 2 3 with the index on black keys (the development
@@ -200,7 +210,8 @@ pub const NOT_CHROMATIC: f64 = 5.0;
 /// [`triad_finger`])), the hand's position's ([`MOVED_FOR_NOTHING`], a crossing or a finger
 /// without room where the stretch of the line fits the hand), the chromatic scale's
 /// ([`NOT_CHROMATIC`], a finger other than its own in a run of semitones), a finger beyond
-/// its reach of the position's other keys ([`BEYOND_THE_HAND`]); against every
+/// its reach of the position's other keys ([`BEYOND_THE_HAND`]), a finger other than the one an
+/// octave before inside an arpeggio's run ([`OFF_THE_OCTAVE`]); against every
 /// earlier key still sounding, what the playability check counts ([`planner::holding_cost`]:
 /// its finger asked for a second key, or the two fingers beyond their practical span).
 pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger) -> f64 {
@@ -218,6 +229,16 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
         .any(|chord| finger != triad_finger(hand, chord, key))
     {
         placed += SHAPE;
+    }
+    if off_the_octave(before, &line, note, finger) {
+        placed += OFF_THE_OCTAVE;
+    }
+    let crossing = before
+        .previous()
+        .is_some_and(|(previous, was)| planner::is_crossing(hand, (was, previous), (finger, note)));
+    if finger == Finger::Thumb && !crossing && key.is_black() && in_a_run_of_leaps(before, &line) {
+        // Not crossing, but where the run goes on past the hand's five fingers.
+        placed += THUMB_ON_BLACK_CROSSING;
     }
     let Some((previous, was)) = before.previous() else {
         return placed;
@@ -244,13 +265,6 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
         if step.is_some_and(|previous| line.in_place(previous).is_some()) {
             cost += MOVED_FOR_NOTHING;
         }
-    } else if finger == Finger::Thumb
-        && key.is_black()
-        && among_leaps(&before.recent, note)
-        && line.travels(line.here())
-    {
-        // Not crossing, but where the run goes on past the hand's five fingers.
-        cost += THUMB_ON_BLACK_CROSSING;
     }
     if against_the_shape(hand, &before.recent, note, finger)
         || against_the_triad(hand, &line, &before.recent, finger)
@@ -338,6 +352,24 @@ fn beyond_the_hand(
     false
 }
 
+/// Whether `finger` on `note` breaks the fingering an arpeggio's run repeats every octave:
+/// one of the [`Before::recent`] notes lies an octave from it, inside the same run
+/// ([`Line::inside_one_run`], which leaves out the notes where the run sets out or turns),
+/// in a run that travels ([`Line::travels`]), and took another finger. The search shows the
+/// four notes before ([`argnn::RECENT`]): an arpeggio's octave (three or four notes), not a
+/// scale's seven, whose pattern is the key's and the network's to know.
+fn off_the_octave(before: &Before, line: &Line, note: &PlanNote, finger: Finger) -> bool {
+    let here = line.here();
+    let first = here - before.recent.len();
+    // The keys first: most notes have no octave among the four before them.
+    let octave_off = |(m, &(earlier, was)): (usize, &(&PlanNote, Finger))| {
+        was != finger
+            && planner::semitones(earlier.key, note.key) == 12
+            && line.inside_one_run(first + m, here)
+    };
+    before.recent.iter().enumerate().any(octave_off) && line.travels(here)
+}
+
 /// The finger piano methods teach first for the line's note in a chromatic scale, the same
 /// either way the scale goes: the third finger on a black key, the thumb on a white one, and
 /// where two white keys follow each other (E F, B C) the index on the one on the little
@@ -377,6 +409,18 @@ fn among_leaps(recent: &[(&PlanNote, Finger)], note: &PlanNote) -> bool {
     line.clone().zip(line.skip(1)).any(|(a, b)| {
         !planner::struck_together(a, b) && planner::semitones(a.key, b.key) >= LEAP_SEMITONES
     })
+}
+
+/// Whether the line's note lies in an arpeggio's run that travels ([`Line::travels`]): a leap
+/// among the four steps into it ([`among_leaps`]) or the four out of it.
+fn in_a_run_of_leaps(before: &Before, line: &Line) -> bool {
+    let here = line.here();
+    let leap_on = (here..(line.len() - 1).min(here + argnn::RECENT)).any(|a| {
+        let (from, to) = (line.at(a), line.at(a + 1));
+        !planner::struck_together(from, to)
+            && planner::semitones(from.key, to.key) >= LEAP_SEMITONES
+    });
+    (among_leaps(&before.recent, line.at(here)) || leap_on) && line.travels(here)
 }
 
 /// Whether `finger` on `note` ends three notes of an arpeggio's hand shape with the wrong one

@@ -116,6 +116,17 @@ impl<'a> Line<'a> {
         run(Ordering::Less) || run(Ordering::Greater)
     }
 
+    /// Whether notes `from` and `to` (later) lie inside one run, strictly between its turns:
+    /// every step from `from` to `to` moves the same way ([`Line::step`]), and so do the step
+    /// into `from` and the step out of `to`. A run's first and last notes, where the hand turns
+    /// or sets out, are left out: there it takes its outer fingers.
+    pub(crate) fn inside_one_run(&self, from: usize, to: usize) -> bool {
+        let Some(direction) = self.step(from).filter(|d| d.is_ne()) else {
+            return false;
+        };
+        from > 0 && (from - 1..=to).all(|j| self.step(j) == Some(direction))
+    }
+
     /// Whether note `i` is in a chromatic scale's run: [`CHROMATIC_STEPS`] or more semitone
     /// steps one way, joined as a figure's are ([`Line::step`]), pass through it or end at it.
     pub(crate) fn chromatic(&self, i: usize) -> bool {

@@ -2,13 +2,15 @@
 //! methods teach (not by the fingers any code here gave): in passage work the thumb keeps to
 //! the white keys, and a hand crosses as seldom as the figure lets it. ArGNN alone breaks
 //! each on these figures, and the tests check that it does, so that they can fail: the thumb
-//! on the white keys, a crossing as seldom as the figure allows, the third or fourth finger
-//! the gap asks for, a first inversion crossed within the hand's reach, a five-finger position
+//! on the white keys (from an arpeggio's first note), a crossing as seldom as the figure allows, the third or fourth finger
+//! the gap asks for, a first inversion crossed within the hand's reach, the left hand's
+//! fingering repeated every octave over four, a five-finger position
 //! played where the hand stands, a triad's fingers in every inversion, a chromatic scale's
 //! 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the search charges for each of these — a
 //! crossing in an arpeggio and in a scale, the thumb under the index on a white key, the thumb
 //! on a black key in a run that travels, the wrong one of those two fingers, a finger beyond
-//! its reach of the position, the hand moved for nothing, a triad's wrong fingers, struck or
+//! its reach of the position, a finger other than the one an octave before inside a run, the
+//! hand moved for nothing, a triad's wrong fingers, struck or
 //! broken, a finger not the chromatic scale's — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
@@ -88,19 +90,21 @@ fn crossings(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> usize {
         .count()
 }
 
+/// How many of `notes` the `fingers` put the thumb on a black key.
+fn thumbs_on_black(notes: &[PlanNote], fingers: &[Finger]) -> usize {
+    notes
+        .iter()
+        .zip(fingers)
+        .filter(|(n, f)| **f == Finger::Thumb && n.key.is_black())
+        .count()
+}
+
 #[test]
 fn in_an_arpeggio_of_e_flat_major_the_thumb_keeps_to_the_white_key() {
     // E♭ G B♭: the thumb takes G, the only white key, in either hand (right 2 1 2 4 1 2 4 up,
     // left 2 1 4 2 1 4 2, as piano methods teach it). ArGNN alone starts the left hand from
     // the little finger, 5 3 2 1, and its thumb lands on E♭; so did `auto` before the thumb
     // was charged for a black key where the run travels on without crossing.
-    let thumbs_on_black = |notes: &[PlanNote], fingers: &[Finger]| {
-        notes
-            .iter()
-            .zip(fingers)
-            .filter(|(n, f)| **f == Finger::Thumb && n.key.is_black())
-            .count()
-    };
     for (hand, root) in [(Hand::Right, 51), (Hand::Left, 39)] {
         let notes = arpeggio(root, &[0, 4, 7]);
         let auto = finger(Method::Auto, hand, &notes);
@@ -126,6 +130,28 @@ fn the_thumb_on_a_black_key_is_charged_where_the_run_travels_not_where_the_hand_
 }
 
 #[test]
+fn where_an_arpeggio_sets_out_from_a_black_key_the_thumb_waits_for_the_white_one() {
+    use Finger::Thumb;
+    // F♯7 (F♯ A♯ C♯ E) in the right hand, two octaves up and back: the thumb on E, the one
+    // white key, from the first note on (2 3 4 1 2 3 4 1 …). Before the first note was charged
+    // for the thumb on a black key, `auto` played C7's 1 2 3 4 from F♯, as ArGNN alone does:
+    // the search looked for leaps only in the steps into a note, and the first has none.
+    let notes = arpeggio(54, &[0, 4, 7, 10]);
+    let auto = finger(Method::Auto, Hand::Right, &notes);
+    assert_eq!(thumbs_on_black(&notes, &auto), 0, "{auto:?}");
+    assert!(auto.contains(&Thumb), "{auto:?}");
+    let alone = finger(Method::Argnn, Hand::Right, &notes);
+    assert!(thumbs_on_black(&notes, &alone) > 0, "{alone:?}");
+    // Priced on its own: the thumb on the first F♯ where the arpeggio travels, not where the
+    // same keys are a broken chord, F♯ A♯ C♯ A♯ F♯.
+    assert_eq!(
+        cost_in_line(&notes, &[], Thumb),
+        method::THUMB_ON_BLACK_CROSSING
+    );
+    assert_eq!(cost_in_line(&line([54, 58, 61, 58, 54]), &[], Thumb), 0.0);
+}
+
+#[test]
 fn a_four_note_figure_crosses_once_each_way() {
     // C7 (C E G B♭) over two octaves, up and down: four notes to a hand position, so one
     // crossing each way (1 2 3 4 1 2 3 4 5 right, 5 4 3 2 1 4 3 2 1 left, and back) — two in
@@ -144,6 +170,62 @@ fn a_four_note_figure_crosses_once_each_way() {
     }
     let alone = finger(Method::Argnn, Hand::Left, &left);
     assert!(crossings(Hand::Left, &left, &alone) > 2, "{alone:?}");
+}
+
+#[test]
+fn an_arpeggio_repeats_its_fingers_every_octave_inside_its_run() {
+    use Finger::{Index, Middle, Pinky, Ring, Thumb};
+    // The right hand up C7 (C E G B♭), 1 2 3 4 1 2 3 4: on the next C inside a run over three
+    // octaves the little finger breaks the octave's fingering (the thumb on the C below) and is
+    // charged; on the top C of a run over two, where the run turns, it is what the methods
+    // play, and free. What the note costs otherwise is the same in both.
+    let seventh = [0, 4, 7, 10];
+    let fingers = [Thumb, Index, Middle, Ring, Thumb, Index, Middle, Ring];
+    let cost = |octaves| cost_in_line(&arpeggio_over(octaves, 48, &seventh), &fingers, Pinky);
+    assert_eq!(cost(3) - cost(2), method::OFF_THE_OCTAVE);
+    // The left hand up G7, 5 4 3 2 and the thumb on the next G: the run set out from the
+    // little finger, and where it sets out the hand takes its outer finger; nothing charged.
+    let left = arpeggio_over(4, 31, &seventh);
+    let set_out = [Pinky, Ring, Middle, Index];
+    assert_eq!(hand_cost_in_line(Hand::Left, &left, &set_out, Thumb), 0.0);
+}
+
+#[test]
+fn over_four_octaves_the_left_hand_keeps_the_octaves_fingering() {
+    // G7 and E7 (5 4 3 2 1 4 3 2 1 … up, the thumb on every G or E) and F♯ major (5 4 2 1 4 2
+    // 1 …, every key black) in the left hand, four octaves up and back. Before the octave's
+    // fingering was charged, `auto` began G7 and E7 5 4 2 1 4 3 2 1 and crossed twice running
+    // at the top (4 3 1 2 1), and went off F♯ major's shape from the first note (4 3 2 1 4 3
+    // 2 1 4 2 1 2 1); ArGNN alone plays 5 3 2 1 4 3 2 1 … and 5 3 2 1 3 2 1 ….
+    let both_ways =
+        |up: Vec<u8>| -> Vec<u8> { up.iter().chain(up.iter().rev().skip(1)).copied().collect() };
+    let sevenths = both_ways(
+        [5, 4, 3, 2]
+            .into_iter()
+            .chain([1, 4, 3, 2].repeat(3))
+            .chain([1])
+            .collect(),
+    );
+    let triads = both_ways(
+        [5, 4, 2]
+            .into_iter()
+            .chain([1, 4, 2].repeat(3))
+            .chain([1])
+            .collect(),
+    );
+    for (root, chord, taught) in [
+        (31, &[0, 4, 7, 10][..], &sevenths),
+        (28, &[0, 4, 7, 10][..], &sevenths),
+        (30, &[0, 4, 7][..], &triads),
+    ] {
+        let notes = arpeggio_over(4, root, chord);
+        assert_eq!(&numbers(Method::Auto, Hand::Left, &notes), taught, "{root}");
+        assert_ne!(
+            &numbers(Method::Argnn, Hand::Left, &notes),
+            taught,
+            "{root}"
+        );
+    }
 }
 
 #[test]
