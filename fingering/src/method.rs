@@ -360,7 +360,10 @@ fn beyond_the_hand(
 /// scale's seven, whose pattern is the key's and the network's to know.
 fn off_the_octave(before: &Before, line: &Line, note: &PlanNote, finger: Finger) -> bool {
     let here = line.here();
-    let first = here - before.recent.len();
+    // The recent notes' places in the line (none where the line does not show them).
+    let Some(first) = here.checked_sub(before.recent.len()) else {
+        return false;
+    };
     // The keys first: most notes have no octave among the four before them.
     let octave_off = |(m, &(earlier, was)): (usize, &(&PlanNote, Finger))| {
         was != finger
