@@ -128,7 +128,7 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
 #[test]
 fn auto_keeps_its_fingering_over_runs_twice_as_long() {
     // The development set's first two parts' arpeggios over four octaves (bench/fingering_dev/
-    // four_octaves/, the same fingerings) against the same figures over two: auto 99.6 % over
+    // four_octaves/, the same fingerings) against the same figures over two: auto 99.5 % over
     // four, 99.1 % over two, ArGNN alone 58.8 % over four. Before the octave's fingering was
     // charged, 97.2 % over four octaves (the left hand went a note off for whole runs of
     // sevenths and of F♯ major); before the seventh round's rules, 85.7 % (fingering/README.md,

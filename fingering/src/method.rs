@@ -147,7 +147,8 @@ pub const LEAP_SEMITONES: usize = 3;
 /// What a crossing onto or off a black key with the thumb costs, in any figure (on top of
 /// [`CROSSING`] in one of leaps), and the thumb on a black key without crossing in an
 /// arpeggio's run that travels ([`in_a_run_of_leaps`], from the run's first note on: F♯7 is
-/// 2 3 4 1 from F♯, the thumb on E): in passage work the thumb keeps to the
+/// 2 3 4 1 from F♯, the thumb on E; charged at the index where it leads the thumb there, see
+/// [`passage_cost`]): in passage work the thumb keeps to the
 /// white keys (E♭ major's arpeggio is 2 1 2 4, thumb on G, not C major's 1 2 3 on E♭, B♭; the
 /// left hand's A♭ major 2 1 4 2 1 4 2, thumb on C, not 5 4 2 1 onto A♭; no scale's thumb takes a
 /// black key); where every key is black the cost falls on every fingering alike. Where the hand
@@ -233,11 +234,27 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     if off_the_octave(before, &line, note, finger) {
         placed += OFF_THE_OCTAVE;
     }
+    let here = line.here();
     let crossing = before
         .previous()
         .is_some_and(|(previous, was)| planner::is_crossing(hand, (was, previous), (finger, note)));
-    if finger == Finger::Thumb && !crossing && key.is_black() && in_a_run_of_leaps(before, &line) {
-        // Not crossing, but where the run goes on past the hand's five fingers.
+    // The thumb on a black key without crossing, where the run goes on past the hand's five
+    // fingers; charged a note early where the index, moving on towards the thumb, leaves it
+    // that key (5 4 3 2 up E♭ G B♭ D♭ in the left hand leaves the thumb E♭; 2 1 4 3 keeps it on
+    // G): there the search can still take another way, before the beam holds only fingerings
+    // that lead to it.
+    let thumb_on_black = |i: usize| line.at(i).key.is_black() && in_a_run_of_leaps(&line, i);
+    let index_then_thumb = |i: usize| {
+        line.step(i).is_some() && planner::interval(hand, line.at(i).key, line.at(i + 1).key) < 0
+    };
+    let charged_at_the_index = here > 0
+        && before
+            .previous()
+            .is_some_and(|(_, was)| was == Finger::Index)
+        && index_then_thumb(here - 1);
+    if (finger == Finger::Thumb && !crossing && !charged_at_the_index && thumb_on_black(here))
+        || (finger == Finger::Index && index_then_thumb(here) && thumb_on_black(here + 1))
+    {
         placed += THUMB_ON_BLACK_CROSSING;
     }
     let Some((previous, was)) = before.previous() else {
@@ -414,16 +431,17 @@ fn among_leaps(recent: &[(&PlanNote, Finger)], note: &PlanNote) -> bool {
     })
 }
 
-/// Whether the line's note lies in an arpeggio's run that travels ([`Line::travels`]): a leap
-/// among the four steps into it ([`among_leaps`]) or the four out of it.
-fn in_a_run_of_leaps(before: &Before, line: &Line) -> bool {
-    let here = line.here();
-    let leap_on = (here..(line.len() - 1).min(here + argnn::RECENT)).any(|a| {
+/// Whether the line's note `i` lies in an arpeggio's run that travels ([`Line::travels`]): a
+/// leap ([`LEAP_SEMITONES`]) among the four steps into it, as [`among_leaps`] asks, or the four
+/// out of it, so that a run's first note is one too.
+fn in_a_run_of_leaps(line: &Line, i: usize) -> bool {
+    let steps = i.saturating_sub(argnn::RECENT)..(line.len() - 1).min(i + argnn::RECENT);
+    let leap = steps.into_iter().any(|a| {
         let (from, to) = (line.at(a), line.at(a + 1));
         !planner::struck_together(from, to)
             && planner::semitones(from.key, to.key) >= LEAP_SEMITONES
     });
-    (among_leaps(&before.recent, line.at(here)) || leap_on) && line.travels(here)
+    leap && line.travels(i)
 }
 
 /// Whether `finger` on `note` ends three notes of an arpeggio's hand shape with the wrong one

@@ -58,7 +58,7 @@ impl<'a> Line<'a> {
     /// Which way the line moves from note `i` to the next, where the two are one figure's
     /// steps: not a chord's notes, and no rest between them as long as the first note (the
     /// hand is free to move in it). `None` at a break or the line's end.
-    fn step(&self, i: usize) -> Option<Ordering> {
+    pub(crate) fn step(&self, i: usize) -> Option<Ordering> {
         if i + 1 >= self.len() {
             return None;
         }

@@ -2,7 +2,7 @@
 //! methods teach (not by the fingers any code here gave): in passage work the thumb keeps to
 //! the white keys, and a hand crosses as seldom as the figure lets it. ArGNN alone breaks
 //! each on these figures, and the tests check that it does, so that they can fail: the thumb
-//! on the white keys (from an arpeggio's first note), a crossing as seldom as the figure allows, the third or fourth finger
+//! on the white keys (from an arpeggio's first note, and where the index leads to it), a crossing as seldom as the figure allows, the third or fourth finger
 //! the gap asks for, a first inversion crossed within the hand's reach, the left hand's
 //! fingering repeated every octave over four, a five-finger position
 //! played where the hand stands, a triad's fingers in every inversion, a chromatic scale's
@@ -117,16 +117,23 @@ fn in_an_arpeggio_of_e_flat_major_the_thumb_keeps_to_the_white_key() {
 
 #[test]
 fn the_thumb_on_a_black_key_is_charged_where_the_run_travels_not_where_the_hand_stands() {
-    use Finger::{Index, Pinky, Ring, Thumb};
+    use Finger::{Index, Middle, Pinky, Ring, Thumb};
     let thumb = method::THUMB_ON_BLACK_CROSSING;
-    // The left hand up A♭ C E♭ A♭, 5 4 2 and the thumb on A♭: in an arpeggio going on up
+    // The left hand up A♭ C E♭ A♭, 5 4 3 and the thumb on A♭: in an arpeggio going on up
     // (two octaves), charged; the same four notes and back, a broken chord, not.
-    let fingers = [Pinky, Ring, Index];
-    let cost = |notes: &[PlanNote]| hand_cost_in_line(Hand::Left, notes, &fingers, Thumb);
     let run = arpeggio(32, &[0, 4, 7]);
     let chord = line([32, 36, 39, 44, 39, 36, 32]);
-    assert_eq!(cost(&run) - cost(&chord), thumb);
-    assert_eq!(cost(&chord), 0.0);
+    let thumb_after = |notes: &[PlanNote], fingers: &[Finger]| {
+        hand_cost_in_line(Hand::Left, notes, fingers, Thumb)
+    };
+    assert_eq!(thumb_after(&run, &[Pinky, Ring, Middle]), thumb);
+    assert_eq!(thumb_after(&chord, &[Pinky, Ring, Middle]), 0.0);
+    // 5 4 2: the index on E♭, moving on towards the thumb, leaves it A♭, and is charged for it a
+    // note early, where the search can still go another way; the thumb is not charged again.
+    let index_after =
+        |notes: &[PlanNote]| hand_cost_in_line(Hand::Left, notes, &[Pinky, Ring], Index);
+    assert_eq!(index_after(&run) - index_after(&chord), thumb);
+    assert_eq!(thumb_after(&run, &[Pinky, Ring, Index]), 0.0);
 }
 
 #[test]
@@ -149,6 +156,21 @@ fn where_an_arpeggio_sets_out_from_a_black_key_the_thumb_waits_for_the_white_one
         method::THUMB_ON_BLACK_CROSSING
     );
     assert_eq!(cost_in_line(&line([54, 58, 61, 58, 54]), &[], Thumb), 0.0);
+}
+
+#[test]
+fn the_index_does_not_leave_the_thumb_a_black_key() {
+    // E♭7 (E♭ G B♭ D♭) in the left hand, two octaves up and back from E♭1: the thumb on G, the
+    // one white key, in every octave (… 1 4 3 2 1 4 3 2 up, as the methods teach it). Before the
+    // thumb's black key was charged at the index that leads to it, `auto` played C7's
+    // 5 4 3 2 1 from E♭1, its thumb on E♭: by the time the thumb came, every fingering the beam
+    // still held led there (an octave higher it found G). ArGNN alone does the same.
+    let notes = arpeggio(27, &[0, 4, 7, 10]);
+    let auto = finger(Method::Auto, Hand::Left, &notes);
+    assert_eq!(thumbs_on_black(&notes, &auto), 0, "{auto:?}");
+    assert!(auto.contains(&Finger::Thumb), "{auto:?}");
+    let alone = finger(Method::Argnn, Hand::Left, &notes);
+    assert!(thumbs_on_black(&notes, &alone) > 0, "{alone:?}");
 }
 
 #[test]
