@@ -2,16 +2,16 @@
 //! methods teach (not by the fingers any code here gave): in passage work the thumb keeps to
 //! the white keys, and a hand crosses as seldom as the figure lets it. ArGNN alone breaks
 //! each on these figures, and the tests check that it does, so that they can fail: the thumb
-//! on the white keys (from an arpeggio's first note, and where the index leads to it), a crossing as seldom as the figure allows, the third or fourth finger
-//! the gap asks for, a first inversion crossed within the hand's reach, the left hand's
-//! fingering repeated every octave over four, a five-finger position
-//! played where the hand stands, a triad's fingers in every inversion, a chromatic scale's
-//! 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the search charges for each of these — a
-//! crossing in an arpeggio and in a scale, the thumb under the index on a white key, the thumb
-//! on a black key in a run that travels, the wrong one of those two fingers, a finger beyond
-//! its reach of the position, a finger other than the one an octave before inside a run, the
-//! hand moved for nothing, a triad's wrong fingers, struck or
-//! broken, a finger not the chromatic scale's — each priced on its own.
+//! on the white keys (from an arpeggio's first note, and where the index leads to it), a
+//! crossing as seldom as the figure allows, the third or fourth finger the gap asks for, a
+//! first inversion crossed within the hand's reach, the left hand's fingering repeated every
+//! octave over four, a five-finger position played where the hand stands, a triad's fingers
+//! in every inversion, a chromatic scale's 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the
+//! search charges for each of these — a crossing in an arpeggio and in a scale, the thumb
+//! under the index on a white key, the thumb on a black key in a run that travels, the wrong
+//! one of those two fingers, a finger beyond its reach of the position, a finger other than
+//! the one an octave before inside a run, the hand moved for nothing, a triad's wrong
+//! fingers, struck or broken, a finger not the chromatic scale's — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
@@ -695,5 +695,84 @@ fn a_broken_chord_is_charged_only_where_its_cell_is_played_twice() {
     assert_eq!(
         cost_in_line(&alberti, &fingers, Middle),
         cost_in_line(&once, &fingers, Middle)
+    );
+}
+
+/// What a fingering of an arpeggio's run does that no piano method does, counted: the thumb
+/// on a black key where the figure has a white one, more crossings than one an octave each
+/// way, and an octave inside one run (neither note where it sets out or turns) fingered
+/// otherwise than the note an octave before, up to four notes back.
+fn against_the_methods(
+    hand: Hand,
+    notes: &[PlanNote],
+    fingers: &[Finger],
+    octaves: usize,
+) -> usize {
+    let black_thumbs = if notes.iter().any(|n| !n.key.is_black()) {
+        thumbs_on_black(notes, fingers)
+    } else {
+        0
+    };
+    let extra_crossings = crossings(hand, notes, fingers).saturating_sub(2 * octaves);
+    let pitch = |i: usize| i64::from(notes[i].key.midi());
+    let one_way = |from: usize, to: usize| {
+        let up = pitch(from) < pitch(from + 1);
+        (from - 1..=to).all(|k| (pitch(k) < pitch(k + 1)) == up && pitch(k) != pitch(k + 1))
+    };
+    let octaves_apart = (1..notes.len() - 1)
+        .flat_map(|i| (i.saturating_sub(4).max(1)..i).map(move |j| (j, i)))
+        .filter(|&(j, i)| {
+            (pitch(i) - pitch(j)).abs() == 12 && fingers[i] != fingers[j] && one_way(j, i)
+        })
+        .count();
+    black_thumbs + extra_crossings + octaves_apart
+}
+
+#[test]
+fn every_arpeggio_in_every_key_keeps_to_the_methods_ways() {
+    // The major and minor triads in root position and both inversions, the dominant seventh
+    // in root position and its three inversions, and the diminished seventh, on all twelve
+    // roots, four octaves up and back in either hand (the right from A1 up, the left an
+    // octave below): 264 hands, none doing what no method does (`against_the_methods`). The
+    // seventh round's `auto`, judged the same way by a script of ours, did in 75 of them (the
+    // octave fingered otherwise 192 times, the thumb on a black key 24); ArGNN alone does in
+    // 189.
+    let shapes: [&[i64]; 4] = [&[0, 4, 7], &[0, 3, 7], &[0, 4, 7, 10], &[0, 3, 6, 9]];
+    let store = ModelStore::chosen(None);
+    let mut auto = Method::Auto.fingerer(&store, Backend::Tract).unwrap();
+    let mut alone = Method::Argnn.fingerer(&store, Backend::Tract).unwrap();
+    let (mut hands, mut auto_wrong, mut alone_wrong) = (0, Vec::new(), 0);
+    for root in 33..45 {
+        for (kind, chord) in shapes.iter().enumerate() {
+            let inversions = if kind == 3 { 1 } else { chord.len() };
+            for inversion in 0..inversions {
+                let bass = chord[inversion];
+                let mut shape: Vec<i64> = chord.iter().map(|c| (c - bass).rem_euclid(12)).collect();
+                shape.sort();
+                let right = arpeggio_over(4, root + bass, &shape);
+                let left: Vec<PlanNote> = right
+                    .iter()
+                    .map(|n| PlanNote {
+                        key: Key::from_midi(i64::from(n.key.midi()) - 12).unwrap(),
+                        ..*n
+                    })
+                    .collect();
+                for (hand, notes) in [(Hand::Right, right), (Hand::Left, left)] {
+                    hands += 1;
+                    let fingers = auto.finger(hand, &notes).unwrap();
+                    if against_the_methods(hand, &notes, &fingers, 4) > 0 {
+                        auto_wrong.push((root, kind, inversion, hand, fingers));
+                    }
+                    let fingers = alone.finger(hand, &notes).unwrap();
+                    alone_wrong += usize::from(against_the_methods(hand, &notes, &fingers, 4) > 0);
+                }
+            }
+        }
+    }
+    assert_eq!(hands, 264);
+    assert!(auto_wrong.is_empty(), "{auto_wrong:?}");
+    assert!(
+        alone_wrong > hands / 2,
+        "ArGNN alone: {alone_wrong} of {hands}"
     );
 }
