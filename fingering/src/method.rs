@@ -234,27 +234,7 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     if off_the_octave(before, &line, note, finger) {
         placed += OFF_THE_OCTAVE;
     }
-    let here = line.here();
-    let crossing = before
-        .previous()
-        .is_some_and(|(previous, was)| planner::is_crossing(hand, (was, previous), (finger, note)));
-    // The thumb on a black key without crossing, where the run goes on past the hand's five
-    // fingers; charged a note early where the index, moving on towards the thumb, leaves it
-    // that key (5 4 3 2 up E♭ G B♭ D♭ in the left hand leaves the thumb E♭; 2 1 4 3 keeps it on
-    // G): there the search can still take another way, before the beam holds only fingerings
-    // that lead to it.
-    let thumb_on_black = |i: usize| line.at(i).key.is_black() && in_a_run_of_leaps(&line, i);
-    let index_then_thumb = |i: usize| {
-        line.step(i).is_some() && planner::interval(hand, line.at(i).key, line.at(i + 1).key) < 0
-    };
-    let charged_at_the_index = here > 0
-        && before
-            .previous()
-            .is_some_and(|(_, was)| was == Finger::Index)
-        && index_then_thumb(here - 1);
-    if (finger == Finger::Thumb && !crossing && !charged_at_the_index && thumb_on_black(here))
-        || (finger == Finger::Index && index_then_thumb(here) && thumb_on_black(here + 1))
-    {
+    if thumb_on_a_black_key(hand, before, &line, finger) {
         placed += THUMB_ON_BLACK_CROSSING;
     }
     let Some((previous, was)) = before.previous() else {
@@ -429,6 +409,30 @@ fn among_leaps(recent: &[(&PlanNote, Finger)], note: &PlanNote) -> bool {
     line.clone().zip(line.skip(1)).any(|(a, b)| {
         !planner::struck_together(a, b) && planner::semitones(a.key, b.key) >= LEAP_SEMITONES
     })
+}
+
+/// Whether `finger` on the line's note puts the thumb on a black key without crossing where an
+/// arpeggio's run goes on past the hand's five fingers ([`in_a_run_of_leaps`]), or is the
+/// index that leaves the thumb such a key next, moving on towards it: the charge falls a note
+/// early there (and not again on the thumb), where the search can still take another way
+/// before the beam holds only fingerings that lead to it (5 4 3 2 up E♭ G B♭ D♭ in the left
+/// hand leaves the thumb E♭; 2 1 4 3 keeps it on G).
+fn thumb_on_a_black_key(hand: Hand, before: &Before, line: &Line, finger: Finger) -> bool {
+    let here = line.here();
+    let black_in_a_run = |i: usize| line.at(i).key.is_black() && in_a_run_of_leaps(line, i);
+    let towards_the_thumb = |i: usize| {
+        line.step(i).is_some() && planner::interval(hand, line.at(i).key, line.at(i + 1).key) < 0
+    };
+    match (finger, before.previous()) {
+        (Finger::Index, _) => towards_the_thumb(here) && black_in_a_run(here + 1),
+        (Finger::Thumb, Some((previous, was))) => {
+            let crossing = planner::is_crossing(hand, (was, previous), (finger, line.at(here)));
+            let from_the_index = was == Finger::Index && here > 0 && towards_the_thumb(here - 1);
+            !crossing && !from_the_index && black_in_a_run(here)
+        }
+        (Finger::Thumb, None) => black_in_a_run(here),
+        _ => false,
+    }
 }
 
 /// Whether the line's note `i` lies in an arpeggio's run that travels ([`Line::travels`]): a
