@@ -146,15 +146,14 @@ pub const LEAP_SEMITONES: usize = 3;
 
 /// What a crossing onto or off a black key with the thumb costs, in any figure (on top of
 /// [`CROSSING`] in one of leaps), and the thumb on a black key without crossing in an
-/// arpeggio's run that travels ([`in_a_run_of_leaps`], from the run's first note on: F♯7 is
-/// 2 3 4 1 from F♯, the thumb on E; charged at the index where it leads the thumb there, see
-/// [`passage_cost`]): in passage work the thumb keeps to the
-/// white keys (E♭ major's arpeggio is 2 1 2 4, thumb on G, not C major's 1 2 3 on E♭, B♭; the
-/// left hand's A♭ major 2 1 4 2 1 4 2, thumb on C, not 5 4 2 1 onto A♭; no scale's thumb takes a
-/// black key); where every key is black the cost falls on every fingering alike. Where the hand
-/// stands (a broken chord, a five-finger position) the thumb takes a black key as any other
-/// finger does, and is not charged. Chosen with
-/// [`CROSSING`]; raised from 3 to 4 with [`SHAPE`] (the development set, 3 / 4 / 5 / 8:
+/// arpeggio's run that travels ([`thumb_on_a_black_key`]: from the run's first note on, F♯7
+/// is 2 3 4 1 from F♯ with the thumb on E; charged at the index that leads the thumb there):
+/// in passage work the thumb keeps to the white keys (E♭ major's arpeggio is 2 1 2 4, thumb on
+/// G, not C major's 1 2 3 on E♭, B♭; the left hand's A♭ major 2 1 4 2 1 4 2, thumb on C, not
+/// 5 4 2 1 onto A♭; no scale's thumb takes a black key); where every key is black the cost
+/// falls on every fingering alike. Where the hand stands (a broken chord, a five-finger
+/// position) the thumb takes a black key as any other finger does, and is not charged. Chosen
+/// with [`CROSSING`]; raised from 3 to 4 with [`SHAPE`] (the development set, 3 / 4 / 5 / 8:
 /// 80.9 / 83.2 / 82.6 / 82.7 %): the shape rule takes from E♭ major's right hand the
 /// 2 1 2 3 1 that had kept its thumb on G, and at 3 the search then went back to the
 /// network's 1 2 3 1 on E♭.
@@ -192,7 +191,8 @@ pub const BEYOND_THE_HAND: f64 = 5.0;
 /// octaves, without it, the network's habits drifted the left hand a note off for whole runs
 /// (G7's 5 4 2 1 4 3 2 1 …, then two crossings running at the top, 4 3 1 2 1; F♯ major's
 /// 4 3 2 1 4 3 2 1 4 2 1 2 1). Chosen on the development set among 1.5, 3 and 5 (94.5, 94.6,
-/// 94.6 %; its arpeggios over four octaves 99.6 % at each): the smallest that holds.
+/// 94.6 %; its arpeggios over four octaves 99.6 % at each), before the thumb's rules of the
+/// eighth round: the smallest that holds.
 pub const OFF_THE_OCTAVE: f64 = 3.0;
 
 /// What a finger other than the chromatic scale's costs on a note of one ([`Line::chromatic`],
