@@ -406,9 +406,13 @@ fn chromatic_finger(hand: Hand, line: &Line) -> Finger {
 /// step of the figure).
 fn among_leaps(recent: &[(&PlanNote, Finger)], note: &PlanNote) -> bool {
     let line = recent.iter().map(|&(n, _)| n).chain([note]);
-    line.clone().zip(line.skip(1)).any(|(a, b)| {
-        !planner::struck_together(a, b) && planner::semitones(a.key, b.key) >= LEAP_SEMITONES
-    })
+    line.clone().zip(line.skip(1)).any(|(a, b)| is_leap(a, b))
+}
+
+/// Whether `a` to `b` is a step of a figure of leaps: [`LEAP_SEMITONES`] or more, and not a
+/// chord's two notes.
+fn is_leap(a: &PlanNote, b: &PlanNote) -> bool {
+    !planner::struck_together(a, b) && planner::semitones(a.key, b.key) >= LEAP_SEMITONES
 }
 
 /// Whether `finger` on the line's note puts the thumb on a black key without crossing where an
@@ -440,11 +444,9 @@ fn thumb_on_a_black_key(hand: Hand, before: &Before, line: &Line, finger: Finger
 /// out of it, so that a run's first note is one too.
 fn in_a_run_of_leaps(line: &Line, i: usize) -> bool {
     let steps = i.saturating_sub(argnn::RECENT)..(line.len() - 1).min(i + argnn::RECENT);
-    let leap = steps.into_iter().any(|a| {
-        let (from, to) = (line.at(a), line.at(a + 1));
-        !planner::struck_together(from, to)
-            && planner::semitones(from.key, to.key) >= LEAP_SEMITONES
-    });
+    let leap = steps
+        .into_iter()
+        .any(|a| is_leap(line.at(a), line.at(a + 1)));
     leap && line.travels(i)
 }
 

@@ -48,6 +48,17 @@ fn arpeggio_over(octaves: i64, root: i64, chord: &[i64]) -> Vec<PlanNote> {
     line(up.into_iter().chain(down))
 }
 
+/// `notes` played `semitones` lower, at the same times: a left hand's line under a right's.
+fn lower(notes: &[PlanNote], semitones: i64) -> Vec<PlanNote> {
+    notes
+        .iter()
+        .map(|n| PlanNote {
+            key: Key::from_midi(i64::from(n.key.midi()) - semitones).unwrap(),
+            ..*n
+        })
+        .collect()
+}
+
 /// `notes` with every one from the `from`-th on `by_s` seconds later: a rest before it.
 fn later_from(notes: &[PlanNote], from: usize, by_s: f64) -> Vec<PlanNote> {
     notes
@@ -179,13 +190,7 @@ fn a_four_note_figure_crosses_once_each_way() {
     // crossing each way (1 2 3 4 1 2 3 4 5 right, 5 4 3 2 1 4 3 2 1 left, and back) — two in
     // all; with three notes to a position the hand crosses more often.
     let right = arpeggio(60, &[0, 4, 7, 10]);
-    let left: Vec<PlanNote> = right
-        .iter()
-        .map(|n| PlanNote {
-            key: Key::from_midi(i64::from(n.key.midi()) - 24).unwrap(),
-            ..*n
-        })
-        .collect();
+    let left = lower(&right, 24);
     for (hand, notes) in [(Hand::Right, &right), (Hand::Left, &left)] {
         let auto = finger(Method::Auto, hand, notes);
         assert_eq!(crossings(hand, notes, &auto), 2, "{hand:?}: {auto:?}");
@@ -750,13 +755,7 @@ fn every_arpeggio_in_every_key_keeps_to_the_methods_ways() {
                 let mut shape: Vec<i64> = chord.iter().map(|c| (c - bass).rem_euclid(12)).collect();
                 shape.sort();
                 let right = arpeggio_over(4, root + bass, &shape);
-                let left: Vec<PlanNote> = right
-                    .iter()
-                    .map(|n| PlanNote {
-                        key: Key::from_midi(i64::from(n.key.midi()) - 12).unwrap(),
-                        ..*n
-                    })
-                    .collect();
+                let left = lower(&right, 12);
                 for (hand, notes) in [(Hand::Right, right), (Hand::Left, left)] {
                     hands += 1;
                     let fingers = auto.finger(hand, &notes).unwrap();
