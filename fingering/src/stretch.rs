@@ -20,8 +20,9 @@ const PLACING_NOTES: usize = 4;
 /// E). Fewer are a turn's or a leading note's (Für Elise's E D♯ E, a B C♯ D upbeat), which
 /// any finger plays.
 const CHROMATIC_STEPS: usize = 4;
-/// The notes of a broken chord's cell, which played twice running shows a hand standing over
-/// the chord ([`Line::broken_chords`]): an Alberti bass's C G E G.
+/// The notes of a broken chord's cell, which played twice running (an Alberti bass's C G E G)
+/// or turning back to its middle key (C E G E) shows a hand standing over the chord
+/// ([`Line::broken_chords`]).
 const CELL_NOTES: usize = 4;
 
 /// A hand's whole line around the note being priced, in the networks' order.
@@ -166,36 +167,82 @@ impl<'a> Line<'a> {
         self.joined(i, (from.offset_s - from.onset_s).max(pulse_s))
     }
 
-    /// The triads note `i` is played in as a broken chord with the hand standing over it: a
-    /// cell of [`CELL_NOTES`] notes played twice running through it (an Alberti bass's C G E G
-    /// C G E G), one note at a time with no break ([`Line::step`]), on three keys a third or
-    /// more apart and a fifth to an octave from the lowest to the highest, gives them, low to
-    /// high. A cell that is not repeated is not enough: between one pedal and the next the
-    /// Bach's pedal figures make such cells (G♯3 D♯3 G♯3 C4, then G♯3 C♯4), which the
-    /// hand does not play as a chord (charged, they moved 92 of its 810 notes; not charged,
-    /// a broken triad played once is left to the network: fingering/README.md).
+    /// The triads note `i` is played in as a broken chord with the hand standing over it, each
+    /// as its three keys low to high (a third or more apart, a fifth to an octave from the
+    /// lowest to the highest), from two kinds of cell of [`CELL_NOTES`] notes through it, one
+    /// note at a time with no break ([`Line::step`]):
+    ///
+    /// - a cell played twice running ([`Line::repeated_cell`]): an Alberti bass's C G E G
+    ///   C G E G;
+    /// - a cell that climbs (or falls) over the three keys and turns back to the middle one
+    ///   ([`Line::turned_cell`]): C E G E, the broken triads of the technique books, each
+    ///   played once as the hand moves from one inversion to the next.
+    ///
+    /// Other cells once are not enough: between one pedal and the next the Bach's pedal
+    /// figures make such cells (G♯3 D♯3 G♯3 C4, then G♯3 C♯4), which the hand does not play as
+    /// a chord (charged, they moved 92 of its 810 notes: fingering/README.md).
     pub(crate) fn broken_chords(&self, i: usize) -> impl Iterator<Item = [Key; 3]> + '_ {
-        let figure = 2 * CELL_NOTES;
-        let starts =
-            i.saturating_sub(figure - 1)..(i + 1).min((self.len() + 1).saturating_sub(figure));
-        starts.filter_map(move |start| {
-            let key = |k: usize| self.at(start + k).key;
-            // The keys first: most cells are not repeated, and the steps cost more to judge.
-            let repeated = (0..CELL_NOTES).all(|k| key(k) == key(CELL_NOTES + k));
-            if !repeated || !(start..start + figure - 1).all(|j| self.step(j).is_some()) {
-                return None;
-            }
-            let mut keys: [Key; CELL_NOTES] = std::array::from_fn(key);
-            keys.sort();
-            if keys.windows(2).filter(|pair| pair[0] != pair[1]).count() != 2 {
-                return None;
-            }
-            let (low, high) = (keys[0], keys[CELL_NOTES - 1]);
-            let middle = keys.into_iter().find(|&k| k != low && k != high)?;
-            let thirds =
-                planner::semitones(low, middle) >= 3 && planner::semitones(middle, high) >= 3;
-            (thirds && (7..=12).contains(&planner::semitones(low, high)))
-                .then_some([low, middle, high])
-        })
+        let cells = |notes: usize| {
+            i.saturating_sub(notes - 1)..(i + 1).min((self.len() + 1).saturating_sub(notes))
+        };
+        let repeated = cells(2 * CELL_NOTES).filter_map(|start| self.repeated_cell(start));
+        let turned = cells(CELL_NOTES).filter_map(|start| self.turned_cell(start));
+        repeated.chain(turned)
     }
+
+    /// The triad of the cell of [`CELL_NOTES`] notes from `start`, where the next cell repeats
+    /// it.
+    fn repeated_cell(&self, start: usize) -> Option<[Key; 3]> {
+        let key = |k: usize| self.at(start + k).key;
+        // The keys first: most cells are not repeated, and the steps cost more to judge.
+        let repeated = (0..CELL_NOTES).all(|k| key(k) == key(CELL_NOTES + k));
+        if !repeated || !(start..start + 2 * CELL_NOTES - 1).all(|j| self.step(j).is_some()) {
+            return None;
+        }
+        let mut keys: [Key; CELL_NOTES] = std::array::from_fn(key);
+        keys.sort();
+        if keys.windows(2).filter(|pair| pair[0] != pair[1]).count() != 2 {
+            return None;
+        }
+        let (low, high) = (keys[0], keys[CELL_NOTES - 1]);
+        let middle = keys.into_iter().find(|&k| k != low && k != high)?;
+        triad([low, middle, high])
+    }
+
+    /// The triad of the cell of [`CELL_NOTES`] notes from `start` where it climbs or falls over
+    /// three keys and turns back to the middle one (C E G E, G E C E), as a hand standing over
+    /// the chord plays it: the line comes to the cell from elsewhere, not on its way the same
+    /// direction (an arpeggio's top, C E G C E G C G E, is a run's turn), and the middle key
+    /// is no pedal sounding either side of the cell (the Bach's D♯5 F5 F♯5 D♯5 A♯4 D♯5 F♯5
+    /// D♯5 G♯5 D♯5 returns to its D♯5 every other note; the technique books' next cell starts
+    /// on one of the cell's keys or a new one: C E G E, E G C G, G C E C).
+    fn turned_cell(&self, start: usize) -> Option<[Key; 3]> {
+        let key = |k: usize| self.at(start + k).key;
+        let [first, middle, last] = [key(0), key(1), key(2)];
+        let one_way = (first < middle && middle < last) || (first > middle && middle > last);
+        if !one_way || key(3) != middle {
+            return None;
+        }
+        let into = start.checked_sub(1);
+        let pedal = [
+            into,
+            Some(start + CELL_NOTES + 1).filter(|&j| j < self.len()),
+        ]
+        .into_iter()
+        .flatten()
+        .any(|j| self.at(j).key == middle);
+        let on_its_way = into.is_some_and(|j| self.step(j) == self.step(start));
+        if pedal || on_its_way || !(start..start + CELL_NOTES - 1).all(|j| self.step(j).is_some()) {
+            return None;
+        }
+        triad([first.min(last), middle, first.max(last)])
+    }
+}
+
+/// `keys`, low to high, where they make a triad the hand stands over: a third or more apart, a
+/// fifth to an octave from the lowest to the highest.
+fn triad(keys: [Key; 3]) -> Option<[Key; 3]> {
+    let [low, middle, high] = keys;
+    let thirds = planner::semitones(low, middle) >= 3 && planner::semitones(middle, high) >= 3;
+    (thirds && (7..=12).contains(&planner::semitones(low, high))).then_some(keys)
 }

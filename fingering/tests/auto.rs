@@ -6,12 +6,14 @@
 //! crossing as seldom as the figure allows, the third or fourth finger the gap asks for, a
 //! first inversion crossed within the hand's reach, the left hand's fingering repeated every
 //! octave over four, a five-finger position played where the hand stands, a triad's fingers
-//! in every inversion, a chromatic scale's 1 3 1 3 and an Alberti bass's 5 1 3 1. And what the
+//! in every inversion, a chromatic scale's 1 3 1 3, an Alberti bass's 5 1 3 1 and a triad
+//! broken through its inversions, 1 3 5 3 1 2 5 2. And what the
 //! search charges for each of these — a crossing in an arpeggio and in a scale, the thumb
 //! under the index on a white key, the thumb on a black key in a run that travels, the wrong
 //! one of those two fingers, a finger beyond its reach of the position, a finger other than
 //! the one an octave before inside a run, the hand moved for nothing, a triad's wrong
-//! fingers, struck or broken, a finger not the chromatic scale's — each priced on its own.
+//! fingers, struck or broken (a cell repeated, or turned once), a finger not the chromatic
+//! scale's — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
@@ -262,14 +264,15 @@ fn the_thumb_passes_under_the_index_only_to_keep_off_a_black_key() {
     // The right hand's thumb under the index, E to G after C, in an arpeggio over two octaves:
     // a crossing, and a second one's worth for the index's, which the methods leave to the
     // third or fourth finger; from E♭ to G, the index on the black key, a crossing only
-    // (E♭ major's 2 1 2 4); in C E G E C, which does not travel, a crossing only.
+    // (E♭ major's 2 1 2 4); in C E G F E, which does not travel, a crossing only (in
+    // C E G E C, a broken triad, the thumb on G is the triad's wrong finger too).
     let cost = |notes: &[PlanNote], fingers: &[Finger]| cost_in_line(notes, fingers, Thumb);
     assert_eq!(
         cost(&arpeggio(60, &[0, 4, 7]), &[Thumb, Index]),
         2.0 * crossing
     );
     assert_eq!(cost(&arpeggio(51, &[0, 4, 7]), &[Index]), crossing);
-    assert_eq!(cost(&line([60, 64, 67, 64, 60]), &[Thumb, Index]), crossing);
+    assert_eq!(cost(&line([60, 64, 67, 65, 64]), &[Thumb, Index]), crossing);
     // C minor over four octaves in the left hand, 5 4 2 1 4 2 1 … with the thumb on C: without
     // the index's charge `auto` went a third off for the whole run (4 2 1 3 2 1 …, the thumb on
     // G); ArGNN alone plays 5 3 2 1 3 2 1.
@@ -681,7 +684,7 @@ fn an_alberti_bass_is_played_where_the_hand_stands() {
 }
 
 #[test]
-fn a_broken_chord_is_charged_only_where_its_cell_is_played_twice() {
+fn a_broken_chord_is_charged_where_its_cell_is_repeated_or_turned_not_in_other_figures() {
     use Finger::{Index, Middle, Pinky, Thumb};
     // C G E G C G E G in the right hand: E, the third note, wants the third finger (a third
     // below the little finger's G); the index there is charged.
@@ -701,6 +704,43 @@ fn a_broken_chord_is_charged_only_where_its_cell_is_played_twice() {
         cost_in_line(&alberti, &fingers, Middle),
         cost_in_line(&once, &fingers, Middle)
     );
+
+    // E G C and back to G, once, the hand come from C E G E (1 3 5 3): G, the middle key a
+    // fourth below the little finger's C, wants the index, and the third finger there is
+    // charged (the eighth note, after 1 2 5).
+    let middle_over_index = |notes: &[PlanNote], fingers: &[Finger]| {
+        cost_in_line(notes, fingers, Middle) - cost_in_line(notes, fingers, Index)
+    };
+    let turned = line([60, 64, 67, 64, 64, 67, 72, 67, 67, 72, 76, 72]);
+    let from_c_e_g_e = [Thumb, Middle, Pinky, Middle, Thumb, Index, Pinky];
+    assert_eq!(middle_over_index(&turned, &from_c_e_g_e), method::SHAPE);
+    // The same four notes where G is a pedal the line returns to every other note
+    // (G E G C G E G): no chord the hand stands over, nothing charged. (An arpeggio's top,
+    // C E G C E G C G E, where the run comes up to the cell, is not one either: the arpeggios'
+    // tests above hold it.)
+    let pedal = line([67, 64, 67, 72, 67, 76, 67]);
+    assert_eq!(
+        middle_over_index(&pedal, &[Index, Thumb, Index, Pinky]),
+        0.0
+    );
+}
+
+#[test]
+fn broken_triads_through_their_inversions_take_the_triads_fingers() {
+    // C major's triad broken (low, middle, high, middle) in root position, both inversions and
+    // the octave, up and back, as the technique books set it: each cell once, the right hand
+    // 1 3 5 3 on root positions and second inversions, 1 2 5 2 on first inversions, the
+    // triads' fingers (a fourth below the little finger, the index). ArGNN alone does not.
+    let positions = [[0, 4, 7], [4, 7, 12], [7, 12, 16], [12, 16, 19]];
+    let taught = [[1, 3, 5, 3], [1, 2, 5, 2], [1, 3, 5, 3], [1, 3, 5, 3]];
+    let order = [0, 1, 2, 3, 2, 1, 0];
+    let pitches = order
+        .iter()
+        .flat_map(|&k| [0, 1, 2, 1].map(|i| 60 + positions[k][i]));
+    let notes = line(pitches.chain([60]));
+    let expected: Vec<u8> = order.iter().flat_map(|&k| taught[k]).chain([1]).collect();
+    assert_eq!(numbers(Method::Auto, Hand::Right, &notes), expected);
+    assert_ne!(numbers(Method::Argnn, Hand::Right, &notes), expected);
 }
 
 /// What a fingering of an arpeggio's run does that no piano method does, counted: the thumb
