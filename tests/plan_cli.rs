@@ -158,6 +158,43 @@ fn auto_keeps_its_fingering_over_runs_twice_as_long() {
 }
 
 #[test]
+fn auto_fingers_exercises_put_in_one_file_as_it_fingers_each_alone() {
+    // Sixteen of the development set's arpeggios, five files of them one after another
+    // (bench/fingering_dev/in_one_file/, each exercise's last note held four beats as
+    // Beringer's studies hold theirs): auto 98.5 % there, 98.9 % on the sixteen files alone;
+    // before it searched each exercise alone too, 71.4 %. ArGNN alone, carrying one exercise
+    // into the next, 36.9 % in one file, 62.7 % alone (fingering/README.md, the tenth round).
+    let dev = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
+    let mut together: Vec<PathBuf> = std::fs::read_dir(dev.join("in_one_file"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    together.sort();
+    assert_eq!(together.len(), 5);
+    let keys = "c_major c_major_inversion_1 c_major_inversion_2 a_minor a_minor_inversion_1 \
+                a_minor_inversion_2 g7 c7 d7 f7 eb_major ab_major db_major c_dim7 d_dim7 e_dim7";
+    let apart: Vec<PathBuf> = keys
+        .split_whitespace()
+        .map(|k| dev.join(format!("arpeggio_{k}.txt")))
+        .collect();
+    let one = plan(&together, &["--method", "auto", "--method", "argnn"]);
+    let alone = plan(&apart, &["--method", "auto", "--method", "argnn"]);
+    let rate = |v: &serde_json::Value, m: &str| v[m]["overall"]["rate"].as_f64().unwrap();
+    assert_eq!(one["auto"]["overall"]["notes"], 472);
+    assert_eq!(alone["auto"]["overall"]["notes"], 472);
+    let (in_one, apart) = (rate(&one, "auto"), rate(&alone, "auto"));
+    assert!(
+        in_one >= apart - 0.01,
+        "in one file {in_one}, apart {apart}"
+    );
+    // The network alone does carry one exercise into the next, so the test can fail.
+    assert!(
+        rate(&one, "argnn") < rate(&alone, "argnn") - 0.2,
+        "{one} {alone}"
+    );
+}
+
+#[test]
 fn the_methods_are_reported_side_by_side() {
     let files = &beringer()[..2];
     let args: Vec<String> = [

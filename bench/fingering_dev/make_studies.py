@@ -86,6 +86,36 @@ def main():
     longer.mkdir(exist_ok=True)
     first_arpeggios(longer, 4)
     more_arpeggios(longer, 4)
+    # Not part of the set either: some of its arpeggios several to a file, as study files put
+    # their exercises (fingering/README.md, the tenth round).
+    in_one_file(out, out / "in_one_file")
+
+
+def in_one_file(src, out):
+    """The set's arpeggio files in five groups, each group's one after another in one file as
+    Beringer's studies put their exercises: each exercise's last note held four beats (0.5 s),
+    the next starting as it ends; the notes and fingers are the files'."""
+    groups = {
+        "c_major_and_inversions": ["c_major", "c_major_inversion_1", "c_major_inversion_2"],
+        "a_minor_and_inversions": ["a_minor", "a_minor_inversion_1", "a_minor_inversion_2"],
+        "dominant_sevenths": ["g7", "c7", "d7", "f7"],
+        "black_key_majors": ["eb_major", "ab_major", "db_major"],
+        "diminished_sevenths": ["c_dim7", "d_dim7", "e_dim7"],
+    }
+    out.mkdir(exist_ok=True)
+    for group, keys in groups.items():
+        lines, k, start = ["//Version: PianoFingering_v170101"], 0, 0.0
+        for key in keys:
+            rows = [line.split("\t") for line in (src / f"arpeggio_{key}.txt").read_text().splitlines()
+                    if not line.startswith("//")]
+            last = max(float(r[1]) for r in rows)
+            for _, on, off, *rest in rows:
+                on = float(on)
+                off = on + 4 * STEP if on == last else float(off)
+                lines.append("\t".join([str(k), f"{start + on:.6f}", f"{start + off:.6f}", *rest]))
+                k += 1
+            start += last + 4 * STEP
+        (out / f"{group}.txt").write_text("\n".join(lines) + "\n")
 
 
 def first_arpeggios(out, octaves):

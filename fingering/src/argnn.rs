@@ -184,17 +184,14 @@ impl ArGnn {
                 score: 1.0,
             }]);
         }
-        let mut order = onset_order(notes);
-        let groups = groups(&order.iter().map(|&i| notes[i]).collect::<Vec<_>>());
-        if judge.is_some() {
-            // Within each group (groups are runs of the onset order), lowest key first.
-            let mut start = 0;
-            while start < order.len() {
-                let end = start + groups[start..].partition_point(|&g| g == groups[start]);
-                order[start..end].sort_by_key(|&i| notes[i].key);
-                start = end;
+        let (order, groups) = match judge {
+            Some(_) => judged_order(notes),
+            None => {
+                let order = onset_order(notes);
+                let groups = groups(&order.iter().map(|&i| notes[i]).collect::<Vec<_>>());
+                (order, groups)
             }
-        }
+        };
         let sorted: Vec<PlanNote> = order.iter().map(|&i| notes[i]).collect();
         let pitches = match hand {
             Hand::Right => sorted.iter().map(reference_pitch).collect(),
@@ -212,24 +209,8 @@ impl ArGnn {
         };
         let beams = decode(networks, &codes, width, &context, &|k, classes, class| {
             let Some(cost) = judge else { return 0.0 };
-            let mut before = Before {
-                earlier: &sorted[..k],
-                later: &sorted[k + 1..],
-                ..Before::default()
-            };
-            for (&j, &c) in context[k].iter().zip(classes) {
-                let shown = (&sorted[j], finger(c));
-                // `context` kept the older notes only where they sound; the recent ones are
-                // there whether they sound or not.
-                let recent = j + RECENT >= k;
-                if recent {
-                    before.recent.push(shown);
-                }
-                if j + 1 < k && (!recent || crate::planner::is_held(&sorted[j], sorted[k].onset_s))
-                {
-                    before.sounding.push(shown);
-                }
-            }
+            let shown = classes.iter().map(|&c| finger(c));
+            let before = before(&sorted, k, context[k].iter().copied().zip(shown));
             cost(&before, &sorted[k], finger(class))
         })?;
         // Back to the order the notes were given.
@@ -247,6 +228,63 @@ impl ArGnn {
             })
             .collect())
     }
+}
+
+/// What `cost` charges along `fingers` (one per note of `notes`, in their order), each note
+/// shown what [`ArGnn::beam_weighed`]'s search shows it: the total the search weighed that
+/// fingering's probability by, in nats, to set one fingering of some notes against another.
+pub fn weighed_cost(notes: &[PlanNote], fingers: &[Finger], cost: &StepCost) -> f64 {
+    let (order, _) = judged_order(notes);
+    let sorted: Vec<PlanNote> = order.iter().map(|&i| notes[i]).collect();
+    let context = context(&sorted);
+    (0..sorted.len())
+        .map(|k| {
+            let shown = context[k].iter().map(|&j| (j, fingers[order[j]]));
+            cost(&before(&sorted, k, shown), &sorted[k], fingers[order[k]])
+        })
+        .sum()
+}
+
+/// The order a judged search takes `notes` in ([`ArGnn::beam_weighed`]), with each one's
+/// onset group: by onset, a chord's notes lowest first.
+fn judged_order(notes: &[PlanNote]) -> (Vec<usize>, Vec<usize>) {
+    let mut order = onset_order(notes);
+    let groups = groups(&order.iter().map(|&i| notes[i]).collect::<Vec<_>>());
+    // Within each group (groups are runs of the onset order), lowest key first.
+    let mut start = 0;
+    while start < order.len() {
+        let end = start + groups[start..].partition_point(|&g| g == groups[start]);
+        order[start..end].sort_by_key(|&i| notes[i].key);
+        start = end;
+    }
+    (order, groups)
+}
+
+/// What a [`StepCost`] is shown of note `k` of `sorted` (in the networks' order): `shown`,
+/// its [`context`] with the fingers the sequence gave them.
+fn before<'a>(
+    sorted: &'a [PlanNote],
+    k: usize,
+    shown: impl Iterator<Item = (usize, Finger)>,
+) -> Before<'a> {
+    let mut before = Before {
+        earlier: &sorted[..k],
+        later: &sorted[k + 1..],
+        ..Before::default()
+    };
+    for (j, finger) in shown {
+        let shown = (&sorted[j], finger);
+        // `context` kept the older notes only where they sound; the recent ones are there
+        // whether they sound or not.
+        let recent = j + RECENT >= k;
+        if recent {
+            before.recent.push(shown);
+        }
+        if j + 1 < k && (!recent || crate::planner::is_held(&sorted[j], sorted[k].onset_s)) {
+            before.sounding.push(shown);
+        }
+    }
+    before
 }
 
 /// Per note of `sorted` (in the networks' order), the earlier notes a [`StepCost`] is shown
@@ -588,6 +626,68 @@ mod tests {
         for p in 0..128 {
             assert_eq!(black(p), black(mirrored(&[p])[0]), "{p}");
         }
+    }
+
+    #[test]
+    fn a_fingering_is_weighed_as_the_search_weighed_it() {
+        use std::cell::RefCell;
+        // A bass held under a figure, and a chord given top note first: what the judge is
+        // shown of each note (its key and finger, the recent and sounding notes with theirs)
+        // along the search's own best sequence, and along the same fingering weighed after.
+        let note = |midi: i64, onset_s: f64, offset_s: f64| PlanNote {
+            key: data_schema::Key::from_midi(midi).unwrap(),
+            onset_s,
+            offset_s,
+        };
+        let notes = [
+            note(48, 0.0, 2.0),
+            note(64, 0.25, 0.5),
+            note(67, 0.5, 0.75),
+            note(72, 0.75, 1.0),
+            note(67, 1.0, 1.25),
+            note(76, 1.5, 2.0),
+            note(72, 1.5, 2.0),
+            note(64, 2.25, 2.5),
+        ];
+        type Shown = (u8, Finger, Vec<(u8, Finger)>, Vec<(u8, Finger)>);
+        let log: RefCell<Vec<Shown>> = RefCell::new(Vec::new());
+        let keys = |shown: &[(&PlanNote, Finger)]| -> Vec<(u8, Finger)> {
+            shown.iter().map(|(n, f)| (n.key.midi(), *f)).collect()
+        };
+        let judge = |before: &Before, note: &PlanNote, finger: Finger| {
+            let shown = (
+                note.key.midi(),
+                finger,
+                keys(&before.recent),
+                keys(&before.sounding),
+            );
+            log.borrow_mut().push(shown);
+            f64::from(finger.number()) * 0.1
+        };
+        let store = ModelStore::chosen(None);
+        let mut argnn = ArGnn::load(&store, Backend::Tract).unwrap();
+        let best = argnn.beam_weighed(Hand::Right, &notes, 1, &judge).unwrap();
+        let fingers = best[0].fingers.clone();
+        let searched = std::mem::take(&mut *log.borrow_mut());
+        let total = weighed_cost(&notes, &fingers, &judge);
+        let weighed = std::mem::take(&mut *log.borrow_mut());
+        let expected: f64 = fingers.iter().map(|f| f64::from(f.number()) * 0.1).sum();
+        assert!((total - expected).abs() < 1e-9);
+        // With one sequence kept, the search asks the five fingers of each note in turn, each
+        // shown that sequence: the call of the finger it kept is the one weighed after.
+        assert_eq!(searched.len(), 5 * notes.len());
+        assert_eq!(weighed.len(), notes.len());
+        for (asked, shown) in searched.chunks(5).zip(&weighed) {
+            assert!(asked.contains(shown), "{shown:?} not among {asked:?}");
+        }
+        // The held bass is shown to the notes over it, the chord's lower note before its upper.
+        assert!(
+            weighed
+                .iter()
+                .any(|(_, _, _, sounding)| sounding.iter().any(|s| s.0 == 48))
+        );
+        let order: Vec<u8> = weighed.iter().map(|w| w.0).collect();
+        assert_eq!(order, vec![48, 64, 67, 72, 67, 72, 76, 64]);
     }
 
     #[test]

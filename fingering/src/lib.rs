@@ -9,6 +9,7 @@
 #![deny(missing_docs)]
 
 pub mod argnn;
+mod exercise;
 pub mod hands;
 pub mod method;
 pub mod planner;

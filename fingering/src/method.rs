@@ -4,6 +4,7 @@
 
 use crate::Agreement;
 use crate::argnn::{self, ArGnn, Before};
+use crate::exercise;
 use crate::planner::{self, PlanNote};
 use crate::repair::{self, Repair};
 use crate::stretch::Line;
@@ -103,6 +104,14 @@ impl Fingerer for ArGnn {
 /// network decides what a pianist would choose, the hand vetoes what no pianist plays legato,
 /// and because the network is asked about the fingers the search keeps, a finger the hand
 /// changes changes the network's next guesses too.
+///
+/// Where a file puts a study's exercises one after another ([`exercise::exercises`]: a pause
+/// after the line came back to where it set out), each exercise is searched alone as well, and
+/// its own fingering taken where the hand pays less for it than for the whole search's: the
+/// network carries what it heard across the join (a first inversion after the root position
+/// fingered with the root position's 1 2 3), where alone it starts afresh; where the two cost
+/// the same, the whole search's stands (Beringer's second scale starts mid-key on the finger
+/// the first taught the network, 3 1 2 3 4 from E, where alone it starts on the thumb).
 ///
 /// Chosen on a development set of our own (`bench/fingering_dev/`: arpeggios of every kind,
 /// inversions, sevenths, Hanon's first exercise, chromatic scales, five-finger positions,
@@ -560,6 +569,33 @@ fn against_the_triad(
 
 impl Fingerer for Auto {
     fn finger(&mut self, hand: Hand, notes: &[PlanNote]) -> Result<Vec<Finger>, DataError> {
+        let mut fingers = self.searched(hand, notes)?;
+        let exercises = exercise::exercises(notes);
+        if exercises.len() < 2 {
+            return Ok(fingers);
+        }
+        let cost = |before: &Before, note: &PlanNote, finger: Finger| {
+            passage_cost(hand, before, note, finger)
+        };
+        for exercise in exercises {
+            let part: Vec<PlanNote> = exercise.iter().map(|&i| notes[i]).collect();
+            let in_context: Vec<Finger> = exercise.iter().map(|&i| fingers[i]).collect();
+            let alone = self.searched(hand, &part)?;
+            if argnn::weighed_cost(&part, &alone, &cost)
+                < argnn::weighed_cost(&part, &in_context, &cost)
+            {
+                for (&i, finger) in exercise.iter().zip(alone) {
+                    fingers[i] = finger;
+                }
+            }
+        }
+        Ok(fingers)
+    }
+}
+
+impl Auto {
+    /// The best fingering of `notes` by the networks' search weighed by [`passage_cost`].
+    fn searched(&mut self, hand: Hand, notes: &[PlanNote]) -> Result<Vec<Finger>, DataError> {
         let best = self
             .networks
             .beam_weighed(hand, notes, argnn::BEAM, &|before, note, finger| {

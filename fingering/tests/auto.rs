@@ -743,6 +743,47 @@ fn broken_triads_through_their_inversions_take_the_triads_fingers() {
     assert_ne!(numbers(Method::Argnn, Hand::Right, &notes), expected);
 }
 
+#[test]
+fn exercises_one_after_another_are_fingered_each_as_on_its_own() {
+    // C major's arpeggio over two octaves, then its first inversion, then its second, as a
+    // study file puts them: each ends on a note held four beats and the next starts right
+    // after. Each inversion takes the methods' fingering (right hand 1 2 3 1 2 3 5 on the root
+    // position, 1 2 4 1 2 4 5 on both inversions), as `auto` gives it each exercise on its
+    // own; ArGNN alone, hearing the root position before, fingers the inversions with its
+    // 1 2 3.
+    let held = |notes: Vec<PlanNote>| {
+        let mut notes = notes;
+        let last = notes.last_mut().unwrap();
+        last.offset_s = last.onset_s + 0.5;
+        notes
+    };
+    let exercises = [
+        held(arpeggio(60, &[0, 4, 7])),
+        held(arpeggio(64, &[0, 3, 8])),
+        held(arpeggio(67, &[0, 5, 9])),
+    ];
+    let mut study: Vec<PlanNote> = Vec::new();
+    for exercise in &exercises {
+        let from_s = study.last().map_or(0.0, |n| n.offset_s);
+        study.extend(later_from(exercise, 0, from_s));
+    }
+    let taught: Vec<u8> = [
+        [1, 2, 3, 1, 2, 3, 5],
+        [1, 2, 4, 1, 2, 4, 5],
+        [1, 2, 4, 1, 2, 4, 5],
+    ]
+    .iter()
+    .flat_map(|up| up.iter().chain(up.iter().rev().skip(1)).copied())
+    .collect();
+    assert_eq!(numbers(Method::Auto, Hand::Right, &study), taught);
+    let alone: Vec<u8> = exercises
+        .iter()
+        .flat_map(|e| numbers(Method::Auto, Hand::Right, e))
+        .collect();
+    assert_eq!(alone, taught);
+    assert_ne!(numbers(Method::Argnn, Hand::Right, &study), taught);
+}
+
 /// What a fingering of an arpeggio's run does that no piano method does, counted: the thumb
 /// on a black key where the figure has a white one, more crossings than one an octave each
 /// way, and an octave inside one run (neither note where it sets out or turns) fingered

@@ -1,0 +1,140 @@
+//! Where a study's exercises meet in one hand's line, so that `auto` can finger each afresh:
+//! study files put several exercises one after another (Beringer's scales: three, each ending
+//! on a note four times as long as the others where it began, the next starting right after),
+//! and ArGNN, carrying what it heard across the join, fingers the next exercise as the last
+//! (an arpeggio's first inversion after its root position with the root position's 1 2 3).
+
+use crate::argnn::CHORD_S;
+use crate::planner::PlanNote;
+
+/// How many of the line's recent steps (onset to onset, a chord one onset) set its pulse.
+const PULSE_STEPS: usize = 4;
+/// How many times the pulse a step must last to be a pause: the line stops for at least three
+/// of its beats (a held note or a rest), which a figure's own rhythm (a dotted note, a triplet
+/// against duplets) does not.
+const PAUSE_PULSES: f64 = 3.0;
+
+/// The notes of each exercise of `notes` (one hand's, in any order), as indices into them in
+/// onset order. A new one starts at a note where three things meet: the line pauses before it
+/// (the step from the previous onset lasts [`PAUSE_PULSES`] times the median of the
+/// [`PULSE_STEPS`] steps before it or more), nothing earlier still sounds (a bass held under
+/// a figure is the figure's), and the line before the pause came back to the key it set out
+/// from (an exercise's run up and back; a piece's phrase seldom ends where it began).
+pub(crate) fn exercises(notes: &[PlanNote]) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..notes.len()).collect();
+    order.sort_by(|&a, &b| notes[a].onset_s.total_cmp(&notes[b].onset_s));
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    let mut current: Vec<usize> = Vec::new();
+    // The current exercise's steps between onsets, its last onset and its latest key-up.
+    let mut steps: Vec<f64> = Vec::new();
+    let (mut onset, mut sounding_until) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for i in order {
+        let note = &notes[i];
+        let step = note.onset_s - onset;
+        if step >= CHORD_S {
+            let pause = steps.len() >= PULSE_STEPS
+                && step >= PAUSE_PULSES * median(&steps[steps.len() - PULSE_STEPS..]);
+            let came_back = current
+                .first()
+                .zip(current.last())
+                .is_some_and(|(&first, &last)| notes[first].key == notes[last].key);
+            if pause && came_back && note.onset_s >= sounding_until {
+                out.push(std::mem::take(&mut current));
+                steps.clear();
+            } else if onset.is_finite() {
+                steps.push(step);
+            }
+            onset = note.onset_s;
+        }
+        sounding_until = match current.is_empty() {
+            true => note.offset_s,
+            false => sounding_until.max(note.offset_s),
+        };
+        current.push(i);
+    }
+    if !current.is_empty() {
+        out.push(current);
+    }
+    out
+}
+
+/// The median of a few steps.
+fn median(steps: &[f64]) -> f64 {
+    let mut sorted = steps.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let middle = sorted.len() / 2;
+    if sorted.len().is_multiple_of(2) {
+        (sorted[middle - 1] + sorted[middle]) / 2.0
+    } else {
+        sorted[middle]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use data_schema::Key;
+
+    /// `(midi, onset, offset)` as plan notes.
+    fn notes(spec: &[(i64, f64, f64)]) -> Vec<PlanNote> {
+        spec.iter()
+            .map(|&(midi, onset_s, offset_s)| PlanNote {
+                key: Key::from_midi(midi).unwrap(),
+                onset_s,
+                offset_s,
+            })
+            .collect()
+    }
+
+    /// C E G C G E and back to C, from `at`, sixteenths at 120 a minute, the last note `last_s`
+    /// long.
+    fn up_and_back(at: f64, last_s: f64) -> Vec<(i64, f64, f64)> {
+        let keys = [60, 64, 67, 72, 67, 64, 60];
+        keys.iter()
+            .enumerate()
+            .map(|(k, &midi)| {
+                let onset = at + 0.125 * k as f64;
+                let long = if k + 1 == keys.len() { last_s } else { 0.125 };
+                (midi, onset, onset + long)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn exercises_part_where_a_held_last_note_or_a_rest_ends_a_run_back_home() {
+        // Ended on a note four beats long, the next exercise straight after: two.
+        let held = [up_and_back(0.0, 0.5), up_and_back(1.25, 0.125)].concat();
+        assert_eq!(exercises(&notes(&held)).len(), 2);
+        assert_eq!(exercises(&notes(&held))[1][0], 7);
+        // Ended on a sixteenth, a rest of three beats, the next: two.
+        let rested = [up_and_back(0.0, 0.125), up_and_back(1.125, 0.125)].concat();
+        assert_eq!(exercises(&notes(&rested)).len(), 2);
+        // No pause: one.
+        let joined = [up_and_back(0.0, 0.125), up_and_back(0.875, 0.125)].concat();
+        assert_eq!(exercises(&notes(&joined)).len(), 1);
+    }
+
+    #[test]
+    fn a_pause_away_from_home_or_under_a_held_bass_does_not_part_them() {
+        // The run pauses on G, not on the C it set out from: one.
+        let mut away = up_and_back(0.0, 0.125);
+        away.truncate(5);
+        away[4].2 = away[4].1 + 0.5;
+        away.extend(up_and_back(0.5 + away[4].1, 0.125));
+        assert_eq!(exercises(&notes(&away)).len(), 1);
+        // Home and held, but a bass from the second beat still sounds into the next: one.
+        let mut under = [up_and_back(0.0, 0.5), up_and_back(1.25, 0.125)].concat();
+        under.insert(2, (48, 0.25, 2.0));
+        assert_eq!(exercises(&notes(&under)).len(), 1);
+        // A dotted rhythm's long note is no pause (twice the pulse): one.
+        let dotted = notes(&[
+            (60, 0.0, 0.125),
+            (62, 0.125, 0.25),
+            (64, 0.25, 0.375),
+            (62, 0.375, 0.5),
+            (60, 0.5, 0.75),
+            (60, 0.75, 0.875),
+        ]);
+        assert_eq!(exercises(&dotted).len(), 1);
+    }
+}
