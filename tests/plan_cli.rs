@@ -74,7 +74,7 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
     // first exercise, chromatic scales and figures played in one place, with the fingerings
     // piano methods teach): the network alone matches 64.7 % of them, the planner 62.1 %, auto
-    // 98.4 % (fingering/README.md; before the broken triads played once, 94.7 %; before the
+    // 99.4 % (fingering/README.md; before the broken triads played once, 94.7 %; before the
     // seventh and eighth rounds, 92.6 %; before
     // the chromatic and Alberti rules, 80.2 %; before the rules of the hand's position, 74.1 %).
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
@@ -119,7 +119,7 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // Figures a hand plays without moving (five-finger positions, triads solid and broken,
     // Alberti bass): the network, used to scales, crosses its thumb under for nothing and
     // plays every inversion as the root position (61.9 %); auto keeps the hand in place
-    // (97.9 %; 91.9 % before the ninth round took up the broken triads played once).
+    // (99.6 %; 91.9 % before the ninth round took up the broken triads played once).
     let in_place = |m| part(m, &["five_finger_", "solid_", "broken_triads", "alberti_"]);
     assert_eq!(in_place("auto").1, 2976);
     let (auto, argnn) = (in_place("auto").0, in_place("argnn").0);

@@ -221,7 +221,8 @@ pub const NOT_CHROMATIC: f64 = 5.0;
 /// without room where the stretch of the line fits the hand), the chromatic scale's
 /// ([`NOT_CHROMATIC`], a finger other than its own in a run of semitones), a finger beyond
 /// its reach of the position's other keys ([`BEYOND_THE_HAND`]), a finger other than the one an
-/// octave before inside an arpeggio's run ([`OFF_THE_OCTAVE`]); against every
+/// octave before inside an arpeggio's run ([`OFF_THE_OCTAVE`]) — the planner's cost not asked
+/// where a key played again starts a broken triad ([`Line::turned_cell`]); against every
 /// earlier key still sounding, what the playability check counts ([`planner::holding_cost`]:
 /// its finger asked for a second key, or the two fingers beyond their practical span).
 pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger) -> f64 {
@@ -249,7 +250,15 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     let Some((previous, was)) = before.previous() else {
         return placed;
     };
-    let mut cost = placed + planner::passage_cost(hand, (was, previous), (finger, note));
+    // A key played again as a broken triad's first note ([`Line::turned_cell`]): the hand moves
+    // to stand over the triad in the note's time, and another finger on the key is that move
+    // (the left hand's C E G E, then E G C G, changes 3 to 5 on E), not the stretch between two
+    // fingers that the planner's table prices it as.
+    let moving_over_a_triad = previous.key == note.key && line.turned_cell(line.here()).is_some();
+    let mut cost = placed;
+    if !moving_over_a_triad {
+        cost += planner::passage_cost(hand, (was, previous), (finger, note));
+    }
     if planner::is_crossing(hand, (was, previous), (finger, note)) {
         // The thumb's key, and the other finger with its key.
         let (thumbs_key, (other, others_key)) = if finger == Finger::Thumb {

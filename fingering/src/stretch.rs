@@ -215,8 +215,12 @@ impl<'a> Line<'a> {
     /// direction (an arpeggio's top, C E G C E G C G E, is a run's turn), and the middle key
     /// is no pedal sounding either side of the cell (the Bach's D♯5 F5 F♯5 D♯5 A♯4 D♯5 F♯5
     /// D♯5 G♯5 D♯5 returns to its D♯5 every other note; the technique books' next cell starts
-    /// on one of the cell's keys or a new one: C E G E, E G C G, G C E C).
-    fn turned_cell(&self, start: usize) -> Option<[Key; 3]> {
+    /// on one of the cell's keys or a new one: C E G E, E G C G, G C E C). `None` where the
+    /// line has no cell's worth of notes from `start`.
+    pub(crate) fn turned_cell(&self, start: usize) -> Option<[Key; 3]> {
+        if start + CELL_NOTES > self.len() {
+            return None;
+        }
         let key = |k: usize| self.at(start + k).key;
         let [first, middle, last] = [key(0), key(1), key(2)];
         let one_way = (first < middle && middle < last) || (first > middle && middle > last);

@@ -723,24 +723,66 @@ fn a_broken_chord_is_charged_where_its_cell_is_repeated_or_turned_not_in_other_f
         middle_over_index(&pedal, &[Index, Thumb, Index, Pinky]),
         0.0
     );
+
+    // The left hand's C E G E (5 3 1 3), then E G C G: the little finger takes E again as the
+    // hand moves over the next triad, which costs nothing; where E G C D follows, no triad,
+    // the same change is the planner's stretch between the third finger and the little one.
+    let left = [Pinky, Middle, Thumb, Middle];
+    let change = |pitches: [i64; 8]| hand_cost_in_line(Hand::Left, &line(pitches), &left, Pinky);
+    assert_eq!(change([36, 40, 43, 40, 40, 43, 48, 43]), 0.0);
+    assert!(change([36, 40, 43, 40, 40, 43, 48, 50]) > 10.0);
+    // Near the line's end, too few notes for a cell: the planner's stretch, and no panic.
+    for end in 5..8 {
+        let notes = line([36, 40, 43, 40, 40, 43, 48, 43][..end].iter().copied());
+        assert!(
+            hand_cost_in_line(Hand::Left, &notes, &left, Pinky) > 10.0,
+            "{end}"
+        );
+    }
 }
 
 #[test]
 fn broken_triads_through_their_inversions_take_the_triads_fingers() {
     // C major's triad broken (low, middle, high, middle) in root position, both inversions and
-    // the octave, up and back, as the technique books set it: each cell once, the right hand
-    // 1 3 5 3 on root positions and second inversions, 1 2 5 2 on first inversions, the
-    // triads' fingers (a fourth below the little finger, the index). ArGNN alone does not.
+    // the octave, as the technique books set it: each cell once, the triads' fingers (the
+    // middle key a fourth from the little finger's, the index). The right hand up and back,
+    // 1 3 5 3 on root positions and second inversions, 1 2 5 2 on first inversions; the left
+    // hand up, two octaves lower, 5 3 1 3 on root positions and first inversions, 5 2 1 2 on
+    // the second inversion, changing from 3 to 5 on the key two cells share (E, then G, then
+    // C). ArGNN alone does neither.
     let positions = [[0, 4, 7], [4, 7, 12], [7, 12, 16], [12, 16, 19]];
-    let taught = [[1, 3, 5, 3], [1, 2, 5, 2], [1, 3, 5, 3], [1, 3, 5, 3]];
-    let order = [0, 1, 2, 3, 2, 1, 0];
-    let pitches = order
-        .iter()
-        .flat_map(|&k| [0, 1, 2, 1].map(|i| 60 + positions[k][i]));
-    let notes = line(pitches.chain([60]));
-    let expected: Vec<u8> = order.iter().flat_map(|&k| taught[k]).chain([1]).collect();
-    assert_eq!(numbers(Method::Auto, Hand::Right, &notes), expected);
-    assert_ne!(numbers(Method::Argnn, Hand::Right, &notes), expected);
+    let cells = |order: &[usize], last: i64, semitones_down: i64| {
+        let pitches = order
+            .iter()
+            .flat_map(|&k| [0, 1, 2, 1].map(|i| positions[k][i]));
+        line(pitches.chain([last]).map(|p| 60 + p - semitones_down))
+    };
+    let right = cells(&[0, 1, 2, 3, 2, 1, 0], 0, 0);
+    let left = cells(&[0, 1, 2, 3], 12, 24);
+    for (hand, notes, order, taught, last) in [
+        (
+            Hand::Right,
+            right,
+            &[0, 1, 2, 3, 2, 1, 0][..],
+            [[1, 3, 5, 3], [1, 2, 5, 2], [1, 3, 5, 3], [1, 3, 5, 3]],
+            1,
+        ),
+        (
+            Hand::Left,
+            left,
+            &[0, 1, 2, 3][..],
+            [[5, 3, 1, 3], [5, 3, 1, 3], [5, 2, 1, 2], [5, 3, 1, 3]],
+            5,
+        ),
+    ] {
+        let expected: Vec<u8> = order
+            .iter()
+            .flat_map(|&k| taught[k])
+            .chain([last])
+            .collect();
+        assert_eq!(numbers(Method::Auto, hand, &notes), expected, "{hand:?}");
+        assert_ne!(numbers(Method::Argnn, hand, &notes), expected, "{hand:?}");
+    }
 }
 
 #[test]
@@ -855,4 +897,39 @@ fn every_arpeggio_in_every_key_keeps_to_the_methods_ways() {
         alone_wrong > hands / 2,
         "ArGNN alone: {alone_wrong} of {hands}"
     );
+}
+
+#[test]
+fn any_line_is_fingered_whole_without_a_panic() {
+    // Lines no study has: 300 of them, seeded, 0 to 40 notes each, on few keys so that keys
+    // repeat, cells turn and pedals return at every place in the line (its very end too), with
+    // chords, rests and held notes among them. Every rule looks at notes either side of the
+    // one priced; none may look past the line's ends. Each gets a finger per note.
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = |below: u64| {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        (state >> 33) % below
+    };
+    let store = ModelStore::chosen(None);
+    let mut auto = Method::Auto.fingerer(&store, Backend::Tract).unwrap();
+    for _ in 0..300 {
+        let (mut notes, mut onset_s) = (Vec::new(), 0.0);
+        for _ in 0..next(41) {
+            let key = Key::from_midi(48 + 3 * next(6) as i64 + next(2) as i64).unwrap();
+            let length_s = [0.06, 0.125, 0.125, 0.5][next(4) as usize];
+            notes.push(PlanNote {
+                key,
+                onset_s,
+                offset_s: onset_s + length_s,
+            });
+            // Most notes follow the last; some are struck with it, some after a rest.
+            onset_s += [0.125, 0.125, 0.0, 0.375][next(4) as usize];
+        }
+        for hand in Hand::BOTH {
+            let (fingers, _) = auto.finger_playably(hand, &notes).unwrap();
+            assert_eq!(fingers.len(), notes.len());
+        }
+    }
 }
