@@ -589,10 +589,14 @@ impl Fingerer for Auto {
         for exercise in exercises {
             let part: Vec<PlanNote> = exercise.iter().map(|&i| notes[i]).collect();
             let in_context: Vec<Finger> = exercise.iter().map(|&i| fingers[i]).collect();
+            let paid = argnn::weighed_cost(&part, &in_context, &cost);
+            // Every charge is a cost (none is negative): where the hand pays nothing, no
+            // fingering alone can pay less, and the search alone is not needed.
+            if paid <= 0.0 {
+                continue;
+            }
             let alone = self.searched(hand, &part)?;
-            if argnn::weighed_cost(&part, &alone, &cost)
-                < argnn::weighed_cost(&part, &in_context, &cost)
-            {
+            if argnn::weighed_cost(&part, &alone, &cost) < paid {
                 for (&i, finger) in exercise.iter().zip(alone) {
                     fingers[i] = finger;
                 }
