@@ -5,10 +5,16 @@ use crate::common::{stderr, stdout, tipiano};
 use std::path::PathBuf;
 
 fn beringer() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/beringer");
+    pig_files("tests/fixtures/beringer")
+}
+
+/// The PIG files (`*.txt`) of the repository's folder `dir`, sorted.
+fn pig_files(dir: &str) -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(dir);
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
         .collect();
     files.sort();
     files
@@ -77,13 +83,7 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // 99.4 % (fingering/README.md; before the broken triads played once, 94.7 %; before the
     // seventh and eighth rounds, 92.6 %; before
     // the chromatic and Alberti rules, 80.2 %; before the rules of the hand's position, 74.1 %).
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    files.sort();
+    let files = pig_files("bench/fingering_dev");
     assert_eq!(files.len(), 54);
     let v = plan(
         &files,
@@ -135,11 +135,7 @@ fn auto_keeps_its_fingering_over_runs_twice_as_long() {
     // sevenths and of F♯ major); before the seventh round's rules, 85.7 % (fingering/README.md,
     // the seventh and eighth rounds).
     let dev = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
-    let mut long: Vec<PathBuf> = std::fs::read_dir(dev.join("four_octaves"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    long.sort();
+    let long = pig_files("bench/fingering_dev/four_octaves");
     assert_eq!(long.len(), 44);
     let short: Vec<PathBuf> = long
         .iter()
@@ -165,11 +161,7 @@ fn auto_fingers_exercises_put_in_one_file_as_it_fingers_each_alone() {
     // before it searched each exercise alone too, 71.4 %. ArGNN alone, carrying one exercise
     // into the next, 36.9 % in one file, 62.7 % alone (fingering/README.md, the tenth round).
     let dev = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");
-    let mut together: Vec<PathBuf> = std::fs::read_dir(dev.join("in_one_file"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    together.sort();
+    let together = pig_files("bench/fingering_dev/in_one_file");
     assert_eq!(together.len(), 5);
     let keys = "c_major c_major_inversion_1 c_major_inversion_2 a_minor a_minor_inversion_1 \
                 a_minor_inversion_2 g7 c7 d7 f7 eb_major ab_major db_major c_dim7 d_dim7 e_dim7";
