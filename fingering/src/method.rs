@@ -286,7 +286,7 @@ pub fn passage_cost(hand: Hand, before: &Before, note: &PlanNote, finger: Finger
     {
         cost += SHAPE;
     }
-    if beyond_the_hand(hand, &before.recent, note, finger) {
+    if beyond_the_hand(hand, &line, &before.recent, note, finger) {
         cost += BEYOND_THE_HAND;
     }
     for &(held, held_finger) in &before.sounding {
@@ -314,10 +314,10 @@ fn out_of_room(hand: Hand, line: &Line, finger: Finger) -> bool {
 
 /// Whether `finger` on `note` lies beyond its practical span ([`planner::spans`]) from a key
 /// another finger still stands on: going back over the `recent` notes as long as the hand has
-/// not moved — each joined to the next (not struck together, no rest as long as the earlier
-/// note), the fingers in the keys' order, no finger on two keys, no thumb. The left hand's
-/// 5 4 3 2 over A♭ C E♭ A♭ puts the little finger and the index an octave apart, two
-/// semitones beyond their reach, though each step on its own is within its two fingers'
+/// not moved — each joined to the next as the line's steps are ([`Line::step`]), the fingers
+/// in the keys' order, no finger on two keys, no thumb. The left hand's 5 4 3 2 over
+/// A♭ C E♭ A♭ puts the little finger and the index an octave apart, two semitones beyond their
+/// reach, though each step on its own is within its two fingers'
 /// (what the search returned for the black-key triads' arpeggios before; and the right hand's
 /// 1 2 3 4 over G B E G puts the index and the fourth finger a sixth apart, where the methods
 /// cross after the fourth finger, 1 2 4 1). The note just before is not judged here:
@@ -326,6 +326,7 @@ fn out_of_room(hand: Hand, line: &Line, finger: Finger) -> bool {
 /// judged it too moved real music: fingering/README.md).
 fn beyond_the_hand(
     hand: Hand,
+    line: &Line,
     recent: &[(&PlanNote, Finger)],
     note: &PlanNote,
     finger: Finger,
@@ -342,8 +343,11 @@ fn beyond_the_hand(
         let (next, next_finger) = later;
         let step = planner::interval(hand, earlier.key, next.key);
         let order = i32::from(next_finger.number()) - i32::from(earlier_finger.number());
-        let joined = !planner::struck_together(earlier, next)
-            && next.onset_s - earlier.offset_s < earlier.offset_s - earlier.onset_s;
+        // (A `before` showing recent notes beyond the line's earlier ones has no steps there.)
+        let joined = line
+            .here()
+            .checked_sub(back + 1)
+            .is_some_and(|i| line.step(i).is_some());
         let moved = placed[slot(earlier_finger)].is_some_and(|k| k != earlier.key);
         if earlier_finger == Finger::Thumb || !joined || moved || (order != 0 && step * order <= 0)
         {

@@ -57,15 +57,13 @@ impl<'a> Line<'a> {
     }
 
     /// Which way the line moves from note `i` to the next, where the two are one figure's
-    /// steps: not a chord's notes, and no rest between them as long as the first note (the
-    /// hand is free to move in it). `None` at a break or the line's end.
+    /// steps in its time ([`Line::in_time`]), however detached: a five-finger position, a run or
+    /// a broken chord's cell played staccato is fingered as it is legato. (Counted only where
+    /// no rest was as long as the note, a line played staccato lost these rules: `auto` gave
+    /// 76.0 % of the development set's notes their fingers, five-finger positions 52 %.)
+    /// `None` at a break or the line's end.
     pub(crate) fn step(&self, i: usize) -> Option<Ordering> {
-        if i + 1 >= self.len() {
-            return None;
-        }
-        let (from, to) = (self.at(i), self.at(i + 1));
-        self.joined(i, from.offset_s - from.onset_s)
-            .then(|| to.key.cmp(&from.key))
+        (i + 1 < self.len() && self.in_time(i)).then(|| self.at(i + 1).key.cmp(&self.at(i).key))
     }
 
     /// Whether notes `i` and `i + 1` are steps of one figure: not struck together, and the
@@ -156,9 +154,8 @@ impl<'a> Line<'a> {
     /// Whether the line goes on from note `i` to the next in the run's time: not struck
     /// together, and no rest between them longer than the first note or than the step before
     /// it. A performance's fast run has short notes whose rests are as long as they are (Für
-    /// Elise's chromatic descent: F6 44 ms, then 78 ms to E6), and the hand has no time there to
-    /// move as it could after a rest; [`Line::step`]'s stricter test is the stretch's, which
-    /// counted this way moved Mozart K. 265's trills (agreement with ArGNN 86.3 → 70.8 %).
+    /// Elise's chromatic descent: F6 44 ms, then 78 ms to E6), and a study played staccato
+    /// has them at every step; the hand has no time there to move as it could after a rest.
     fn in_time(&self, i: usize) -> bool {
         let from = self.at(i);
         let pulse_s = i
