@@ -5,7 +5,7 @@
 //! (an arpeggio's first inversion after its root position with the root position's 1 2 3).
 
 use crate::argnn::CHORD_S;
-use crate::planner::PlanNote;
+use crate::planner::{self, PlanNote};
 
 /// How many of the line's recent steps (onset to onset, a chord one onset) set its pulse.
 const PULSE_STEPS: usize = 4;
@@ -25,9 +25,9 @@ pub(crate) fn exercises(notes: &[PlanNote]) -> Vec<Vec<usize>> {
     order.sort_by(|&a, &b| notes[a].onset_s.total_cmp(&notes[b].onset_s));
     let mut out: Vec<Vec<usize>> = Vec::new();
     let mut current: Vec<usize> = Vec::new();
-    // The current exercise's steps between onsets, its last onset and its latest key-up.
+    // The current exercise's steps between onsets and its last onset.
     let mut steps: Vec<f64> = Vec::new();
-    let (mut onset, mut sounding_until) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut onset = f64::NEG_INFINITY;
     for i in order {
         let note = &notes[i];
         let step = note.onset_s - onset;
@@ -38,7 +38,7 @@ pub(crate) fn exercises(notes: &[PlanNote]) -> Vec<Vec<usize>> {
                 .first()
                 .zip(current.last())
                 .is_some_and(|(&first, &last)| notes[first].key == notes[last].key);
-            if pause && came_back && note.onset_s >= sounding_until {
+            if pause && came_back && !still_sounding(notes, &current, note) {
                 out.push(std::mem::take(&mut current));
                 steps.clear();
             } else if onset.is_finite() {
@@ -46,16 +46,29 @@ pub(crate) fn exercises(notes: &[PlanNote]) -> Vec<Vec<usize>> {
             }
             onset = note.onset_s;
         }
-        sounding_until = match current.is_empty() {
-            true => note.offset_s,
-            false => sounding_until.max(note.offset_s),
-        };
         current.push(i);
     }
     if !current.is_empty() {
         out.push(current);
     }
     out
+}
+
+/// Whether a note of `current` (an exercise so far, in onset order) still sounds as `next` is
+/// struck: held past it (beyond a key's lag, [`planner::is_held`]), and for the last notes
+/// struck, the exercise's held ending, longer than a legato overlap
+/// ([`planner::released_in_legato`]: a performance holds the last note into the next
+/// exercise's first).
+fn still_sounding(notes: &[PlanNote], current: &[usize], next: &PlanNote) -> bool {
+    let Some(&last) = current.last() else {
+        return false;
+    };
+    let last_onset = notes[last].onset_s;
+    current.iter().any(|&j| {
+        let note = &notes[j];
+        let ending = note.onset_s > last_onset - CHORD_S;
+        planner::is_held(note, next.onset_s) && !(ending && planner::released_in_legato(note, next))
+    })
 }
 
 /// The median of a few steps.
@@ -112,6 +125,16 @@ mod tests {
         // No pause: one.
         let joined = [up_and_back(0.0, 0.125), up_and_back(0.875, 0.125)].concat();
         assert_eq!(exercises(&notes(&joined)).len(), 1);
+    }
+
+    #[test]
+    fn a_last_note_held_into_the_next_exercise_in_legato_still_ends_it() {
+        // Played legato, the held C comes up 40 ms after the next exercise's first note: two.
+        let legato = [up_and_back(0.0, 0.54), up_and_back(1.25, 0.125)].concat();
+        assert_eq!(exercises(&notes(&legato)).len(), 2);
+        // Held on for more than half the pause (0.3 s of it): it sounds with the next, one.
+        let kept = [up_and_back(0.0, 0.8), up_and_back(1.25, 0.125)].concat();
+        assert_eq!(exercises(&notes(&kept)).len(), 1);
     }
 
     #[test]

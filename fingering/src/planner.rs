@@ -90,7 +90,7 @@ pub(crate) fn spans(lo: u8, hi: u8) -> [i32; 6] {
 /// every first inversion (C to E in 1 2 4 1). Parncutt's table, written for melodic fragments,
 /// calls both impractical (its thumb-under limits are 4 and 3 semitones); here they are 5 and
 /// 4. Only the thumb's passing reach differs; a chord and keys held together keep [`spans`].
-fn passing_spans(lo: u8, hi: u8) -> [i32; 6] {
+pub(crate) fn passing_spans(lo: u8, hi: u8) -> [i32; 6] {
     let mut table = spans(lo, hi);
     match (lo, hi) {
         (1, 3) => table[0] = -5,
@@ -634,6 +634,15 @@ fn triple_cost(hand: Hand, f: [u8; 3], k: [Key; 3]) -> f64 {
 /// shorter than that is the key coming up as the next goes down).
 pub(crate) fn is_held(note: &PlanNote, onset: f64) -> bool {
     note.offset_s > onset + 0.02
+}
+
+/// Whether `a`, struck before `later`, comes up as `later` goes down: released before half the
+/// step between their onsets is over. A performance's legato holds each key a little into the
+/// next (the right hand of our Für Elise: 17 % of its steps by more than 20 ms, a tenth by
+/// more than 34), and the hand meanwhile moves on as in passage work; a key held longer (a
+/// bass under a figure, a melody note kept down) is held with the next.
+pub(crate) fn released_in_legato(a: &PlanNote, later: &PlanNote) -> bool {
+    a.offset_s - later.onset_s < 0.5 * (later.onset_s - a.onset_s)
 }
 
 /// The fingers (and keys) still holding at group `g`'s onset, struck in the groups before it,

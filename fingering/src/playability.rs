@@ -3,9 +3,13 @@
 //!
 //! The reach is Parncutt et al.'s (1997) practical span for the finger pair (the planner's
 //! table, `MinPrac`..`MaxPrac`): beyond it a pianist would have to move the hand, which two
-//! keys held down at once do not allow.
+//! keys held down at once do not allow. A key that comes up in legato as the next goes down
+//! ([`crate::planner::released_in_legato`]) is passage work's step, with the thumb's passing
+//! reach under the hand (the planner's `passing_spans`).
 
-use crate::planner::{PlanNote, interval, is_held, spans};
+use crate::planner::{
+    PlanNote, interval, is_held, passing_spans, released_in_legato, spans, struck_together,
+};
 use data_schema::{Finger, Hand};
 
 /// What [`check`] found.
@@ -41,7 +45,7 @@ pub fn check(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Playability 
     };
     problems(hand, notes, fingers, |problem, _, _| match problem {
         Problem::FingerOnTwoKeys => out.finger_on_two_keys += 1,
-        Problem::BeyondReach => out.beyond_reach += 1,
+        Problem::BeyondReach { .. } => out.beyond_reach += 1,
     });
     out
 }
@@ -73,17 +77,18 @@ pub struct Stretch {
 pub fn stretches(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Vec<Stretch> {
     let mut out = Vec::new();
     problems(hand, notes, fingers, |problem, a, b| {
-        let Problem::BeyondReach = problem else {
+        let Problem::BeyondReach { semitones_beyond } = problem else {
             return;
         };
-        let (fa, fb) = (fingers[a].number(), fingers[b].number());
-        let (lo, hi) = if fa < fb { (a, b) } else { (b, a) };
-        let [min_prac, .., max_prac] = spans(fa.min(fb), fa.max(fb));
-        let span = interval(hand, notes[lo].key, notes[hi].key);
+        let (lo, hi) = if fingers[a].number() < fingers[b].number() {
+            (a, b)
+        } else {
+            (b, a)
+        };
         out.push(Stretch {
             notes: [lo, hi],
             onset_s: notes[a].onset_s.max(notes[b].onset_s),
-            semitones_beyond: (min_prac - span).max(span - max_prac),
+            semitones_beyond,
         });
     });
     out.sort_by(|x, y| x.onset_s.total_cmp(&y.onset_s));
@@ -93,7 +98,10 @@ pub fn stretches(hand: Hand, notes: &[PlanNote], fingers: &[Finger]) -> Vec<Stre
 /// What is wrong with a pair of notes sounding together.
 enum Problem {
     FingerOnTwoKeys,
-    BeyondReach,
+    /// The two keys lie this many semitones beyond their fingers' reach.
+    BeyondReach {
+        semitones_beyond: i32,
+    },
 }
 
 /// Calls `found` with every pair of notes (indices into `notes`) that sound together and that
@@ -111,9 +119,10 @@ fn problems(
         // 20 ms after the next strike is the key coming up as the next goes down (a finger
         // sliding off a black key to the white one beside it, the key's own lag), as the
         // planner counts it.
-        for &b in order[k + 1..]
+        for (n, &b) in order[k + 1..]
             .iter()
             .take_while(|&&b| is_held(&notes[a], notes[b].onset_s))
+            .enumerate()
         {
             let (fa, fb) = (fingers[a].number(), fingers[b].number());
             if fa == fb {
@@ -123,10 +132,18 @@ fn problems(
                 continue;
             }
             let (lo, hi) = if fa < fb { (a, b) } else { (b, a) };
-            let [min_prac, .., max_prac] = spans(fa.min(fb), fa.max(fb));
+            // The next note struck as `a`'s key comes up is passage work's step, with the
+            // thumb's passing reach (a root-position arpeggio's 3 to 1 a fourth up, played
+            // legato).
+            let legato = n == 0
+                && !struck_together(&notes[a], &notes[b])
+                && released_in_legato(&notes[a], &notes[b]);
+            let table = if legato { passing_spans } else { spans };
+            let [min_prac, .., max_prac] = table(fa.min(fb), fa.max(fb));
             let span = interval(hand, notes[lo].key, notes[hi].key);
             if span < min_prac || span > max_prac {
-                found(Problem::BeyondReach, a, b);
+                let semitones_beyond = (min_prac - span).max(span - max_prac);
+                found(Problem::BeyondReach { semitones_beyond }, a, b);
             }
         }
     }
@@ -178,6 +195,23 @@ mod tests {
         // Held 100 ms into the next note, it is.
         let held_on = [held(75, 0.0, 0.3), held(76, 0.2, 0.4)];
         assert_eq!(check(Hand::Right, &held_on, &pinky).finger_on_two_keys, 1);
+    }
+
+    #[test]
+    fn a_thumb_passing_under_in_legato_is_passage_work_not_two_keys_held() {
+        // C major's arpeggio: G4 under the third finger, then C5 a fourth above with the thumb
+        // passed under, G4 released 30 ms after the C5 is struck (a performance's legato):
+        // the thumb's passing reach (a fourth), playable.
+        let thumb_under = [Finger::Middle, Finger::Thumb];
+        let legato = [held(67, 0.0, 0.155), held(72, 0.125, 0.25)];
+        assert_eq!(check(Hand::Right, &legato, &thumb_under).beyond_reach, 0);
+        // G4 kept down under the C5 for most of its length: held together, a fourth beyond
+        // the thumb's reach under the third finger (a third, Parncutt's MinPrac of −4).
+        let kept = [held(67, 0.0, 0.2), held(72, 0.125, 0.25)];
+        assert_eq!(check(Hand::Right, &kept, &thumb_under).beyond_reach, 1);
+        // Nor does legato let one finger take the next key while its own is down.
+        let middles = [Finger::Middle, Finger::Middle];
+        assert_eq!(check(Hand::Right, &legato, &middles).finger_on_two_keys, 1);
     }
 
     #[test]

@@ -7,13 +7,13 @@
 //! first inversion crossed within the hand's reach, the left hand's fingering repeated every
 //! octave over four, a five-finger position played where the hand stands, a triad's fingers
 //! in every inversion, a chromatic scale's 1 3 1 3, an Alberti bass's 5 1 3 1 and a triad
-//! broken through its inversions, 1 3 5 3 1 2 5 2. And what the
-//! search charges for each of these — a crossing in an arpeggio and in a scale, the thumb
-//! under the index on a white key, the thumb on a black key in a run that travels, the wrong
-//! one of those two fingers, a finger beyond its reach of the position, a finger other than
-//! the one an octave before inside a run, the hand moved for nothing, a triad's wrong
-//! fingers, struck or broken (a cell repeated, or turned once), a finger not the chromatic
-//! scale's — each priced on its own.
+//! broken through its inversions, 1 3 5 3 1 2 5 2; four figures with the same fingers played
+//! staccato and legato. And what the search charges for each of these — a crossing in an
+//! arpeggio and in a scale, the thumb under the index on a white key, the thumb on a black key
+//! in a run that travels, the wrong one of those two fingers, a finger beyond its reach of the
+//! position, a finger other than the one an octave before inside a run, the hand moved for
+//! nothing, a triad's wrong fingers, struck or broken (a cell repeated, or turned once), a
+//! finger not the chromatic scale's — each priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
@@ -448,6 +448,80 @@ fn a_five_finger_position_is_played_where_the_hand_stands_whatever_the_keys() {
     }
 }
 
+/// `notes` each `length_s` long from its onset, at the same times: a [`line`] played staccato
+/// (shorter than its step of 0.125 s) or legato (each key held into the next).
+fn articulated(notes: &[PlanNote], length_s: f64) -> Vec<PlanNote> {
+    notes
+        .iter()
+        .map(|n| PlanNote {
+            offset_s: n.onset_s + length_s,
+            ..*n
+        })
+        .collect()
+}
+
+/// [`numbers`], made playable as every user of a method gets it
+/// ([`method::Fingerer::finger_playably`]).
+fn playable_numbers(method: Method, hand: Hand, notes: &[PlanNote]) -> Vec<u8> {
+    let store = ModelStore::chosen(None);
+    let mut fingerer = method.fingerer(&store, Backend::Tract).unwrap();
+    let (fingers, _) = fingerer.finger_playably(hand, notes).unwrap();
+    fingers.iter().map(|f| f.number()).collect()
+}
+
+#[test]
+fn a_figure_takes_the_same_fingers_staccato_legato_or_held_into_the_next() {
+    // Four right-hand figures with the fingering every method teaches, played with no gap
+    // between notes, then staccato (each note half its step: the rest as long as the note),
+    // then with each key held 30 ms into the next (a performance's legato): the same fingers
+    // every time, made playable as every user gets them. Before, staccato switched off the
+    // hand's rules (a rest as long as the note broke the line: the Alberti figure and the
+    // first inversion went wrong), and a key held into the next made the thumb passing under
+    // a stretch between two keys held together, which the repair undid (C major's
+    // arpeggio).
+    let steps = [0, 2, 4, 5, 7];
+    let degrees = [0, 1, 2, 3, 4, 3, 2, 1, 0, 1, 2, 3, 4, 3, 2, 1, 0];
+    let five_finger: Vec<i64> = degrees.iter().map(|&d| 61 + steps[d]).collect();
+    // C major's I IV I V I from C4, each chord's cell (low, high, middle, high) twice.
+    let alberti: Vec<i64> = [0, 5, 0, 7, 0]
+        .iter()
+        .flat_map(|root| [*root, root + 7, root + 4, root + 7].repeat(2))
+        .map(|d| 60 + d)
+        .collect();
+    let figures = [
+        // C♯ major's five-finger position up and back twice, the thumb on the tonic.
+        (
+            Hand::Right,
+            line(five_finger),
+            degrees.iter().map(|&d| d as u8 + 1).collect(),
+        ),
+        // That Alberti figure, 1 5 3 5.
+        (Hand::Right, line(alberti), [1, 5, 3, 5].repeat(10)),
+        // E minor's first inversion over two octaves from G3, 1 2 4 1 2 4 5 up and back.
+        (
+            Hand::Right,
+            arpeggio(55, &[0, 4, 9]),
+            vec![1, 2, 4, 1, 2, 4, 5, 4, 2, 1, 4, 2, 1],
+        ),
+        // C major's arpeggio over two octaves, 1 2 3 1 2 3 5 up and back.
+        (
+            Hand::Right,
+            arpeggio(60, &[0, 4, 7]),
+            vec![1, 2, 3, 1, 2, 3, 5, 3, 2, 1, 3, 2, 1],
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for (hand, notes, taught) in figures {
+        for length_s in [0.125, 0.0625, 0.155] {
+            let got = playable_numbers(Method::Auto, hand, &articulated(&notes, length_s));
+            if got != taught {
+                wrong.push((hand, length_s, got));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:?}");
+}
+
 /// What the search charges a right hand for `finger` on the note after those the `fingers`
 /// took, the whole line shown around it.
 fn cost_in_line(notes: &[PlanNote], fingers: &[Finger], finger: Finger) -> f64 {
@@ -818,6 +892,22 @@ fn exercises_one_after_another_are_fingered_each_as_on_its_own() {
     .flat_map(|up| up.iter().chain(up.iter().rev().skip(1)).copied())
     .collect();
     assert_eq!(numbers(Method::Auto, Hand::Right, &study), taught);
+    // Played legato, each key held 30 ms into the next within an exercise: the same. (Not
+    // the held last notes: the thumb ends one exercise and starts the next, and must let go
+    // of its key first.)
+    let legato: Vec<PlanNote> = study
+        .iter()
+        .map(|n| PlanNote {
+            offset_s: n.offset_s
+                + if n.offset_s - n.onset_s < 0.5 {
+                    0.03
+                } else {
+                    0.0
+                },
+            ..*n
+        })
+        .collect();
+    assert_eq!(playable_numbers(Method::Auto, Hand::Right, &legato), taught);
     let alone: Vec<u8> = exercises
         .iter()
         .flat_map(|e| numbers(Method::Auto, Hand::Right, e))
