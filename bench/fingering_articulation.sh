@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Whether the fingering methods hold when the development set's studies are played rather than
+# written (bench/fingering_dev/articulate.py: staccato, staccatissimo, legato overlaps, a
+# seeded performance's timing): the general match rate of the planner, ArGNN and auto, both
+# hands, on the 57 study files and on the five files of exercises one after another, as
+# written and as played. Our own generated studies, not expert fingerings of real music.
+#
+#   bench/fingering_articulation.sh
+#
+# Needs a release build (or TIPIANO=another build, to set two side by side) and python3
+# (standard library only).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+tipiano=${TIPIANO:-$here/../target/release/tipiano}
+python=${TIPIANO_PYTHON:-python3}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+dev="$here/fingering_dev"
+overall() {
+  "$tipiano" corpus plan --method planner --method argnn --method auto --pig "$@" --json |
+    "$python" -c '
+import json, sys
+report = json.load(sys.stdin)
+rates = [100 * report[m]["overall"]["rate"] for m in ("planner", "argnn", "auto")]
+print(" ".join(f"{r:.1f}" for r in rates))'
+}
+printf '%-16s %-22s %7s %7s %7s\n' played files planner argnn auto
+for kind in as-written staccato staccatissimo legato performed; do
+  studies=("$dev"/*.txt)
+  exercises=("$dev"/in_one_file/*.txt)
+  if [ "$kind" != as-written ]; then
+    "$python" "$dev/articulate.py" "$kind" "$work/$kind" "${studies[@]}"
+    "$python" "$dev/articulate.py" "$kind" "$work/$kind/in_one_file" "${exercises[@]}"
+    studies=("$work/$kind"/*.txt)
+    exercises=("$work/$kind"/in_one_file/*.txt)
+  fi
+  read -r p a u < <(overall "${studies[@]}")
+  printf '%-16s %-22s %7s %7s %7s\n' "$kind" "studies (4 818 notes)" "$p" "$a" "$u"
+  read -r p a u < <(overall "${exercises[@]}")
+  printf '%-16s %-22s %7s %7s %7s\n' "$kind" "in one file (472)" "$p" "$a" "$u"
+done
