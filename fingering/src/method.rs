@@ -587,9 +587,7 @@ impl Fingerer for Auto {
         if exercises.len() < 2 {
             return Ok(fingers);
         }
-        let cost = |before: &Before, note: &PlanNote, finger: Finger| {
-            passage_cost(hand, before, note, finger)
-        };
+        let cost = hand_costs(hand);
         for exercise in exercises {
             let part: Vec<PlanNote> = exercise.iter().map(|&i| notes[i]).collect();
             let in_context: Vec<Finger> = exercise.iter().map(|&i| fingers[i]).collect();
@@ -615,13 +613,17 @@ impl Auto {
     fn searched(&mut self, hand: Hand, notes: &[PlanNote]) -> Result<Vec<Finger>, DataError> {
         let best = self
             .networks
-            .beam_weighed(hand, notes, argnn::BEAM, &|before, note, finger| {
-                passage_cost(hand, before, note, finger)
-            })?
+            .beam_weighed(hand, notes, argnn::BEAM, &hand_costs(hand))?
             .into_iter()
             .next();
         Ok(best.map_or_else(Vec::new, |c| c.fingers))
     }
+}
+
+/// [`passage_cost`] for `hand`: what the search weighs each step by, and what an exercise's
+/// fingering is weighed by afterwards ([`argnn::weighed_cost`]).
+fn hand_costs(hand: Hand) -> impl Fn(&Before, &PlanNote, Finger) -> f64 {
+    move |before, note, finger| passage_cost(hand, before, note, finger)
 }
 
 /// A method's fingering of some notes against a reference's.
