@@ -13,13 +13,20 @@ const PULSE_STEPS: usize = 4;
 /// of its beats (a held note or a rest), which a figure's own rhythm (a dotted note, a triplet
 /// against duplets) does not.
 const PAUSE_PULSES: f64 = 3.0;
+/// How far, in semitones, an exercise's line must have travelled for its coming home to end it
+/// without a pause: two octaves, the shortest arpeggio or scale of the technique books. A
+/// piece's phrase seldom spans that and comes back to its first key at the end of its run (at
+/// two octaves nothing in Für Elise, Mozart K. 265 or the Bach moves; at one octave, 21 notes
+/// of Für Elise's right hand do).
+const AFAR_SEMITONES: usize = 24;
 
 /// The notes of each exercise of `notes` (one hand's, in any order), as indices into them in
-/// onset order. A new one starts at a note where three things meet: the line pauses before it
-/// (the step from the previous onset lasts [`PAUSE_PULSES`] times the median of the
-/// [`PULSE_STEPS`] steps before it or more), nothing earlier still sounds (a bass held under
-/// a figure is the figure's), and the line before the pause came back to the key it set out
-/// from (an exercise's run up and back; a piece's phrase seldom ends where it began).
+/// onset order. A new one starts at a note where three things meet: the line before it came
+/// back to the key it set out from (an exercise's run up and back; a piece's phrase seldom
+/// ends where it began); it pauses there (the step from the previous onset lasts
+/// [`PAUSE_PULSES`] times the median of the [`PULSE_STEPS`] steps before it or more) or came
+/// home from afar ([`came_home_from_afar`]: a study written without its exercises' held last
+/// notes); and nothing earlier still sounds (a bass held under a figure is the figure's).
 pub(crate) fn exercises(notes: &[PlanNote]) -> Vec<Vec<usize>> {
     let mut order: Vec<usize> = (0..notes.len()).collect();
     order.sort_by(|&a, &b| notes[a].onset_s.total_cmp(&notes[b].onset_s));
@@ -38,7 +45,8 @@ pub(crate) fn exercises(notes: &[PlanNote]) -> Vec<Vec<usize>> {
                 .first()
                 .zip(current.last())
                 .is_some_and(|(&first, &last)| notes[first].key == notes[last].key);
-            if pause && came_back && !still_sounding(notes, &current, note) {
+            let ends = came_back && (pause || came_home_from_afar(notes, &current));
+            if ends && !still_sounding(notes, &current, note) {
                 out.push(std::mem::take(&mut current));
                 steps.clear();
             } else if onset.is_finite() {
@@ -52,6 +60,21 @@ pub(crate) fn exercises(notes: &[PlanNote]) -> Vec<Vec<usize>> {
         out.push(current);
     }
     out
+}
+
+/// Whether the line of `current` (an exercise so far, back on its first key) spans
+/// [`AFAR_SEMITONES`] or more and its last key is its lowest or its highest: the run's far turn
+/// home, as C major's arpeggio over two octaves comes back down to its C (the next exercise
+/// may start anywhere: A minor's below it, C major's first inversion above).
+fn came_home_from_afar(notes: &[PlanNote], current: &[usize]) -> bool {
+    let keys = current.iter().map(|&j| notes[j].key);
+    let (Some(lowest), Some(highest), Some(&last)) =
+        (keys.clone().min(), keys.max(), current.last())
+    else {
+        return false;
+    };
+    let last = notes[last].key;
+    planner::semitones(lowest, highest) >= AFAR_SEMITONES && (last == lowest || last == highest)
 }
 
 /// Whether a note of `current` (an exercise so far, in onset order) still sounds as `next` is
@@ -125,6 +148,42 @@ mod tests {
         // No pause: one.
         let joined = [up_and_back(0.0, 0.125), up_and_back(0.875, 0.125)].concat();
         assert_eq!(exercises(&notes(&joined)).len(), 1);
+    }
+
+    #[test]
+    fn a_run_over_two_octaves_home_ends_an_exercise_without_a_pause() {
+        // C E G C E G C and back, over two octaves, then its first inversion straight after:
+        // two, where they meet.
+        let over_two = |at: f64, keys: &[i64]| -> Vec<(i64, f64, f64)> {
+            let up_and_back: Vec<i64> = keys
+                .iter()
+                .chain(keys.iter().rev().skip(1))
+                .copied()
+                .collect();
+            up_and_back
+                .iter()
+                .enumerate()
+                .map(|(k, &midi)| (midi, at + 0.125 * k as f64, at + 0.125 * (k + 1) as f64))
+                .collect()
+        };
+        let root = over_two(0.0, &[60, 64, 67, 72, 76, 79, 84]);
+        let joined = [root.clone(), over_two(1.625, &[64, 67, 72, 76, 79, 84, 88])].concat();
+        let found = exercises(&notes(&joined));
+        assert_eq!(found.len(), 2);
+        assert_eq!(found[1][0], root.len());
+        // Back on its first key over two octaves, but not at the run's far turn (the line went
+        // below it first): one. (From an octave away it is one too:
+        // `exercises_part_where_a_held_last_note_or_a_rest_ends_a_run_back_home`'s last.)
+        let sixteenths = |keys: &[i64]| -> Vec<PlanNote> {
+            let timed: Vec<(i64, f64, f64)> = keys
+                .iter()
+                .enumerate()
+                .map(|(k, &midi)| (midi, 0.125 * k as f64, 0.125 * (k + 1) as f64))
+                .collect();
+            notes(&timed)
+        };
+        let through = sixteenths(&[60, 55, 60, 72, 84, 72, 60, 64, 67]);
+        assert_eq!(exercises(&through).len(), 1);
     }
 
     #[test]

@@ -863,10 +863,10 @@ fn broken_triads_through_their_inversions_take_the_triads_fingers() {
 fn exercises_one_after_another_are_fingered_each_as_on_its_own() {
     // C major's arpeggio over two octaves, then its first inversion, then its second, as a
     // study file puts them: each ends on a note held four beats and the next starts right
-    // after. Each inversion takes the methods' fingering (right hand 1 2 3 1 2 3 5 on the root
-    // position, 1 2 4 1 2 4 5 on both inversions), as `auto` gives it each exercise on its
-    // own; ArGNN alone, hearing the root position before, fingers the inversions with its
-    // 1 2 3.
+    // after (and, below, with no held note between them). Each inversion takes the methods'
+    // fingering (right hand 1 2 3 1 2 3 5 on the root position, 1 2 4 1 2 4 5 on both
+    // inversions), as `auto` gives it each exercise on its own; ArGNN alone, hearing the root
+    // position before, fingers the inversions with its 1 2 3.
     let held = |notes: Vec<PlanNote>| {
         let mut notes = notes;
         let last = notes.last_mut().unwrap();
@@ -908,6 +908,20 @@ fn exercises_one_after_another_are_fingered_each_as_on_its_own() {
         })
         .collect();
     assert_eq!(playable_numbers(Method::Auto, Hand::Right, &legato), taught);
+    // Written without the held last notes, the next exercise on the next sixteenth: the same,
+    // each run over two octaves coming home to its first key.
+    let joined: Vec<PlanNote> = [
+        arpeggio(60, &[0, 4, 7]),
+        arpeggio(64, &[0, 3, 8]),
+        arpeggio(67, &[0, 5, 9]),
+    ]
+    .iter()
+    .fold(Vec::new(), |mut study, exercise| {
+        let from_s = study.last().map_or(0.0, |n: &PlanNote| n.offset_s);
+        study.extend(later_from(exercise, 0, from_s));
+        study
+    });
+    assert_eq!(numbers(Method::Auto, Hand::Right, &joined), taught);
     let alone: Vec<u8> = exercises
         .iter()
         .flat_map(|e| numbers(Method::Auto, Hand::Right, e))
