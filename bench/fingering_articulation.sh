@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Whether the fingering methods hold when the development set's studies are played rather than
 # written (bench/fingering_dev/articulate.py: staccato, staccatissimo, legato overlaps, a
-# seeded performance's timing): the general match rate of the planner, ArGNN and auto, both
-# hands, on the 57 study files and on the five files of exercises one after another, as
-# written and as played. Our own generated studies, not expert fingerings of real music.
+# seeded performance's timing, exercises joined without their held endings): the general match
+# rate of the planner, ArGNN and auto, both hands, on the 57 study files and on the five files
+# of exercises one after another, as written and as played. Our own generated studies, not
+# expert fingerings of real music.
 #
 #   bench/fingering_articulation.sh
 #
@@ -25,7 +26,7 @@ rates = [100 * report[m]["overall"]["rate"] for m in ("planner", "argnn", "auto"
 print(" ".join(f"{r:.1f}" for r in rates))'
 }
 printf '%-16s %-22s %7s %7s %7s\n' played files planner argnn auto
-for kind in as-written staccato staccatissimo legato performed; do
+for kind in as-written staccato staccatissimo legato performed joined; do
   studies=("$dev"/*.txt)
   exercises=("$dev"/in_one_file/*.txt)
   if [ "$kind" != as-written ]; then
@@ -34,8 +35,12 @@ for kind in as-written staccato staccatissimo legato performed; do
     studies=("$work/$kind"/*.txt)
     exercises=("$work/$kind"/in_one_file/*.txt)
   fi
-  read -r p a u < <(overall "${studies[@]}")
-  printf '%-16s %-22s %7s %7s %7s\n' "$kind" "studies (4 818 notes)" "$p" "$a" "$u"
+  # (`joined` is for the files of several exercises: the studies' only long notes are the
+  # solid triads' chords, which it would turn into a faster figure.)
+  if [ "$kind" != joined ]; then
+    read -r p a u < <(overall "${studies[@]}")
+    printf '%-16s %-22s %7s %7s %7s\n' "$kind" "studies (4 818 notes)" "$p" "$a" "$u"
+  fi
   read -r p a u < <(overall "${exercises[@]}")
   printf '%-16s %-22s %7s %7s %7s\n' "$kind" "in one file (472)" "$p" "$a" "$u"
 done

@@ -8,7 +8,10 @@ KIND is one of
 - `staccatissimo`: every note a quarter as long;
 - `legato`: every key held 30 ms into the next (a performance's legato overlap);
 - `performed`: onsets drifting with a slow rubato (±50 ms over seconds) and each note ±8 ms
-  off it, each release 20 ms early to 40 ms late (seeded, so the same files every time).
+  off it, each release 20 ms early to 40 ms late (seeded, so the same files every time);
+- `joined`: every note longer than 0.3 s (an exercise's held last note) as short as the
+  others (0.125 s), and everything after it that much earlier: exercises one after another
+  with no pause between them (for the files of several exercises).
 
 Notes, hands and fingers are the files' own; only onsets and offsets change. Standard library
 only; MIT OR Apache-2.0.
@@ -39,7 +42,19 @@ def write(path, rows):
     Path(path).write_text("\n".join(lines) + "\n")
 
 
+def joined(rows):
+    """`rows` with every held note cut to a sixteenth and the rest moved up behind it."""
+    held = sorted({r[1] for r in rows if r[2] - r[1] > 0.3})
+
+    def earlier(t):
+        return t - 0.375 * sum(1 for h in held if t > h + 1e-9)
+
+    return [[r[0], earlier(r[1]), earlier(r[1]) + min(r[2] - r[1], 0.125)] + r[3:] for r in rows]
+
+
 def played(rows, kind, rng):
+    if kind == "joined":
+        return joined(rows)
     out = []
     for r in rows:
         on, off = r[1], r[2]
