@@ -186,11 +186,7 @@ impl ArGnn {
         }
         let (order, groups) = match judge {
             Some(_) => judged_order(notes),
-            None => {
-                let order = onset_order(notes);
-                let groups = groups(&order.iter().map(|&i| notes[i]).collect::<Vec<_>>());
-                (order, groups)
-            }
+            None => grouped_order(notes),
         };
         let sorted: Vec<PlanNote> = order.iter().map(|&i| notes[i]).collect();
         let pitches = match hand {
@@ -245,11 +241,17 @@ pub fn weighed_cost(notes: &[PlanNote], fingers: &[Finger], cost: &StepCost) -> 
         .sum()
 }
 
+/// The networks' order of `notes` ([`onset_order`]), with each one's onset group.
+fn grouped_order(notes: &[PlanNote]) -> (Vec<usize>, Vec<usize>) {
+    let order = onset_order(notes);
+    let groups = groups(&order.iter().map(|&i| notes[i]).collect::<Vec<_>>());
+    (order, groups)
+}
+
 /// The order a judged search takes `notes` in ([`ArGnn::beam_weighed`]), with each one's
 /// onset group: by onset, a chord's notes lowest first.
 fn judged_order(notes: &[PlanNote]) -> (Vec<usize>, Vec<usize>) {
-    let mut order = onset_order(notes);
-    let groups = groups(&order.iter().map(|&i| notes[i]).collect::<Vec<_>>());
+    let (mut order, groups) = grouped_order(notes);
     // Within each group (groups are runs of the onset order), lowest key first.
     let mut start = 0;
     while start < order.len() {

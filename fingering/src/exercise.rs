@@ -122,18 +122,21 @@ mod tests {
             .collect()
     }
 
+    /// `keys` one after another from `at`, sixteenths at 120 a minute.
+    fn sixteenths(at: f64, keys: &[i64]) -> Vec<(i64, f64, f64)> {
+        keys.iter()
+            .enumerate()
+            .map(|(k, &midi)| (midi, at + 0.125 * k as f64, at + 0.125 * (k + 1) as f64))
+            .collect()
+    }
+
     /// C E G C G E and back to C, from `at`, sixteenths at 120 a minute, the last note `last_s`
     /// long.
     fn up_and_back(at: f64, last_s: f64) -> Vec<(i64, f64, f64)> {
-        let keys = [60, 64, 67, 72, 67, 64, 60];
-        keys.iter()
-            .enumerate()
-            .map(|(k, &midi)| {
-                let onset = at + 0.125 * k as f64;
-                let long = if k + 1 == keys.len() { last_s } else { 0.125 };
-                (midi, onset, onset + long)
-            })
-            .collect()
+        let mut notes = sixteenths(at, &[60, 64, 67, 72, 67, 64, 60]);
+        let last = notes.last_mut().expect("seven notes");
+        last.2 = last.1 + last_s;
+        notes
     }
 
     #[test]
@@ -154,17 +157,13 @@ mod tests {
     fn a_run_over_two_octaves_home_ends_an_exercise_without_a_pause() {
         // C E G C E G C and back, over two octaves, then its first inversion straight after:
         // two, where they meet.
-        let over_two = |at: f64, keys: &[i64]| -> Vec<(i64, f64, f64)> {
+        let over_two = |at: f64, keys: &[i64]| {
             let up_and_back: Vec<i64> = keys
                 .iter()
                 .chain(keys.iter().rev().skip(1))
                 .copied()
                 .collect();
-            up_and_back
-                .iter()
-                .enumerate()
-                .map(|(k, &midi)| (midi, at + 0.125 * k as f64, at + 0.125 * (k + 1) as f64))
-                .collect()
+            sixteenths(at, &up_and_back)
         };
         let root = over_two(0.0, &[60, 64, 67, 72, 76, 79, 84]);
         let joined = [root.clone(), over_two(1.625, &[64, 67, 72, 76, 79, 84, 88])].concat();
@@ -174,15 +173,7 @@ mod tests {
         // Back on its first key over two octaves, but not at the run's far turn (the line went
         // below it first): one. (From an octave away it is one too:
         // `exercises_part_where_a_held_last_note_or_a_rest_ends_a_run_back_home`'s last.)
-        let sixteenths = |keys: &[i64]| -> Vec<PlanNote> {
-            let timed: Vec<(i64, f64, f64)> = keys
-                .iter()
-                .enumerate()
-                .map(|(k, &midi)| (midi, 0.125 * k as f64, 0.125 * (k + 1) as f64))
-                .collect();
-            notes(&timed)
-        };
-        let through = sixteenths(&[60, 55, 60, 72, 84, 72, 60, 64, 67]);
+        let through = notes(&sixteenths(0.0, &[60, 55, 60, 72, 84, 72, 60, 64, 67]));
         assert_eq!(exercises(&through).len(), 1);
     }
 

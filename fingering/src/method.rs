@@ -105,8 +105,9 @@ impl Fingerer for ArGnn {
 /// and because the network is asked about the fingers the search keeps, a finger the hand
 /// changes changes the network's next guesses too.
 ///
-/// Where a file puts a study's exercises one after another ([`exercise::exercises`]: a pause
-/// after the line came back to where it set out), each exercise is searched alone as well, and
+/// Where a file puts a study's exercises one after another ([`exercise::exercises`]: the line
+/// back where it set out, then a pause or a run home from two octaves away), each exercise is
+/// searched alone as well, and
 /// its own fingering taken where the hand pays less for it than for the whole search's: the
 /// network carries what it heard across the join (a first inversion after the root position
 /// fingered with the root position's 1 2 3), where alone it starts afresh; where the two cost
