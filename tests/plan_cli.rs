@@ -78,13 +78,14 @@ fn the_published_argnn_fingers_beringer_as_its_authors_code_does() {
 #[test]
 fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
-    // first exercise, chromatic scales and figures played in one place, with the fingerings
-    // piano methods teach): the network alone matches 64.7 % of them, the planner 62.1 %, auto
-    // 99.4 % (fingering/README.md; before the broken triads played once, 94.7 %; before the
-    // seventh and eighth rounds, 92.6 %; before
-    // the chromatic and Alberti rules, 80.2 %; before the rules of the hand's position, 74.1 %).
+    // first exercise, chromatic scales, figures played in one place and harmonic minor scales,
+    // with the fingerings piano methods teach): the network alone matches 67.8 % of them, the
+    // planner 63.3 %, auto 98.5 % (fingering/README.md; without the minor scales, 99.4 %;
+    // before the broken triads played once, 94.7 %; before the seventh and eighth rounds,
+    // 92.6 %; before the chromatic and Alberti rules, 80.2 %; before the rules of the hand's
+    // position, 74.1 %).
     let files = pig_files("bench/fingering_dev");
-    assert_eq!(files.len(), 54);
+    assert_eq!(files.len(), 66);
     let v = plan(
         &files,
         &[
@@ -124,6 +125,15 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     assert_eq!(in_place("auto").1, 2976);
     let (auto, argnn) = (in_place("auto").0, in_place("argnn").0);
     assert!(auto > argnn + 0.33, "in place: auto {auto}, ArGNN {argnn}");
+    // Harmonic minor scales, whose pattern the network knows best of all (88.9 %): auto keeps
+    // it (92.4 %).
+    let minor = |m| part(m, &["scale_"]);
+    assert_eq!(minor("auto").1, 12 * 58);
+    let (auto, argnn) = (minor("auto").0, minor("argnn").0);
+    assert!(
+        auto > argnn + 0.03,
+        "minor scales: auto {auto}, ArGNN {argnn}"
+    );
 }
 
 #[test]

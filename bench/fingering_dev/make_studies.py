@@ -18,8 +18,8 @@ method teaches for it (the Royal Conservatory's and ABRSM's technique books agre
   2 3 4 1 2 3 4 5 down;
 - Hanon's first exercise over two octaves, up (the eight-note cell from each degree of C major):
   right hand 1 2 3 4 5 4 3 2, left hand 5 4 3 2 1 2 3 4; the last note 5 (right) and 1 (left);
-- `more_arpeggios`, `chromatic_scales` and `hand_in_place`, the second, third and fourth parts,
-  say their own rules.
+- `more_arpeggios`, `chromatic_scales`, `hand_in_place` and `minor_scales`, the second to fifth
+  parts, say their own rules.
 
 Written by hand from those rules, not measured against any method; MIT OR Apache-2.0.
 """
@@ -79,6 +79,7 @@ def main():
     more_arpeggios(out)
     chromatic_scales(out)
     hand_in_place(out)
+    minor_scales(out)
     # Not part of the set: the first two parts' arpeggios over four octaves, a check that
     # `auto` keeps its fingering over runs longer than the set's (fingering/README.md, the
     # seventh and eighth rounds). The set's `*.txt` does not include the folder.
@@ -292,6 +293,55 @@ def hand_in_place(out):
                     t += 0.125
         t += 0.5
     write_events(out / "alberti_bass.txt", alberti)
+
+
+
+def minor_scales(out):
+    """The fifth part, written for `auto`'s twelfth round: harmonic minor scales over two octaves,
+    up and down, on all twelve tonics (C4 to F♯4, G4 to B4 an octave lower), hands in parallel two
+    octaves apart, with the fingering the scale books give (ABRSM's among them). Each key takes
+    the same finger both ways; the fingers from the tonic up, an octave's seven notes, the second
+    octave's where it differs, and the top note's:
+
+    - right hand: C, D, E, G, A and B minor 1 2 3 1 2 3 4, top 5; F minor 1 2 3 4 1 2 3, top 4;
+      C♯, F♯ and G♯ minor 3 4 1 2 3 1 2, top 3; E♭ minor 3 1 2 3 4 1 2, top 3; B♭ minor
+      2 1 2 3 1 2 3, then 4 1 2 3 1 2 3, top 4 — the thumb on white keys only, on the one after
+      the black keys it starts on;
+    - left hand: C, D, E, F, G and A minor 5 4 3 2 1 3 2, then 1 4 3 2 1 3 2, top 1; B minor
+      4 3 2 1 4 3 2, then 1 3 2 1 4 3 2, top 1; F♯ minor 4 3 2 1 3 2 1, top 4; C♯ minor
+      3 2 1 4 3 2 1, top 3; G♯ minor 3 2 1 3 2 1 4, top 3; B♭ minor 2 1 3 2 1 4 3, top 2; E♭ minor
+      2 1 4 3 2 1 3, top 2.
+    """
+    harmonic = [0, 2, 3, 5, 7, 8, 11]
+    white_right = ([1, 2, 3, 1, 2, 3, 4], [1, 2, 3, 1, 2, 3, 4], 5)
+    white_left = ([5, 4, 3, 2, 1, 3, 2], [1, 4, 3, 2, 1, 3, 2], 1)
+
+    def same(octave, top):
+        return octave, octave, top
+
+    scales = {
+        "c": (60, white_right, white_left), "d": (62, white_right, white_left),
+        "e": (64, white_right, white_left), "g": (55, white_right, white_left),
+        "a": (57, white_right, white_left),
+        "b": (59, white_right, ([4, 3, 2, 1, 4, 3, 2], [1, 3, 2, 1, 4, 3, 2], 1)),
+        "f": (65, same([1, 2, 3, 4, 1, 2, 3], 4), white_left),
+        "fsharp": (66, same([3, 4, 1, 2, 3, 1, 2], 3), same([4, 3, 2, 1, 3, 2, 1], 4)),
+        "csharp": (61, same([3, 4, 1, 2, 3, 1, 2], 3), same([3, 2, 1, 4, 3, 2, 1], 3)),
+        "gsharp": (56, same([3, 4, 1, 2, 3, 1, 2], 3), same([3, 2, 1, 3, 2, 1, 4], 3)),
+        "bflat": (58, ([2, 1, 2, 3, 1, 2, 3], [4, 1, 2, 3, 1, 2, 3], 4), same([2, 1, 3, 2, 1, 4, 3], 2)),
+        "eflat": (63, same([3, 1, 2, 3, 4, 1, 2], 3), same([2, 1, 4, 3, 2, 1, 3], 2)),
+    }
+    for key, (tonic, right, left) in scales.items():
+        up = [tonic + 12 * o + step for o in range(2) for step in harmonic] + [tonic + 24]
+        notes = up + up[-2::-1]
+
+        def both_ways(fingers):
+            first, second, top = fingers
+            way_up = first + second + [top]
+            return way_up + way_up[-2::-1]
+
+        write(out / f"scale_{key}_harmonic_minor.txt", list(zip(notes, both_ways(right))),
+              list(zip([p - 24 for p in notes], both_ways(left))))
 
 
 if __name__ == "__main__":
