@@ -70,7 +70,7 @@ fn the_published_argnn_fingers_beringer_as_its_authors_code_does() {
     assert_eq!(argnn["right"]["matched"], 1452);
     assert_eq!(argnn["left"]["matched"], 1374);
     // auto (the network's search with what the hand pays in passage work) keeps what the
-    // network knows: chosen on studies of our own, it is not a point below it here (89.2 %).
+    // network knows: chosen on studies of our own, it is not a point below it here (90.6 %).
     let auto = v["auto"]["overall"]["rate"].as_f64().unwrap();
     assert!(auto >= rate - 0.01, "auto {auto} against ArGNN {rate}");
 }
@@ -80,10 +80,10 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
     // first exercise, chromatic scales, figures played in one place and harmonic minor scales,
     // with the fingerings piano methods teach): the network alone matches 67.8 % of them, the
-    // planner 63.3 %, auto 98.5 % (fingering/README.md; without the minor scales, 99.4 %;
-    // before the broken triads played once, 94.7 %; before the seventh and eighth rounds,
-    // 92.6 %; before the chromatic and Alberti rules, 80.2 %; before the rules of the hand's
-    // position, 74.1 %).
+    // planner 63.3 %, auto 98.8 % (fingering/README.md; before the way back took the way out's
+    // fingers, 98.5 %; without the minor scales, 99.5 %, 99.4 % before; before the broken
+    // triads played once, 94.7 %; before the seventh and eighth rounds, 92.6 %; before the
+    // chromatic and Alberti rules, 80.2 %; before the rules of the hand's position, 74.1 %).
     let files = pig_files("bench/fingering_dev");
     assert_eq!(files.len(), 66);
     let v = plan(
@@ -126,7 +126,8 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     let (auto, argnn) = (in_place("auto").0, in_place("argnn").0);
     assert!(auto > argnn + 0.33, "in place: auto {auto}, ArGNN {argnn}");
     // Harmonic minor scales, whose pattern the network knows best of all (88.9 %): auto keeps
-    // it (92.4 %).
+    // it and fingers each key alike both ways (94.3 %; 92.4 % before the way back took the
+    // way out's fingers).
     let minor = |m| part(m, &["scale_"]);
     assert_eq!(minor("auto").1, 12 * 58);
     let (auto, argnn) = (minor("auto").0, minor("argnn").0);
@@ -139,8 +140,9 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
 #[test]
 fn auto_keeps_its_fingering_over_runs_twice_as_long() {
     // The development set's first two parts' arpeggios over four octaves (bench/fingering_dev/
-    // four_octaves/, the same fingerings) against the same figures over two: auto 99.5 % over
-    // four, 99.1 % over two, ArGNN alone 58.8 % over four. Before the octave's fingering was
+    // four_octaves/, the same fingerings) against the same figures over two: auto 99.6 % over
+    // four, 99.3 % over two (99.5 and 99.1 % before the way back took the way out's fingers),
+    // ArGNN alone 58.8 % over four. Before the octave's fingering was
     // charged, 97.2 % over four octaves (the left hand went a note off for whole runs of
     // sevenths and of F♯ major); before the seventh round's rules, 85.7 % (fingering/README.md,
     // the seventh and eighth rounds).
@@ -167,7 +169,8 @@ fn auto_keeps_its_fingering_over_runs_twice_as_long() {
 fn auto_fingers_exercises_put_in_one_file_as_it_fingers_each_alone() {
     // Sixteen of the development set's arpeggios, five files of them one after another
     // (bench/fingering_dev/in_one_file/, each exercise's last note held four beats as
-    // Beringer's studies hold theirs): auto 98.5 % there, 98.9 % on the sixteen files alone;
+    // Beringer's studies hold theirs): auto 98.7 % there, 99.4 % on the sixteen files alone
+    // (98.5 and 98.9 % before the way back took the way out's fingers);
     // before it searched each exercise alone too, 71.4 %. ArGNN alone, carrying one exercise
     // into the next, 36.9 % in one file, 62.7 % alone (fingering/README.md, the tenth round).
     let dev = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("bench/fingering_dev");

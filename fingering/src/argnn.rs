@@ -250,7 +250,7 @@ fn grouped_order(notes: &[PlanNote]) -> (Vec<usize>, Vec<usize>) {
 
 /// The order a judged search takes `notes` in ([`ArGnn::beam_weighed`]), with each one's
 /// onset group: by onset, a chord's notes lowest first.
-fn judged_order(notes: &[PlanNote]) -> (Vec<usize>, Vec<usize>) {
+pub(crate) fn judged_order(notes: &[PlanNote]) -> (Vec<usize>, Vec<usize>) {
     let (mut order, groups) = grouped_order(notes);
     // Within each group (groups are runs of the onset order), lowest key first.
     let mut start = 0;

@@ -16,6 +16,7 @@ pub mod planner;
 pub mod playability;
 pub mod repair;
 mod stretch;
+mod way_back;
 
 /// How often a guess (the planner's finger, the assigned hand) agrees with a reference.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]

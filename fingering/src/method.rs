@@ -8,6 +8,7 @@ use crate::exercise;
 use crate::planner::{self, PlanNote};
 use crate::repair::{self, Repair};
 use crate::stretch::Line;
+use crate::way_back;
 use data_schema::{DataError, Finger, Hand, Key, PerHand};
 use onnx::{Backend, ModelStore};
 use std::path::PathBuf;
@@ -114,9 +115,15 @@ impl Fingerer for ArGnn {
 /// the same, the whole search's stands (Beringer's second scale starts mid-key on the finger
 /// the first taught the network, 3 1 2 3 4 from E, where alone it starts on the thumb).
 ///
+/// Last, in each exercise, where a run turns and comes back over the keys it went by, the way
+/// back takes the way out's fingers where the hand pays no more for them
+/// ([`way_back::as_the_way_out`]): the search, asked about the way back long after it chose
+/// the way out, does not always finger a key alike both ways, as piano methods do.
+///
 /// Chosen on a development set of our own (`bench/fingering_dev/`: arpeggios of every kind,
 /// inversions, sevenths, Hanon's first exercise, chromatic scales, five-finger positions,
-/// triads solid and broken, Alberti bass, with the fingerings piano methods teach), not on the
+/// triads solid and broken, Alberti bass, harmonic minor scales, with the fingerings piano
+/// methods teach), not on the
 /// test fixtures (though some decisions were taken with their
 /// figures in sight: the thumb is charged for a black key only where it passes onto it, and
 /// the others fingering/README.md names); fingering/README.md has the figures and what else
@@ -585,24 +592,16 @@ impl Fingerer for Auto {
     fn finger(&mut self, hand: Hand, notes: &[PlanNote]) -> Result<Vec<Finger>, DataError> {
         let mut fingers = self.searched(hand, notes)?;
         let exercises = exercise::exercises(notes);
-        if exercises.len() < 2 {
-            return Ok(fingers);
-        }
         let cost = hand_costs(hand);
-        for exercise in exercises {
+        for exercise in &exercises {
             let part: Vec<PlanNote> = exercise.iter().map(|&i| notes[i]).collect();
-            let in_context: Vec<Finger> = exercise.iter().map(|&i| fingers[i]).collect();
-            let paid = argnn::weighed_cost(&part, &in_context, &cost);
-            // Every charge is a cost (none is negative): where the hand pays nothing, no
-            // fingering alone can pay less, and the search alone is not needed.
-            if paid <= 0.0 {
-                continue;
+            let mut own: Vec<Finger> = exercise.iter().map(|&i| fingers[i]).collect();
+            if exercises.len() > 1 {
+                own = self.alone_if_cheaper(hand, &part, own)?;
             }
-            let alone = self.searched(hand, &part)?;
-            if argnn::weighed_cost(&part, &alone, &cost) < paid {
-                for (&i, finger) in exercise.iter().zip(alone) {
-                    fingers[i] = finger;
-                }
+            way_back::as_the_way_out(&part, &mut own, &cost);
+            for (&i, finger) in exercise.iter().zip(own) {
+                fingers[i] = finger;
             }
         }
         Ok(fingers)
@@ -610,6 +609,29 @@ impl Fingerer for Auto {
 }
 
 impl Auto {
+    /// An exercise's fingering searched alone, where the hand pays less for it than for
+    /// `in_context`, the whole search's; else `in_context`.
+    fn alone_if_cheaper(
+        &mut self,
+        hand: Hand,
+        part: &[PlanNote],
+        in_context: Vec<Finger>,
+    ) -> Result<Vec<Finger>, DataError> {
+        let cost = hand_costs(hand);
+        let paid = argnn::weighed_cost(part, &in_context, &cost);
+        // Every charge is a cost (none is negative): where the hand pays nothing, no
+        // fingering alone can pay less, and the search alone is not needed.
+        if paid <= 0.0 {
+            return Ok(in_context);
+        }
+        let alone = self.searched(hand, part)?;
+        Ok(if argnn::weighed_cost(part, &alone, &cost) < paid {
+            alone
+        } else {
+            in_context
+        })
+    }
+
     /// The best fingering of `notes` by the networks' search weighed by [`passage_cost`].
     fn searched(&mut self, hand: Hand, notes: &[PlanNote]) -> Result<Vec<Finger>, DataError> {
         let best = self

@@ -860,6 +860,50 @@ fn broken_triads_through_their_inversions_take_the_triads_fingers() {
 }
 
 #[test]
+fn a_scales_way_down_takes_the_fingers_its_way_up_gave_each_key() {
+    // Harmonic minor scales over two octaves, up and down, with the fingering the scale books
+    // give, each key alike both ways (bench/fingering_dev/make_studies.py, the fifth part).
+    // The search went up as they do and came down otherwise: F minor's left hand 3 1 2 3 4 1
+    // from A♭ and ending 3 1 2 (the books 3 4 1 2 3 1, ending 3 4 5), G minor's the same way
+    // from B♭, D minor's right hand 1 3 2 1 4 3 2 1 down from D5 (the books 1 4 3 2 1 3 2 1).
+    // ArGNN alone does not finger them as the books do either.
+    let harmonic = [0, 2, 3, 5, 7, 8, 11];
+    let scale = |tonic: i64| {
+        let mut up: Vec<i64> = (0..2)
+            .flat_map(|octave| harmonic.map(|step| tonic + 12 * octave + step))
+            .collect();
+        up.push(tonic + 24);
+        let down: Vec<i64> = up.iter().rev().skip(1).copied().collect();
+        line(up.into_iter().chain(down))
+    };
+    let both_ways =
+        |up: [u8; 15]| -> Vec<u8> { up.iter().chain(up.iter().rev().skip(1)).copied().collect() };
+    let white_left = [5, 4, 3, 2, 1, 3, 2, 1, 4, 3, 2, 1, 3, 2, 1];
+    for (hand, tonic, up) in [
+        (Hand::Left, 41, white_left),
+        (Hand::Left, 31, white_left),
+        (
+            Hand::Right,
+            62,
+            [1, 2, 3, 1, 2, 3, 4, 1, 2, 3, 1, 2, 3, 4, 5],
+        ),
+    ] {
+        let notes = scale(tonic);
+        let taught = both_ways(up);
+        assert_eq!(
+            numbers(Method::Auto, hand, &notes),
+            taught,
+            "{hand:?} from {tonic}"
+        );
+        assert_ne!(
+            numbers(Method::Argnn, hand, &notes),
+            taught,
+            "{hand:?} from {tonic}"
+        );
+    }
+}
+
+#[test]
 fn exercises_one_after_another_are_fingered_each_as_on_its_own() {
     // C major's arpeggio over two octaves, then its first inversion, then its second, as a
     // study file puts them: each ends on a note held four beats and the next starts right
