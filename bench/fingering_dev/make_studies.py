@@ -90,6 +90,11 @@ def main():
     # Not part of the set either: some of its arpeggios several to a file, as study files put
     # their exercises (fingering/README.md, the tenth round).
     in_one_file(out, out / "in_one_file")
+    # Nor this: melodic minor scales, written after the twelfth round's rule was chosen, to see
+    # whether it holds on scales it was not chosen on (fingering/README.md, the twelfth round).
+    melodic = out / "melodic_minor"
+    melodic.mkdir(exist_ok=True)
+    melodic_minor_scales(melodic)
 
 
 def in_one_file(src, out):
@@ -342,6 +347,38 @@ def minor_scales(out):
 
         write(out / f"scale_{key}_harmonic_minor.txt", list(zip(notes, both_ways(right))),
               list(zip([p - 24 for p in notes], both_ways(left))))
+
+
+
+def melodic_minor_scales(out):
+    """Melodic minor scales over two octaves, the sixth and seventh degrees raised going up and
+    not coming down (the natural minor), on the seven tonics whose fingering the scale books
+    give alike for every form of the minor scale and for both ways, each degree on its finger
+    whichever key it takes (C, D, E, G and A minor: right hand 1 2 3 1 2 3 4, top 5; left hand
+    5 4 3 2 1 3 2, then 1 4 3 2 1 3 2, top 1; B minor's left hand 4 3 2 1 4 3 2, then
+    1 3 2 1 4 3 2, top 1; F minor's right hand 1 2 3 4 1 2 3, top 4). Hands in parallel two
+    octaves apart, as the harmonic ones (`minor_scales`)."""
+    up_steps, down_steps = [0, 2, 3, 5, 7, 9, 11], [0, 2, 3, 5, 7, 8, 10]
+    right = ([1, 2, 3, 1, 2, 3, 4], [1, 2, 3, 1, 2, 3, 4], 5)
+    left = ([5, 4, 3, 2, 1, 3, 2], [1, 4, 3, 2, 1, 3, 2], 1)
+    scales = {
+        "c": (60, right, left), "d": (62, right, left), "e": (64, right, left),
+        "g": (55, right, left), "a": (57, right, left),
+        "b": (59, right, ([4, 3, 2, 1, 4, 3, 2], [1, 3, 2, 1, 4, 3, 2], 1)),
+        "f": (65, ([1, 2, 3, 4, 1, 2, 3], [1, 2, 3, 4, 1, 2, 3], 4), left),
+    }
+    for key, (tonic, right_fingers, left_fingers) in scales.items():
+        up = [tonic + 12 * o + step for o in range(2) for step in up_steps] + [tonic + 24]
+        down = [tonic + 12 * o + step for o in range(2) for step in down_steps][::-1]
+        notes = up + down
+
+        def by_degree(fingers):
+            first, second, top = fingers
+            way_up = first + second + [top]
+            return way_up + way_up[-2::-1]
+
+        write(out / f"scale_{key}_melodic_minor.txt", list(zip(notes, by_degree(right_fingers))),
+              list(zip([p - 24 for p in notes], by_degree(left_fingers))))
 
 
 if __name__ == "__main__":

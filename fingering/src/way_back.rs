@@ -15,10 +15,10 @@ use data_schema::Finger;
 /// How many notes on either side of a way back the hand's cost is weighed over, so that each
 /// comparison does not walk the whole line (weighed over it, the simulated corpus's test split
 /// took 17.4 s to finger at Stage 1, against 16.4 s without this step and 16.8 s with the
-/// window; one run each, one after the other). A note's charge sees the fingers of the four notes before it
-/// (`argnn::RECENT`) and the keys of the line no further than a run's thirteen steps either
-/// side ([`Line::travels`]), so notes farther away pay the same however the way back is
-/// fingered; only a key held down under the figure for longer is seen from further.
+/// window; one run each, one after the other). A note's charge sees the fingers of the four
+/// notes before it (`argnn::RECENT`) and the keys of the line no further than a run's thirteen
+/// steps either side ([`Line::travels`]), so notes farther away pay the same however the way
+/// back is fingered; only a key held down under the figure for longer is seen from further.
 const AROUND: usize = 32;
 
 /// `fingers` (one per note of `notes`, one hand's, in their order) with each way back over a

@@ -8,12 +8,13 @@
 //! octave over four, a five-finger position played where the hand stands, a triad's fingers
 //! in every inversion, a chromatic scale's 1 3 1 3, an Alberti bass's 5 1 3 1 and a triad
 //! broken through its inversions, 1 3 5 3 1 2 5 2; four figures with the same fingers played
-//! staccato and legato. And what the search charges for each of these — a crossing in an
-//! arpeggio and in a scale, the thumb under the index on a white key, the thumb on a black key
-//! in a run that travels, the wrong one of those two fingers, a finger beyond its reach of the
-//! position, a finger other than the one an octave before inside a run, the hand moved for
-//! nothing, a triad's wrong fingers, struck or broken (a cell repeated, or turned once), a
-//! finger not the chromatic scale's — each priced on its own.
+//! staccato and legato; a scale's way down on the fingers of its way up. And what the search
+//! charges for each of these — a crossing in an arpeggio and in a scale, the thumb under the
+//! index on a white key, the thumb on a black key in a run that travels, the wrong one of
+//! those two fingers, a finger beyond its reach of the position, a finger other than the one
+//! an octave before inside a run, the hand moved for nothing, a triad's wrong fingers, struck
+//! or broken (a cell repeated, or turned once), a finger not the chromatic scale's — each
+//! priced on its own.
 
 use data_schema::{Finger, Hand, Key};
 use fingering::argnn::Before;
