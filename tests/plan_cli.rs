@@ -80,8 +80,9 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     // The studies `auto` was chosen on (bench/fingering_dev/: arpeggios of every kind, Hanon's
     // first exercise, chromatic scales, figures played in one place and harmonic minor scales,
     // with the fingerings piano methods teach): the network alone matches 67.8 % of them, the
-    // planner 63.3 %, auto 98.8 % (fingering/README.md; before the way back took the way out's
-    // fingers, 98.5 %; without the minor scales, 99.5 %, 99.4 % before; before the broken
+    // planner 63.3 %, auto 99.0 % (fingering/README.md; before a scale set out from a black
+    // key on its pattern's fingers, 98.8 %; before the way back took the way out's fingers,
+    // 98.5 %; without the minor scales, 99.5 %, 99.4 % before; before the broken
     // triads played once, 94.7 %; before the seventh and eighth rounds, 92.6 %; before the
     // chromatic and Alberti rules, 80.2 %; before the rules of the hand's position, 74.1 %).
     let files = pig_files("bench/fingering_dev");
@@ -126,8 +127,8 @@ fn auto_fingers_the_development_set_better_than_either_of_its_parts() {
     let (auto, argnn) = (in_place("auto").0, in_place("argnn").0);
     assert!(auto > argnn + 0.33, "in place: auto {auto}, ArGNN {argnn}");
     // Harmonic minor scales, whose pattern the network knows best of all (88.9 %): auto keeps
-    // it and fingers each key alike both ways (94.3 %; 92.4 % before the way back took the
-    // way out's fingers).
+    // it, fingers each key alike both ways and keeps the thumb off a black key it would set out
+    // on (95.4 %; 94.3 % before the last, 92.4 % before either).
     let minor = |m| part(m, &["scale_"]);
     assert_eq!(minor("auto").1, 12 * 58);
     let (auto, argnn) = (minor("auto").0, minor("argnn").0);

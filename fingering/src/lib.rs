@@ -12,6 +12,7 @@ pub mod argnn;
 mod exercise;
 pub mod hands;
 pub mod method;
+mod opening;
 pub mod planner;
 pub mod playability;
 pub mod repair;

@@ -5,6 +5,7 @@
 use crate::Agreement;
 use crate::argnn::{self, ArGnn, Before};
 use crate::exercise;
+use crate::opening;
 use crate::planner::{self, PlanNote};
 use crate::repair::{self, Repair};
 use crate::stretch::Line;
@@ -115,10 +116,13 @@ impl Fingerer for ArGnn {
 /// the same, the whole search's stands (Beringer's second scale starts mid-key on the finger
 /// the first taught the network, 3 1 2 3 4 from E, where alone it starts on the thumb).
 ///
-/// Last, in each exercise, where a run turns and comes back over the keys it went by, the way
-/// back takes the way out's fingers where the hand pays no more for them
+/// Last, in each exercise, two steps keep a run's fingers as piano methods keep them, each
+/// where the hand pays no more for it: a run that travels and sets out with the thumb on a
+/// black key takes, up to the thumb's first white key, the fingers its keys take an octave on
+/// ([`opening::as_an_octave_on`]: C♯ minor's 3 4 1, not the network's 1 2 1); and where a run
+/// turns and comes back over the keys it went by, the way back takes the way out's fingers
 /// ([`way_back::as_the_way_out`]): the search, asked about the way back long after it chose
-/// the way out, does not always finger a key alike both ways, as piano methods do.
+/// the way out, does not always finger a key alike both ways.
 ///
 /// Chosen on a development set of our own (`bench/fingering_dev/`: arpeggios of every kind,
 /// inversions, sevenths, Hanon's first exercise, chromatic scales, five-finger positions,
@@ -599,6 +603,7 @@ impl Fingerer for Auto {
             if exercises.len() > 1 {
                 own = self.alone_if_cheaper(hand, &part, own)?;
             }
+            opening::as_an_octave_on(&part, &mut own, &cost);
             way_back::as_the_way_out(&part, &mut own, &cost);
             for (&i, finger) in exercise.iter().zip(own) {
                 fingers[i] = finger;

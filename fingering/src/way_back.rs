@@ -19,7 +19,19 @@ use data_schema::Finger;
 /// notes before it (`argnn::RECENT`) and the keys of the line no further than a run's thirteen
 /// steps either side ([`Line::travels`]), so notes farther away pay the same however the way
 /// back is fingered; only a key held down under the figure for longer is seen from further.
-const AROUND: usize = 32;
+pub(crate) const AROUND: usize = 32;
+
+/// What the hand pays for `fingers` (one per note of `sorted`, in the search's order) over the
+/// notes `from..to` and [`AROUND`] notes on either side ([`argnn::weighed_cost`]).
+pub(crate) fn weighed_around(
+    sorted: &[PlanNote],
+    fingers: &[Finger],
+    (from, to): (usize, usize),
+    cost: &StepCost,
+) -> f64 {
+    let near = from.saturating_sub(AROUND)..(to + AROUND).min(sorted.len());
+    argnn::weighed_cost(&sorted[near.clone()], &fingers[near], cost)
+}
 
 /// `fingers` (one per note of `notes`, one hand's, in their order) with each way back over a
 /// run's keys fingered as the way out, where the hand pays no more for it (`cost`, over the
@@ -45,10 +57,7 @@ pub(crate) fn as_the_way_out(notes: &[PlanNote], fingers: &mut [Finger], cost: &
         for (then, now) in back[k..end].iter().flatten().zip(k..end) {
             changed[now] = changed[*then];
         }
-        let near = k.saturating_sub(AROUND)..(end + AROUND).min(sorted.len());
-        let weighed = |fingers: &[Finger]| {
-            argnn::weighed_cost(&sorted[near.clone()], &fingers[near.clone()], cost)
-        };
+        let weighed = |fingers: &[Finger]| weighed_around(&sorted, fingers, (k, end), cost);
         if changed != in_order && weighed(&changed) <= weighed(&in_order) {
             in_order = changed;
         }

@@ -8,7 +8,8 @@
 //! octave over four, a five-finger position played where the hand stands, a triad's fingers
 //! in every inversion, a chromatic scale's 1 3 1 3, an Alberti bass's 5 1 3 1 and a triad
 //! broken through its inversions, 1 3 5 3 1 2 5 2; four figures with the same fingers played
-//! staccato and legato; a scale's way down on the fingers of its way up. And what the search
+//! staccato and legato; a scale's way down on the fingers of its way up, and a scale from a
+//! black key set out on its pattern's fingers. And what the search
 //! charges for each of these — a crossing in an arpeggio and in a scale, the thumb under the
 //! index on a white key, the thumb on a black key in a run that travels, the wrong one of
 //! those two fingers, a finger beyond its reach of the position, a finger other than the one
@@ -900,6 +901,39 @@ fn a_scales_way_down_takes_the_fingers_its_way_up_gave_each_key() {
             numbers(Method::Argnn, hand, &notes),
             taught,
             "{hand:?} from {tonic}"
+        );
+    }
+}
+
+#[test]
+fn a_scale_from_a_black_key_sets_out_on_its_patterns_fingers_not_the_thumb() {
+    // C♯ and G♯ harmonic minor in the right hand over two octaves, up and down: the scale
+    // books' 3 4 1 2 3 1 2 from the tonic, each key alike both ways
+    // (bench/fingering_dev/make_studies.py, the fifth part). The search set out on the thumb,
+    // 1 2 on C♯ D♯ (G♯ A♯), and came back to it. ArGNN alone does the same.
+    let harmonic = [0, 2, 3, 5, 7, 8, 11];
+    let pattern = [3, 4, 1, 2, 3, 1, 2, 3, 4, 1, 2, 3, 1, 2, 3];
+    let taught: Vec<u8> = pattern
+        .iter()
+        .chain(pattern.iter().rev().skip(1))
+        .copied()
+        .collect();
+    for tonic in [61, 56] {
+        let mut up: Vec<i64> = (0..2)
+            .flat_map(|octave| harmonic.map(|step| tonic + 12 * octave + step))
+            .collect();
+        up.push(tonic + 24);
+        let down: Vec<i64> = up.iter().rev().skip(1).copied().collect();
+        let notes = line(up.into_iter().chain(down));
+        assert_eq!(
+            numbers(Method::Auto, Hand::Right, &notes),
+            taught,
+            "from {tonic}"
+        );
+        assert_ne!(
+            numbers(Method::Argnn, Hand::Right, &notes),
+            taught,
+            "from {tonic}"
         );
     }
 }
