@@ -318,36 +318,48 @@ def minor_scales(out):
       2 1 4 3 2 1 3, top 2.
     """
     harmonic = [0, 2, 3, 5, 7, 8, 11]
-    white_right = ([1, 2, 3, 1, 2, 3, 4], [1, 2, 3, 1, 2, 3, 4], 5)
-    white_left = ([5, 4, 3, 2, 1, 3, 2], [1, 4, 3, 2, 1, 3, 2], 1)
+    write_minor_scales(out, "harmonic", harmonic, harmonic[::-1], MINOR_SCALES)
 
-    def same(octave, top):
-        return octave, octave, top
 
-    scales = {
-        "c": (60, white_right, white_left), "d": (62, white_right, white_left),
-        "e": (64, white_right, white_left), "g": (55, white_right, white_left),
-        "a": (57, white_right, white_left),
-        "b": (59, white_right, ([4, 3, 2, 1, 4, 3, 2], [1, 3, 2, 1, 4, 3, 2], 1)),
-        "f": (65, same([1, 2, 3, 4, 1, 2, 3], 4), white_left),
-        "fsharp": (66, same([3, 4, 1, 2, 3, 1, 2], 3), same([4, 3, 2, 1, 3, 2, 1], 4)),
-        "csharp": (61, same([3, 4, 1, 2, 3, 1, 2], 3), same([3, 2, 1, 4, 3, 2, 1], 3)),
-        "gsharp": (56, same([3, 4, 1, 2, 3, 1, 2], 3), same([3, 2, 1, 3, 2, 1, 4], 3)),
-        "bflat": (58, ([2, 1, 2, 3, 1, 2, 3], [4, 1, 2, 3, 1, 2, 3], 4), same([2, 1, 3, 2, 1, 4, 3], 2)),
-        "eflat": (63, same([3, 1, 2, 3, 4, 1, 2], 3), same([2, 1, 4, 3, 2, 1, 3], 2)),
-    }
+def _same(octave, top):
+    """Fingers of a scale whose second octave is fingered as its first."""
+    return octave, octave, top
+
+
+_WHITE_RIGHT = ([1, 2, 3, 1, 2, 3, 4], [1, 2, 3, 1, 2, 3, 4], 5)
+_WHITE_LEFT = ([5, 4, 3, 2, 1, 3, 2], [1, 4, 3, 2, 1, 3, 2], 1)
+# Per minor key, its tonic (the right hand's) and each hand's fingers from the tonic up: the
+# first octave's, the second's and the top note's (`minor_scales`' docstring).
+MINOR_SCALES = {
+    "c": (60, _WHITE_RIGHT, _WHITE_LEFT), "d": (62, _WHITE_RIGHT, _WHITE_LEFT),
+    "e": (64, _WHITE_RIGHT, _WHITE_LEFT), "g": (55, _WHITE_RIGHT, _WHITE_LEFT),
+    "a": (57, _WHITE_RIGHT, _WHITE_LEFT),
+    "b": (59, _WHITE_RIGHT, ([4, 3, 2, 1, 4, 3, 2], [1, 3, 2, 1, 4, 3, 2], 1)),
+    "f": (65, _same([1, 2, 3, 4, 1, 2, 3], 4), _WHITE_LEFT),
+    "fsharp": (66, _same([3, 4, 1, 2, 3, 1, 2], 3), _same([4, 3, 2, 1, 3, 2, 1], 4)),
+    "csharp": (61, _same([3, 4, 1, 2, 3, 1, 2], 3), _same([3, 2, 1, 4, 3, 2, 1], 3)),
+    "gsharp": (56, _same([3, 4, 1, 2, 3, 1, 2], 3), _same([3, 2, 1, 3, 2, 1, 4], 3)),
+    "bflat": (58, ([2, 1, 2, 3, 1, 2, 3], [4, 1, 2, 3, 1, 2, 3], 4), _same([2, 1, 3, 2, 1, 4, 3], 2)),
+    "eflat": (63, _same([3, 1, 2, 3, 4, 1, 2], 3), _same([2, 1, 4, 3, 2, 1, 3], 2)),
+}
+
+
+def write_minor_scales(out, form, up_steps, down_steps, scales):
+    """`scales` (keys of `MINOR_SCALES`' shape) over two octaves up (`up_steps` from the tonic)
+    and back down (`down_steps`, highest first), each degree on its finger both ways, hands in
+    parallel two octaves apart: `scale_{key}_{form}_minor.txt`."""
     for key, (tonic, right, left) in scales.items():
-        up = [tonic + 12 * o + step for o in range(2) for step in harmonic] + [tonic + 24]
-        notes = up + up[-2::-1]
+        up = [tonic + 12 * o + step for o in range(2) for step in up_steps] + [tonic + 24]
+        down = [tonic + 12 * o + step for o in (1, 0) for step in down_steps]
+        notes = up + down
 
-        def both_ways(fingers):
+        def by_degree(fingers):
             first, second, top = fingers
             way_up = first + second + [top]
             return way_up + way_up[-2::-1]
 
-        write(out / f"scale_{key}_harmonic_minor.txt", list(zip(notes, both_ways(right))),
-              list(zip([p - 24 for p in notes], both_ways(left))))
-
+        write(out / f"scale_{key}_{form}_minor.txt", list(zip(notes, by_degree(right))),
+              list(zip([p - 24 for p in notes], by_degree(left))))
 
 
 def melodic_minor_scales(out):
@@ -358,27 +370,9 @@ def melodic_minor_scales(out):
     5 4 3 2 1 3 2, then 1 4 3 2 1 3 2, top 1; B minor's left hand 4 3 2 1 4 3 2, then
     1 3 2 1 4 3 2, top 1; F minor's right hand 1 2 3 4 1 2 3, top 4). Hands in parallel two
     octaves apart, as the harmonic ones (`minor_scales`)."""
-    up_steps, down_steps = [0, 2, 3, 5, 7, 9, 11], [0, 2, 3, 5, 7, 8, 10]
-    right = ([1, 2, 3, 1, 2, 3, 4], [1, 2, 3, 1, 2, 3, 4], 5)
-    left = ([5, 4, 3, 2, 1, 3, 2], [1, 4, 3, 2, 1, 3, 2], 1)
-    scales = {
-        "c": (60, right, left), "d": (62, right, left), "e": (64, right, left),
-        "g": (55, right, left), "a": (57, right, left),
-        "b": (59, right, ([4, 3, 2, 1, 4, 3, 2], [1, 3, 2, 1, 4, 3, 2], 1)),
-        "f": (65, ([1, 2, 3, 4, 1, 2, 3], [1, 2, 3, 4, 1, 2, 3], 4), left),
-    }
-    for key, (tonic, right_fingers, left_fingers) in scales.items():
-        up = [tonic + 12 * o + step for o in range(2) for step in up_steps] + [tonic + 24]
-        down = [tonic + 12 * o + step for o in range(2) for step in down_steps][::-1]
-        notes = up + down
-
-        def by_degree(fingers):
-            first, second, top = fingers
-            way_up = first + second + [top]
-            return way_up + way_up[-2::-1]
-
-        write(out / f"scale_{key}_melodic_minor.txt", list(zip(notes, by_degree(right_fingers))),
-              list(zip([p - 24 for p in notes], by_degree(left_fingers))))
+    up_steps, down_steps = [0, 2, 3, 5, 7, 9, 11], [10, 8, 7, 5, 3, 2, 0]
+    alike = {key: MINOR_SCALES[key] for key in ("c", "d", "e", "g", "a", "b", "f")}
+    write_minor_scales(out, "melodic", up_steps, down_steps, alike)
 
 
 if __name__ == "__main__":

@@ -88,6 +88,16 @@ pub struct Before<'a> {
 }
 
 impl<'a> Before<'a> {
+    /// Note `k` of `sorted` (in the networks' order) with the line on either side and no
+    /// fingers shown: what a rule of the line's shape asks of it.
+    pub fn line_only(sorted: &'a [PlanNote], k: usize) -> Before<'a> {
+        Before {
+            earlier: &sorted[..k],
+            later: &sorted[k + 1..],
+            ..Before::default()
+        }
+    }
+
     /// The note just before, with its finger.
     pub fn previous(&self) -> Option<(&'a PlanNote, Finger)> {
         self.recent.last().copied()
@@ -241,6 +251,22 @@ pub fn weighed_cost(notes: &[PlanNote], fingers: &[Finger], cost: &StepCost) -> 
         .sum()
 }
 
+/// `fingers` (one per note of `notes`, in their order) changed by `change`, which is given the
+/// notes and their fingers in a judged search's order ([`judged_order`]), as its rules see them.
+pub(crate) fn in_judged_order(
+    notes: &[PlanNote],
+    fingers: &mut [Finger],
+    change: impl FnOnce(&[PlanNote], &mut [Finger]),
+) {
+    let (order, _) = judged_order(notes);
+    let sorted: Vec<PlanNote> = order.iter().map(|&i| notes[i]).collect();
+    let mut in_order: Vec<Finger> = order.iter().map(|&i| fingers[i]).collect();
+    change(&sorted, &mut in_order);
+    for (&i, finger) in order.iter().zip(in_order) {
+        fingers[i] = finger;
+    }
+}
+
 /// The networks' order of `notes` ([`onset_order`]), with each one's onset group.
 fn grouped_order(notes: &[PlanNote]) -> (Vec<usize>, Vec<usize>) {
     let order = onset_order(notes);
@@ -269,11 +295,7 @@ fn before<'a>(
     k: usize,
     shown: impl Iterator<Item = (usize, Finger)>,
 ) -> Before<'a> {
-    let mut before = Before {
-        earlier: &sorted[..k],
-        later: &sorted[k + 1..],
-        ..Before::default()
-    };
+    let mut before = Before::line_only(sorted, k);
     for (j, finger) in shown {
         let shown = (&sorted[j], finger);
         // `context` kept the older notes only where they sound; the recent ones are there

@@ -17,6 +17,8 @@ pub mod planner;
 pub mod playability;
 pub mod repair;
 mod stretch;
+#[cfg(test)]
+mod test_lines;
 mod way_back;
 
 /// How often a guess (the planner's finger, the assigned hand) agrees with a reference.

@@ -16,28 +16,24 @@ use data_schema::Finger;
 /// white key, the fingers those keys take an octave on in the same run ([`an_octave_on`]), where
 /// the hand pays no more for them (`cost`, around them: [`weighed_around`]).
 pub(crate) fn as_an_octave_on(notes: &[PlanNote], fingers: &mut [Finger], cost: &StepCost) {
-    let (order, _) = argnn::judged_order(notes);
-    let sorted: Vec<PlanNote> = order.iter().map(|&i| notes[i]).collect();
-    let mut in_order: Vec<Finger> = order.iter().map(|&i| fingers[i]).collect();
-    for start in 0..sorted.len() {
-        let on_black = in_order[start] == Finger::Thumb && sorted[start].key.is_black();
-        let Some(changed) = on_black
-            .then(|| an_octave_on(&sorted, &in_order, start))
-            .flatten()
-        else {
-            continue;
-        };
-        let end = start + changed.len();
-        let mut proposed = in_order.clone();
-        proposed[start..end].copy_from_slice(&changed);
-        let weighed = |fingers: &[Finger]| weighed_around(&sorted, fingers, (start, end), cost);
-        if weighed(&proposed) <= weighed(&in_order) {
-            in_order = proposed;
+    argnn::in_judged_order(notes, fingers, |sorted, in_order| {
+        for start in 0..sorted.len() {
+            let on_black = in_order[start] == Finger::Thumb && sorted[start].key.is_black();
+            let Some(changed) = on_black
+                .then(|| an_octave_on(sorted, in_order, start))
+                .flatten()
+            else {
+                continue;
+            };
+            let end = start + changed.len();
+            let mut proposed = in_order.to_vec();
+            proposed[start..end].copy_from_slice(&changed);
+            let weighed = |fingers: &[Finger]| weighed_around(sorted, fingers, (start, end), cost);
+            if weighed(&proposed) <= weighed(in_order) {
+                in_order.copy_from_slice(&proposed);
+            }
         }
-    }
-    for (&i, finger) in order.iter().zip(in_order) {
-        fingers[i] = finger;
-    }
+    });
 }
 
 /// Where note `start` of `sorted` sets out a run that travels ([`Line::travels`]: no step into
@@ -45,11 +41,7 @@ pub(crate) fn as_an_octave_on(notes: &[PlanNote], fingers: &mut [Finger], cost: 
 /// the run, for each note from `start` up to the first white key's thumb; `None` where the run
 /// turns or breaks before those keys come round again.
 fn an_octave_on(sorted: &[PlanNote], fingers: &[Finger], start: usize) -> Option<Vec<Finger>> {
-    let before = Before {
-        earlier: &sorted[..start],
-        later: &sorted[start + 1..],
-        ..Before::default()
-    };
+    let before = Before::line_only(sorted, start);
     let line = Line::around(&before, &sorted[start]);
     let direction = line.step(start).filter(|d| d.is_ne())?;
     let sets_out = start == 0 || line.step(start - 1) != Some(direction);
@@ -71,27 +63,7 @@ fn an_octave_on(sorted: &[PlanNote], fingers: &[Finger], start: usize) -> Option
 #[cfg(test)]
 mod tests {
     use super::*;
-    use data_schema::Key;
-
-    /// `pitches` a sixteenth apart (0.125 s), each as long as its step.
-    fn line(pitches: &[i64]) -> Vec<PlanNote> {
-        pitches
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| PlanNote {
-                key: Key::from_midi(p).unwrap(),
-                onset_s: i as f64 * 0.125,
-                offset_s: (i + 1) as f64 * 0.125,
-            })
-            .collect()
-    }
-
-    fn fingers(numbers: &[i64]) -> Vec<Finger> {
-        numbers
-            .iter()
-            .map(|&n| Finger::from_number(n).unwrap())
-            .collect()
-    }
+    use crate::test_lines::{fingers, line};
 
     /// C♯ harmonic minor up two octaves from C♯4.
     fn c_sharp_minor() -> Vec<PlanNote> {

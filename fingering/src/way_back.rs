@@ -40,32 +40,28 @@ pub(crate) fn weighed_around(
 /// is changed whole or not at all, one after the other, so that a scale's second way out
 /// follows its first way back.
 pub(crate) fn as_the_way_out(notes: &[PlanNote], fingers: &mut [Finger], cost: &StepCost) {
-    let (order, _) = argnn::judged_order(notes);
-    let sorted: Vec<PlanNote> = order.iter().map(|&i| notes[i]).collect();
-    let mut in_order: Vec<Finger> = order.iter().map(|&i| fingers[i]).collect();
-    let back: Vec<Option<usize>> = (0..sorted.len())
-        .map(|k| came_back_over(&sorted, k))
-        .collect();
-    let mut k = 0;
-    while k < sorted.len() {
-        let end = k + back[k..].iter().take_while(|b| b.is_some()).count();
-        if end == k {
-            k += 1;
-            continue;
+    argnn::in_judged_order(notes, fingers, |sorted, in_order| {
+        let back: Vec<Option<usize>> = (0..sorted.len())
+            .map(|k| came_back_over(sorted, k))
+            .collect();
+        let mut k = 0;
+        while k < sorted.len() {
+            let end = k + back[k..].iter().take_while(|b| b.is_some()).count();
+            if end == k {
+                k += 1;
+                continue;
+            }
+            let mut changed = in_order.to_vec();
+            for (then, now) in back[k..end].iter().flatten().zip(k..end) {
+                changed[now] = changed[*then];
+            }
+            let weighed = |fingers: &[Finger]| weighed_around(sorted, fingers, (k, end), cost);
+            if changed != in_order && weighed(&changed) <= weighed(in_order) {
+                in_order.copy_from_slice(&changed);
+            }
+            k = end;
         }
-        let mut changed = in_order.clone();
-        for (then, now) in back[k..end].iter().flatten().zip(k..end) {
-            changed[now] = changed[*then];
-        }
-        let weighed = |fingers: &[Finger]| weighed_around(&sorted, fingers, (k, end), cost);
-        if changed != in_order && weighed(&changed) <= weighed(&in_order) {
-            in_order = changed;
-        }
-        k = end;
-    }
-    for (&i, finger) in order.iter().zip(in_order) {
-        fingers[i] = finger;
-    }
+    });
 }
 
 /// Where note `k` of `sorted` (one hand's notes in the search's order) comes back over a key
@@ -78,11 +74,7 @@ pub(crate) fn as_the_way_out(notes: &[PlanNote], fingers: &mut [Finger], cost: &
 /// way back as a whole cost the hand more than its own).
 fn came_back_over(sorted: &[PlanNote], k: usize) -> Option<usize> {
     let then = sorted[..k].iter().rposition(|n| n.key == sorted[k].key)?;
-    let before = Before {
-        earlier: &sorted[..k],
-        later: &sorted[k + 1..],
-        ..Before::default()
-    };
+    let before = Before::line_only(sorted, k);
     let line = Line::around(&before, &sorted[k]);
     let mut steps = (then..k).map(|i| line.step(i).filter(|d| d.is_ne()));
     let first = steps.next()??;
@@ -104,20 +96,7 @@ fn came_back_over(sorted: &[PlanNote], k: usize) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use data_schema::Key;
-
-    /// `pitches` a sixteenth apart (0.125 s), each as long as its step.
-    fn line(pitches: &[i64]) -> Vec<PlanNote> {
-        pitches
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| PlanNote {
-                key: Key::from_midi(p).unwrap(),
-                onset_s: i as f64 * 0.125,
-                offset_s: (i + 1) as f64 * 0.125,
-            })
-            .collect()
-    }
+    use crate::test_lines::{fingers, line};
 
     /// C major's scale up two octaves from C4 and back.
     fn c_major() -> Vec<PlanNote> {
@@ -187,12 +166,6 @@ mod tests {
         let up = [1, 2, 3, 1, 2, 3, 4, 1, 2, 3, 1, 2, 3, 4, 5];
         // A way down that crosses elsewhere: 4 3 2 1 4 3 2 1 3 2 1 from B5.
         let down = [4, 3, 2, 1, 4, 3, 2, 1, 3, 2, 1, 3, 2, 1];
-        let fingers = |numbers: &[i64]| -> Vec<Finger> {
-            numbers
-                .iter()
-                .map(|&n| Finger::from_number(n).unwrap())
-                .collect()
-        };
         let given = fingers(&[&up[..], &down[..]].concat());
         let taught =
             fingers(&[&up[..], &up[..14].iter().rev().copied().collect::<Vec<_>>()].concat());
